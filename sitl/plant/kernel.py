@@ -1,0 +1,218 @@
+"""The one implementation of the REMUS equations of motion (compiled with numba).
+
+Scalar formulation of Prestero's combined equations (paper Eqs. 1-31; the full form with
+the cross terms is in ``shared/reference/remus100-prestero.md`` section 2). Small fixed-size
+vectors are where numpy's per-call overhead dominates, so the equations are written out in
+scalars and compiled; ``derivatives_kernel.py_func`` is the same source run by the Python
+interpreter, and a test checks the two agree.
+
+Coefficients arrive packed in a float64 vector ``c`` (layout below, built once at load by
+``sitl.plant.model``). The state layout is:
+
+    ====  ========  ===================================  =========
+    idx   name      meaning                              unit
+    ====  ========  ===================================  =========
+    0-2   u v w     body velocity (FRD, at the CB)       m/s
+    3-5   p q r     body angular rate (FRD)              rad/s
+    6-8   x y z     position in NED, z = depth           m
+    9-11  phi ...   Euler angles zyx (phi, theta, psi)   rad
+    12    delta_s   stern plane, +ve = nose-down moment  rad
+    13    delta_r   rudder, +ve = negative yaw moment    rad
+    14    n         propeller speed                      rpm
+    ====  ========  ===================================  =========
+
+The first 12 entries are Prestero's ``x`` of ``xdot = remus(x, ui)``; 12-14 are actuator
+states, integrated by the same RK4 so that lags and limits are part of the physics.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+# Packed coefficient vector layout (indices into ``c``).
+C_M, C_W, C_B, C_XG, C_YG, C_ZG, C_XB, C_YB, C_ZB, C_IXX, C_IYY, C_IZZ = range(12)
+(C_XUU, C_XWQ, C_XQQ, C_XVR, C_XRR) = range(12, 17)
+(C_YVV, C_YRR, C_YUV, C_YUR, C_YWP, C_YPQ, C_YUUDR) = range(17, 24)
+(C_ZWW, C_ZQQ, C_ZUW, C_ZUQ, C_ZVP, C_ZRP, C_ZUUDS) = range(24, 31)
+(C_KPP,) = range(31, 32)
+(C_MWW, C_MQQ, C_MUW, C_MUQ, C_MVP, C_MRP, C_MUUDS) = range(32, 39)
+(C_NVV, C_NRR, C_NUV, C_NPQ, C_NWP, C_NUR, C_NUUDR) = range(39, 46)
+(C_KT, C_KQ, C_RADIUS) = range(46, 49)  # thrust, torque per rpm^2; hull radius for the surface
+(C_FIN_MAX, C_FIN_RATE, C_FIN_TAU, C_RPM_MAX, C_ENGINE_TAU) = range(49, 54)
+C_MINV = 54  # 36 entries of the inverse combined mass matrix, row-major
+N_COEFFS = C_MINV + 36
+
+N_RIGID = 12
+N_STATE = 15
+I_DS, I_DR, I_N = 12, 13, 14
+
+
+@njit(cache=True)
+def _clip(a: float, lo: float, hi: float) -> float:
+    return lo if a < lo else (hi if a > hi else a)
+
+
+@njit(cache=True)
+def submerged_fraction(z: float, radius: float) -> float:
+    """Fraction of the hull cross-section below the water surface.
+
+    The simulator's one addition to Prestero's model (which has no surface): buoyancy is
+    scaled by the submerged area of a circle of the hull radius whose centre (the CB) is
+    at depth z. Below one radius of depth the fraction is exactly 1.
+
+    Args:
+        z: Depth of the CB, NED, positive down (m).
+        radius: Hull radius (m).
+
+    Returns:
+        Fraction in [0, 1].
+    """
+    s = _clip(z / radius, -1.0, 1.0)
+    return (math.acos(-s) + s * math.sqrt(1.0 - s * s)) / math.pi
+
+
+@njit(cache=True)
+def derivatives_kernel(x, delta_s, delta_r, n_rpm, c, out):  # type: ignore[no-untyped-def]
+    """Rigid-body derivatives: Prestero's ``xdot = remus(x, ui)``.
+
+    Args:
+        x: State, at least the 12 rigid-body entries (layout in the module docstring).
+        delta_s: Applied stern-plane angle (rad), already saturated.
+        delta_r: Applied rudder angle (rad), already saturated.
+        n_rpm: Propeller speed (rpm).
+        c: Packed coefficients (``N_COEFFS`` float64).
+        out: Output, at least 12 float64; entries 0-11 are overwritten.
+    """
+    u, v, w, p, q, r = x[0], x[1], x[2], x[3], x[4], x[5]
+    z, phi, theta, psi = x[8], x[9], x[10], x[11]
+    m, W = c[C_M], c[C_W]
+    B = c[C_B] * submerged_fraction(z, c[C_RADIUS])
+    xg, yg, zg, xb, yb, zb = c[C_XG], c[C_YG], c[C_ZG], c[C_XB], c[C_YB], c[C_ZB]
+    Ixx, Iyy, Izz = c[C_IXX], c[C_IYY], c[C_IZZ]
+    sphi, cphi = math.sin(phi), math.cos(phi)
+    sth, cth = math.sin(theta), math.cos(theta)
+    spsi, cpsi = math.sin(psi), math.cos(psi)
+    uu = u * u
+    thrust = c[C_KT] * n_rpm * abs(n_rpm)  # Eq. 12 replaced by an rpm law (see data file)
+    torque = c[C_KQ] * n_rpm * abs(n_rpm)
+
+    # Forces and moments about the CB, body FRD (Eqs. 1-3, 6-16 in Prestero's combined form).
+    X = (
+        -(W - B) * sth + c[C_XUU] * u * abs(u) + (c[C_XWQ] - m) * w * q
+        + (c[C_XQQ] + m * xg) * q * q + (c[C_XVR] + m) * v * r + (c[C_XRR] + m * xg) * r * r
+        - m * yg * p * q - m * zg * p * r + thrust
+    )  # fmt: skip
+    Y = (
+        (W - B) * cth * sphi + c[C_YVV] * v * abs(v) + c[C_YRR] * r * abs(r) + c[C_YUV] * u * v
+        + (c[C_YWP] + m) * w * p + (c[C_YUR] - m) * u * r - m * zg * q * r
+        + (c[C_YPQ] - m * xg) * p * q + c[C_YUUDR] * uu * delta_r
+    )  # fmt: skip
+    Z = (
+        (W - B) * cth * cphi + c[C_ZWW] * w * abs(w) + c[C_ZQQ] * q * abs(q) + c[C_ZUW] * u * w
+        + (c[C_ZUQ] + m) * u * q + (c[C_ZVP] - m) * v * p + m * zg * (p * p + q * q)
+        + (c[C_ZRP] - m * xg) * r * p + c[C_ZUUDS] * uu * delta_s
+    )  # fmt: skip
+    K = (
+        -(yg * W - yb * B) * cth * cphi - (zg * W - zb * B) * cth * sphi + c[C_KPP] * p * abs(p)
+        - (Izz - Iyy) * q * r - m * zg * w * p + m * zg * u * r + torque
+    )  # fmt: skip
+    M = (
+        -(zg * W - zb * B) * sth - (xg * W - xb * B) * cth * cphi + c[C_MWW] * w * abs(w)
+        + c[C_MQQ] * q * abs(q) + (c[C_MRP] - (Ixx - Izz)) * r * p + m * zg * v * r
+        - m * zg * w * q + (c[C_MUQ] - m * xg) * u * q + c[C_MUW] * u * w
+        + (c[C_MVP] + m * xg) * v * p + c[C_MUUDS] * uu * delta_s
+    )  # fmt: skip
+    N = (
+        -(xg * W - xb * B) * cth * sphi - (yg * W - yb * B) * sth + c[C_NVV] * v * abs(v)
+        + c[C_NRR] * r * abs(r) + c[C_NUV] * u * v + (c[C_NPQ] - (Iyy - Ixx)) * p * q
+        + (c[C_NWP] - m * xg) * w * p + (c[C_NUR] + m * xg) * u * r + c[C_NUUDR] * uu * delta_r
+    )  # fmt: skip
+
+    # Rigid body with added mass (Eqs. 17-22): nu_dot = M^-1 tau, M the combined 6x6 matrix.
+    for i in range(6):
+        b = C_MINV + 6 * i
+        out[i] = c[b] * X + c[b + 1] * Y + c[b + 2] * Z + c[b + 3] * K + c[b + 4] * M + c[b + 5] * N
+
+    # Kinematics (Eqs. 29-31): NED velocity = J1 nu1, Euler rates = J2 nu2.
+    out[6] = (
+        cpsi * cth * u
+        + (cpsi * sth * sphi - spsi * cphi) * v
+        + (spsi * sphi + cpsi * cphi * sth) * w
+    )
+    out[7] = (
+        spsi * cth * u
+        + (cpsi * cphi + sphi * sth * spsi) * v
+        + (sth * spsi * cphi - cpsi * sphi) * w
+    )
+    out[8] = -sth * u + cth * sphi * v + cth * cphi * w
+    tth = sth / cth
+    out[9] = p + sphi * tth * q + cphi * tth * r
+    out[10] = cphi * q - sphi * r
+    out[11] = (sphi * q + cphi * r) / cth
+
+
+@njit(cache=True)
+def full_derivatives(s, cmd_s, cmd_r, cmd_n, c, out):  # type: ignore[no-untyped-def]
+    """Derivatives of the 15-entry state: rigid body plus fin and engine actuators.
+
+    Fins are first-order, slew-limited servos with mechanical stops; the engine is a
+    first-order lag toward the limited rpm command (the paper's Fig. 4).
+
+    Args:
+        s: Full state (15 float64).
+        cmd_s: Stern-plane command (rad).
+        cmd_r: Rudder command (rad).
+        cmd_n: Propeller command (rpm).
+        c: Packed coefficients.
+        out: Output (15 float64).
+    """
+    fmax, rate, tau = c[C_FIN_MAX], c[C_FIN_RATE], c[C_FIN_TAU]
+    ds = _clip(s[I_DS], -fmax, fmax)
+    dr = _clip(s[I_DR], -fmax, fmax)
+    derivatives_kernel(s, ds, dr, s[I_N], c, out)
+    # The servo drives toward the command and stops at the mechanical limit (rk4_kernel
+    # projects the fin states onto +-fmax after each step), so a command beyond the
+    # limit leaves the fin exactly at the stop.
+    out[I_DS] = _clip((cmd_s - s[I_DS]) / tau, -rate, rate)
+    out[I_DR] = _clip((cmd_r - s[I_DR]) / tau, -rate, rate)
+    nmax = c[C_RPM_MAX]
+    out[I_N] = (_clip(cmd_n, -nmax, nmax) - s[I_N]) / c[C_ENGINE_TAU]
+
+
+@njit(cache=True)
+def rk4_kernel(s, cmd_s, cmd_r, cmd_n, c, dt, out):  # type: ignore[no-untyped-def]
+    """One classical fixed-step RK4 step of the full state (commands held over the step).
+
+    Args:
+        s: Full state at t (15 float64, not modified).
+        cmd_s: Stern-plane command (rad).
+        cmd_r: Rudder command (rad).
+        cmd_n: Propeller command (rpm).
+        c: Packed coefficients.
+        dt: Step (s).
+        out: State at t + dt (15 float64).
+    """
+    n = s.shape[0]
+    k1 = np.empty(n)
+    k2 = np.empty(n)
+    k3 = np.empty(n)
+    k4 = np.empty(n)
+    tmp = np.empty(n)
+    full_derivatives(s, cmd_s, cmd_r, cmd_n, c, k1)
+    for i in range(n):
+        tmp[i] = s[i] + 0.5 * dt * k1[i]
+    full_derivatives(tmp, cmd_s, cmd_r, cmd_n, c, k2)
+    for i in range(n):
+        tmp[i] = s[i] + 0.5 * dt * k2[i]
+    full_derivatives(tmp, cmd_s, cmd_r, cmd_n, c, k3)
+    for i in range(n):
+        tmp[i] = s[i] + dt * k3[i]
+    full_derivatives(tmp, cmd_s, cmd_r, cmd_n, c, k4)
+    for i in range(n):
+        out[i] = s[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    fmax = c[C_FIN_MAX]
+    out[I_DS] = _clip(out[I_DS], -fmax, fmax)
+    out[I_DR] = _clip(out[I_DR], -fmax, fmax)
