@@ -1,0 +1,390 @@
+"""AUTO-mode mission executor: walks typed SI mission items and produces guidance references.
+
+Pure code: ``step(state, *, items, nav, t_s, params)`` returns the next state, the references for
+the depth/heading/speed loops and the items reached during the step. It never imports ``sitl``;
+``sitl.mission`` converts MAVLink items into the dataclasses below (item 0 is always ``Home``).
+
+Item semantics (a torpedo cannot hover):
+
+* ``Waypoint``: LOS along the leg from the previous waypoint (or from the vehicle's position when
+  the leg starts after AUTO entry, a loiter, a heading change or a MISSION_SET_CURRENT) at the
+  waypoint's depth. Reached by the rule of ``autopilot.guidance`` (captured within the acceptance
+  radius, or passed the perpendicular plane; a pass is reported with ``is_missed``).
+* ``Loiter``: circle at depth. Reached (event) when the vehicle gets onto the circle (radial error
+  within ``loiter_capture_m``); the item then completes after ``turns`` full turns or
+  ``duration_s`` seconds on the circle, as ArduPilot does.
+* ``ChangeSpeed``: immediate; sets the speed reference (or resets it to the cruise speed).
+* ``ChangeHeading`` (CONDITION_YAW): turns to the heading at the current target depth and
+  completes once the heading error is within ``heading_tolerance_rad``.
+* ``Surface`` (NAV_LAND): depth reference 0 holding the current heading; reached when the depth
+  is within ``surface_depth_m``. The mission is then complete.
+
+A mission that runs out of items without ``Surface`` also surfaces (the safe end for an AUV).
+When complete the speed reference is zero once at the surface.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+from autopilot.guidance import (
+    Arrival,
+    Point,
+    bearing,
+    circle_heading,
+    distance,
+    los_heading,
+    ssa,
+    waypoint_arrival,
+)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Home:
+    """Mission item 0: home, at the water surface (NED, m)."""
+
+    position: Point
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Waypoint:
+    """NAV_WAYPOINT: ``depth`` in m (positive down); ``acceptance_m`` None = default radius."""
+
+    position: Point
+    depth: float
+    acceptance_m: float | None = None
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Loiter:
+    """NAV_LOITER_TURNS (``turns``) or NAV_LOITER_TIME (``duration_s``): a circle at depth.
+
+    ``radius_m`` None = default radius. Exactly one of ``turns`` / ``duration_s`` is set.
+    """
+
+    center: Point
+    depth: float
+    radius_m: float | None = None
+    is_clockwise: bool = True
+    turns: float | None = None
+    duration_s: float | None = None
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ChangeSpeed:
+    """DO_CHANGE_SPEED: ``speed_m_s`` through water; None = no change; ``is_reset``: cruise."""
+
+    speed_m_s: float | None
+    is_reset: bool = False
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ChangeHeading:
+    """CONDITION_YAW: ``heading`` (rad); if ``is_relative`` an offset, ``direction`` -1 = port."""
+
+    heading: float
+    is_relative: bool = False
+    direction: int = 1
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Surface:
+    """NAV_LAND: surface where the vehicle is, holding heading."""
+
+
+MissionItem = Home | Waypoint | Loiter | ChangeSpeed | ChangeHeading | Surface
+NAV_ITEMS = (Waypoint, Loiter, Surface)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ExecutorParams:
+    """Executor tunables (SI). Defaults suit the REMUS 100 at 1500 rpm."""
+
+    lookahead_m: float = 6.0
+    default_acceptance_m: float = 5.0
+    default_loiter_radius_m: float = 15.0
+    loiter_capture_m: float = 3.0
+    cruise_speed_m_s: float = 1.5
+    surface_depth_m: float = 0.5
+    heading_tolerance_rad: float = math.radians(5.0)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class NavInput:
+    """Vehicle navigation state: NED position (m), depth (m, down) and heading (rad)."""
+
+    north: float
+    east: float
+    depth: float
+    heading: float
+
+    @property
+    def position(self) -> Point:
+        """Horizontal position (NED, m)."""
+        return Point(north=self.north, east=self.east)
+
+
+def nav_from_state(s: Sequence[float]) -> NavInput:
+    """Take x, y, z, psi from the 15-entry plant state [u v w p q r x y z phi theta psi ...]."""
+    return NavInput(north=float(s[6]), east=float(s[7]), depth=float(s[8]), heading=float(s[11]))
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ExecutorState:
+    """Where the executor is. ``current`` is the mission seq being executed."""
+
+    current: int
+    leg_start: Point
+    speed_m_s: float
+    hold_depth: float
+    hold_heading: float
+    loiter_start_s: float | None = None
+    loiter_angle: float = 0.0
+    loiter_swept: float = 0.0
+    heading_target: float | None = None
+    is_complete: bool = False
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Reached:
+    """An item reached (send MISSION_ITEM_REACHED ``seq``); ``miss_m`` > 0 for a pass-by."""
+
+    seq: int
+    miss_m: float = 0.0
+
+    @property
+    def is_missed(self) -> bool:
+        """True when the waypoint was passed outside its acceptance radius."""
+        return self.miss_m > 0.0
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class MissionReference:
+    """References for the loops plus what NAV_CONTROLLER_OUTPUT / POSITION_TARGET report.
+
+    Attributes: heading (rad), depth (m), speed (m/s); target position (NED, m) or None and its
+    depth; wp_dist (m) and target_bearing (rad) to it; cross_track (m, + starboard of the path).
+    """
+
+    heading: float
+    depth: float
+    speed: float
+    target: Point | None = None
+    wp_dist: float = 0.0
+    target_bearing: float = 0.0
+    cross_track: float = 0.0
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ExecutorStep:
+    """Result of ``step``: the next state, the references and the items reached (in order)."""
+
+    state: ExecutorState
+    reference: MissionReference
+    reached: tuple[Reached, ...] = ()
+
+
+def start(
+    items: Sequence[MissionItem], *, nav: NavInput, params: ExecutorParams, seq: int = 1
+) -> ExecutorState:
+    """Enter AUTO: begin at ``seq`` (0 means 1, home is not flown) from the vehicle's position."""
+    first = max(1, seq)
+    return ExecutorState(
+        current=first,
+        leg_start=nav.position,
+        speed_m_s=params.cruise_speed_m_s,
+        hold_depth=nav.depth,
+        hold_heading=nav.heading,
+        is_complete=first >= len(items),
+    )
+
+
+def set_current(
+    state: ExecutorState, seq: int, *, items: Sequence[MissionItem], nav: NavInput
+) -> ExecutorState:
+    """MISSION_SET_CURRENT: jump to ``seq`` (0 means 1); the new leg starts at the vehicle."""
+    first = max(1, seq)
+    return replace(
+        state,
+        current=first,
+        leg_start=nav.position,
+        loiter_start_s=None,
+        heading_target=None,
+        hold_depth=nav.depth,
+        hold_heading=nav.heading,
+        is_complete=first >= len(items),
+    )
+
+
+def step(
+    state: ExecutorState,
+    *,
+    items: Sequence[MissionItem],
+    nav: NavInput,
+    t_s: float,
+    params: ExecutorParams,
+) -> ExecutorStep:
+    """Advance the mission by one control step.
+
+    Args:
+        state: Executor state from ``start`` or the previous step.
+        items: The mission (item 0 = ``Home``), indexed by MAVLink seq.
+        nav: Current navigation state.
+        t_s: Simulation time (s).
+        params: Executor tunables.
+
+    Returns:
+        The next state, the references and the items reached in this step (in order).
+    """
+    reached: list[Reached] = []
+    for _ in range(len(items) + 1):  # bounded: each pass completes at most one item
+        if state.is_complete or state.current >= len(items):
+            state = replace(state, is_complete=True)
+            return ExecutorStep(
+                state=state, reference=_finished(state, nav, params), reached=tuple(reached)
+            )
+        item = items[state.current]
+        out = _item_step(state, item, nav=nav, t_s=t_s, params=params)
+        reached.extend(out.reached)
+        if out.state.current == state.current and not out.state.is_complete:
+            return ExecutorStep(state=out.state, reference=out.reference, reached=tuple(reached))
+        state = out.state
+    raise AssertionError("mission executor did not settle")  # unreachable by construction
+
+
+def _item_step(
+    state: ExecutorState, item: MissionItem, *, nav: NavInput, t_s: float, params: ExecutorParams
+) -> ExecutorStep:
+    if isinstance(item, Waypoint):
+        return _waypoint(state, item, nav=nav, params=params)
+    if isinstance(item, Loiter):
+        return _loiter(state, item, nav=nav, t_s=t_s, params=params)
+    if isinstance(item, ChangeSpeed):
+        speed = state.speed_m_s if item.speed_m_s is None else item.speed_m_s
+        speed = params.cruise_speed_m_s if item.is_reset else speed
+        state = replace(state, speed_m_s=speed)
+    elif isinstance(item, ChangeHeading):
+        return _heading(state, item, nav=nav, params=params)
+    elif isinstance(item, Surface):
+        ref = MissionReference(heading=state.hold_heading, depth=0.0, speed=state.speed_m_s)
+        if nav.depth <= params.surface_depth_m:
+            done = replace(state, is_complete=True)
+            return ExecutorStep(state=done, reference=ref, reached=(Reached(seq=state.current),))
+        return ExecutorStep(state=state, reference=ref)
+    # Home and immediate do-items complete at once; ``step`` then runs the next item.
+    nxt = replace(state, current=state.current + 1, hold_heading=nav.heading)
+    return ExecutorStep(state=nxt, reference=_finished(nxt, nav, params))
+
+
+def _waypoint(
+    state: ExecutorState, item: Waypoint, *, nav: NavInput, params: ExecutorParams
+) -> ExecutorStep:
+    pos = nav.position
+    los = los_heading(state.leg_start, item.position, pos, lookahead_m=params.lookahead_m)
+    dist = distance(pos, item.position)
+    ref = MissionReference(
+        heading=los.heading,
+        depth=item.depth,
+        speed=state.speed_m_s,
+        target=item.position,
+        wp_dist=dist,
+        target_bearing=bearing(pos, item.position),
+        cross_track=los.cross_track,
+    )
+    acceptance = item.acceptance_m or params.default_acceptance_m
+    arrival = waypoint_arrival(los, distance_m=dist, acceptance_m=acceptance)
+    if arrival is None:
+        return ExecutorStep(state=replace(state, hold_depth=item.depth), reference=ref)
+    miss = dist if arrival is Arrival.PASSED else 0.0
+    nxt = replace(
+        state,
+        current=state.current + 1,
+        leg_start=item.position,
+        hold_depth=item.depth,
+        hold_heading=nav.heading,
+        loiter_start_s=None,
+        heading_target=None,
+    )
+    return ExecutorStep(
+        state=nxt, reference=ref, reached=(Reached(seq=state.current, miss_m=miss),)
+    )
+
+
+def _loiter(
+    state: ExecutorState, item: Loiter, *, nav: NavInput, t_s: float, params: ExecutorParams
+) -> ExecutorStep:
+    radius = item.radius_m or params.default_loiter_radius_m
+    circ = circle_heading(
+        item.center,
+        nav.position,
+        radius_m=radius,
+        clockwise=item.is_clockwise,
+        lookahead_m=params.lookahead_m,
+    )
+    ref = MissionReference(
+        heading=circ.heading,
+        depth=item.depth,
+        speed=state.speed_m_s,
+        target=item.center,
+        wp_dist=distance(nav.position, item.center),
+        target_bearing=bearing(nav.position, item.center),
+        cross_track=circ.radial_error,
+    )
+    reached: tuple[Reached, ...] = ()
+    if state.loiter_start_s is None:
+        if abs(circ.radial_error) > params.loiter_capture_m:
+            return ExecutorStep(state=replace(state, hold_depth=item.depth), reference=ref)
+        state = replace(
+            state,
+            loiter_start_s=t_s,
+            loiter_angle=circ.angle,
+            loiter_swept=0.0,
+            hold_depth=item.depth,
+        )
+        reached = (Reached(seq=state.current),)
+    sign = 1.0 if item.is_clockwise else -1.0
+    swept = state.loiter_swept + sign * ssa(circ.angle - state.loiter_angle)
+    state = replace(state, loiter_angle=circ.angle, loiter_swept=swept)
+    start_s = state.loiter_start_s if state.loiter_start_s is not None else t_s
+    if item.turns is not None:
+        is_done = swept >= 2.0 * math.pi * item.turns
+    else:
+        is_done = t_s - start_s >= (item.duration_s or 0.0)
+    if is_done:
+        state = replace(
+            state,
+            current=state.current + 1,
+            leg_start=nav.position,
+            loiter_start_s=None,
+            hold_heading=nav.heading,
+        )
+    return ExecutorStep(state=state, reference=ref, reached=reached)
+
+
+def _heading(
+    state: ExecutorState, item: ChangeHeading, *, nav: NavInput, params: ExecutorParams
+) -> ExecutorStep:
+    target = state.heading_target
+    if target is None:
+        offset = item.heading * (-1.0 if item.direction < 0 else 1.0)
+        target = ssa(nav.heading + offset) if item.is_relative else ssa(item.heading)
+        state = replace(state, heading_target=target)
+    ref = MissionReference(heading=target, depth=state.hold_depth, speed=state.speed_m_s)
+    if abs(ssa(nav.heading - target)) <= params.heading_tolerance_rad:
+        state = replace(
+            state,
+            current=state.current + 1,
+            leg_start=nav.position,
+            heading_target=None,
+            hold_heading=target,
+        )
+    return ExecutorStep(state=state, reference=ref)
+
+
+def _finished(state: ExecutorState, nav: NavInput, params: ExecutorParams) -> MissionReference:
+    """Surface holding heading; stop the propeller once at the surface."""
+    is_up = nav.depth <= params.surface_depth_m
+    speed = 0.0 if is_up else state.speed_m_s
+    return MissionReference(heading=state.hold_heading, depth=0.0, speed=speed)

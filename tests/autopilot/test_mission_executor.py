@@ -1,0 +1,294 @@
+"""The AUTO executor on a kinematic vehicle: order of items, reached events, do-commands."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import pytest
+
+from autopilot.guidance import Point, los_heading, ssa
+from autopilot.mission_executor import (
+    ChangeHeading,
+    ChangeSpeed,
+    ExecutorParams,
+    Home,
+    Loiter,
+    NavInput,
+    Surface,
+    Waypoint,
+    nav_from_state,
+    set_current,
+    start,
+    step,
+)
+
+DT_S = 0.1
+R_MAX_RAD_S = math.radians(10.0)
+DEPTH_RATE_M_S = 0.3
+PARAMS = ExecutorParams()
+SETTLED_XTRACK_M = 1.0
+SETTLE_S = 25.0  # after a waypoint switch the turn is over by then
+SPEED_TOL_M_S = 1e-9
+
+
+def p(n: float, e: float) -> Point:
+    return Point(north=n, east=e)
+
+
+SURVEY = (
+    Home(position=p(0, 0)),
+    ChangeSpeed(speed_m_s=1.5),
+    Waypoint(position=p(60, 0), depth=10.0),
+    Waypoint(position=p(160, 0), depth=10.0, acceptance_m=5.0),
+    Waypoint(position=p(160, 60), depth=15.0),
+    Waypoint(position=p(60, 60), depth=15.0),
+    Waypoint(position=p(60, 120), depth=20.0),
+    Surface(),
+)
+
+
+@dataclass
+class Kinematic:
+    """Unicycle with heading-rate and depth-rate limits; speed follows its reference."""
+
+    nav: NavInput
+    speed: float = 0.0
+
+    def advance(self, ref) -> None:
+        n = self.nav
+        r = max(-R_MAX_RAD_S, min(R_MAX_RAD_S, ssa(ref.heading - n.heading)))
+        dz = max(-DEPTH_RATE_M_S, min(DEPTH_RATE_M_S, 0.5 * (ref.depth - n.depth)))
+        psi = ssa(n.heading + r * DT_S)
+        self.speed = ref.speed
+        self.nav = NavInput(
+            north=n.north + ref.speed * math.cos(psi) * DT_S,
+            east=n.east + ref.speed * math.sin(psi) * DT_S,
+            depth=n.depth + dz * DT_S, heading=psi,
+        )  # fmt: skip
+
+
+def run(items, *, t_end_s: float, nav: NavInput | None = None):
+    veh = Kinematic(nav or NavInput(north=0.0, east=0.0, depth=0.0, heading=0.0))
+    state = start(items, nav=veh.nav, params=PARAMS)
+    log = []
+    for k in range(round(t_end_s / DT_S)):
+        t = k * DT_S
+        out = step(state, items=items, nav=veh.nav, t_s=t, params=PARAMS)
+        log.append((t, veh.nav, out))
+        state = out.state
+        veh.advance(out.reference)
+        if state.is_complete and veh.speed == 0.0:
+            break
+    return log
+
+
+def test_survey_items_reached_in_order_and_surfaces():
+    log = run(SURVEY, t_end_s=400.0)
+    events = [(t, nav, r) for t, nav, out in log for r in out.reached]
+    assert [r.seq for _, _, r in events] == [2, 3, 4, 5, 6, 7]
+    for t, nav, r in events[:-1]:
+        wp = SURVEY[r.seq]
+        d = math.hypot(nav.north - wp.position.north, nav.east - wp.position.east)
+        assert not r.is_missed, f"wp {r.seq} missed by {r.miss_m} m at t={t}"
+        assert d <= PARAMS.default_acceptance_m, f"wp {r.seq}: want <= 5 m got {d} at t={t}"
+    t_end, nav_end, out_end = log[-1]
+    assert out_end.state.is_complete
+    assert nav_end.depth <= PARAMS.surface_depth_m
+    assert out_end.reference.speed == 0.0, f"want stopped at the surface at t={t_end}"
+
+
+def test_survey_cross_track_settles_after_each_turn():
+    log = run(SURVEY, t_end_s=400.0)
+    switches = {}
+    for t, _, out in log:
+        for r in out.reached:
+            switches[r.seq] = t
+    for seq in (3, 4, 5, 6):  # legs that start at a waypoint
+        prev, wp = SURVEY[seq - 1], SURVEY[seq]
+        t0, t1 = switches[seq - 1] + SETTLE_S, switches[seq]
+        worst = max(
+            abs(los_heading(prev.position, wp.position, nav.position, lookahead_m=6.0).cross_track)
+            for t, nav, _ in log if t0 <= t <= t1
+        )  # fmt: skip
+        assert worst <= SETTLED_XTRACK_M, f"leg to {seq}: want <= 1 m got {worst:.2f} m"
+
+
+def test_reference_reports_target_distance_and_depth():
+    log = run(SURVEY, t_end_s=5.0)
+    _, nav, out = log[-1]
+    ref = out.reference
+    assert out.state.current == 2
+    assert ref.target == p(60, 0)
+    assert ref.depth == 10.0
+    assert ref.wp_dist == pytest.approx(math.hypot(60 - nav.north, nav.east), abs=1e-9)
+    assert ref.speed == pytest.approx(1.5, abs=SPEED_TOL_M_S)
+
+
+def test_change_speed_set_keep_and_reset():
+    items = (Home(position=p(0, 0)), ChangeSpeed(speed_m_s=2.0), ChangeSpeed(speed_m_s=None),
+             Waypoint(position=p(100, 0), depth=5.0))  # fmt: skip
+    nav = NavInput(north=0.0, east=0.0, depth=5.0, heading=0.0)
+    out = step(start(items, nav=nav, params=PARAMS), items=items, nav=nav, t_s=0.0, params=PARAMS)
+    assert out.state.current == 3
+    assert out.reference.speed == 2.0
+    items = (*items[:2], ChangeSpeed(speed_m_s=None, is_reset=True), items[3])
+    out = step(start(items, nav=nav, params=PARAMS), items=items, nav=nav, t_s=0.0, params=PARAMS)
+    assert out.reference.speed == PARAMS.cruise_speed_m_s
+
+
+def test_condition_yaw_turns_then_continues():
+    items = (Home(position=p(0, 0)), ChangeHeading(heading=math.pi / 2, is_relative=True),
+             Waypoint(position=p(0, 200), depth=5.0))  # fmt: skip
+    log = run(items, t_end_s=20.0, nav=NavInput(north=0.0, east=0.0, depth=5.0, heading=0.0))
+    first = log[0][2].reference
+    assert first.heading == pytest.approx(math.pi / 2)
+    assert first.depth == pytest.approx(5.0)
+    t_done = next(t for t, _, out in log if out.state.current == 2)
+    want = math.radians(85.0) / R_MAX_RAD_S  # turn to within the 5 deg tolerance
+    assert t_done == pytest.approx(want, abs=0.5), f"want {want:.1f} s got {t_done} s"
+
+
+def test_loiter_reached_at_capture_then_completes_after_turns():
+    radius, turns = 20.0, 1.0
+    items = (Home(position=p(0, 0)), Loiter(center=p(100, 0), depth=8.0, radius_m=radius,
+                                            turns=turns), Surface())  # fmt: skip
+    log = run(items, t_end_s=300.0)
+    t_cap = next(t for t, _, out in log if any(r.seq == 1 for r in out.reached))
+    t_done = next(t for t, _, out in log if out.state.current == 2)
+    want = 2 * math.pi * radius * turns / 1.5
+    assert t_done - t_cap == pytest.approx(want, rel=0.1), f"want {want:.0f} s on the circle"
+    on_circle = [abs(math.hypot(nav.north - 100, nav.east) - radius)
+                 for t, nav, _ in log if t_cap + 10 <= t <= t_done]  # fmt: skip
+    assert max(on_circle) < 1.0
+
+
+def test_loiter_time():
+    items = (Home(position=p(0, 0)), Loiter(center=p(50, 0), depth=8.0, duration_s=30.0))
+    log = run(items, t_end_s=200.0)
+    t_cap = next(t for t, _, out in log if out.reached)
+    t_done = next(t for t, _, out in log if out.state.is_complete)
+    assert t_done - t_cap == pytest.approx(30.0, abs=DT_S + 1e-9)
+
+
+def test_missed_waypoint_is_passed_not_chased():
+    items = (Home(position=p(0, 0)), Waypoint(position=p(30, 0), depth=2.0, acceptance_m=1.0),
+             Waypoint(position=p(200, 0), depth=2.0))  # fmt: skip
+    state = start(items, nav=NavInput(north=0.0, east=0.0, depth=2.0, heading=0.0), params=PARAMS)
+    # 1 m past the perpendicular plane and 3 m to the side: outside the 1 m acceptance radius
+    nav = NavInput(north=31.0, east=3.0, depth=2.0, heading=0.0)
+    out = step(state, items=items, nav=nav, t_s=0.0, params=PARAMS)
+    (hit,) = out.reached
+    assert hit.seq == 1
+    assert hit.is_missed
+    assert hit.miss_m == pytest.approx(math.hypot(1.0, 3.0))
+    assert out.state.current == 2
+    assert out.reference.target == p(200, 0)
+    assert out.state.leg_start == p(30, 0), "want the next leg to start at the waypoint"
+
+
+def test_set_current_restarts_leg_from_vehicle_and_home_only_mission_is_complete():
+    nav = NavInput(north=10.0, east=10.0, depth=3.0, heading=0.0)
+    state = set_current(start(SURVEY, nav=nav, params=PARAMS), 5, items=SURVEY, nav=nav)
+    assert state.current == 5
+    assert state.leg_start == p(10, 10)
+    assert set_current(state, 0, items=SURVEY, nav=nav).current == 1
+    only_home = (Home(position=p(0, 0)),)
+    out = step(start(only_home, nav=nav, params=PARAMS), items=only_home, nav=nav, t_s=0.0,
+               params=PARAMS)  # fmt: skip
+    assert out.state.is_complete
+    assert out.reference.depth == 0.0
+
+
+def test_nav_from_state_takes_position_depth_heading():
+    s = [0.0] * 15
+    s[6], s[7], s[8], s[11] = 1.0, 2.0, 3.0, 0.5
+    assert nav_from_state(s) == NavInput(north=1.0, east=2.0, depth=3.0, heading=0.5)
+
+
+# ----- closed loop: plant + NDI autopilot + executor flying ground/data/survey.waypoints -------
+
+PHYSICS_DT_S = 0.01  # plant and autopilot at 100 Hz
+GUIDANCE_EVERY = 10  # executor at 10 Hz
+TURN_SETTLE_S = 20.0  # cross-track and depth are checked this long after each switch
+DEPTH_TOL_M = 0.5
+CLOSED_LOOP_T_MAX_S = 450.0
+
+
+@pytest.fixture(scope="module")
+def survey_flight():
+    from pathlib import Path
+
+    from pymavlink import mavwp
+
+    from autopilot import PitchMode, Setpoint, SpeedMode, YawMode, initial_state, load_gains
+    from autopilot import step as ap_step
+    from sitl.mission import GeoPoint, WireItem, to_mission
+    from sitl.plant import load_vehicle
+
+    path = Path(__file__).resolve().parents[2] / "ground" / "data" / "survey.waypoints"
+    loader = mavwp.MAVWPLoader()
+    loader.load(str(path))
+    wires = [WireItem.from_message(loader.wp(i)) for i in range(loader.count())]
+    home = GeoPoint(lat_deg=wires[0].x * 1e-7, lon_deg=wires[0].y * 1e-7)
+    items = to_mission(wires, home=home, origin=home)
+    model, gains = load_vehicle(), load_gains()
+    s = model.initial_state(depth_m=None, heading_rad=0.0, u_m_s=0.0)
+    ap, ex = initial_state(s), start(items, nav=nav_from_state(s), params=PARAMS)
+    log, events, ref = [], [], None
+    for k in range(round(CLOSED_LOOP_T_MAX_S / PHYSICS_DT_S)):
+        t = k * PHYSICS_DT_S
+        if k % GUIDANCE_EVERY == 0:
+            nav = nav_from_state(s)
+            out = step(ex, items=items, nav=nav, t_s=t, params=PARAMS)
+            ex, ref = out.state, out.reference
+            events += [(t, nav, r) for r in out.reached]
+            log.append((t, nav, ex.current))
+            if ex.is_complete and nav.depth <= PARAMS.surface_depth_m:
+                break
+        sp = Setpoint(pitch_mode=PitchMode.DEPTH, yaw_mode=YawMode.HEADING,
+                      speed_mode=SpeedMode.SPEED, depth=ref.depth, heading=ref.heading,
+                      speed=ref.speed)  # fmt: skip
+        cmd, ap = ap_step(ap, measurement=s, setpoint=sp, gains=gains, model=model,
+                          dt=PHYSICS_DT_S)  # fmt: skip
+        s = model.step(s, (cmd.delta_s, cmd.delta_r, cmd.n), PHYSICS_DT_S)
+    return items, log, events, ex
+
+
+def test_closed_loop_survey_reaches_every_waypoint_in_order(survey_flight):
+    items, _, events, ex = survey_flight
+    nav_seqs = [i for i, it in enumerate(items) if isinstance(it, (Waypoint, Surface))]
+    assert [r.seq for _, _, r in events] == nav_seqs
+    for _t, nav, r in events:
+        it = items[r.seq]
+        if isinstance(it, Waypoint):
+            d = math.hypot(nav.north - it.position.north, nav.east - it.position.east)
+            radius = it.acceptance_m or PARAMS.default_acceptance_m
+            assert not r.is_missed, f"wp {r.seq} missed by {r.miss_m:.2f} m"
+            assert d <= radius, f"wp {r.seq}: want <= {radius} m got {d:.2f}"
+    t_end, nav_end, _ = events[-1]
+    assert ex.is_complete, f"want mission complete at t={t_end}"
+    assert nav_end.depth <= PARAMS.surface_depth_m, f"want surfaced got {nav_end.depth} m"
+
+
+def test_closed_loop_survey_cross_track_and_depth_on_legs(survey_flight):
+    items, log, events, _ = survey_flight
+    t_reached = {r.seq: t for t, _, r in events}
+    first_wp = min(s for s, it in enumerate(items) if isinstance(it, Waypoint))
+    for seq, it in enumerate(items):
+        if not isinstance(it, Waypoint):
+            continue
+        if seq == first_wp:  # the descent from the surface, starting at rest: check arrival
+            nav = next(nav for _, nav, r in events if r.seq == seq)
+            assert abs(nav.depth - it.depth) <= DEPTH_TOL_M, f"wp {seq} reached at {nav.depth}"
+            continue
+        rows = [
+            nav for t, nav, cur in log if cur == seq and t >= t_reached[seq - 1] + TURN_SETTLE_S
+        ]
+        assert rows, f"leg to {seq} too short to settle"
+        worst_dz = max(abs(nav.depth - it.depth) for nav in rows)
+        assert worst_dz <= DEPTH_TOL_M, f"leg to {seq}: want depth +- {DEPTH_TOL_M} got {worst_dz}"
+        prev = items[seq - 1].position
+        worst_e = max(abs(los_heading(prev, it.position, nav.position, lookahead_m=1.0).cross_track)
+                      for nav in rows)  # fmt: skip
+        assert worst_e <= SETTLED_XTRACK_M, f"leg to {seq}: want <= 1 m got {worst_e:.2f} m"
