@@ -1,0 +1,389 @@
+"""Tests of sitl/recording.py: write short recordings, read them back with RrdReader + pyarrow."""
+
+from __future__ import annotations
+
+import enum
+import math
+import shutil
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from dataclasses import dataclass
+from datetime import datetime
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.compute as pc
+import pytest
+import rerun as rr
+from rerun.chunk import RrdReader
+
+from sitl.plant import I_DS, load_vehicle
+from sitl.recording import (
+    SERIES,
+    NullRecorder,
+    Recorder,
+    RecordingError,
+    default_recording_path,
+)
+
+DT_S = 0.01
+DURATION_S = 12.0
+STEP_T_S = 3.0  # stern-plane command step time (s)
+STEP_DS_RAD = math.radians(5.0)
+STEP_DR_RAD = math.radians(3.0)  # a turn, so the vehicle rolls and the pose has all 3 angles
+DEPTH_SP_M = (2.0, 4.0)  # depth setpoint before / after STEP_T_S (plotted, not controlled)
+TIME_TOL_S = 1e-6
+VALUE_TOL = 1e-9
+SERVO_RESPONSE_S = 0.5  # applied fin reaches 90 % of a 5 deg step within this (lag 0.05 s)
+SUBPROCESS_TIMEOUT_S = 60.0
+
+
+# --- stand-ins for the autopilot API (duck typing; autopilot/ is written concurrently) --------
+class PitchMode(enum.Enum):
+    MANUAL = 0
+    PITCH = 1
+    DEPTH = 2
+
+
+class YawMode(enum.Enum):
+    MANUAL = 0
+    YAW_RATE = 1
+    HEADING = 2
+
+
+class SpeedMode(enum.Enum):
+    RPM = 0
+    SPEED = 1
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Setpoint:
+    pitch_mode: PitchMode = PitchMode.MANUAL
+    yaw_mode: YawMode = YawMode.MANUAL
+    speed_mode: SpeedMode = SpeedMode.RPM
+    depth: float = 0.0
+    pitch: float = 0.0
+    heading: float = 0.0
+    yaw_rate: float = 0.0
+    rpm: float = 0.0
+    speed: float = 0.0
+    delta_s: float = 0.0
+    delta_r: float = 0.0
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ActuatorCommand:
+    delta_s: float
+    delta_r: float
+    n: float
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ApState:
+    z_d: float = 0.0
+    z_dot_d: float = 0.0
+    theta_d: float = 0.0
+    q_d: float = 0.0
+    psi_d: float = 0.0
+    r_d: float = 0.0
+    n_cmd: float = 0.0
+
+
+def read_scalar(path: Path, series: str) -> tuple[np.ndarray, np.ndarray]:
+    """One named series ("/control/depth_m/actual") of a vector Scalars plot entity."""
+    entity, leaf = series.rsplit("/", 1)
+    ts, vs = [], []
+    for ch in RrdReader(path).stream().filter(content=entity, is_static=False):
+        rb = ch.to_record_batch()
+        ts.append(rb.column("sim_time").cast(pa.int64()).to_numpy() / 1e9)
+        col = rb.column("Scalars:scalars")
+        vs.append(np.asarray(pc.list_flatten(col)).reshape(-1, len(col[0])))
+    t, v = np.concatenate(ts), np.concatenate(vs)
+    order = np.argsort(t, kind="stable")
+    return t[order], v[order, SERIES[entity].index(leaf)]
+
+
+def read_column(path: Path, entity: str, column: str) -> tuple[np.ndarray, list]:
+    ts, vs = [], []
+    for ch in RrdReader(path).stream().filter(content=entity, is_static=False):
+        rb = ch.to_record_batch()
+        ts.append(rb.column("sim_time").cast(pa.int64()).to_numpy() / 1e9)
+        vs.extend(rb.column(column).to_pylist())
+    t = np.concatenate(ts)
+    order = np.argsort(t, kind="stable")
+    return t[order], [vs[i] for i in order]
+
+
+def rerun_cli() -> list[str]:
+    exe = Path(sys.executable).parent / "rerun"
+    if exe.is_file():
+        return [str(exe)]
+    found = shutil.which("rerun")
+    return [found] if found else [sys.executable, "-m", "rerun_cli"]
+
+
+def verify(path: Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [*rerun_cli(), "rrd", "verify", str(path)],
+        capture_output=True,
+        text=True,
+        timeout=SUBPROCESS_TIMEOUT_S,
+        check=False,
+    )
+
+
+@dataclass
+class Run:
+    path: Path
+    t: np.ndarray
+    states: np.ndarray  # rows recorded, in order
+    events: list[tuple[float, str, str]]
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory: pytest.TempPathFactory) -> Run:
+    """12 s open loop: stern-plane and rudder steps at 3 s; depth setpoint 2 -> 4 m at 3 s."""
+    path = tmp_path_factory.mktemp("rec") / "run.rrd"
+    rr.set_strict_mode(True)  # invalid data raises instead of being dropped with a warning
+    model = load_vehicle()
+    s = model.initial_state(depth_m=3.0, u_m_s=1.5)
+    rec = Recorder.open(path, metadata={"vehicle file": "remus100.toml", "command line": "x|y"})
+    events = [
+        (0.0, "ARMED", "INFO"),
+        (STEP_T_S, "COMMAND_LONG 178 -> ACCEPTED", "INFO"),
+        (5.0, "failsafe: test", "WARNING"),
+    ]
+    ts, states = [], []
+    for k in range(round(DURATION_S / DT_S)):
+        t = k * DT_S
+        after = k >= round(STEP_T_S / DT_S)
+        sp = Setpoint(
+            pitch_mode=PitchMode.DEPTH,
+            depth=DEPTH_SP_M[after],
+            yaw_mode=YawMode.HEADING,
+            heading=math.radians(350.0),
+            rpm=1500.0,
+        )
+        cmd = ActuatorCommand(
+            delta_s=STEP_DS_RAD if after else 0.0, delta_r=STEP_DR_RAD if after else 0.0, n=1500.0
+        )
+        s = model.step(s, (cmd.delta_s, cmd.delta_r, cmd.n), DT_S)
+        rec.record(
+            t,
+            state=s,
+            command=cmd,
+            setpoint=sp,
+            ap_state=ApState(z_d=sp.depth, n_cmd=1500.0),
+            mode="GUIDED" if after else "ALT_HOLD",
+        )
+        ts.append(t)
+        states.append(s)
+        for te, text, level in events:
+            if abs(te - t) < DT_S / 2:
+                rec.event(t, text, level=level)
+    rec.close()
+    rr.set_strict_mode(False)
+    return Run(path=path, t=np.array(ts), states=np.array(states), events=events)
+
+
+def test_depth_series_matches_recorded_states(run: Run) -> None:
+    t, depth = read_scalar(run.path, "/control/depth_m/actual")
+    assert len(t) == len(run.t), f"want {len(run.t)} rows got {len(t)}"
+    dt_err = np.abs(t - run.t).max()
+    assert dt_err < TIME_TOL_S, f"want sim_time = k*dt (± {TIME_TOL_S} s) got error {dt_err}"
+    err = np.abs(depth - run.states[:, 8])
+    i = int(err.argmax())
+    assert err[i] < VALUE_TOL, f"want depth {run.states[i, 8]} got {depth[i]} at t={t[i]:.2f}"
+
+
+def test_commanded_step_in_command_and_applied_at_step_time(run: Run) -> None:
+    t, cmd = read_scalar(run.path, "/control/stern_plane_deg/command")
+    ta, applied = read_scalar(run.path, "/control/stern_plane_deg/applied")
+    k = int(np.flatnonzero(cmd > 0)[0])
+    assert abs(t[k] - STEP_T_S) < TIME_TOL_S, f"want command step at t={STEP_T_S} got {t[k]}"
+    assert abs(cmd[k] - 5.0) < VALUE_TOL, f"want 5 deg got {cmd[k]} at t={t[k]}"
+    assert np.all(applied[ta < STEP_T_S] == 0.0), "applied fin moved before the command"
+    reached = ta[applied >= 0.9 * 5.0]
+    assert len(reached), "applied fin never reached 90 % of the step"
+    lag = reached[0] - STEP_T_S
+    assert 0 < lag < SERVO_RESPONSE_S, f"want 0 < lag < {SERVO_RESPONSE_S} s got {lag}"
+    np.testing.assert_allclose(applied, np.degrees(run.states[:, I_DS]), atol=VALUE_TOL)
+
+
+def test_depth_setpoint_and_desired_step_at_the_right_time(run: Run) -> None:
+    for leaf in ("setpoint", "desired"):
+        t, v = read_scalar(run.path, f"/control/depth_m/{leaf}")
+        before, after = v[t < STEP_T_S - TIME_TOL_S], v[t >= STEP_T_S - TIME_TOL_S]
+        assert np.all(before == DEPTH_SP_M[0]), f"{leaf}: want {DEPTH_SP_M[0]} before the step"
+        assert np.all(after == DEPTH_SP_M[1]), f"{leaf}: want {DEPTH_SP_M[1]} from t={STEP_T_S}"
+
+
+def test_inactive_channels_are_nan_and_units_are_human(run: Run) -> None:
+    _, pitch_sp = read_scalar(run.path, "/control/pitch_deg/setpoint")  # DEPTH mode: no pitch sp
+    assert np.all(np.isnan(pitch_sp)), "want NaN pitch setpoint in DEPTH mode"
+    _, heading_sp = read_scalar(run.path, "/control/heading_deg/setpoint")
+    assert np.allclose(heading_sp, 350.0), f"want 350 deg got {heading_sp[:3]}"
+    _, speed_sp = read_scalar(run.path, "/control/speed_m_s/setpoint")  # RPM mode
+    assert np.all(np.isnan(speed_sp)), "want NaN speed setpoint in RPM mode"
+    _, pitch = read_scalar(run.path, "/control/pitch_deg/actual")
+    np.testing.assert_allclose(pitch, np.degrees(run.states[:, 10]), atol=VALUE_TOL)
+
+
+def test_events_and_mode_changes_are_present(run: Run) -> None:
+    t, texts = read_column(run.path, "/events", "TextLog:text")
+    _, levels = read_column(run.path, "/events", "TextLog:level")
+    got = [(round(float(a), 2), b[0], c[0]) for a, b, c in zip(t, texts, levels, strict=True)]
+    want = [(te, text, "WARN" if lv == "WARNING" else lv) for te, text, lv in run.events]
+    assert got == want, f"want {want} got {got}"
+    tm, modes = read_column(run.path, "/status/mode", "TextLog:text")
+    assert [m[0] for m in modes] == ["mode ALT_HOLD", "mode GUIDED"], f"got {modes}"
+    assert abs(tm[1] - STEP_T_S) < TIME_TOL_S, f"want mode change at t={STEP_T_S} got {tm[1]}"
+
+
+def test_pose_is_logged_at_10_hz_with_unit_quaternions(run: Run) -> None:
+    t, q = read_column(run.path, "/world/vehicle", "Transform3D:quaternion")
+    want_rows = round(DURATION_S * 10)
+    assert abs(len(t) - want_rows) <= 1, f"want {want_rows} (± 1) pose rows got {len(t)}"
+    quats = np.array([row[0] for row in q])
+    assert np.allclose(np.linalg.norm(quats, axis=1), 1.0), "want unit quaternions"
+    i = int(np.argmin(np.abs(run.t - t[-1])))
+    phi, theta, psi = run.states[i, 9:12]
+    rot_x = np.array([np.cos(theta) * np.cos(psi), np.cos(theta) * np.sin(psi), -np.sin(theta)])
+    cf, sf, ct, st, cp, sp = (
+        np.cos(phi),
+        np.sin(phi),
+        np.cos(theta),
+        np.sin(theta),
+        np.cos(psi),
+        np.sin(psi),
+    )
+    rot_z = np.array([cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct])
+    x, y, z, w = quats[-1]  # body x and z axes rotated by q must equal the zyx-Euler ones
+    got_x = np.array([1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)])
+    got_z = np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
+    assert np.allclose(got_x, rot_x, atol=1e-6), f"want {rot_x} got {got_x} at t={t[-1]}"
+    assert np.allclose(got_z, rot_z, atol=1e-6), f"want {rot_z} got {got_z} at t={t[-1]}"
+    assert abs(phi) > 1e-4, f"roll too small to test the quaternion's roll part: {phi}"
+
+
+def test_blueprint_and_metadata_are_stored(run: Run) -> None:
+    reader = RrdReader(run.path)
+    assert len(reader.blueprints()) == 1, f"want one blueprint got {reader.blueprints()}"
+    docs = [
+        text
+        for ch in reader.stream().filter(content="/run/metadata", is_static=True)
+        for row in ch.to_record_batch().column("TextDocument:text").to_pylist()
+        for text in row
+    ]
+    assert len(docs) == 1, f"want one metadata document got {docs}"
+    assert "| vehicle file | remus100.toml |" in docs[0], f"vehicle file missing: {docs[0]!r}"
+    assert r"x\|y" in docs[0], f"command line not escaped: {docs[0]!r}"
+
+
+def test_file_passes_rrd_verify(run: Run) -> None:
+    res = verify(run.path)
+    assert res.returncode == 0, f"want rc 0 got {res.returncode}: {res.stderr[-500:]}"
+
+
+def test_close_is_idempotent_and_record_after_close_is_ignored(tmp_path: Path) -> None:
+    rec = Recorder.open(tmp_path / "c.rrd", metadata={})
+    cmd = ActuatorCommand(delta_s=0.0, delta_r=0.0, n=0.0)
+    rec.record(0.0, state=np.zeros(15), command=cmd, setpoint=None, ap_state=ApState(), mode="M")
+    rec.close()
+    rec.close()
+    rec.record(0.01, state=np.zeros(15), command=cmd, setpoint=None, ap_state=ApState(), mode="M")
+    rec.event(0.01, "late")
+    t, _ = read_scalar(tmp_path / "c.rrd", "/control/depth_m/actual")
+    assert list(t) == [0.0], f"want one row at t=0 got {t}"
+
+
+def test_null_recorder_accepts_the_same_calls() -> None:
+    rec = NullRecorder()
+    cmd = ActuatorCommand(delta_s=0.0, delta_r=0.0, n=0.0)
+    assert (
+        rec.record(
+            0.0, state=np.zeros(15), command=cmd, setpoint=None, ap_state=ApState(), mode="M"
+        )
+        is None
+    )
+    rec.event(0.0, "x", level="WARN")
+    rec.close()
+
+
+def test_default_recording_path_is_timestamped() -> None:
+    p = default_recording_path(datetime(2025, 1, 2, 3, 4, 5), directory=Path("runs"))
+    assert p == Path("runs/remus-20250102T030405.rrd"), f"got {p}"
+
+
+@pytest.mark.parametrize(
+    ("where", "message"),
+    [
+        ("missing/dir/run.rrd", "does not exist"),
+        ("/proc/remus-test.rrd", "cannot record to"),
+        ("isdir", "is a directory"),
+    ],
+)
+def test_unwritable_path_raises_recording_error(tmp_path: Path, where: str, message: str) -> None:
+    (tmp_path / "isdir").mkdir()
+    path = Path(where) if where.startswith("/") else tmp_path / where
+    with pytest.raises(RecordingError, match=message):
+        Recorder.open(path, metadata={})
+
+
+def test_full_disk_raises_recording_error_and_leaves_no_file(tmp_path: Path) -> None:
+    path = tmp_path / "full.rrd"
+    with pytest.raises(RecordingError, match="MiB free"):
+        Recorder.open(path, metadata={}, min_free_bytes=2**62)
+    assert not path.exists(), "probe file left behind"
+
+
+CHILD = textwrap.dedent("""
+    import signal, sys, numpy as np
+    from pathlib import Path
+    from types import SimpleNamespace as NS
+    from sitl.recording import Recorder
+    rec = Recorder.open(Path(sys.argv[1]), metadata={"test": "sigterm"})
+    def finish(signum, frame):
+        rec.close()
+        sys.exit(128 + signum)
+    signal.signal(signal.SIGTERM, finish)
+    cmd, ap = NS(delta_s=0.0, delta_r=0.0, n=0.0), NS(z_d=0.0, theta_d=0.0, psi_d=0.0, r_d=0.0)
+    s = np.zeros(15)
+    k = 0
+    while True:
+        s[8] = 0.001 * k
+        rec.record(k * 0.01, state=s, command=cmd, setpoint=None, ap_state=ap, mode="MANUAL")
+        k += 1
+        if k == 500:
+            print("ready", flush=True)
+""")
+
+
+def test_sigterm_with_close_handler_leaves_a_verified_file(tmp_path: Path) -> None:
+    path = tmp_path / "term.rrd"
+    root = Path(__file__).resolve().parents[2]
+    proc = subprocess.Popen(
+        [sys.executable, "-c", CHILD, str(path)],
+        cwd=root,
+        env={"PYTHONPATH": str(root), "PATH": "/usr/bin:/bin"},
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert proc.stdout is not None
+        assert proc.stdout.readline().strip() == "ready", "child did not start"
+        time.sleep(0.3)
+        proc.send_signal(signal.SIGTERM)
+        rc = proc.wait(timeout=SUBPROCESS_TIMEOUT_S)
+    finally:
+        proc.kill()
+    assert rc == 128 + signal.SIGTERM, f"want rc {128 + signal.SIGTERM} got {rc}"
+    res = verify(path)
+    assert res.returncode == 0, f"want verify rc 0 got {res.returncode}: {res.stderr[-500:]}"
+    t, depth = read_scalar(path, "/control/depth_m/actual")
+    assert len(t) >= 500, f"want >= 500 rows got {len(t)}"
+    assert np.allclose(depth, 0.1 * t), "depth rows do not match what the child recorded"
