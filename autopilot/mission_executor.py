@@ -2,25 +2,11 @@
 
 Pure code: ``step(state, *, items, nav, t_s, params)`` returns the next state, the references for
 the depth/heading/speed loops and the items reached during the step. It never imports ``sitl``;
-``sitl.mission`` converts MAVLink items into the dataclasses below (item 0 is always ``Home``).
+``sitl.mission`` converts MAVLink items into the dataclasses of ``autopilot.mission_items`` (item
+0 is always ``Home``).
 
-Item semantics (a torpedo cannot hover):
-
-* ``Waypoint``: LOS along the leg from the previous waypoint (or from the vehicle's position when
-  the leg starts after AUTO entry, a loiter, a heading change or a MISSION_SET_CURRENT) at the
-  waypoint's depth. Reached by the rule of ``autopilot.guidance`` (captured within the acceptance
-  radius, or passed the perpendicular plane; a pass is reported with ``is_missed``).
-* ``Loiter``: circle at depth. Reached (event) when the vehicle gets onto the circle (radial error
-  within ``loiter_capture_m``); the item then completes after ``turns`` full turns or
-  ``duration_s`` seconds on the circle, as ArduPilot does.
-* ``ChangeSpeed``: immediate; sets the speed reference (or resets it to the cruise speed).
-* ``ChangeHeading`` (CONDITION_YAW): turns to the heading at the current target depth and
-  completes once the heading error is within ``heading_tolerance_rad``.
-* ``Surface`` (NAV_LAND): depth reference 0 holding the current heading; reached when the depth
-  is within ``surface_depth_m``. The mission is then complete.
-
-A mission that runs out of items without ``Surface`` also surfaces (the safe end for an AUV).
-When complete the speed reference is zero once at the surface.
+The item types and their semantics (Waypoint, Loiter, ChangeSpeed, ChangeHeading, Surface)
+are documented in ``autopilot.mission_items`` and re-exported here.
 """
 
 from __future__ import annotations
@@ -39,63 +25,37 @@ from autopilot.guidance import (
     ssa,
     waypoint_arrival,
 )
+from autopilot.mission_items import (
+    NAV_ITEMS,
+    ChangeHeading,
+    ChangeSpeed,
+    Home,
+    Loiter,
+    MissionItem,
+    Surface,
+    Waypoint,
+)
 
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class Home:
-    """Mission item 0: home, at the water surface (NED, m)."""
-
-    position: Point
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class Waypoint:
-    """NAV_WAYPOINT: ``depth`` in m (positive down); ``acceptance_m`` None = default radius."""
-
-    position: Point
-    depth: float
-    acceptance_m: float | None = None
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class Loiter:
-    """NAV_LOITER_TURNS (``turns``) or NAV_LOITER_TIME (``duration_s``): a circle at depth.
-
-    ``radius_m`` None = default radius. Exactly one of ``turns`` / ``duration_s`` is set.
-    """
-
-    center: Point
-    depth: float
-    radius_m: float | None = None
-    is_clockwise: bool = True
-    turns: float | None = None
-    duration_s: float | None = None
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class ChangeSpeed:
-    """DO_CHANGE_SPEED: ``speed_m_s`` through water; None = no change; ``is_reset``: cruise."""
-
-    speed_m_s: float | None
-    is_reset: bool = False
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class ChangeHeading:
-    """CONDITION_YAW: ``heading`` (rad); if ``is_relative`` an offset, ``direction`` -1 = port."""
-
-    heading: float
-    is_relative: bool = False
-    direction: int = 1
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class Surface:
-    """NAV_LAND: surface where the vehicle is, holding heading."""
-
-
-MissionItem = Home | Waypoint | Loiter | ChangeSpeed | ChangeHeading | Surface
-NAV_ITEMS = (Waypoint, Loiter, Surface)
+__all__ = [
+    "NAV_ITEMS",
+    "ChangeHeading",
+    "ChangeSpeed",
+    "ExecutorParams",
+    "ExecutorState",
+    "ExecutorStep",
+    "Home",
+    "Loiter",
+    "MissionItem",
+    "MissionReference",
+    "NavInput",
+    "Reached",
+    "Surface",
+    "Waypoint",
+    "nav_from_state",
+    "set_current",
+    "start",
+    "step",
+]
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -344,23 +304,31 @@ def _loiter(
             hold_depth=item.depth,
         )
         reached = (Reached(seq=state.current),)
+    state = _loiter_progress(state, item, nav=nav, t_s=t_s, angle=circ.angle)
+    return ExecutorStep(state=state, reference=ref, reached=reached)
+
+
+def _loiter_progress(
+    state: ExecutorState, item: Loiter, *, nav: NavInput, t_s: float, angle: float
+) -> ExecutorState:
+    """Add the angle swept on the circle; move on after ``turns`` turns or ``duration_s``."""
     sign = 1.0 if item.is_clockwise else -1.0
-    swept = state.loiter_swept + sign * ssa(circ.angle - state.loiter_angle)
-    state = replace(state, loiter_angle=circ.angle, loiter_swept=swept)
+    swept = state.loiter_swept + sign * ssa(angle - state.loiter_angle)
+    state = replace(state, loiter_angle=angle, loiter_swept=swept)
     start_s = state.loiter_start_s if state.loiter_start_s is not None else t_s
     if item.turns is not None:
         is_done = swept >= 2.0 * math.pi * item.turns
     else:
         is_done = t_s - start_s >= (item.duration_s or 0.0)
-    if is_done:
-        state = replace(
-            state,
-            current=state.current + 1,
-            leg_start=nav.position,
-            loiter_start_s=None,
-            hold_heading=nav.heading,
-        )
-    return ExecutorStep(state=state, reference=ref, reached=reached)
+    if not is_done:
+        return state
+    return replace(
+        state,
+        current=state.current + 1,
+        leg_start=nav.position,
+        loiter_start_s=None,
+        hold_heading=nav.heading,
+    )
 
 
 def _heading(

@@ -27,38 +27,36 @@ Behaviour (ArduPilot conventions, see README "Missions"):
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass, field
-from typing import Any, TypeAlias
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from autopilot.mission_executor import MissionItem
-from sitl.mission import (
-    GeoPoint,
-    ItemError,
-    WireItem,
-    home_item,
-    to_mission,
-    validate,
+from sitl.mission import GeoPoint, WireItem, home_item, to_mission
+from sitl.mission_transfer import (
+    STATUSTEXT_LEN,
+    Client,
+    ItemLimits,
+    Message,
+    Rejection,
+    Upload,
+    ack_message,
+    receive_item,
+    request_message,
+    statustext,
 )
+
+__all__ = [
+    "MISSION_TYPES",
+    "MISSION_TYPE_ALL",
+    "STATUSTEXT_LEN",
+    "Client",
+    "Message",
+    "MissionProtocol",
+]
 
 log = logging.getLogger(__name__)
 MISSION_TYPES = (0, 1, 2)
 MISSION_TYPE_ALL = 255
-STATUSTEXT_LEN = 50
-Message: TypeAlias = Any  # a pymavlink MAVLink_message (pymavlink ships no type hints)
-Client: TypeAlias = tuple[int, int]  # (sysid, compid) of a requester
-
-
-@dataclass(slots=True)
-class _Upload:
-    client: Client
-    mission_type: int
-    count: int
-    last_request_s: float
-    items: list[WireItem] = field(default_factory=list)
-    retries: int = 0
-    is_legacy: bool = False
 
 
 class MissionProtocol:
@@ -96,7 +94,7 @@ class MissionProtocol:
         self._origin = origin if origin is not None else home
         self._stored: dict[int, tuple[WireItem, ...]] = {0: (home_item(home),), 1: (), 2: ()}
         self._items: tuple[MissionItem, ...] = to_mission((), home=home, origin=self._origin)
-        self._upload: _Upload | None = None
+        self._upload: Upload | None = None
         self._last_done: tuple[Client, int, int] | None = None  # client, type, last seq
         self.version = 0  # +1 each time the mission (type 0) is replaced or cleared
         self.current_seq = 0  # current mission item (MISSION_CURRENT.seq)
@@ -144,7 +142,7 @@ class MissionProtocol:
         """
         count = len(self._stored[0])
         if count <= 1 or not 0 <= seq < count:
-            return [_statustext(f"Mission seq {seq} out of range (count {count})")]
+            return [statustext(f"Mission seq {seq} out of range (count {count})")]
         self.current_seq = max(1, seq)
         self.current_version += 1
         return [self.mission_current_message(is_active=False, is_complete=False)]
@@ -188,10 +186,10 @@ class MissionProtocol:
             log.warning("mission upload from %s timed out", up.client)
             return [
                 self._ack(up.client, up.mission_type, mavlink.MAV_MISSION_OPERATION_CANCELLED),
-                _statustext("Mission upload timed out"),
+                statustext("Mission upload timed out"),
             ]
         up.retries += 1
-        return [self._request(up, now_s)]
+        return [request_message(up, now_s)]
 
     # ----- handlers ---------------------------------------------------------------------------
 
@@ -205,16 +203,16 @@ class MissionProtocol:
             return [self._ack(client, mtype, mavlink.MAV_MISSION_UNSUPPORTED)]
         if self._upload is not None and self._upload.client != client:
             return [self._ack(client, mtype, mavlink.MAV_MISSION_DENIED),
-                    _statustext("Mission upload denied: busy")]  # fmt: skip
+                    statustext("Mission upload denied: busy")]  # fmt: skip
         self._upload = None
         if msg.count > self.max_items:
             return [self._ack(client, mtype, mavlink.MAV_MISSION_NO_SPACE)]
         if msg.count == 0:
             self._clear(mtype)
             return [self._ack(client, mtype, mavlink.MAV_MISSION_ACCEPTED)]
-        self._upload = _Upload(client=client, mission_type=mtype, count=msg.count,
+        self._upload = Upload(client=client, mission_type=mtype, count=msg.count,
                                last_request_s=now_s)  # fmt: skip
-        return [self._request(self._upload, now_s)]
+        return [request_message(self._upload, now_s)]
 
     def _on_item(self, msg: Message, client: Client, now_s: float) -> list[Message]:
         up = self._upload
@@ -223,37 +221,20 @@ class MissionProtocol:
                 return [self._ack(client, msg.mission_type, mavlink.MAV_MISSION_ACCEPTED)]
             log.info("ignoring %s seq %d from %s: no upload", msg.get_type(), msg.seq, client)
             return []
-        if msg.get_type() == "MISSION_ITEM":
-            up.is_legacy = True
-        expected = len(up.items)
-        if msg.mission_type != up.mission_type:
-            return self._fail(
-                up,
-                mavlink.MAV_MISSION_INVALID,
-                f"Mission item {msg.seq}: wrong mission_type {msg.mission_type}",
-            )
-        if msg.seq == expected - 1:  # a repeat: re-request the one we want
-            return [self._request(up, now_s)]
-        if msg.seq != expected:
-            return self._fail(
-                up,
-                mavlink.MAV_MISSION_INVALID_SEQUENCE,
-                f"Mission item {msg.seq} out of sequence, want {expected}",
-            )
-        try:
-            item = WireItem.from_message(msg)
-            if not (up.mission_type == 0 and item.seq == 0):  # item 0 is home: not checked
-                validate(item, max_depth_m=self.max_depth_m, max_speed_m_s=self.max_speed_m_s,
-                         home_alt_m=self._home.alt_m)  # fmt: skip
-        except ItemError as exc:
-            return self._fail(up, exc.result, f"Mission {exc}")
+        limits = ItemLimits(max_depth_m=self.max_depth_m, max_speed_m_s=self.max_speed_m_s,
+                            home_alt_m=self._home.alt_m)  # fmt: skip
+        item = receive_item(up, msg, limits=limits)
+        if item is None:  # a repeat: re-request the one we want
+            return [request_message(up, now_s)]
+        if isinstance(item, Rejection):
+            return self._fail(up, item.result, item.reason)
         up.items.append(item)
         up.retries = 0
         if len(up.items) < up.count:
-            return [self._request(up, now_s)]
+            return [request_message(up, now_s)]
         return self._commit(up)
 
-    def _commit(self, up: _Upload) -> list[Message]:
+    def _commit(self, up: Upload) -> list[Message]:
         self._upload = None
         items = tuple(up.items)
         if up.mission_type == 0:
@@ -317,26 +298,12 @@ class MissionProtocol:
         else:
             self._stored[mission_type] = ()
 
-    def _request(self, up: _Upload, now_s: float) -> Message:
-        up.last_request_s = now_s
-        cls = mavlink.MAVLink_mission_request_message if up.is_legacy else (
-            mavlink.MAVLink_mission_request_int_message)  # fmt: skip
-        return cls(*up.client, len(up.items), up.mission_type)
-
-    def _fail(self, up: _Upload, result: int, reason: str) -> list[Message]:
+    def _fail(self, up: Upload, result: int, reason: str) -> list[Message]:
         self._upload = None
         log.warning("mission upload from %s rejected: %s", up.client, reason)
-        return [self._ack(up.client, up.mission_type, result), _statustext(reason)]
+        return [self._ack(up.client, up.mission_type, result), statustext(reason)]
 
-    @staticmethod
-    def _ack(client: Client, mission_type: int, result: int) -> Message:
-        return mavlink.MAVLink_mission_ack_message(*client, result, mission_type)
-
-
-def _statustext(text: str) -> mavlink.MAVLink_statustext_message:
-    """A WARNING STATUSTEXT of at most 50 characters (longer reasons are cut, and logged)."""
-    data = text.encode("ascii", "replace")[:STATUSTEXT_LEN]
-    return mavlink.MAVLink_statustext_message(mavlink.MAV_SEVERITY_WARNING, data, 0, 0)
+    _ack = staticmethod(ack_message)
 
 
 _HANDLERS = {

@@ -1,0 +1,117 @@
+"""Buffered rows to plot columns: setpoint table, scalar series and exact-ns time columns.
+
+Pure numpy (no rerun). A buffered row holds ``ROW`` scalars besides the 15-entry state: t (s),
+wall offset (ns), delta_s, delta_r (rad), n (rpm), z_d (m), theta_d, psi_d (rad), r_d (rad/s).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+#: Per-row scalars besides the state: t, wall offset ns, delta_s, delta_r, n, z_d, theta_d,
+#: psi_d, r_d.
+ROW = 9
+_NAN = math.nan
+
+#: Plot entities and their series (one vector ``Scalars`` entity per plot: fewer sends).
+SERIES: dict[str, tuple[str, ...]] = {
+    "/control/depth_m": ("setpoint", "desired", "actual"),
+    "/control/pitch_deg": ("setpoint", "desired", "actual"),
+    "/control/heading_deg": ("setpoint", "desired", "actual"),
+    "/control/yaw_rate_deg_s": ("setpoint", "desired", "actual"),
+    "/control/speed_m_s": ("setpoint", "actual"),
+    "/control/rpm": ("setpoint", "command", "actual"),
+    "/control/stern_plane_deg": ("command", "applied"),
+    "/control/rudder_deg": ("command", "applied"),
+    "/control/roll_deg": ("actual",),
+}
+
+
+def ns(t_s: npt.NDArray[np.float64]) -> npt.NDArray[np.timedelta64]:
+    """Seconds to exact integer-ns durations (a float TimeColumn converts 50x slower)."""
+    return np.round(t_s * 1e9).astype(np.int64).astype("timedelta64[ns]")
+
+
+def setpoint_row(sp: Any) -> npt.NDArray[np.float64]:
+    """Setpoint values for plotting (NaN where the channel is inactive) and desired masks.
+
+    Args:
+        sp: ``Setpoint`` (SI, rad) or None (nothing in force yet: all NaN).
+
+    Returns:
+        [depth m, pitch deg, heading deg, yaw rate deg/s, rpm, speed m/s] followed by the
+        masks (1 or NaN) of the desired series [z_d, theta_d, psi_d, r_d].
+    """
+    if sp is None:
+        return np.full(10, _NAN)
+    pm, ym, vm = (getattr(m, "name", str(m)) for m in (sp.pitch_mode, sp.yaw_mode, sp.speed_mode))
+    return np.array(
+        [
+            sp.depth if pm == "DEPTH" else _NAN,
+            math.degrees(sp.pitch) if pm == "PITCH" else _NAN,
+            math.degrees(sp.heading) % 360.0 if ym == "HEADING" else _NAN,
+            math.degrees(sp.yaw_rate) if ym == "YAW_RATE" else _NAN,
+            sp.rpm if vm == "RPM" else _NAN,
+            sp.speed if vm == "SPEED" else _NAN,
+            1.0 if pm == "DEPTH" else _NAN,
+            1.0 if pm in ("PITCH", "DEPTH") else _NAN,
+            1.0 if ym == "HEADING" else _NAN,
+            1.0 if ym in ("HEADING", "YAW_RATE") else _NAN,
+        ]
+    )
+
+
+def setpoint_columns(first: Any, changes: list[Any], n: int) -> npt.NDArray[np.float64]:
+    """Per-row setpoint table (n x 10) from the setpoint in force at row 0 and the changes.
+
+    Args:
+        first: Setpoint in force at row 0 (or None).
+        changes: ``(row, setpoint, mode)`` for each row where the setpoint or mode changed.
+        n: Number of rows.
+
+    Returns:
+        One ``setpoint_row`` per row.
+    """
+    starts, table = [0], [setpoint_row(first)]
+    prev = first
+    for row, sp, _mode in changes:
+        if sp is prev or sp == prev:
+            continue
+        starts.append(row)
+        table.append(setpoint_row(sp))
+        prev = sp
+    lengths = np.diff([*starts, n])
+    return np.repeat(np.array(table), lengths, axis=0)
+
+
+def scalar_series(
+    state: npt.NDArray[np.float64], rows: npt.NDArray[np.float64], sp: npt.NDArray[np.float64]
+) -> dict[str, npt.NDArray[np.float64]]:
+    """Plot columns (entity path -> n x len(SERIES[path])) in m, deg, deg/s, m/s, rpm.
+
+    Args:
+        state: n x 15 plant states (SI, NED, rad).
+        rows: n x ``ROW`` buffered scalars.
+        sp: n x 10 setpoint table from ``setpoint_columns``.
+
+    Returns:
+        The columns of each entity of ``SERIES``, in its series order.
+    """
+    deg, col = np.degrees, np.column_stack
+    return {
+        "/control/depth_m": col((sp[:, 0], rows[:, 5] * sp[:, 6], state[:, 8])),
+        "/control/pitch_deg": col((sp[:, 1], deg(rows[:, 6]) * sp[:, 7], deg(state[:, 10]))),
+        "/control/heading_deg": col(
+            (sp[:, 2], deg(rows[:, 7]) % 360.0 * sp[:, 8], deg(state[:, 11]) % 360.0)
+        ),
+        "/control/yaw_rate_deg_s": col((sp[:, 3], deg(rows[:, 8]) * sp[:, 9], deg(state[:, 5]))),
+        "/control/speed_m_s": col((sp[:, 5], state[:, 0])),
+        "/control/rpm": col((sp[:, 4], rows[:, 4], state[:, 14])),
+        "/control/stern_plane_deg": col((deg(rows[:, 2]), deg(state[:, 12]))),
+        "/control/rudder_deg": col((deg(rows[:, 3]), deg(state[:, 13]))),
+        "/control/roll_deg": deg(state[:, 9:10]),
+    }
