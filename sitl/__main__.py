@@ -1,0 +1,7 @@
+"""``python -m sitl``: same as the ``remus-sitl`` console script."""
+
+import sys
+
+from sitl.cli import main
+
+sys.exit(main())

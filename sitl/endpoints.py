@@ -1,0 +1,118 @@
+"""UDP endpoints with pymavlink URL syntax; the only module that opens sockets.
+
+``udpout:HOST:PORT`` sends to a listening client (the vehicle binds an ephemeral port on the
+matching interface); ``udpin:HOST:PORT`` (also ``udp:``) listens. Either way the endpoint
+answers whoever writes to it. Sockets are non-blocking and are polled once per physics step.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import ipaddress
+import socket
+from dataclasses import dataclass
+
+#: Default client ports: ground stations (QGC, MAVProxy) and API clients (MAVSDK).
+DEFAULT_OUT_PORTS = (14550, 14540)
+#: Largest datagram read (MAVLink 2 frames are <= 280 bytes; clients may batch).
+MAX_DATAGRAM = 65535
+#: Datagrams read per endpoint per poll, so a flood cannot starve the physics.
+MAX_READS_PER_POLL = 256
+
+Address = tuple[str, int]
+
+
+class EndpointError(ValueError):
+    """A bad endpoint URL or a socket that cannot be opened (one clear line)."""
+
+
+@dataclass(frozen=True, slots=True)
+class EndpointSpec:
+    """A parsed endpoint URL."""
+
+    kind: str  # "udpout" or "udpin"
+    host: str
+    port: int
+
+    @property
+    def url(self) -> str:
+        """The URL in pymavlink syntax."""
+        return f"{self.kind}:{self.host}:{self.port}"
+
+
+def parse_url(url: str) -> EndpointSpec:
+    """Parse ``udpout:HOST:PORT`` / ``udpin:HOST:PORT`` / ``udp:HOST:PORT``.
+
+    Raises:
+        EndpointError: anything else, with the accepted syntax in the message.
+    """
+    text = url.strip().replace("://", ":")
+    parts = text.split(":")
+    if len(parts) != 3 or parts[0] not in ("udpout", "udpin", "udp"):
+        raise EndpointError(f"bad endpoint '{url}': expected udpout:HOST:PORT or udpin:HOST:PORT")
+    kind = "udpin" if parts[0] == "udp" else parts[0]
+    try:
+        port = int(parts[2])
+    except ValueError:
+        raise EndpointError(f"bad endpoint '{url}': port '{parts[2]}' is not a number") from None
+    if not 0 <= port <= 65535 or (kind == "udpout" and port == 0):
+        raise EndpointError(f"bad endpoint '{url}': port {port} out of range")
+    host = parts[1] or "127.0.0.1"
+    try:
+        host = socket.gethostbyname(host)
+    except OSError:
+        raise EndpointError(f"bad endpoint '{url}': unknown host '{parts[1]}'") from None
+    return EndpointSpec(kind, host, port)
+
+
+def offset_spec(spec: EndpointSpec, instance: int) -> EndpointSpec:
+    """The same endpoint with its port moved by 10 * instance (``-I N``)."""
+    return EndpointSpec(spec.kind, spec.host, spec.port + 10 * instance)
+
+
+class UdpEndpoint:
+    """One non-blocking UDP socket."""
+
+    def __init__(self, spec: EndpointSpec) -> None:
+        self.spec = spec
+        self.default_peer: Address | None = None
+        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            if spec.kind == "udpin":
+                sock.bind((spec.host, spec.port))
+            else:
+                loopback = ipaddress.ip_address(spec.host).is_loopback
+                sock.bind(("127.0.0.1" if loopback else "0.0.0.0", 0))
+                self.default_peer = (spec.host, spec.port)
+            sock.setblocking(False)
+        except OSError as exc:
+            sock.close()
+            if exc.errno == errno.EADDRINUSE:
+                raise EndpointError(f"{spec.url}: port {spec.port} is already in use") from None
+            raise EndpointError(f"{spec.url}: cannot open: {exc.strerror or exc}") from None
+        self.sock = sock
+        self.local_address: Address = sock.getsockname()
+
+    def receive(self) -> list[tuple[bytes, Address]]:
+        """Every datagram waiting (bounded per call); never blocks."""
+        out = []
+        recv = self.sock.recvfrom
+        for _ in range(MAX_READS_PER_POLL):
+            try:
+                data, addr = recv(MAX_DATAGRAM)
+            except (BlockingIOError, InterruptedError):
+                break
+            except OSError:  # e.g. ICMP port unreachable reported late; keep going
+                continue
+            out.append((data, addr))
+        return out
+
+    def send(self, data: bytes, addr: Address) -> None:
+        """Send one datagram; a full buffer or an absent listener drops it (UDP semantics)."""
+        with contextlib.suppress(OSError):
+            self.sock.sendto(data, addr)
+
+    def close(self) -> None:
+        """Close the socket (idempotent)."""
+        self.sock.close()

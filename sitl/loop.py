@@ -1,0 +1,105 @@
+"""The run loop: the one module that sleeps.
+
+Simulated time is ``k * dt``; the loop only decides *when in wall time* step k runs: at
+``anchor + (k - k_anchor) * dt / speedup``, or immediately when the speed-up is infinite. A host
+that falls behind runs late rather than dropping steps (and re-anchors instead of bursting to
+catch up). Independently of simulated time, a HEARTBEAT goes out at least once per wall second
+so clients keep the link while the simulation is slow. The achieved real-time factor is measured
+every wall second (``Sim.rtf``, streamed as NAMED_VALUE_FLOAT "RTF") and logged every 10 s.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass
+from typing import Protocol
+
+from sitl.failsafe import check_gcs
+from sitl.sim import Sim
+
+log = logging.getLogger(__name__)
+
+HEARTBEAT_FLOOR_S = 1.0
+RTF_WINDOW_S = 1.0
+RTF_LOG_S = 10.0
+FAILSAFE_CHECK_S = 0.1
+#: Longest single sleep, so stop requests and the heartbeat floor stay responsive (s).
+MAX_SLEEP_S = 0.1
+#: Behind schedule by more than this (s): re-anchor rather than run a catch-up burst.
+MAX_LAG_S = 0.25
+
+
+class StopFlag(Protocol):
+    """Anything with ``is_set()`` (a threading.Event, or a flag set by a signal handler)."""
+
+    def is_set(self) -> bool:
+        """True once a stop was requested."""
+        ...
+
+
+@dataclass(frozen=True, slots=True)
+class RunResult:
+    """How a run ended."""
+
+    steps: int
+    wall_s: float
+
+
+def run(sim: Sim, *, stop: StopFlag, duration_steps: int | None = None) -> RunResult:
+    """Step ``sim`` until ``stop`` is set or ``duration_steps`` steps have run.
+
+    Args:
+        sim: The vehicle (its ``speedup`` may change while running: SIM_SPEEDUP).
+        stop: Stop request, polled every step.
+        duration_steps: Total simulated steps (from k = 0), or None for no limit.
+
+    Returns:
+        Steps run and the wall time taken.
+    """
+    clock = time.monotonic
+    dt = sim.dt
+    start = clock()
+    start_k = sim.k
+    sim.wall_now = start
+    sim.send_heartbeat()
+    anchor, anchor_k, speed = start, sim.k, sim.speedup
+    rtf_wall, rtf_k, log_wall, fs_wall = start, sim.k, start, start
+    while not stop.is_set() and (duration_steps is None or sim.k < duration_steps):
+        now = sim.wall_now = clock()
+        if sim.speedup != speed:
+            anchor, anchor_k, speed = now, sim.k, sim.speedup
+        sim.step()
+        if now - sim.last_heartbeat_wall >= HEARTBEAT_FLOOR_S:
+            sim.send_heartbeat()
+        if now - rtf_wall >= RTF_WINDOW_S:
+            sim.rtf = (sim.k - rtf_k) * dt / (now - rtf_wall)
+            rtf_wall, rtf_k = now, sim.k
+            if now - log_wall >= RTF_LOG_S:
+                log_wall = now
+                target = "max" if math.isinf(speed) else f"{speed:g}"
+                log.info("t=%.1f s  real-time factor %.2f (speed-up %s)", sim.t, sim.rtf, target)
+        if now - fs_wall >= FAILSAFE_CHECK_S:
+            fs_wall = now
+            check_gcs(sim)
+        if not math.isinf(speed):
+            delay = anchor + (sim.k - anchor_k) * dt / speed - clock()
+            if delay > 0.0:
+                _sleep(sim, delay, stop)
+            elif delay < -MAX_LAG_S:
+                anchor, anchor_k = clock(), sim.k
+    return RunResult(sim.k - start_k, clock() - start)
+
+
+def _sleep(sim: Sim, delay: float, stop: StopFlag) -> None:
+    """Sleep in short slices, keeping the wall-clock heartbeat floor."""
+    end = time.monotonic() + delay
+    while True:
+        left = end - time.monotonic()
+        if left <= 0.0 or stop.is_set():
+            return
+        time.sleep(min(left, MAX_SLEEP_S))
+        sim.wall_now = now = time.monotonic()
+        if now - sim.last_heartbeat_wall >= HEARTBEAT_FLOOR_S:
+            sim.send_heartbeat()

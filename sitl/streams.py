@@ -1,0 +1,116 @@
+"""Per-link telemetry scheduling in simulated time, with ArduSub's default stream rates.
+
+Intervals are whole physics steps, so a 10 Hz stream at 100 Hz physics is exactly every 10th
+step whatever the speed-up, phase-locked to k = 0 (interval N: the steps k that are multiples
+of N), so two runs sample the same simulated instants. REQUEST_DATA_STREAM sets a group's
+rate; SET_MESSAGE_INTERVAL sets one message's rate and is *sticky*: later group requests
+(MAVProxy re-sends ALL@4 Hz every 15 s) do not override it, only another
+SET_MESSAGE_INTERVAL (0 = back to the group rate).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+
+#: MAV_DATA_STREAM id -> (ArduSub default rate Hz, message ids in the group).
+GROUPS: Mapping[int, tuple[float, tuple[int, ...]]] = {
+    1: (2.0, (29, 137)),  # RAW_SENSORS: SCALED_PRESSURE, SCALED_PRESSURE2 (depth sensor)
+    # EXTENDED_STATUS: SYS_STATUS, GPS_RAW_INT, MISSION_CURRENT, NAV_CONTROLLER_OUTPUT,
+    # POSITION_TARGET_LOCAL_NED, ATTITUDE_TARGET, POSITION_TARGET_GLOBAL_INT, NAMED_VALUE_FLOAT
+    2: (2.0, (1, 24, 42, 62, 85, 83, 87, 251)),
+    3: (2.0, (36,)),  # RC_CHANNELS: SERVO_OUTPUT_RAW
+    4: (0.0, ()),  # RAW_CONTROLLER
+    6: (3.0, (33, 32)),  # POSITION: GLOBAL_POSITION_INT, LOCAL_POSITION_NED
+    10: (10.0, (30,)),  # EXTRA1: ATTITUDE
+    11: (10.0, (74,)),  # EXTRA2: VFR_HUD
+    12: (3.0, (2, 193)),  # EXTRA3: SYSTEM_TIME, EKF_STATUS_REPORT
+}
+#: Messages outside the groups with a default rate (Hz): HEARTBEAT.
+UNGROUPED_DEFAULTS: Mapping[int, float] = {0: 1.0}
+MAV_DATA_STREAM_ALL = 0
+OFF = -1  # sticky "disabled"
+
+
+def _steps(rate_hz: float, dt: float) -> int:
+    """Interval in whole steps for a rate (0 = off); at most one message per step."""
+    if rate_hz <= 0.0:
+        return 0
+    return max(1, round(1.0 / (rate_hz * dt)))
+
+
+class StreamTable:
+    """Which message is due at which step, for one link."""
+
+    def __init__(self, dt: float, *, available: Iterable[int]) -> None:
+        self.dt = dt
+        self.available = frozenset(available)
+        self._group_of = {m: g for g, (_, ids) in GROUPS.items() for m in ids}
+        self._group_hz = {g: hz for g, (hz, _) in GROUPS.items()}
+        self._override: dict[int, int] = {}  # msgid -> interval steps, or OFF
+        self._interval: dict[int, int] = {}
+        self._next: dict[int, int] = {}
+        self._next_any = 0
+        self._now = 0
+        self._rebuild()
+
+    def _base_interval(self, msgid: int) -> int:
+        if msgid in self._override:
+            return max(self._override[msgid], 0)
+        group = self._group_of.get(msgid)
+        if group is not None:
+            return _steps(self._group_hz[group], self.dt)
+        return _steps(UNGROUPED_DEFAULTS.get(msgid, 0.0), self.dt)
+
+    def _rebuild(self) -> None:
+        ids = (set(self._group_of) | set(UNGROUPED_DEFAULTS) | set(self._override)) & self.available
+        self._interval = {m: i for m in ids if (i := self._base_interval(m)) > 0}
+        now = self._now
+        old = self._next
+        self._next = {m: old.get(m, -(-now // i) * i) for m, i in self._interval.items()}
+        self._next_any = min(self._next.values(), default=1 << 62)
+
+    def request_data_stream(self, stream_id: int, rate_hz: float, *, start: bool) -> None:
+        """REQUEST_DATA_STREAM: set one group's (or all groups') rate; sticky overrides stay."""
+        groups = list(GROUPS) if stream_id == MAV_DATA_STREAM_ALL else [stream_id]
+        for g in groups:
+            if g in self._group_hz:
+                self._group_hz[g] = rate_hz if start else 0.0
+        self._rebuild()
+
+    def set_interval(self, msgid: int, interval_us: float) -> bool:
+        """SET_MESSAGE_INTERVAL: -1 off, 0 default (group rate), else microseconds.
+
+        Returns:
+            False if this link cannot send that message.
+        """
+        if msgid not in self.available:
+            return False
+        if interval_us == 0:
+            self._override.pop(msgid, None)
+        elif interval_us < 0:
+            self._override[msgid] = OFF
+        else:
+            self._override[msgid] = max(1, round(interval_us * 1e-6 / self.dt))
+        self._next.pop(msgid, None)
+        self._rebuild()
+        return True
+
+    def interval_us(self, msgid: int) -> int:
+        """GET_MESSAGE_INTERVAL answer: -1 off (or unknown), else the interval (us)."""
+        steps = self._interval.get(msgid, 0) if msgid in self.available else 0
+        return round(steps * self.dt * 1e6) if steps else -1
+
+    def due(self, step: int) -> list[int]:
+        """Message ids due at this step (and reschedule them); cheap when none is due."""
+        self._now = step
+        if step < self._next_any:
+            return []
+        out = []
+        nxt = self._next
+        for m, when in nxt.items():
+            if when <= step:
+                out.append(m)
+                iv = self._interval[m]
+                nxt[m] = (step // iv + 1) * iv  # phase-locked to k = 0: same steps every run
+        self._next_any = min(nxt.values(), default=1 << 62)
+        return out
