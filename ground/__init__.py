@@ -1,0 +1,35 @@
+"""Ground control for ArduSub-compatible vehicles: a client library and the remus-ground CLI.
+
+``from ground import Vehicle, Near`` is the usual start; see :mod:`ground.vehicle`.
+"""
+
+from ground.conditions import Above, Below, Equals, Near, NearAngle
+from ground.errors import (
+    CommandDenied,
+    ConnectError,
+    GroundError,
+    LinkLostError,
+    MissionError,
+    ScenarioError,
+    WaitTimeout,
+)
+from ground.telemetry import SubMode, Telemetry
+from ground.vehicle import Vehicle
+
+__all__ = [
+    "Above",
+    "Below",
+    "CommandDenied",
+    "ConnectError",
+    "Equals",
+    "GroundError",
+    "LinkLostError",
+    "MissionError",
+    "Near",
+    "NearAngle",
+    "ScenarioError",
+    "SubMode",
+    "Telemetry",
+    "Vehicle",
+    "WaitTimeout",
+]

@@ -1,0 +1,7 @@
+"""``python -m ground``: the remus-ground CLI."""
+
+import sys
+
+from ground.cli import main
+
+sys.exit(main())

@@ -1,0 +1,235 @@
+"""``remus-ground``: command-line ground control for ArduSub-compatible vehicles.
+
+Every command connects to ``--url`` (default ``udpin:127.0.0.1:14550``, where the SITL sends
+by default), does one thing and exits 0 on success. Errors are one line on stderr and a
+non-zero exit code, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import logging
+import math
+import sys
+import time
+from collections.abc import Sequence
+from datetime import datetime
+from pathlib import Path
+
+from ground.errors import GroundError
+from ground.telemetry import Telemetry
+from ground.vehicle import Vehicle
+
+DEFAULT_URL = "udpin:127.0.0.1:14550"
+WATCH_PERIOD_S = 0.25  # wall
+STATUS_SETTLE_S = 1.5  # wall seconds status waits for a complete picture
+_CLEAR = "\x1b[H\x1b[2J"
+_SETTERS = {
+    "depth": ("set_depth", "M", "depth (m, positive down)", "depth {:g} m"),
+    "heading": ("set_heading", "DEG", "heading (deg from north, clockwise)", "heading {:g} deg"),
+    "yaw-rate": ("set_yaw_rate", "DEG_S", "yaw rate (deg/s, + starboard)", "yaw rate {:g} deg/s"),
+    "pitch": ("set_pitch", "DEG", "pitch (deg, nose up +)", "pitch {:g} deg"),
+    "speed": ("set_speed", "M_S", "speed through the water (m/s)", "speed {:g} m/s"),
+    "rpm": ("set_rpm", "N", "propeller speed (rev/min)", "rpm {:g}"),
+}  # fmt: skip
+
+
+def _number(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"not a finite number: {text!r}")
+    return value
+
+
+def _signing_key(text: str) -> bytes:
+    """64 hex digits are the key itself; anything else is a passphrase (SHA-256, as MAVProxy)."""
+    try:
+        key = bytes.fromhex(text)
+    except ValueError:
+        key = b""
+    return key if len(key) == 32 else hashlib.sha256(text.encode()).digest()
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser (subcommand in ``args.command``)."""
+    ap = argparse.ArgumentParser(
+        prog="remus-ground", description="Ground control for ArduSub-compatible vehicles."
+    )
+    ap.add_argument("--url", default=DEFAULT_URL, help=f"pymavlink URL (default {DEFAULT_URL})")
+    ap.add_argument("--timeout", type=_number, default=10.0, metavar="S",
+                    help="seconds to wait for the vehicle (default 10)")  # fmt: skip
+    ap.add_argument("--signing-key", type=_signing_key, metavar="KEY",
+                    help="MAVLink 2 signing key: 64 hex digits or a passphrase")  # fmt: skip
+    ap.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
+    sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    sub.add_parser("status", help="print the vehicle's telemetry once")
+    watch = sub.add_parser("watch", help="live telemetry view (Ctrl-C ends)")
+    watch.add_argument("--for", dest="for_s", type=_number, metavar="S",
+                       help="stop after S wall seconds")  # fmt: skip
+    for name in ("arm", "disarm"):
+        p = sub.add_parser(name, help=f"{name} the vehicle")
+        p.add_argument("--force", action="store_true", help="skip the vehicle's checks")
+    sub.add_parser("mode", help="set the mode (ArduSub name, e.g. GUIDED)").add_argument("name")
+    for name, (_, metavar, text, _fmt) in _SETTERS.items():
+        sub.add_parser(name, help=f"set the {text}").add_argument("value", type=_number,
+                                                                   metavar=metavar)  # fmt: skip
+    run = sub.add_parser("run", help="run a scenario file (exit 0: all checks passed)")
+    run.add_argument("scenario", type=Path)
+    run.add_argument("--spawn", action="store_true", help="start a SITL for the run")
+    rec = run.add_mutually_exclusive_group()
+    rec.add_argument("--record", type=Path, metavar="PATH",
+                     help="with --spawn: recording (default runs/<name>-<time>.rrd)")  # fmt: skip
+    rec.add_argument("--no-record", action="store_true", help="with --spawn: do not record")
+    mission = sub.add_parser("mission", help="mission transfer (QGC WPL 110 files)")
+    msub = mission.add_subparsers(dest="mission_command", required=True, metavar="ACTION")
+    msub.add_parser("upload", help="upload FILE").add_argument("file", type=Path)
+    msub.add_parser("download", help="download to FILE").add_argument("file", type=Path)
+    msub.add_parser("start", help="start the mission (AUTO)")
+    review = sub.add_parser("review", help="step-response table of a recording")
+    review.add_argument("recording", type=Path)
+    review.add_argument("--open", action="store_true", help="also open the rerun viewer")
+    return ap
+
+
+def render(tel: Telemetry, url: str) -> str:
+    """A multi-line human view of the telemetry."""
+
+    def num(value: float | None, fmt: str, unit: str) -> str:
+        return "-" if value is None else f"{value:{fmt}} {unit}"
+
+    def target(value: float | None, fmt: str, unit: str) -> str:
+        return "" if value is None else f"   (target {value:{fmt}} {unit})"
+
+    rows = [
+        ("link", url),
+        ("time", f"{tel.time_boot_s:.2f} s (vehicle, simulated)"),
+        ("mode", f"{tel.mode} ({'ARMED' if tel.armed else 'disarmed'})"),
+        ("depth", num(tel.depth_m, ".2f", "m") + target(tel.depth_target_m, ".2f", "m")),
+        ("heading", num(tel.heading_deg, ".1f", "deg")
+         + target(tel.heading_target_deg, ".1f", "deg")),
+        ("pitch", num(tel.pitch_deg, ".2f", "deg") + target(tel.pitch_target_deg, ".2f", "deg")),
+        ("roll", num(tel.roll_deg, ".2f", "deg")),
+        ("yaw rate", num(tel.yaw_rate_deg_s, ".2f", "deg/s")
+         + target(tel.yaw_rate_target_deg_s, ".2f", "deg/s")),
+        ("speed", num(tel.speed_m_s, ".2f", "m/s")),
+        ("rpm", num(tel.rpm, ".0f", "rpm") if tel.rpm is not None
+         else num(tel.throttle_pct, ".0f", "% throttle")),
+        ("position", "-" if tel.lat_deg is None else f"{tel.lat_deg:.7f}, {tel.lon_deg:.7f}"),
+        ("message", tel.last_statustext or "-"),
+    ]  # fmt: skip
+    return "\n".join(f"{k:<9} {v}" for k, v in rows)
+
+
+def _connect(args: argparse.Namespace) -> Vehicle:
+    return Vehicle.connect(args.url, timeout_s=args.timeout, signing_key=args.signing_key)
+
+
+def _status(vehicle: Vehicle) -> int:
+    deadline = time.monotonic() + STATUS_SETTLE_S
+    while time.monotonic() < deadline:
+        tel = vehicle.telemetry
+        if tel.depth_m is not None and tel.heading_deg is not None and tel.speed_m_s is not None:
+            break
+        time.sleep(0.05)
+    print(render(vehicle.telemetry, vehicle.url))
+    return 0
+
+
+def _watch(vehicle: Vehicle, for_s: float | None) -> int:
+    end = None if for_s is None else time.monotonic() + for_s
+    try:
+        while end is None or time.monotonic() < end:
+            frame = render(vehicle.telemetry, vehicle.url)
+            print(f"{_CLEAR}{frame}\n\n(Ctrl-C to quit)", flush=True)
+            time.sleep(WATCH_PERIOD_S)
+    except KeyboardInterrupt:
+        print()
+    return 0
+
+
+def _command(args: argparse.Namespace) -> int:
+    vehicle = _connect(args)
+    with vehicle:
+        cmd = args.command
+        if cmd == "status":
+            return _status(vehicle)
+        if cmd == "watch":
+            return _watch(vehicle, args.for_s)
+        if cmd in ("arm", "disarm"):
+            getattr(vehicle, cmd)(force=args.force)
+            print(f"{cmd}ed" if cmd == "arm" else "disarmed")
+        elif cmd == "mode":
+            vehicle.set_mode(args.name)
+            print(f"mode {vehicle.telemetry.mode}")
+        elif cmd in _SETTERS:
+            method, _, _, fmt = _SETTERS[cmd]
+            getattr(vehicle, method)(args.value)
+            print(f"{fmt.format(args.value)} accepted")
+        elif args.mission_command == "upload":
+            print(f"uploaded {vehicle.upload_mission(args.file)} items from {args.file}")
+        elif args.mission_command == "download":
+            print(f"downloaded {vehicle.download_mission(args.file)} items to {args.file}")
+        else:
+            vehicle.start_mission()
+            print("mission started")
+    return 0
+
+
+def _run(args: argparse.Namespace) -> int:
+    from ground import runner, scenario, spawn  # only this command needs them
+
+    plan = scenario.load(args.scenario)
+    if not args.spawn:
+        with _connect(args) as vehicle:
+            report = runner.Runner(vehicle, plan, out=sys.stdout).run()
+        print("\n" + runner.summary_table(report))
+        return 0 if report.passed else 1
+    record = None
+    if not args.no_record:
+        stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+        record = args.record or Path("runs") / f"{plan.name}-{stamp}.rrd"
+        record.parent.mkdir(parents=True, exist_ok=True)
+        record = record.resolve()
+    sim = spawn.spawn_sitl(record=record, extra_args=plan.sitl_args)
+    print(f"SITL pid {sim.process.pid}: {' '.join(sim.command[1:])}", flush=True)
+    try:
+        report = runner.Runner(sim.vehicle, plan, out=sys.stdout).run()
+    finally:
+        code = sim.stop()
+    print("\n" + runner.summary_table(report))
+    if code != 0:
+        print(f"SITL exited with code {code}: {sim.log_tail().splitlines()[-1:]}")
+    print(f"recording: {record}" if record else "recording: none (--no-record)")
+    return 0 if report.passed and code == 0 else 1
+
+
+def _dispatch(args: argparse.Namespace) -> int:
+    if args.command == "review":
+        from ground.review import main_review  # pulls in rerun and pyarrow
+
+        return main_review([str(args.recording), *(["--open"] if args.open else [])])
+    if args.command == "run":
+        return _run(args)
+    return _command(args)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``remus-ground``; returns the exit code."""
+    args = build_parser().parse_args(argv)
+    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.WARNING,
+                        format="%(levelname)s %(name)s: %(message)s")  # fmt: skip
+    try:
+        return _dispatch(args)
+    except KeyboardInterrupt:
+        print("remus-ground: interrupted", file=sys.stderr)
+        return 130
+    except (GroundError, ValueError, OSError, NotImplementedError) as exc:
+        print(f"remus-ground: error: {exc}", file=sys.stderr)
+        return 1
+    except Exception as exc:  # a bug: still one line, the type names it
+        print(f"remus-ground: internal error: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return 1

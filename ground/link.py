@@ -1,0 +1,184 @@
+"""The MAVLink connection: a receive thread, per-call subscriptions and a GCS heartbeat.
+
+Only this module and its owner (:mod:`ground.vehicle`) touch the pymavlink connection. The
+receive thread decodes every packet, folds the vehicle's telemetry into a tracker and hands
+copies to subscribers (``with link.subscribe({"COMMAND_ACK"}) as sub: ... sub.get(...)``), so a
+command subscribes before it sends and never misses its answer. The GCS heartbeat (1 Hz wall
+clock, type GCS / autopilot INVALID) lets vehicle-side GCS failsafes see us.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import queue
+import threading
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from typing import Any
+
+from pymavlink import mavutil
+
+from ground.errors import ConnectError
+from ground.telemetry import TelemetryTracker
+
+_log = logging.getLogger(__name__)
+
+HEARTBEAT_PERIOD_S = 1.0  # wall clock, what GCS failsafes expect
+_RX_POLL_S = 0.1
+_NON_VEHICLE_TYPES = {6, 18, 26, 27}  # GCS, ONBOARD_CONTROLLER, GIMBAL, ADSB
+
+
+class Subscription:
+    """Messages of some types delivered by the receive thread, in arrival order."""
+
+    def __init__(self, types: frozenset[str]) -> None:
+        self.types = types
+        self._queue: queue.SimpleQueue[Any] = queue.SimpleQueue()
+
+    def put(self, msg: Any) -> None:
+        """Deliver one message (receive thread)."""
+        self._queue.put(msg)
+
+    def get(self, timeout_s: float) -> Any | None:
+        """Return the next message, or None after ``timeout_s`` wall seconds."""
+        try:
+            return self._queue.get(timeout=max(timeout_s, 0.0))
+        except queue.Empty:
+            return None
+
+    def wait_for(self, match: Callable[[Any], bool], timeout_s: float) -> Any | None:
+        """Return the first message satisfying ``match`` within ``timeout_s`` wall seconds."""
+        deadline = time.monotonic() + timeout_s
+        while (remaining := deadline - time.monotonic()) > 0:
+            msg = self.get(remaining)
+            if msg is not None and match(msg):
+                return msg
+        return None
+
+
+def is_vehicle_heartbeat(msg: Any) -> bool:
+    """Return True for a HEARTBEAT from an autopilot (not a GCS, gimbal, ...)."""
+    return bool(
+        msg.get_type() == "HEARTBEAT"
+        and msg.autopilot != mavutil.mavlink.MAV_AUTOPILOT_INVALID
+        and msg.type not in _NON_VEHICLE_TYPES
+    )
+
+
+class Link:
+    """A pymavlink connection served by a receive thread and a heartbeat thread."""
+
+    def __init__(self, url: str, *, source_system: int, source_component: int) -> None:
+        # ArduSub-compatible vehicles speak MAVLink 2 (pymavlink would switch on the first
+        # v2 frame anyway); choosing it up front keeps the mav object stable for signing.
+        os.environ.setdefault("MAVLINK20", "1")
+        self.url = url
+        try:
+            self.conn = mavutil.mavlink_connection(
+                url,
+                source_system=source_system,
+                source_component=source_component,
+                dialect="ardupilotmega",
+                autoreconnect=False,
+            )
+        except (OSError, ValueError) as exc:
+            raise ConnectError(f"cannot open {url}: {exc}") from exc
+        self.cond = threading.Condition()
+        self.tracker: TelemetryTracker | None = None
+        self.last_rx_wall = time.monotonic()
+        self._send_lock = threading.Lock()
+        self._subs: list[Subscription] = []
+        self._stop = threading.Event()
+        self._threads = [
+            threading.Thread(target=self._rx_loop, name="ground-rx", daemon=True),
+            threading.Thread(target=self._heartbeat_loop, name="ground-hb", daemon=True),
+        ]
+        for thread in self._threads:
+            thread.start()
+
+    @property
+    def local_port(self) -> int | None:
+        """The local UDP port (useful with ``udpin:127.0.0.1:0``), None for other links."""
+        sock: Any = getattr(self.conn, "port", None)
+        return int(sock.getsockname()[1]) if hasattr(sock, "getsockname") else None
+
+    def send(self, name: str, **fields: Any) -> None:
+        """Send one message by name with keyword fields, e.g. ``send("heartbeat", type=6, ...)``.
+
+        Thread safe (pymavlink's sequence numbers and signing state are not).
+        """
+        msg = getattr(mavutil.mavlink, f"MAVLink_{name}_message")(**fields)
+        with self._send_lock:
+            self.conn.mav.send(msg)
+
+    def setup_signing(self, key: bytes) -> None:
+        """Sign everything we send with ``key`` (32 bytes, MAVLink 2 signing)."""
+        with self._send_lock:
+            self.conn.setup_signing(key, sign_outgoing=True)
+
+    @contextmanager
+    def subscribe(self, types: set[str]) -> Iterator[Subscription]:
+        """Receive copies of every message of ``types`` while the block runs."""
+        sub = Subscription(frozenset(types))
+        with self.cond:
+            self._subs.append(sub)
+        try:
+            yield sub
+        finally:
+            with self.cond:
+                self._subs.remove(sub)
+
+    def close(self) -> None:
+        """Stop the threads and close the socket (idempotent, bounded time)."""
+        if self._stop.is_set():
+            return
+        self._stop.set()
+        for thread in self._threads:
+            thread.join(timeout=2.0)
+        self.conn.close()
+
+    def _rx_loop(self) -> None:
+        while not self._stop.is_set():
+            try:
+                msg = self.conn.recv_match(blocking=True, timeout=_RX_POLL_S)
+            except (OSError, ValueError) as exc:  # closed socket or garbage
+                if self._stop.is_set():
+                    return
+                _log.debug("receive error: %s", exc)
+                continue
+            if msg is None or msg.get_type() == "BAD_DATA":
+                continue
+            self._dispatch(msg)
+
+    def _dispatch(self, msg: Any) -> None:
+        with self.cond:
+            tracker = self.tracker
+            if tracker is not None:
+                if not tracker.is_from_vehicle(msg):
+                    return
+                tracker.update(msg)
+                self.last_rx_wall = time.monotonic()
+            kind = msg.get_type()
+            for sub in self._subs:
+                if kind in sub.types:
+                    sub.put(msg)
+            self.cond.notify_all()
+
+    def _heartbeat_loop(self) -> None:
+        while not self._stop.wait(HEARTBEAT_PERIOD_S if self.tracker else 0.2):
+            if self.tracker is None:
+                continue  # a udpin link has nobody to talk to before the vehicle speaks
+            try:
+                self.send(
+                    "heartbeat",
+                    type=mavutil.mavlink.MAV_TYPE_GCS,
+                    autopilot=mavutil.mavlink.MAV_AUTOPILOT_INVALID,
+                    base_mode=0,
+                    custom_mode=0,
+                    system_status=mavutil.mavlink.MAV_STATE_ACTIVE,
+                    mavlink_version=3,
+                )
+            except OSError as exc:
+                _log.debug("heartbeat send failed: %s", exc)

@@ -1,0 +1,149 @@
+"""Mission upload / download (MISSION_COUNT / REQUEST_INT / ITEM_INT / ACK) and QGC WPL files.
+
+Files are QGC WPL 110, read and written with :mod:`pymavlink.mavwp`; item 0 is home (the
+ArduPilot convention) and is transferred like every other item.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+from pymavlink import mavutil, mavwp
+
+from ground.commands import Context
+from ground.errors import MissionError
+
+ML = mavutil.mavlink
+_RETRIES = 3
+_GLOBAL_FRAMES = {0, 3, 5, 6, 10, 11}  # lat/lon in x/y: degrees * 1e7 on the wire
+_LOCAL_FRAMES = {1, 4, 7, 8, 9, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21}  # metres * 1e4
+
+
+def _scale(frame: int) -> float:
+    if frame in _GLOBAL_FRAMES:
+        return 1e7
+    return 1e4 if frame in _LOCAL_FRAMES else 1.0
+
+
+def load_file(path: Path) -> mavwp.MAVWPLoader:
+    """Read a QGC WPL file.
+
+    Raises:
+        MissionError: unreadable or malformed file (message names the file).
+    """
+    loader = mavwp.MAVWPLoader()
+    try:
+        loader.load(str(path))
+    except (OSError, ValueError, mavwp.MAVWPError) as exc:
+        raise MissionError(f"{path}: {getattr(exc, 'message', exc)}") from exc
+    if loader.count() == 0:
+        raise MissionError(f"{path}: no mission items")
+    return loader
+
+
+def _item_int(ctx: Context, item: Any) -> dict[str, Any]:
+    scale = _scale(item.frame)
+    return {
+        **ctx.target(),
+        "seq": item.seq,
+        "frame": item.frame,
+        "command": item.command,
+        "current": item.current,
+        "autocontinue": item.autocontinue,
+        "param1": item.param1,
+        "param2": item.param2,
+        "param3": item.param3,
+        "param4": item.param4,
+        "x": round(item.x * scale),
+        "y": round(item.y * scale),
+        "z": item.z,
+        "mission_type": ML.MAV_MISSION_TYPE_MISSION,
+    }
+
+
+def _mission_result(result: int) -> str:
+    entry = ML.enums["MAV_MISSION_RESULT"].get(result)
+    return entry.name.removeprefix("MAV_MISSION_") if entry else str(result)
+
+
+def upload(ctx: Context, path: Path) -> int:
+    """Upload the file's items; return how many.
+
+    Raises:
+        MissionError: bad file, vehicle silent, or MISSION_ACK not ACCEPTED.
+    """
+    loader = load_file(path)
+    count = loader.count()
+    wanted = {"MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"}
+    with ctx.link.subscribe(wanted) as sub:
+        for _attempt in range(_RETRIES):
+            ctx.link.send("mission_count", **ctx.target(), count=count, mission_type=0)
+            msg = sub.get(ctx.ack_timeout_s)
+            while msg is not None:
+                if msg.get_type() == "MISSION_ACK":
+                    if msg.type != ML.MAV_MISSION_ACCEPTED:
+                        raise MissionError(f"upload of {path} refused: {_mission_result(msg.type)}")
+                    return count
+                if 0 <= msg.seq < count:
+                    ctx.link.send("mission_item_int", **_item_int(ctx, loader.wp(msg.seq)))
+                msg = sub.get(ctx.ack_timeout_s)
+    raise MissionError(f"upload of {path}: the vehicle stopped answering")
+
+
+def _request(ctx: Context, sub: Any, send: dict[str, Any], want: Any) -> Any:
+    name = send.pop("name")
+    for _attempt in range(_RETRIES):
+        ctx.link.send(name, **ctx.target(), **send)
+        deadline = time.monotonic() + ctx.ack_timeout_s
+        while (remaining := deadline - time.monotonic()) > 0:
+            msg = sub.get(remaining)
+            if msg is not None and want(msg):
+                return msg
+    raise MissionError(f"download: no answer to {name.upper()}")
+
+
+def download(ctx: Context, path: Path) -> int:
+    """Download the vehicle's mission into a QGC WPL 110 file; return the item count."""
+    loader = mavwp.MAVWPLoader()
+    with ctx.link.subscribe({"MISSION_COUNT", "MISSION_ITEM_INT"}) as sub:
+        reply = _request(
+            ctx,
+            sub,
+            {"name": "mission_request_list", "mission_type": 0},
+            lambda m: m.get_type() == "MISSION_COUNT",
+        )
+        for seq in range(reply.count):
+            item = _request(
+                ctx,
+                sub,
+                {"name": "mission_request_int", "seq": seq, "mission_type": 0},
+                lambda m, s=seq: m.get_type() == "MISSION_ITEM_INT" and m.seq == s,
+            )
+            scale = _scale(item.frame)
+            loader.add(
+                mavutil.mavlink.MAVLink_mission_item_message(
+                    0,
+                    0,
+                    item.seq,
+                    item.frame,
+                    item.command,
+                    item.current,
+                    item.autocontinue,
+                    item.param1,
+                    item.param2,
+                    item.param3,
+                    item.param4,
+                    item.x / scale,
+                    item.y / scale,
+                    item.z,
+                    0,
+                )
+            )
+        ctx.link.send("mission_ack", **ctx.target(), type=ML.MAV_MISSION_ACCEPTED, mission_type=0)
+    try:
+        loader.save(str(path))
+    except OSError as exc:
+        raise MissionError(f"cannot write {path}: {exc}") from exc
+    return int(reply.count)

@@ -1,0 +1,67 @@
+"""pytest plugin: a ``sitl`` fixture yielding a Vehicle connected to a fresh SITL.
+
+Registered as the ``remus_sitl`` pytest11 entry point, so after installing the package::
+
+    def test_dive(sitl):
+        sitl.arm()
+        sitl.set_mode("GUIDED")
+        sitl.set_depth(10)
+        sitl.wait_until(depth_m=Near(10, tol=0.2), timeout_s=120)
+
+Each test gets its own SITL (``--speedup max``, loopback, free port, ``--no-record``) and it
+is stopped afterwards in bounded time. ``--sitl-record DIR`` records every test to
+``DIR/<test name>.rrd``; ``@pytest.mark.sitl_args("--home", "...")`` adds SITL arguments;
+the ``sitl_process`` fixture gives the underlying :class:`ground.spawn.SpawnedSitl`.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+from ground.spawn import SpawnedSitl, spawn_sitl
+from ground.vehicle import Vehicle
+
+
+def pytest_addoption(parser: pytest.Parser) -> None:
+    """Add ``--sitl-record DIR``."""
+    group = parser.getgroup("remus-sitl")
+    group.addoption(
+        "--sitl-record",
+        metavar="DIR",
+        default=None,
+        help="record every sitl fixture run to DIR/<test name>.rrd (default: no recording)",
+    )
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """Register the ``sitl_args`` marker."""
+    config.addinivalue_line(
+        "markers", "sitl_args(*args): extra command-line arguments for the sitl fixture's SITL"
+    )
+
+
+@pytest.fixture
+def sitl_process(request: pytest.FixtureRequest) -> Iterator[SpawnedSitl]:
+    """A running SITL process (with ``.vehicle`` connected); stopped after the test."""
+    marker = request.node.get_closest_marker("sitl_args")
+    extra = tuple(str(a) for a in marker.args) if marker else ()
+    record_dir = request.config.getoption("sitl_record")
+    record = None
+    if record_dir:
+        Path(record_dir).mkdir(parents=True, exist_ok=True)
+        record = Path(record_dir) / (re.sub(r"[^\w.-]+", "_", request.node.name) + ".rrd")
+    sim = spawn_sitl(record=record, extra_args=extra)
+    try:
+        yield sim
+    finally:
+        sim.stop()
+
+
+@pytest.fixture
+def sitl(sitl_process: SpawnedSitl) -> Vehicle:
+    """A :class:`ground.Vehicle` connected to a fresh SITL running as fast as possible."""
+    return sitl_process.vehicle

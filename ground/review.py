@@ -1,0 +1,338 @@
+"""``remus-ground review RUN.rrd``: step-response tables from a SITL recording.
+
+Reads the recording back with ``rerun.chunk.RrdReader`` + pyarrow + numpy only. Each plot
+entity ``/control/<channel>_<unit>`` holds a vector of series whose first entry is the setpoint
+(NaN = channel inactive) and last the actual value (``sitl.recording.SERIES``). For every
+change of a channel's setpoint it measures the response until the next change:
+
+* rise time: from 10 % to 90 % of the step (first crossings);
+* overshoot: peak beyond the target, in % of the step;
+* settling time: from the step until the error stays within the band
+  ``max(SETTLE_FRACTION * |step|, channel tolerance)`` (tolerances in ``CHANNELS``);
+  "-" when the response never settles before the next change or the end;
+* steady-state error: mean of actual - target over the last ``SS_WINDOW_S`` of the segment;
+* peak fin angle: largest |applied| stern plane (depth, pitch) or rudder (heading, yaw rate).
+
+A setpoint that appears (channel becomes active) is a step from the actual value at that time;
+a "step" smaller than the channel tolerance (a hold at the current value) is not reported.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import subprocess
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+import pyarrow as pa
+import pyarrow.compute as pc
+
+Vec = npt.NDArray[np.float64]
+
+#: Settling band as a fraction of the step size (the classic 2 % criterion).
+SETTLE_FRACTION = 0.02
+#: Window at the end of a segment over which the steady-state error is averaged (s).
+SS_WINDOW_S = 2.0
+
+
+class ReviewError(RuntimeError):
+    """The file is missing, is not a rerun recording, or lacks the SITL control series."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Channel:
+    """A reviewable setpoint channel of the recording (values in the entity's unit)."""
+
+    name: str
+    unit: str
+    entity: str  # vector Scalars: [setpoint, ..., actual]
+    tolerance: float  # settling band floor, in unit
+    min_step: float  # setpoint changes smaller than this are ignored, in unit
+    fin: str | None = None  # fin entity [command, applied]; peak |applied| is reported
+    is_angle: bool = False  # wrap errors to [-180, 180) deg
+
+
+CHANNELS = (
+    Channel(
+        name="depth",
+        unit="m",
+        entity="/control/depth_m",
+        tolerance=0.05,
+        min_step=0.01,
+        fin="/control/stern_plane_deg",
+    ),
+    Channel(
+        name="pitch",
+        unit="deg",
+        entity="/control/pitch_deg",
+        tolerance=0.5,
+        min_step=0.1,
+        fin="/control/stern_plane_deg",
+    ),
+    Channel(
+        name="heading",
+        unit="deg",
+        entity="/control/heading_deg",
+        tolerance=1.0,
+        min_step=0.1,
+        fin="/control/rudder_deg",
+        is_angle=True,
+    ),
+    Channel(
+        name="yaw_rate",
+        unit="deg/s",
+        entity="/control/yaw_rate_deg_s",
+        tolerance=0.2,
+        min_step=0.05,
+        fin="/control/rudder_deg",
+    ),
+    Channel(name="speed", unit="m/s", entity="/control/speed_m_s", tolerance=0.02, min_step=0.01),
+    Channel(name="rpm", unit="rpm", entity="/control/rpm", tolerance=10.0, min_step=5.0),
+)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class StepResponse:
+    """Measured response to one setpoint change (NaN where not measurable)."""
+
+    channel: str
+    unit: str
+    t_step_s: float
+    from_value: float
+    to_value: float
+    rise_time_s: float
+    overshoot_pct: float
+    settling_time_s: float
+    settling_band: float  # in unit
+    steady_state_error: float  # actual - target, in unit
+    peak_fin_deg: float
+
+
+@dataclass(frozen=True, slots=True)
+class Series:
+    """A scalar series read back from the recording, sorted by simulated time."""
+
+    t: Vec  # s
+    v: Vec  # n x number of series
+
+
+def read_series(path: Path, entities: Sequence[str]) -> dict[str, Series]:
+    """Read the temporal scalar series of ``entities`` (one pass over the file).
+
+    Raises:
+        ReviewError: the file does not exist or cannot be read as a recording.
+    """
+    from rerun.chunk import RrdReader
+
+    path = Path(path)
+    if not path.is_file():
+        raise ReviewError(f"{path}: no such file")
+    wanted = set(entities)
+    ts: dict[str, list[Vec]] = {e: [] for e in wanted}
+    vs: dict[str, list[Vec]] = {e: [] for e in wanted}
+    try:
+        for ch in RrdReader(path).stream():
+            if ch.entity_path not in wanted or ch.is_static:
+                continue
+            rb = ch.to_record_batch()
+            if "Scalars:scalars" not in rb.schema.names or "sim_time" not in rb.schema.names:
+                continue
+            ts[ch.entity_path].append(rb.column("sim_time").cast(pa.int64()).to_numpy() / 1e9)
+            col = rb.column("Scalars:scalars")
+            width = len(col[0]) if len(col) else 1
+            vs[ch.entity_path].append(np.asarray(pc.list_flatten(col)).reshape(-1, width))
+    except Exception as e:  # the reader raises plain exceptions for foreign/corrupt files
+        raise ReviewError(f"{path}: not a readable rerun recording ({e})") from None
+    out: dict[str, Series] = {}
+    for name in wanted:
+        if ts[name]:
+            t, v = np.concatenate(ts[name]), np.concatenate(vs[name]).astype(np.float64)
+            order = np.argsort(t, kind="stable")
+            out[name] = Series(t[order], v[order])
+    return out
+
+
+def _changes(sp: Vec, ch: Channel) -> list[int]:
+    """Indices where the setpoint takes a new value (or the channel becomes active)."""
+    finite = np.isfinite(sp)
+    was_finite = np.concatenate(([False], finite[:-1]))
+    moved = np.concatenate(([False], sp[1:] != sp[:-1]))
+    idx: list[int] = []
+    last = math.nan
+    for i in np.flatnonzero(finite & (~was_finite | moved)):
+        d = float(sp[i] - last)
+        if ch.is_angle:
+            d = (d + 180.0) % 360.0 - 180.0
+        if not was_finite[i] or abs(d) >= ch.min_step:
+            idx.append(int(i))
+            last = float(sp[i])
+    return idx
+
+
+def _measure(
+    t: Vec, y: Vec, fin: Vec | None, *, ch: Channel, y_from: float, y_to: float
+) -> StepResponse:
+    """Step-response figures of one segment (t from the step, y the actual values)."""
+    if ch.is_angle:  # express y and the start relative to the target, without wrap jumps
+        y = y_to + (y - y_to + 180.0) % 360.0 - 180.0
+        y_from = y_to - ((y_to - y_from + 180.0) % 360.0 - 180.0)
+    step = y_to - y_from
+    band = max(SETTLE_FRACTION * abs(step), ch.tolerance)
+    rise = overshoot = math.nan
+    if abs(step) > 0:
+        p = (y - y_from) / step
+        i10, i90 = np.flatnonzero(p >= 0.1), np.flatnonzero(p >= 0.9)
+        if len(i10) and len(i90):
+            rise = float(t[i90[0]] - t[i10[0]])
+        overshoot = max(0.0, float(p.max()) - 1.0) * 100.0
+    outside = np.flatnonzero(np.abs(y - y_to) > band)
+    if len(outside) == 0:
+        settle = 0.0
+    elif outside[-1] == len(y) - 1:
+        settle = math.nan
+    else:
+        settle = float(t[outside[-1] + 1] - t[0])
+    tail = t >= t[-1] - SS_WINDOW_S
+    peak_fin = float(np.nanmax(np.abs(fin))) if fin is not None and len(fin) else math.nan
+    return StepResponse(
+        channel=ch.name,
+        unit=ch.unit,
+        t_step_s=float(t[0]),
+        from_value=y_from,
+        to_value=y_to,
+        rise_time_s=rise,
+        overshoot_pct=overshoot,
+        settling_time_s=settle,
+        settling_band=band,
+        steady_state_error=float(np.mean(y[tail] - y_to)),
+        peak_fin_deg=peak_fin,
+    )
+
+
+def channel_steps(ch: Channel, series: dict[str, Series]) -> list[StepResponse]:
+    """Step responses of one channel from its setpoint/actual (and fin) series."""
+    plot = series.get(ch.entity)
+    if plot is None or len(plot.t) == 0 or plot.v.shape[1] < 2:
+        return []
+    t, sp, y = plot.t, plot.v[:, 0], plot.v[:, -1]
+    fin_s = series.get(ch.fin) if ch.fin else None
+    fin = None if fin_s is None else np.interp(t, fin_s.t, fin_s.v[:, -1])
+    starts = _changes(sp, ch)
+    out = []
+    for j, i in enumerate(starts):
+        end = starts[j + 1] if j + 1 < len(starts) else len(t)
+        inactive = np.flatnonzero(~np.isfinite(sp[i:end]))
+        end = i + int(inactive[0]) if len(inactive) else end
+        continues = j > 0 and i > 0 and bool(np.isfinite(sp[i - 1]))
+        y_from = sp[starts[j - 1]] if continues else y[i]
+        d = float(sp[i] - y_from)
+        if abs((d + 180.0) % 360.0 - 180.0 if ch.is_angle else d) < ch.tolerance:
+            continue  # a hold at the current value (e.g. mode entry), not a step
+        out.append(
+            _measure(
+                t[i:end],
+                y[i:end],
+                None if fin is None else fin[i:end],
+                ch=ch,
+                y_from=float(y_from),
+                y_to=float(sp[i]),
+            )
+        )
+    return out
+
+
+def review(path: Path) -> list[StepResponse]:
+    """All step responses of a recording, ordered by time.
+
+    Raises:
+        ReviewError: unreadable file, or no SITL control series in it.
+    """
+    entities = [c.entity for c in CHANNELS] + [c.fin for c in CHANNELS if c.fin]
+    series = read_series(path, entities)
+    if not series:
+        raise ReviewError(f"{path}: no /control/... series: not a remus-sitl recording")
+    steps = [s for c in CHANNELS for s in channel_steps(c, series)]
+    return sorted(steps, key=lambda s: s.t_step_s)
+
+
+def _fmt(x: float, spec: str = ".2f") -> str:
+    return "-" if not math.isfinite(x) else format(x, spec)
+
+
+def render_table(steps: Sequence[StepResponse]) -> str:
+    """Plain-text table: one row per setpoint change; "-" = not reached / not applicable."""
+    head = (
+        "t [s]",
+        "channel",
+        "from -> to",
+        "rise [s]",
+        "overshoot [%]",
+        "settle [s]",
+        "band",
+        "ss error",
+        "peak fin [deg]",
+    )
+    rows = [
+        (
+            f"{s.t_step_s:.2f}",
+            s.channel,
+            f"{_fmt(s.from_value)} -> {_fmt(s.to_value)} {s.unit}",
+            _fmt(s.rise_time_s),
+            _fmt(s.overshoot_pct, ".1f"),
+            _fmt(s.settling_time_s),
+            _fmt(s.settling_band, ".3g"),
+            _fmt(s.steady_state_error, ".3f"),
+            _fmt(s.peak_fin_deg, ".1f"),
+        )
+        for s in steps
+    ]
+    widths = [max(len(r[i]) for r in (head, *rows)) for i in range(len(head))]
+    lines = [
+        "  ".join(
+            c.rjust(w) if i != 1 else c.ljust(w)
+            for i, (c, w) in enumerate(zip(r, widths, strict=True))
+        )
+        for r in (head, *rows)
+    ]
+    lines.insert(1, "-" * len(lines[0]))
+    note = (
+        f"rise 10-90 %; settling band max({SETTLE_FRACTION:.0%} of step, tolerance); "
+        f"ss error = mean(actual - target) over the last {SS_WINDOW_S:g} s"
+    )
+    return "\n".join([*lines, "", note])
+
+
+def viewer_command(path: Path) -> list[str]:
+    """Command that opens ``path`` in the rerun viewer of this environment."""
+    exe = Path(sys.executable).parent / "rerun"
+    return (
+        [str(exe), str(path)] if exe.is_file() else [sys.executable, "-m", "rerun_cli", str(path)]
+    )
+
+
+def main_review(argv: Sequence[str] | None = None) -> int:
+    """CLI entry: ``review RUN.rrd [--open]``; prints the table, returns the exit code."""
+    ap = argparse.ArgumentParser(
+        prog="remus-ground review", description="Step-response table of a SITL recording."
+    )
+    ap.add_argument("recording", type=Path, help="the .rrd file of a remus-sitl run")
+    ap.add_argument("--open", action="store_true", help="also open it in the rerun viewer")
+    args = ap.parse_args(argv)
+    try:
+        steps = review(args.recording)
+    except ReviewError as e:
+        print(f"remus-ground review: error: {e}", file=sys.stderr)
+        return 2
+    print(render_table(steps) if steps else f"{args.recording}: no setpoint changes")
+    if args.open:
+        try:
+            subprocess.Popen(viewer_command(args.recording), start_new_session=True)
+        except OSError as e:
+            print(f"remus-ground review: error: cannot start the viewer: {e}", file=sys.stderr)
+            return 2
+    return 0

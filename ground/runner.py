@@ -1,0 +1,152 @@
+"""Run a :class:`ground.scenario.Scenario` against a Vehicle: progress lines and a summary.
+
+Scenario time 0 is the vehicle's simulated time when the run starts. Each step waits (in
+simulated time) until its ``at_s``, issues its actions (each must be confirmed) and then runs
+its checks in order. A failed action or check is recorded and the run goes on; a lost link
+ends it (the remaining checks count as failed).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, TextIO
+
+from ground.errors import GroundError, LinkLostError, WaitTimeout
+from ground.scenario import Expect, Scenario, Step
+from ground.vehicle import Vehicle
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Result:
+    """One line of the summary: an action or a check, whether it passed, and the detail."""
+
+    step: str
+    what: str
+    passed: bool
+    detail: str
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Report:
+    """All results of a run."""
+
+    scenario: str
+    results: tuple[Result, ...]
+
+    @property
+    def passed(self) -> bool:
+        """True when every action and check passed."""
+        return all(r.passed for r in self.results)
+
+
+def _apply(vehicle: Vehicle, key: str, value: Any) -> str:
+    """Issue one action; return its description."""
+    setters: dict[str, tuple[Callable[[Any], object], str]] = {
+        "mode": (vehicle.set_mode, "mode {}"),
+        "rpm": (vehicle.set_rpm, "rpm {:g}"),
+        "speed_m_s": (vehicle.set_speed, "speed {:g} m/s"),
+        "depth_m": (vehicle.set_depth, "depth {:g} m"),
+        "pitch_deg": (vehicle.set_pitch, "pitch {:g} deg"),
+        "heading_deg": (vehicle.set_heading, "heading {:g} deg"),
+        "yaw_rate_deg_s": (vehicle.set_yaw_rate, "yaw rate {:g} deg/s"),
+        "mission_upload": (vehicle.upload_mission, "mission upload {}"),
+    }
+    if key == "arm":
+        (vehicle.arm if value else vehicle.disarm)()
+        return "arm" if value else "disarm"
+    if key == "mission_start":
+        if value:
+            vehicle.start_mission()
+        return "mission start"
+    setter, text = setters[key]
+    setter(value)
+    return text.format(value)
+
+
+class Runner:
+    """Runs one scenario, printing progress to ``out``."""
+
+    def __init__(self, vehicle: Vehicle, scenario: Scenario, *, out: TextIO) -> None:
+        self.vehicle, self.scenario, self.out = vehicle, scenario, out
+        self.t0 = 0.0
+        self.results: list[Result] = []
+
+    def _now(self) -> float:
+        return self.vehicle.time_boot_s - self.t0
+
+    def _say(self, text: str) -> None:
+        print(f"[t={self._now():7.2f} s] {text}", file=self.out, flush=True)
+
+    def _record(self, step: Step, what: str, *, passed: bool, detail: str) -> None:
+        self.results.append(Result(step=step.name, what=what, passed=passed, detail=detail))
+        self._say(f"  {'PASS' if passed else 'FAIL'} {what}" + (f": {detail}" if detail else ""))
+
+    def run(self) -> Report:
+        """Run every step; return the report (never raises GroundError)."""
+        self.t0 = self.vehicle.time_boot_s
+        self._say(f"scenario {self.scenario.name!r}: {len(self.scenario.steps)} steps")
+        for index, step in enumerate(self.scenario.steps):
+            try:
+                self._step(step)
+            except LinkLostError as exc:
+                self._record(step, "link", passed=False, detail=str(exc))
+                for rest in self.scenario.steps[index + 1 :]:
+                    for expect in rest.expects:
+                        self._record(rest, expect.name, passed=False, detail="not run")
+                break
+        return Report(scenario=self.scenario.name, results=tuple(self.results))
+
+    def _step(self, step: Step) -> None:
+        wait_s = step.at_s - self._now()
+        if wait_s > 0:
+            self.vehicle.sleep(wait_s)
+        self._say(f"{step.name} (at_s={step.at_s:g})")
+        start = self._now()  # checks count from when the actions went out
+        for key, value in step.actions:
+            try:
+                what = _apply(self.vehicle, key, value)
+            except LinkLostError:
+                raise
+            except (GroundError, ValueError, NotImplementedError) as exc:
+                self._record(step, f"{key} = {value}", passed=False, detail=str(exc))
+            else:
+                self._say(f"  ok   {what}")
+        for expect in step.expects:
+            self._check(step, expect, start)
+
+    def _check(self, step: Step, expect: Expect, start: float) -> None:
+        deadline = start + expect.within_s
+        self._say(f"  wait {expect.name} (by t={deadline:g} s)")
+        try:
+            fields: dict[str, Any] = {expect.field: expect.condition}
+            tel = self.vehicle.wait_until(
+                timeout_s=max(deadline - self._now(), 0.0), hold_s=expect.hold_s, **fields
+            )
+        except WaitTimeout as exc:
+            self._record(step, expect.name, passed=False, detail=str(exc))
+        else:
+            value = getattr(tel, expect.field)
+            shown = f"{value:.3f}" if isinstance(value, float) else str(value)
+            self._record(step, expect.name, passed=True,
+                         detail=f"{shown} at t={tel.time_boot_s - self.t0:.2f} s")  # fmt: skip
+
+
+def summary_table(report: Report) -> str:
+    """A plain-text table of every result and a closing verdict line."""
+    rows = [("#", "step", "check", "result", "detail")]
+    rows += [
+        (str(i + 1), r.step, r.what, "PASS" if r.passed else "FAIL", r.detail)
+        for i, r in enumerate(report.results)
+    ]
+    widths = [max(len(row[c]) for row in rows) for c in range(4)]
+    lines = ["  ".join(cell.ljust(widths[c]) for c, cell in enumerate(row[:4])) + "  " + row[4]
+             for row in rows]  # fmt: skip
+    lines.insert(1, "-" * min(len(lines[0]) + 20, 120))
+    failed = sum(not r.passed for r in report.results)
+    verdict = (
+        f"{report.scenario}: all {len(report.results)} passed"
+        if failed == 0
+        else f"{report.scenario}: {failed} of {len(report.results)} FAILED"
+    )
+    return "\n".join([*lines, "", verdict])

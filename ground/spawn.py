@@ -1,0 +1,146 @@
+"""Start a SITL process on a free loopback port, connect to it and stop it again.
+
+The ground side binds ``udpin:127.0.0.1:0`` first (the kernel picks a free port, no race),
+then starts ``python -m sitl --out udpout:127.0.0.1:<port> ...`` and waits for its HEARTBEAT.
+Stopping sends SIGINT (the SITL closes its recording), waits, and kills only as a last resort.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from ground.errors import ConnectError, GroundError
+from ground.vehicle import Vehicle
+
+_log = logging.getLogger(__name__)
+STOP_TIMEOUT_S = 10.0  # wall seconds a SITL gets to exit after SIGINT
+_LOG_TAIL_CHARS = 600
+
+
+class SpawnError(GroundError):
+    """The SITL process could not be started or did not come up."""
+
+
+@dataclass(slots=True, kw_only=True)
+class SpawnedSitl:
+    """A running SITL process and the Vehicle connected to it."""
+
+    process: subprocess.Popen[bytes]
+    vehicle: Vehicle
+    record_path: Path | None
+    log_path: Path
+    command: list[str]
+
+    def log_tail(self) -> str:
+        """The last lines the SITL printed (for error messages)."""
+        try:
+            text = self.log_path.read_text(errors="replace")
+        except OSError:
+            return ""
+        return text[-_LOG_TAIL_CHARS:].strip()
+
+    def stop(self, timeout_s: float = STOP_TIMEOUT_S) -> int:
+        """Close the link, SIGINT the process, wait (kill after ``timeout_s``); return its code."""
+        self.vehicle.close()
+        if self.process.poll() is None:
+            self.process.send_signal(signal.SIGINT)
+            try:
+                self.process.wait(timeout=timeout_s)
+            except subprocess.TimeoutExpired:
+                _log.warning("SITL pid %d ignored SIGINT for %g s; killing", self.process.pid,
+                             timeout_s)  # fmt: skip
+                self.process.kill()
+                self.process.wait(timeout=timeout_s)
+        return int(self.process.returncode)
+
+
+def sitl_command(
+    port: int,
+    *,
+    speedup: str = "max",
+    record: Path | None = None,
+    extra_args: Sequence[str] = (),
+    python: str = sys.executable,
+) -> list[str]:
+    """The SITL command line sending MAVLink to ``udpout:127.0.0.1:<port>``."""
+    cmd = [python, "-m", "sitl", "--speedup", speedup, "--out", f"udpout:127.0.0.1:{port}"]
+    cmd += ["--record", str(record)] if record is not None else ["--no-record"]
+    return cmd + list(extra_args)
+
+
+def spawn_sitl(
+    *,
+    speedup: str = "max",
+    record: Path | None = None,
+    extra_args: Sequence[str] = (),
+    connect_timeout_s: float = 30.0,
+    ack_timeout_s: float = 3.0,
+) -> SpawnedSitl:
+    """Start a SITL and return it connected.
+
+    Args:
+        speedup: the SITL's ``--speedup`` value (``max`` = as fast as possible).
+        record: recording path (``--record``), or None for ``--no-record``.
+        extra_args: further SITL arguments.
+        connect_timeout_s: wall seconds to wait for the first HEARTBEAT.
+        ack_timeout_s: the Vehicle's ACK timeout (wall s).
+
+    Raises:
+        SpawnError: the process exited early or never sent a HEARTBEAT.
+    """
+    vehicle = Vehicle.listen("udpin:127.0.0.1:0", ack_timeout_s=ack_timeout_s)
+    port = vehicle.local_port
+    assert port is not None
+    cmd = sitl_command(port, speedup=speedup, record=record, extra_args=extra_args)
+    fd, log_name = tempfile.mkstemp(prefix="remus-sitl-", suffix=".log")
+    try:
+        process = subprocess.Popen(cmd, stdout=fd, stderr=subprocess.STDOUT, env=_child_env())
+    except OSError as exc:
+        vehicle.close()
+        raise SpawnError(f"cannot start {' '.join(cmd)}: {exc}") from exc
+    finally:
+        os.close(fd)
+    sim = SpawnedSitl(process=process, vehicle=vehicle, record_path=record,
+                      log_path=Path(log_name), command=cmd)  # fmt: skip
+    try:
+        _wait_up(sim, connect_timeout_s)
+    except BaseException:
+        sim.stop(timeout_s=3.0)
+        raise
+    return sim
+
+
+def _child_env() -> dict[str, str]:
+    env = dict(os.environ)
+    # Let ``python -m sitl`` find the package when running from a source tree.
+    here = str(Path(__file__).resolve().parent.parent)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (here, env.get("PYTHONPATH")) if p)
+    env.setdefault("PYTHONUNBUFFERED", "1")
+    return env
+
+
+def _wait_up(sim: SpawnedSitl, timeout_s: float) -> None:
+    deadline = time.monotonic() + timeout_s
+    while True:
+        if sim.process.poll() is not None:
+            raise SpawnError(
+                f"SITL exited with code {sim.process.returncode} before sending a heartbeat: "
+                + (sim.log_tail().splitlines() or ["(no output)"])[-1]
+            )
+        try:
+            sim.vehicle.wait(timeout_s=0.5)
+            return
+        except ConnectError:
+            if time.monotonic() > deadline:
+                raise SpawnError(
+                    f"SITL (pid {sim.process.pid}) sent no heartbeat within {timeout_s:g} s"
+                ) from None

@@ -1,0 +1,211 @@
+"""Typed telemetry: the latest vehicle state decoded from MAVLink, units in the field names.
+
+``TelemetryTracker.update(msg)`` folds one pymavlink message into the state;
+``snapshot()`` returns an immutable :class:`Telemetry`. Depth follows the ArduSub convention
+(home at the water surface): ``depth_m = -GLOBAL_POSITION_INT.relative_alt / 1000``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import math
+from dataclasses import dataclass
+from typing import Any
+
+_MAV_MODE_FLAG_SAFETY_ARMED = 128
+_MAV_AUTOPILOT_INVALID = 8
+_MAV_TYPE_GCS = 6
+
+
+class SubMode(enum.IntEnum):
+    """ArduSub custom mode numbers (ArduSub/mode.h); names are what ``set_mode`` accepts."""
+
+    STABILIZE = 0
+    ACRO = 1
+    ALT_HOLD = 2
+    AUTO = 3
+    GUIDED = 4
+    CIRCLE = 7
+    SURFACE = 9
+    POSHOLD = 16
+    MANUAL = 19
+    MOTOR_DETECT = 20
+    SURFTRAK = 21
+
+
+def mode_name(custom_mode: int) -> str:
+    """Return the ArduSub name of a custom mode number (``MODE(n)`` if unknown)."""
+    try:
+        return SubMode(custom_mode).name
+    except ValueError:
+        return f"MODE({custom_mode})"
+
+
+def wrap_360(angle_deg: float) -> float:
+    """Wrap an angle to [0, 360) degrees."""
+    return angle_deg % 360.0
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Telemetry:
+    """The latest state reported by the vehicle (None: not reported yet).
+
+    Angles in degrees (heading 0-360 clockwise from north, pitch nose up positive), rates in
+    deg/s (body axes, FRD), depth positive down, time is the vehicle's simulated boot time.
+    ``rpm`` is the propeller speed from an RPM / ESC_TELEMETRY message, else VFR_HUD throttle %
+    times the vehicle's max rpm (1 % resolution, unsigned).
+    ``speed_m_s`` is the speed through the water (VFR_HUD airspeed, as ArduPilot reports it;
+    the 3-D GLOBAL_POSITION_INT velocity if the vehicle sends no VFR_HUD).
+    """
+
+    time_boot_s: float = 0.0
+    armed: bool = False
+    mode: str = "UNKNOWN"
+    custom_mode: int = -1
+    depth_m: float | None = None
+    altitude_rel_m: float | None = None
+    lat_deg: float | None = None
+    lon_deg: float | None = None
+    roll_deg: float | None = None
+    pitch_deg: float | None = None
+    heading_deg: float | None = None
+    roll_rate_deg_s: float | None = None
+    pitch_rate_deg_s: float | None = None
+    yaw_rate_deg_s: float | None = None
+    speed_m_s: float | None = None
+    ground_speed_m_s: float | None = None
+    climb_m_s: float | None = None
+    rpm: float | None = None
+    throttle_pct: float | None = None
+    depth_target_m: float | None = None
+    heading_target_deg: float | None = None
+    yaw_rate_target_deg_s: float | None = None
+    pitch_target_deg: float | None = None
+    mission_seq: int | None = None
+    last_statustext: str | None = None
+
+    @classmethod
+    def field_names(cls) -> tuple[str, ...]:
+        """Return every field name (what wait_until accepts as keywords)."""
+        return tuple(f.name for f in dataclasses.fields(cls))
+
+    def summary(self) -> str:
+        """One line: time, mode, armed, depth, attitude, speed, rpm."""
+
+        def num(value: float | None, fmt: str) -> str:
+            return "-" if value is None else format(value, fmt)
+
+        return (
+            f"t={self.time_boot_s:.2f} s {self.mode} {'ARMED' if self.armed else 'disarmed'} "
+            f"depth={num(self.depth_m, '.2f')} m heading={num(self.heading_deg, '.1f')} deg "
+            f"pitch={num(self.pitch_deg, '.1f')} deg yaw_rate={num(self.yaw_rate_deg_s, '.2f')} "
+            f"deg/s speed={num(self.speed_m_s, '.2f')} m/s rpm={num(self.rpm, '.0f')}"
+        )
+
+
+def quaternion_pitch_deg(q: Any) -> float:
+    """Return the zyx-Euler pitch (deg) of a quaternion [w, x, y, z]."""
+    w, x, y, z = (float(v) for v in q)
+    s = max(-1.0, min(1.0, 2.0 * (w * y - z * x)))
+    return math.degrees(math.asin(s))
+
+
+class TelemetryTracker:
+    """Fold MAVLink messages from one vehicle into the latest :class:`Telemetry`."""
+
+    def __init__(
+        self, *, target_system: int, target_component: int, max_rpm: float | None = None
+    ) -> None:
+        self._target = (target_system, target_component)
+        self._values: dict[str, Any] = {"_max_rpm": max_rpm}
+
+    def is_from_vehicle(self, msg: Any) -> bool:
+        """Return True when ``msg`` came from the vehicle we talk to."""
+        return bool((msg.get_srcSystem(), msg.get_srcComponent()) == self._target)
+
+    def update(self, msg: Any) -> None:
+        """Fold one message (already known to come from the vehicle) into the state."""
+        v = self._values
+        boot_ms = getattr(msg, "time_boot_ms", None)
+        if boot_ms is not None:
+            v["time_boot_s"] = boot_ms / 1000.0
+        handler = getattr(self, "_on_" + msg.get_type(), None)
+        if handler is not None:
+            handler(msg, v)
+
+    @property
+    def has_time(self) -> bool:
+        """Whether any message carrying ``time_boot_ms`` has arrived."""
+        return "time_boot_s" in self._values
+
+    def snapshot(self) -> Telemetry:
+        """Return the current state."""
+        return Telemetry(**{k: x for k, x in self._values.items() if not k.startswith("_")})
+
+    @staticmethod
+    def _on_HEARTBEAT(msg: Any, v: dict[str, Any]) -> None:
+        v["armed"] = bool(msg.base_mode & _MAV_MODE_FLAG_SAFETY_ARMED)
+        v["custom_mode"] = int(msg.custom_mode)
+        v["mode"] = mode_name(int(msg.custom_mode))
+
+    @staticmethod
+    def _on_ATTITUDE(msg: Any, v: dict[str, Any]) -> None:
+        v["roll_deg"] = math.degrees(msg.roll)
+        v["pitch_deg"] = math.degrees(msg.pitch)
+        v["heading_deg"] = wrap_360(math.degrees(msg.yaw))
+        v["roll_rate_deg_s"] = math.degrees(msg.rollspeed)
+        v["pitch_rate_deg_s"] = math.degrees(msg.pitchspeed)
+        v["yaw_rate_deg_s"] = math.degrees(msg.yawspeed)
+
+    @staticmethod
+    def _on_GLOBAL_POSITION_INT(msg: Any, v: dict[str, Any]) -> None:
+        v["altitude_rel_m"] = msg.relative_alt / 1000.0
+        v["depth_m"] = -msg.relative_alt / 1000.0
+        v["lat_deg"] = msg.lat * 1e-7
+        v["lon_deg"] = msg.lon * 1e-7
+        v["ground_speed_m_s"] = math.hypot(msg.vx, msg.vy) / 100.0
+        if "speed_m_s" not in v or not v.get("_has_vfr_hud"):
+            v["speed_m_s"] = math.sqrt(msg.vx**2 + msg.vy**2 + msg.vz**2) / 100.0
+        v["climb_m_s"] = -msg.vz / 100.0
+
+    @staticmethod
+    def _on_VFR_HUD(msg: Any, v: dict[str, Any]) -> None:
+        v["throttle_pct"] = float(msg.throttle)
+        if v.get("_max_rpm") and not v.get("_has_rpm"):
+            v["rpm"] = msg.throttle / 100.0 * v["_max_rpm"]
+        v["speed_m_s"] = float(msg.airspeed)
+        v["_has_vfr_hud"] = True
+
+    @staticmethod
+    def _on_RPM(msg: Any, v: dict[str, Any]) -> None:
+        v["rpm"], v["_has_rpm"] = float(msg.rpm1), True
+
+    @staticmethod
+    def _on_ESC_TELEMETRY_1_TO_4(msg: Any, v: dict[str, Any]) -> None:
+        v["rpm"], v["_has_rpm"] = float(msg.rpm[0]), True
+
+    @staticmethod
+    def _on_POSITION_TARGET_GLOBAL_INT(msg: Any, v: dict[str, Any]) -> None:
+        if not msg.type_mask & 0x4:
+            v["depth_target_m"] = -float(msg.alt)
+
+    @staticmethod
+    def _on_POSITION_TARGET_LOCAL_NED(msg: Any, v: dict[str, Any]) -> None:
+        if not msg.type_mask & 0x400:
+            v["heading_target_deg"] = wrap_360(math.degrees(msg.yaw))
+        if not msg.type_mask & 0x800:
+            v["yaw_rate_target_deg_s"] = math.degrees(msg.yaw_rate)
+
+    @staticmethod
+    def _on_ATTITUDE_TARGET(msg: Any, v: dict[str, Any]) -> None:
+        if not msg.type_mask & 0x80:
+            v["pitch_target_deg"] = quaternion_pitch_deg(msg.q)
+
+    @staticmethod
+    def _on_MISSION_CURRENT(msg: Any, v: dict[str, Any]) -> None:
+        v["mission_seq"] = int(msg.seq)
+
+    @staticmethod
+    def _on_STATUSTEXT(msg: Any, v: dict[str, Any]) -> None:
+        v["last_statustext"] = str(msg.text)

@@ -1,0 +1,218 @@
+"""A tiny ArduSub-like vehicle for ground tests (pymavlink, loopback, runs in a thread).
+
+Sends HEARTBEAT (SUBMARINE / ARDUPILOTMEGA, compid 1), SYSTEM_TIME with a simulated clock,
+ATTITUDE, GLOBAL_POSITION_INT (relative_alt = -depth) and the POSITION_TARGET_* /
+ATTITUDE_TARGET echoes of accepted setpoints; answers COMMAND_LONG with COMMAND_ACK
+(+ STATUSTEXT on refusals) and the mission protocol. Dynamics are first-order lags so
+waits in simulated time have something to wait for. Not a model of anything.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import threading
+import time
+from typing import Any
+
+os.environ.setdefault("MAVLINK20", "1")
+from pymavlink import mavutil
+
+ML = mavutil.mavlink
+MODES = {0: "STABILIZE", 2: "ALT_HOLD", 3: "AUTO", 4: "GUIDED", 9: "SURFACE", 19: "MANUAL"}
+TAU_S = 1.0  # every state follows its target with this time constant (sim s)
+STEP_WALL_S = 0.005
+MAX_RPM = 6000.0
+
+
+class FakeVehicle:
+    """Fake vehicle sending to ``udpout:127.0.0.1:<port>``; ``sim_rate`` sim s per wall s."""
+
+    def __init__(self, port: int, *, sim_rate: float = 20.0, echo: bool = True) -> None:
+        self.conn = mavutil.mavlink_connection(
+            f"udpout:127.0.0.1:{port}", source_system=1, source_component=1, dialect="ardupilotmega"
+        )
+        self.sim_rate, self.echo = sim_rate, echo
+        self.t = 0.0
+        self.armed, self.mode = False, 19
+        self.depth = self.heading = self.pitch = self.yaw_rate = self.rpm = 0.0
+        self.depth_ref = self.pitch_ref = self.yaw_rate_ref = self.rpm_ref = 0.0
+        self.heading_ref: float | None = None
+        self.targets: dict[str, Any] = {}
+        self.mission: list[Any] = []
+        self.received: list[Any] = []
+        self._upload: list[Any] | None = None
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+
+    def __enter__(self) -> FakeVehicle:
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        self._thread.join(timeout=2)
+        self.conn.close()
+
+    # -- loop ------------------------------------------------------------------------------
+    def _run(self) -> None:
+        next_hb = next_fast = next_slow = 0.0
+        wall_hb = 0.0
+        while not self._stop.is_set():
+            while (msg := self.conn.recv_msg()) is not None:
+                if msg.get_type() != "BAD_DATA":
+                    self.received.append(msg)
+                    self._handle(msg)
+            dt = STEP_WALL_S * self.sim_rate
+            self.t += dt
+            self._step(dt)
+            if self.t >= next_hb or time.monotonic() - wall_hb > 1.0:
+                next_hb, wall_hb = self.t + 1.0, time.monotonic()
+                self._heartbeat()
+            if self.t >= next_fast:
+                next_fast = self.t + 0.1
+                self._fast()
+            if self.t >= next_slow:
+                next_slow = self.t + 0.5
+                self._slow()
+            time.sleep(STEP_WALL_S)
+
+    def _step(self, dt: float) -> None:
+        k = 1.0 - math.exp(-dt / TAU_S)
+        self.depth += (self.depth_ref - self.depth) * k
+        self.pitch += (self.pitch_ref - self.pitch) * k
+        self.rpm += (self.rpm_ref - self.rpm) * k
+        if self.heading_ref is not None:
+            err = (self.heading_ref - self.heading + 180.0) % 360.0 - 180.0
+            self.yaw_rate = err / TAU_S
+        else:
+            self.yaw_rate += (self.yaw_rate_ref - self.yaw_rate) * k
+        self.heading = (self.heading + self.yaw_rate * dt) % 360.0
+
+    @property
+    def ms(self) -> int:
+        return int(self.t * 1000)
+
+    def _heartbeat(self) -> None:
+        base = 1 | 16 | 64 | (8 if self.mode in (3, 4) else 0) | (128 if self.armed else 0)
+        self.conn.mav.heartbeat_send(
+            ML.MAV_TYPE_SUBMARINE, ML.MAV_AUTOPILOT_ARDUPILOTMEGA, base, self.mode,
+            ML.MAV_STATE_ACTIVE if self.armed else ML.MAV_STATE_STANDBY,
+        )  # fmt: skip
+
+    def _fast(self) -> None:
+        mav = self.conn.mav
+        mav.system_time_send(0, self.ms)
+        mav.attitude_send(
+            self.ms, 0.0, math.radians(self.pitch), math.radians(self.heading),
+            0.0, 0.0, math.radians(self.yaw_rate),
+        )  # fmt: skip
+        mav.global_position_int_send(
+            self.ms, int(33.81e7), int(-118.39e7), int(-self.depth * 1000),
+            int(-self.depth * 1000), int(self.rpm / 10), 0, 0, int(self.heading * 100),
+        )  # fmt: skip
+        mav.rpm_send(self.rpm, 0.0)
+
+    def _slow(self) -> None:
+        if not self.echo:
+            return
+        mav, tg = self.conn.mav, self.targets
+        if "depth" in tg:
+            mav.position_target_global_int_send(
+                self.ms, 6, 0x0DFB, 0, 0, -tg["depth"], 0, 0, 0, 0, 0, 0, 0, 0
+            )
+        if "yaw_rate" in tg:
+            mav.position_target_local_ned_send(
+                self.ms, 1, 0x05FF, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, tg["yaw_rate"]
+            )
+        if "q" in tg:
+            mav.attitude_target_send(self.ms, 0x07, tg["q"], 0, 0, 0, 0.5)
+
+    # -- inputs ----------------------------------------------------------------------------
+    def _ack(self, msg: Any, result: int, text: str = "") -> None:
+        if text:
+            self.conn.mav.statustext_send(ML.MAV_SEVERITY_WARNING, text.encode())
+        self.conn.mav.command_ack_send(
+            msg.command, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent()
+        )
+
+    def _handle(self, msg: Any) -> None:
+        kind = msg.get_type()
+        handler = getattr(self, "_on_" + kind, None)
+        if handler is not None:
+            handler(msg)
+
+    def _on_COMMAND_LONG(self, m: Any) -> None:
+        acc, denied = ML.MAV_RESULT_ACCEPTED, ML.MAV_RESULT_DENIED
+        if m.command == ML.MAV_CMD_COMPONENT_ARM_DISARM:
+            self.armed = m.param1 == 1.0
+            self._ack(m, acc)
+        elif m.command == ML.MAV_CMD_DO_SET_MODE:
+            if not int(m.param1) & 1 or int(m.param2) not in MODES:
+                self._ack(m, denied, f"Mode {int(m.param2)} not supported")
+            else:
+                self.mode = int(m.param2)
+                self._ack(m, acc)
+        elif m.command == ML.MAV_CMD_CONDITION_YAW:
+            if not 0.0 <= m.param1 <= 360.0 or self.mode != 4:
+                self._ack(m, denied, "Heading change refused")
+            else:
+                self.heading_ref = m.param1
+                self._ack(m, acc)
+        elif m.command == ML.MAV_CMD_DO_CHANGE_SPEED and m.param2 == -1.0:
+            self.rpm_ref = m.param3 / 100.0 * MAX_RPM  # the REMUS SITL's direct-rpm route
+            self._ack(m, acc)
+        elif m.command == ML.MAV_CMD_DO_CHANGE_SPEED:
+            self._ack(m, acc if m.param2 > 0 else denied, "" if m.param2 > 0 else "Bad speed")
+        elif m.command == ML.MAV_CMD_MISSION_START:
+            ok = self.armed and bool(self.mission)
+            if ok:
+                self.mode = 3
+            self._ack(m, acc if ok else ML.MAV_RESULT_FAILED, "" if ok else "Cannot start")
+        else:
+            self._ack(m, ML.MAV_RESULT_UNSUPPORTED, f"Command {m.command} unsupported")
+
+    def _guided_only(self, what: str) -> bool:
+        if self.mode != 4:
+            self.conn.mav.statustext_send(
+                ML.MAV_SEVERITY_WARNING, f"{what} ignored in {MODES[self.mode]}".encode()
+            )
+        return self.mode == 4
+
+    def _on_SET_POSITION_TARGET_GLOBAL_INT(self, m: Any) -> None:
+        if not m.type_mask & 4 and self._guided_only("Depth target"):
+            self.depth_ref = self.targets["depth"] = -m.alt
+
+    def _on_SET_POSITION_TARGET_LOCAL_NED(self, m: Any) -> None:
+        if not m.type_mask & 0x800 and self._guided_only("Yaw rate target"):
+            self.targets["yaw_rate"] = m.yaw_rate
+            self.yaw_rate_ref, self.heading_ref = math.degrees(m.yaw_rate), None
+
+    def _on_SET_ATTITUDE_TARGET(self, m: Any) -> None:
+        if self._guided_only("Attitude target"):
+            self.targets["q"] = list(m.q)
+            w, x, y, z = m.q
+            self.pitch_ref = math.degrees(math.asin(2.0 * (w * y - z * x)))
+
+    def _on_MISSION_COUNT(self, m: Any) -> None:
+        self._upload = []
+        self.conn.mav.mission_request_int_send(m.get_srcSystem(), m.get_srcComponent(), 0)
+
+    def _on_MISSION_ITEM_INT(self, m: Any) -> None:
+        if self._upload is None:
+            return
+        self._upload.append(m)
+        count = next(x.count for x in reversed(self.received) if x.get_type() == "MISSION_COUNT")
+        src = (m.get_srcSystem(), m.get_srcComponent())
+        if len(self._upload) < count:
+            self.conn.mav.mission_request_int_send(*src, len(self._upload))
+        else:
+            self.mission, self._upload = self._upload, None
+            self.conn.mav.mission_ack_send(*src, ML.MAV_MISSION_ACCEPTED)
+
+    def _on_MISSION_REQUEST_LIST(self, m: Any) -> None:
+        self.conn.mav.mission_count_send(m.get_srcSystem(), m.get_srcComponent(), len(self.mission))
+
+    def _on_MISSION_REQUEST_INT(self, m: Any) -> None:
+        item = self.mission[m.seq]
+        self.conn.mav.send(item)

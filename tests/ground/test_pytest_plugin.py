@@ -1,0 +1,57 @@
+"""The sitl fixture from a test file outside the package (a separate pytest process)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+from tests.ground.test_cli import ROOT
+
+pytestmark = pytest.mark.integration
+
+USER_TESTS = """
+import pytest
+from ground import Near, WaitTimeout
+
+
+def test_dive(sitl):
+    sitl.arm()
+    sitl.set_mode("GUIDED")
+    sitl.set_rpm(1500)
+    sitl.set_depth(10)
+    tel = sitl.wait_until(depth_m=Near(10, tol=0.2), timeout_s=120)
+    assert tel.mode == "GUIDED"
+
+
+def test_failure_message(sitl):
+    with pytest.raises(WaitTimeout, match=r"want depth_m 50 \\(± 0.1\\) got .* at t=") :
+        sitl.wait_until(depth_m=Near(50, tol=0.1), timeout_s=2)
+
+
+@pytest.mark.sitl_args("--home", "41.524,-70.671,0,90")
+def test_sitl_args_and_process(sitl, sitl_process):
+    assert "--home" in sitl_process.command
+    tel = sitl.wait_until(lambda t: t.lat_deg is not None, timeout_s=5)
+    assert abs(tel.lat_deg - 41.524) < 1e-3
+"""
+
+
+def test_fixture_from_an_outside_test_file(tmp_path):
+    (tmp_path / "test_user.py").write_text(USER_TESTS)
+    proc = subprocess.run(
+        # No -p flag and no conftest: the installed package's pytest11 entry point
+        # provides the fixture, exactly as for a user.
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--sitl-record", str(tmp_path / "runs"), "test_user.py"],
+        capture_output=True, text=True, timeout=120, cwd=tmp_path,
+        env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"},
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-2000:]
+    assert "3 passed" in proc.stdout
+    recordings = sorted(p.name for p in (tmp_path / "runs").glob("*.rrd"))
+    assert recordings == [
+        "test_dive.rrd",
+        "test_failure_message.rrd",
+        "test_sitl_args_and_process.rrd",
+    ]

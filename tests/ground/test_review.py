@@ -1,0 +1,189 @@
+"""Tests of ground/review.py on recordings with known synthetic step responses."""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ground import review as rv
+from sitl.recording import Recorder
+
+DT_S = 0.01
+T_LAG_S = 1.5  # time constant of the synthetic first-order depth response (s)
+DEPTH_STEP_T_S = 2.0
+DEPTH_FROM_M, DEPTH_TO_M = 2.0, 5.0
+HEADING_STEP_T_S = 8.0
+HEADING_FROM_DEG, HEADING_TO_DEG = 350.0, 10.0  # a step across north: +20 deg
+T_HEADING_S = 0.8
+PEAK_FIN_DEG = 8.0
+DURATION_S = 16.0
+RISE_TOL_S = 0.02  # two samples
+SETTLE_TOL_S = 0.02
+OVERSHOOT_TOL_PCT = 0.01
+SS_TOL_M = 1e-6
+
+
+class PitchMode(enum.Enum):
+    MANUAL = 0
+    PITCH = 1
+    DEPTH = 2
+
+
+class YawMode(enum.Enum):
+    MANUAL = 0
+    YAW_RATE = 1
+    HEADING = 2
+
+
+class SpeedMode(enum.Enum):
+    RPM = 0
+    SPEED = 1
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Setpoint:
+    pitch_mode: PitchMode = PitchMode.DEPTH
+    yaw_mode: YawMode = YawMode.HEADING
+    speed_mode: SpeedMode = SpeedMode.RPM
+    depth: float = 0.0
+    pitch: float = 0.0
+    heading: float = 0.0
+    yaw_rate: float = 0.0
+    rpm: float = 1500.0
+    speed: float = 0.0
+    delta_s: float = 0.0
+    delta_r: float = 0.0
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Cmd:
+    delta_s: float
+    delta_r: float
+    n: float
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ApState:
+    z_d: float
+    theta_d: float = 0.0
+    psi_d: float = 0.0
+    r_d: float = 0.0
+    n_cmd: float = 1500.0
+
+
+def first_order(t: float, t0: float, tau: float) -> float:
+    return 0.0 if t < t0 else 1.0 - math.exp(-(t - t0) / tau)
+
+
+@pytest.fixture(scope="module")
+def recording(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """Synthetic states: first-order depth 2 -> 5 m at 2 s, heading 350 -> 10 deg at 8 s."""
+    path = tmp_path_factory.mktemp("rev") / "known.rrd"
+    rec = Recorder.open(path, metadata={"test": "known steps"})
+    for k in range(round(DURATION_S / DT_S)):
+        t = k * DT_S
+        depth_sp = DEPTH_TO_M if t >= DEPTH_STEP_T_S - 1e-9 else DEPTH_FROM_M
+        hdg_sp = HEADING_TO_DEG if t >= HEADING_STEP_T_S - 1e-9 else HEADING_FROM_DEG
+        depth = DEPTH_FROM_M + (DEPTH_TO_M - DEPTH_FROM_M) * first_order(t, DEPTH_STEP_T_S, T_LAG_S)
+        heading = HEADING_FROM_DEG + 20.0 * first_order(t, HEADING_STEP_T_S, T_HEADING_S)
+        s = np.zeros(15)
+        s[0], s[8], s[11], s[14] = 1.5, depth, math.radians(heading % 360.0), 1500.0
+        fin = PEAK_FIN_DEG if DEPTH_STEP_T_S <= t < DEPTH_STEP_T_S + 0.5 else 1.0
+        s[12] = math.radians(fin)
+        sp = Setpoint(depth=depth_sp, heading=math.radians(hdg_sp))
+        rec.record(
+            t,
+            state=s,
+            command=Cmd(delta_s=s[12], delta_r=0.0, n=1500.0),
+            setpoint=sp,
+            ap_state=ApState(z_d=depth_sp),
+            mode="GUIDED",
+        )
+    rec.close()
+    return path
+
+
+def by_channel(steps: list[rv.StepResponse], channel: str) -> list[rv.StepResponse]:
+    return [s for s in steps if s.channel == channel]
+
+
+def test_first_order_depth_step_has_the_known_figures(recording: Path) -> None:
+    steps = by_channel(rv.review(recording), "depth")
+    assert len(steps) == 1, f"want one depth step got {steps}"
+    s = steps[0]
+    assert abs(s.t_step_s - DEPTH_STEP_T_S) < 1e-6, f"want t={DEPTH_STEP_T_S} got {s.t_step_s}"
+    assert (s.from_value, s.to_value) == (DEPTH_FROM_M, DEPTH_TO_M)
+    want_rise = T_LAG_S * math.log(9.0)  # 10 % -> 90 % of a first-order step
+    assert abs(s.rise_time_s - want_rise) < RISE_TOL_S, (
+        f"want rise {want_rise:.3f} s (± {RISE_TOL_S}) got {s.rise_time_s}"
+    )
+    assert s.overshoot_pct < OVERSHOOT_TOL_PCT, f"want no overshoot got {s.overshoot_pct} %"
+    band = max(rv.SETTLE_FRACTION * 3.0, 0.05)
+    want_settle = T_LAG_S * math.log(3.0 / band)
+    assert abs(s.settling_time_s - want_settle) < SETTLE_TOL_S, (
+        f"want settle {want_settle:.3f} s (± {SETTLE_TOL_S}) got {s.settling_time_s}"
+    )
+    t_tail = np.arange(round(DURATION_S / DT_S)) * DT_S
+    t_tail = t_tail[t_tail >= t_tail[-1] - rv.SS_WINDOW_S]
+    tail = float(np.mean(-3.0 * np.exp(-(t_tail - DEPTH_STEP_T_S) / T_LAG_S)))
+    assert abs(s.steady_state_error - tail) < SS_TOL_M, (
+        f"want ss error about {tail:.3f} m got {s.steady_state_error}"
+    )
+    assert abs(s.peak_fin_deg - PEAK_FIN_DEG) < 1e-6, f"want {PEAK_FIN_DEG} got {s.peak_fin_deg}"
+
+
+def test_heading_step_across_north_is_wrapped(recording: Path) -> None:
+    steps = by_channel(rv.review(recording), "heading")
+    assert len(steps) == 1, f"want one heading step got {steps}"
+    s = steps[0]
+    assert abs(s.to_value - HEADING_TO_DEG) < 1e-6, f"want to {HEADING_TO_DEG} got {s.to_value}"
+    assert abs(s.to_value - s.from_value - 20.0) < 1e-6, f"want +20 deg step got {s}"
+    want_rise = T_HEADING_S * math.log(9.0)
+    assert abs(s.rise_time_s - want_rise) < RISE_TOL_S, f"want {want_rise} got {s.rise_time_s}"
+    assert s.overshoot_pct < OVERSHOOT_TOL_PCT, f"want no overshoot got {s.overshoot_pct}"
+
+
+def test_holds_are_not_reported(recording: Path) -> None:
+    steps = rv.review(recording)
+    assert {s.channel for s in steps} == {"depth", "heading"}, f"got {steps}"
+
+
+def test_table_lists_the_step(recording: Path) -> None:
+    table = rv.render_table(rv.review(recording))
+    row = next(line for line in table.splitlines() if " depth " in f" {line} ")
+    assert "2.00 -> 5.00 m" in row, f"got {row!r}"
+    assert f"{T_LAG_S * math.log(9.0):.2f}" in row, f"rise time missing in {row!r}"
+    assert "8.0" in row, f"peak fin missing in {row!r}"
+
+
+def test_cli_prints_table_and_opens_viewer(
+    recording: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    launched = []
+    monkeypatch.setattr(rv.subprocess, "Popen", lambda cmd, **kw: launched.append(cmd))
+    assert rv.main_review([str(recording), "--open"]) == 0
+    out = capsys.readouterr().out
+    assert "2.00 -> 5.00 m" in out, f"table missing: {out!r}"
+    assert len(launched) == 1, f"want one viewer launch got {launched}"
+    assert launched[0][-1] == str(recording), f"viewer not opened on the file: {launched[0]}"
+    assert "rerun" in " ".join(launched[0]), f"not the rerun viewer: {launched[0]}"
+
+
+@pytest.mark.parametrize("content", [None, b"hello", b"RRF2" + b"\0" * 64])
+def test_bad_file_is_one_clear_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], content: bytes | None
+) -> None:
+    path = tmp_path / "bad.rrd"
+    if content is not None:
+        path.write_bytes(content)
+    assert rv.main_review([str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1, f"want one line got {err!r}"
+    assert err.startswith("remus-ground review: error:"), f"got {err!r}"
+    assert str(path) in err, f"path missing from {err!r}"
+    assert "Traceback" not in err

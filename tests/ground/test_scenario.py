@@ -1,0 +1,91 @@
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from ground.conditions import Near, NearAngle
+from ground.errors import ScenarioError
+from ground.scenario import load
+
+ROOT = Path(__file__).resolve().parents[2]
+
+GOOD = """
+[scenario]
+name = "t"
+
+[[step]]
+at_s = 0
+arm = true
+mode = "GUIDED"
+depth_m = 2
+
+  [[step.expect]]
+  field = "depth_m"
+  near = 2
+  tol = 0.1
+  within_s = 10
+  hold_s = 1
+
+[[step]]
+at_s = 11
+heading_deg = 350
+  [[step.expect]]
+  field = "heading_deg"
+  near = 350
+  tol = 1
+  within_s = 10
+"""
+
+
+def write(tmp_path: Path, text: str) -> Path:
+    path = tmp_path / "s.toml"
+    path.write_text(text)
+    return path
+
+
+def test_paper_scenario_loads():
+    plan = load(ROOT / "scenarios" / "paper.toml")
+    assert plan.name == "paper"
+    first = plan.steps[0]
+    assert ("rpm", 5000.0) in first.actions
+    assert ("mode", "GUIDED") in first.actions
+    depth = plan.steps[1].expects[0]
+    assert depth.condition == Near(15.0, 0.1)
+    assert depth.within_s == 15.0
+
+
+def test_good_file_and_angle_fields(tmp_path):
+    plan = load(write(tmp_path, GOOD))
+    assert [a for a, _ in plan.steps[0].actions] == ["arm", "mode", "depth_m"]
+    assert plan.steps[1].expects[0].condition == NearAngle(350.0, 1.0)
+    assert plan.steps[0].expects[0].name == "depth_m 2 (± 0.1) within 10 s, held 1 s"
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (("at_s = 11", "at_s = 5"), r"step\[1\]\.at_s: 5 s is before step\[0\] ends .* = 11 s\)"),
+        (("depth_m = 2", "depth_m = 'two'"), r"step\[0\]\.depth_m: want a finite number"),
+        (("depth_m = 2", "dpeth_m = 2"), r"step\[0\]\.dpeth_m: unknown key"),
+        (("tol = 0.1", "tol = -1"), r"step\[0\]\.expect\[0\]\.tol: want >= 0"),
+        (('field = "depth_m"', 'field = "depth"'), r"step\[0\]\.expect\[0\]\.field: want a tel"),
+        (("within_s = 10\n  hold_s", "hold_s"), r"step\[0\]\.expect\[0\]\.within_s: required"),
+        (("near = 2\n", "near = 2\n  above = 1\n"), r"exactly one of near / above"),
+        (('name = "t"', ""), r"scenario\.name: required"),
+        (("arm = true", "arm = 1"), r"step\[0\]\.arm: want true or false"),
+    ],
+)
+def test_errors_name_the_key_path(tmp_path, edit, message):
+    old, new = edit
+    assert old in GOOD
+    path = write(tmp_path, GOOD.replace(old, new, 1))
+    with pytest.raises(ScenarioError, match=message):
+        load(path)
+
+
+def test_toml_syntax_and_missing_file(tmp_path):
+    with pytest.raises(ScenarioError, match=r"s\.toml: .*line"):
+        load(write(tmp_path, "[scenario\nname="))
+    with pytest.raises(ScenarioError, match=r"nope\.toml: No such file"):
+        load(tmp_path / "nope.toml")

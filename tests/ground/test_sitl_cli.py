@@ -1,0 +1,144 @@
+"""Every remus-ground command against one real SITL process (speedup max, loopback)."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+
+import pytest
+
+from ground.cli import main
+from ground.spawn import sitl_command
+from tests.ground.test_cli import ROOT, _free_udp_port
+
+pytestmark = pytest.mark.integration
+SURVEY = ROOT / "ground" / "data" / "survey.waypoints"
+STOP_BOUND_S = 10.0  # wall
+
+
+@pytest.fixture(scope="module")
+def url() -> Iterator[str]:
+    port = _free_udp_port()
+    proc = subprocess.Popen(
+        sitl_command(port), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"},
+    )  # fmt: skip
+    try:
+        yield f"udpin:127.0.0.1:{port}"
+    finally:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=STOP_BOUND_S)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
+def run(capsys, url: str, *argv: str) -> tuple[int, str, str]:
+    code = main(["--url", url, *argv])
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_status_and_watch(url, capsys):
+    code, out, err = run(capsys, url, "status")
+    assert code == 0, err
+    assert "mode      MANUAL (disarmed)" in out
+    assert "(vehicle, simulated)" in out
+    code, out, _ = run(capsys, url, "watch", "--for", "0.5")
+    assert code == 0
+    assert out.count("\x1b[H\x1b[2J") >= 2
+
+
+def test_every_setter_is_confirmed(url, capsys):
+    steps = [
+        (("arm",), "armed"),
+        (("mode", "GUIDED"), "mode GUIDED"),
+        (("rpm", "1500"), "rpm 1500 accepted"),
+        (("depth", "3"), "depth 3 m accepted"),
+        (("heading", "45"), "heading 45 deg accepted"),
+        (("yaw-rate", "-2.5"), "yaw rate -2.5 deg/s accepted"),
+        (("pitch", "4"), "pitch 4 deg accepted"),
+        (("speed", "1.5"), "speed 1.5 m/s accepted"),
+        (("mode", "ALT_HOLD"), "mode ALT_HOLD"),
+        (("depth", "2"), "depth 2 m accepted"),
+    ]
+    for argv, want in steps:
+        code, out, err = run(capsys, url, *argv)
+        assert code == 0, f"want exit 0 for {argv} got {code}: {err}"
+        assert want in out, f"want {want!r} got {out!r}"
+
+
+def test_vehicle_refusals_are_one_line_with_reason(url, capsys):
+    code, _, err = run(capsys, url, "mode", "CIRCLE")
+    assert code == 1
+    assert err.count("\n") == 1
+    assert err.startswith("remus-ground: error: mode CIRCLE refused (DENIED): ")
+    assert "CIRCLE" in err.split("DENIED")[1]
+    code, _, err = run(capsys, url, "speed", "50")
+    assert code == 1
+    assert "speed 50 m/s refused (DENIED): " in err
+    code, _, err = run(capsys, url, "rpm", "99999")
+    assert code == 1
+    assert err == "remus-ground: error: rpm 99999 outside +-6000 (the vehicle's max_rpm)\n"
+
+
+def test_mission_upload_download_start(url, capsys, tmp_path):
+    code, out, err = run(capsys, url, "mission", "upload", str(SURVEY))
+    assert code == 0, err
+    assert out == f"uploaded 8 items from {SURVEY}\n"
+    back = tmp_path / "back.waypoints"
+    code, out, err = run(capsys, url, "mission", "download", str(back))
+    assert code == 0, err
+    assert len(back.read_text().splitlines()) == 1 + 8
+    assert run(capsys, url, "arm")[0] == 0
+    code, out, err = run(capsys, url, "mission", "start")
+    if code == 0:
+        assert out == "mission started\n"
+        assert "mode      AUTO (ARMED)" in run(capsys, url, "status")[1]
+    else:  # a vehicle may refuse AUTO; the CLI must still say so in one line
+        assert err.startswith("remus-ground: error: mission start refused (")
+        assert err.count("\n") == 1
+    assert run(capsys, url, "disarm")[:2] == (0, "disarmed\n")
+
+
+def test_watch_ends_cleanly_on_ctrl_c(url):
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "ground", "--url", url, "watch"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
+        env={"PYTHONPATH": str(ROOT)},
+    )  # fmt: skip
+    time.sleep(1.5)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=10)
+    assert proc.returncode == 0, err
+    assert "Traceback" not in err
+    assert "depth" in out
+
+
+def test_paper_scenario_spawned_end_to_end(tmp_path):
+    record = tmp_path / "paper.rrd"
+    proc = subprocess.run(
+        [sys.executable, "-m", "ground", "run", str(ROOT / "scenarios" / "paper.toml"),
+         "--spawn", "--record", str(record)],
+        capture_output=True, text=True, timeout=90, cwd=tmp_path, env={"PYTHONPATH": str(ROOT)},
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr
+    assert "paper: all 10 passed" in proc.stdout
+    assert f"recording: {record}" in proc.stdout
+    assert record.stat().st_size > 0
+
+
+def test_run_against_url_reports_failure_exit_1(url, tmp_path, capsys):
+    plan = tmp_path / "bad.toml"
+    plan.write_text(
+        '[scenario]\nname = "bad"\n[[step]]\nat_s = 0\nmode = "GUIDED"\n'
+        '[[step.expect]]\nfield = "depth_m"\nnear = 90\ntol = 0.1\nwithin_s = 2\n'
+    )
+    code, out, _ = run(capsys, url, "run", str(plan))
+    assert code == 1
+    assert "bad: 1 of 1 FAILED" in out
+    assert "want depth_m 90 (± 0.1) got " in out

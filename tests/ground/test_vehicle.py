@@ -1,0 +1,142 @@
+from __future__ import annotations
+
+import time
+
+import pytest
+
+from ground.conditions import Near, NearAngle
+from ground.errors import CommandDenied, ConnectError, WaitTimeout
+from ground.vehicle import Vehicle
+from tests.ground.fake_vehicle import FakeVehicle
+
+DEPTH_TOL_M = 0.05
+ANGLE_TOL_DEG = 0.5
+RATE_TOL_DEG_S = 0.1
+CONNECT_BOUND_S = 2.0  # wall
+
+
+def test_connect_reads_identity_and_sim_time(fake):
+    vehicle, _fv = fake
+    assert (vehicle.target_system, vehicle.target_component) == (1, 1)
+    assert vehicle.telemetry.mode == "MANUAL"
+    t0 = vehicle.time_boot_s
+    tel = vehicle.sleep(2.0)
+    assert tel.time_boot_s >= t0 + 2.0, f"want t >= {t0 + 2:.2f} got {tel.time_boot_s:.2f}"
+
+
+def test_gcs_heartbeat_is_sent(fake):
+    _vehicle, fv = fake
+    deadline = time.monotonic() + 3.0
+    while time.monotonic() < deadline:
+        beats = [m for m in fv.received if m.get_type() == "HEARTBEAT"]
+        if beats:
+            break
+        time.sleep(0.1)
+    assert beats, "want a GCS HEARTBEAT within 3 s got none"
+    assert beats[0].type == 6
+    assert beats[0].get_srcSystem() == 255
+
+
+def test_arm_mode_and_setpoints_are_confirmed(fake):
+    vehicle, fv = fake
+    vehicle.arm()
+    vehicle.set_mode("GUIDED")
+    tel = vehicle.telemetry
+    assert tel.armed
+    assert tel.mode == "GUIDED"
+    vehicle.set_depth(10.0)
+    assert fv.depth_ref == pytest.approx(10.0)
+    vehicle.wait_until(depth_m=Near(10.0, tol=DEPTH_TOL_M), timeout_s=20)
+    vehicle.set_pitch(5.0)
+    vehicle.wait_until(pitch_deg=Near(5.0, tol=ANGLE_TOL_DEG), timeout_s=20)
+    vehicle.set_heading(350.0)
+    vehicle.wait_until(heading_deg=NearAngle(350.0, tol_deg=ANGLE_TOL_DEG), timeout_s=30)
+    vehicle.set_yaw_rate(4.0)
+    vehicle.wait_until(yaw_rate_deg_s=Near(4.0, tol=RATE_TOL_DEG_S), timeout_s=20, hold_s=1.0)
+    vehicle.set_speed(1.5)
+    vehicle.disarm()
+    assert not vehicle.telemetry.armed
+
+
+def test_refused_command_raises_with_statustext(fake):
+    vehicle, _ = fake
+    with pytest.raises(CommandDenied, match=r"DENIED.*Heading change refused"):
+        vehicle.set_heading(90.0)  # not GUIDED
+    with pytest.raises(ValueError, match="unknown mode 'FLY'"):
+        vehicle.set_mode("FLY")
+    with pytest.raises(CommandDenied, match="UNSUPPORTED"):
+        vehicle.command(31000)
+
+
+def test_ignored_setpoint_raises_with_reason(fake):
+    vehicle, _ = fake
+    with pytest.raises(CommandDenied, match=r"not confirmed.*Depth target ignored in MANUAL"):
+        vehicle.set_depth(5.0)
+
+
+def test_non_finite_setpoint_is_rejected_locally(fake):
+    vehicle, _ = fake
+    with pytest.raises(ValueError, match="finite"):
+        vehicle.set_depth(float("nan"))
+
+
+def test_wait_until_failure_reads_want_got_at_t(fake):
+    vehicle, _ = fake
+    with pytest.raises(WaitTimeout, match=r"want depth_m 50 \(± 0.1\) got 0 at t=\d+\.\d\d s"):
+        vehicle.wait_until(depth_m=Near(50.0, tol=0.1), timeout_s=1.0)
+    with pytest.raises(WaitTimeout, match="want deep got t="):
+        vehicle.wait_until(lambda t: (t.depth_m or 0) > 5, timeout_s=0.5, want="deep")
+    with pytest.raises(ValueError, match="unknown telemetry field 'depth'"):
+        vehicle.wait_until(depth=1.0, timeout_s=1.0)
+
+
+def test_connect_timeout_names_the_url():
+    start = time.monotonic()
+    probe = Vehicle.listen("udpin:127.0.0.1:0")
+    port = probe.local_port
+    probe.close()
+    with pytest.raises(ConnectError, match=rf"no vehicle heartbeat on udpin:127\.0\.0\.1:{port} "):
+        Vehicle.connect(f"udpin:127.0.0.1:{port}", timeout_s=0.5)
+    assert time.monotonic() - start < CONNECT_BOUND_S
+
+
+def test_mission_upload_download_roundtrip(fake, tmp_path):
+    vehicle, fv = fake
+    src = tmp_path / "m.waypoints"
+    src.write_text(
+        "QGC WPL 110\n"
+        "0\t1\t0\t16\t0\t0\t0\t0\t33.810313\t-118.393867\t0\t1\n"
+        "1\t0\t3\t16\t0\t0\t0\t0\t33.811\t-118.393\t-5\t1\n"
+        "2\t0\t3\t21\t0\t0\t0\t0\t0\t0\t0\t1\n"
+    )
+    assert vehicle.upload_mission(src) == 3
+    assert [m.seq for m in fv.mission] == [0, 1, 2]
+    assert fv.mission[1].x == round(33.811 * 1e7)
+    assert fv.mission[1].z == pytest.approx(-5)
+    out = tmp_path / "back.waypoints"
+    assert vehicle.download_mission(out) == 3
+    lines = out.read_text().splitlines()
+    assert lines[0] == "QGC WPL 110"
+    assert len(lines) == 4
+    assert "33.811000" in lines[2]
+    vehicle.arm()
+    vehicle.start_mission()
+    vehicle.wait_until(mode="AUTO", timeout_s=5)
+
+
+def test_signing_key_signs_outgoing_packets():
+    key = bytes(range(32))
+    vehicle = Vehicle.listen("udpin:127.0.0.1:0", ack_timeout_s=1.5)
+    with FakeVehicle(vehicle.local_port) as fv:
+        fv.conn.setup_signing(key, sign_outgoing=True)
+        try:
+            vehicle.wait(timeout_s=5, signing_key=key)
+            vehicle.set_mode("GUIDED")  # needs the ACK: the fake's signed replies verify
+            signing = fv.conn.mav.signing
+            assert signing.goodsig_count > 0
+            assert signing.badsig_count == 0
+            assert signing.unsigned_count == 0
+        finally:
+            vehicle.close()
+    with pytest.raises(ValueError, match="signing_key must be 32 bytes"):
+        Vehicle.connect("udpin:127.0.0.1:0", timeout_s=5, signing_key=b"short")
