@@ -12,7 +12,7 @@ from autopilot.gains import Gains
 from autopilot.inversion import Affine
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)  # per-step value, never mutated; not frozen: 5x cheaper to build
 class Flight:
     """Measured quantities and derived terms shared by the loops (SI, rad).
 

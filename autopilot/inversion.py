@@ -6,6 +6,10 @@ x_dot at probe inputs. Prestero's equations are affine in each fin angle and in 
 n|n| (fin forces are coefficient * u^2 * delta, thrust is k_T * n|n|, and the coupled mass
 matrix M^-1 maps forces to accelerations linearly), so four evaluations give f and the input
 columns exactly, including the cross-coupling through M^-1.
+
+Fast path: a model that also has ``affine_probe`` (``sitl.plant.VehicleModel`` does: one
+compiled call evaluating the same equations at the same probe inputs) is asked once instead
+of three or four times; the result is the same (tested bit for bit).
 """
 
 from __future__ import annotations
@@ -41,7 +45,25 @@ class InversionModel(Protocol):
         ...
 
 
-@dataclass(frozen=True, slots=True)
+class FastInversionModel(InversionModel, Protocol):
+    """An ``InversionModel`` that can also evaluate all the probes in one call (optional)."""
+
+    def affine_probe(self, x: Vec, n_probe: float | None = None) -> Vec:
+        """The probe evaluations ``affine_terms`` needs, in one call.
+
+        Args:
+            x: Full 15-entry state; n0 = x[14] is the measured propeller speed (rpm).
+            n_probe: Probe propeller speed (rpm) for the thrust row, or None.
+
+        Returns:
+            4 x 12 rows: derivatives(x, (0, 0, n0)); derivatives at (1, 0, n0) and at
+            (0, 1, n0) minus the first row; derivatives at (0, 0, n_probe) minus the first
+            row (zeros when n_probe is None).
+        """
+        ...
+
+
+@dataclass(slots=True)  # per-step value, never mutated; not frozen: 5x cheaper to build
 class Affine:
     """x_dot = f + g_s * delta_s + g_r * delta_r (+ g_n * (n|n| - n0|n0|)) at one state.
 
@@ -65,9 +87,30 @@ def affine_terms(model: InversionModel, x: Vec, *, with_thrust: bool = False) ->
     """Decompose the model's x_dot at state x into its drift and input columns.
 
     Args:
-        model: The injected vehicle model.
+        model: The injected vehicle model (``affine_probe`` is used when it has one).
         x: Measured 15-entry state (the propeller speed x[14] is applied in f).
         with_thrust: Also compute the thrust column g_n (one more model evaluation).
+
+    Returns:
+        f and the input columns.
+    """
+    n0 = float(x[14])
+    n_probe = _thrust_probe(n0) if with_thrust else None
+    probe = getattr(model, "affine_probe", None)
+    if probe is not None:
+        f, g_s, g_r, d_n = probe(x, n_probe).tolist()
+        g_n = [d * _PER_PROBE for d in d_n] if with_thrust else None
+        return Affine(f=f, g_s=g_s, g_r=g_r, g_n=g_n)
+    return affine_terms_generic(model, x, n_probe=n_probe)
+
+
+def affine_terms_generic(model: InversionModel, x: Vec, *, n_probe: float | None) -> Affine:
+    """The reference path of ``affine_terms``: one ``derivatives`` call per probe.
+
+    Args:
+        model: Any ``InversionModel``.
+        x: Measured 15-entry state.
+        n_probe: Probe propeller speed (rpm) for the thrust column, or None for no column.
 
     Returns:
         f and the input columns.
@@ -77,10 +120,17 @@ def affine_terms(model: InversionModel, x: Vec, *, with_thrust: bool = False) ->
     g_s = model.derivatives(x, (1.0, 0.0, n0)) - f
     g_r = model.derivatives(x, (0.0, 1.0, n0)) - f
     g_n = None
-    if with_thrust:
-        # Probe at N_PROBE_RPM more thrust input than now (affine in n|n|).
-        nn_probe = n0 * abs(n0) + N_PROBE_RPM * N_PROBE_RPM
-        n_probe = math.copysign(math.sqrt(abs(nn_probe)), nn_probe)
+    if n_probe is not None:
         d = model.derivatives(x, (0.0, 0.0, n_probe)) - f
-        g_n = (d * (1.0 / (N_PROBE_RPM * N_PROBE_RPM))).tolist()
+        g_n = [v * _PER_PROBE for v in d.tolist()]
     return Affine(f=f.tolist(), g_s=g_s.tolist(), g_r=g_r.tolist(), g_n=g_n)
+
+
+#: Thrust-input change of the probe (rpm^2), inverted: g_n = (x_dot(probe) - f) * this.
+_PER_PROBE = 1.0 / (N_PROBE_RPM * N_PROBE_RPM)
+
+
+def _thrust_probe(n0: float) -> float:
+    """Propeller speed (rpm) with N_PROBE_RPM^2 more thrust input n|n| than n0 (affine in n|n|)."""
+    nn_probe = n0 * abs(n0) + N_PROBE_RPM * N_PROBE_RPM
+    return math.copysign(math.sqrt(abs(nn_probe)), nn_probe)

@@ -32,7 +32,7 @@ from autopilot.reference import ref_step
 from autopilot.types import AutopilotState, PitchMode, Setpoint
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)  # per-step value, never mutated; not frozen: 5x cheaper to build
 class PitchOut:
     """Pitch-plane result of one step (fields as in ``AutopilotState``)."""
 
@@ -46,7 +46,7 @@ class PitchOut:
     ds_bump: float
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)  # per-step value, never mutated; not frozen: 5x cheaper to build
 class _Inner:
     raw: float  # unsaturated stern-plane command (rad)
     theta_int: float

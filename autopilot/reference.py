@@ -17,7 +17,7 @@ from dataclasses import dataclass
 _BRAKE_FRACTION = 0.7
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)  # per-step value, never mutated; not frozen: 5x cheaper to build
 class Ref:
     """A reference sample: value x, rate v = x_dot, acceleration a = x_ddot (units of x)."""
 

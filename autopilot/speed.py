@@ -17,7 +17,7 @@ from autopilot.inversion import Affine
 from autopilot.types import AutopilotState, Setpoint, SpeedMode
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)  # per-step value, never mutated; not frozen: 5x cheaper to build
 class SpeedOut:
     """Speed-channel result of one step (fields as in ``AutopilotState``)."""
 

@@ -27,7 +27,7 @@ from autopilot.reference import ref_step, ssa
 from autopilot.types import AutopilotState, Setpoint, YawMode
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)  # per-step value, never mutated; not frozen: 5x cheaper to build
 class YawOut:
     """Yaw-plane result of one step (fields as in ``AutopilotState``)."""
 

@@ -6,10 +6,18 @@ that falls behind runs late rather than dropping steps (and re-anchors instead o
 catch up). Independently of simulated time, a HEARTBEAT goes out at least once per wall second
 so clients keep the link while the simulation is slow. The achieved real-time factor is measured
 every wall second (``Sim.rtf``, streamed as NAMED_VALUE_FLOAT "RTF") and logged every 10 s.
+
+Pacing sleeps until the next step's deadline (computed from the anchor, so errors do not
+accumulate). Before the first step (after the first HEARTBEAT) the compiled kernels are
+loaded and the objects alive after start-up (~100k: numba, rerun, pymavlink) are frozen out
+of the cyclic garbage collector (``gc.freeze``): a full collection over them takes ~20 ms,
+which would otherwise stall one step now and then and show up as telemetry jitter.
 """
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import logging
 import math
 import time
@@ -17,6 +25,7 @@ from dataclasses import dataclass
 from typing import Protocol
 
 from sitl.failsafe import check_gcs
+from sitl.plant import PlantFault
 from sitl.sim import Sim
 
 log = logging.getLogger(__name__)
@@ -60,10 +69,11 @@ def run(sim: Sim, *, stop: StopFlag, duration_steps: int | None = None) -> RunRe
     """
     clock = time.monotonic
     dt = sim.dt
+    sim.wall_now = clock()
+    sim.send_heartbeat()
+    _warm_up(sim)
     start = clock()
     start_k = sim.k
-    sim.wall_now = start
-    sim.send_heartbeat()
     anchor, anchor_k, speed = start, sim.k, sim.speedup
     rtf_wall, rtf_k, log_wall, fs_wall = start, sim.k, start, start
     while not stop.is_set() and (duration_steps is None or sim.k < duration_steps):
@@ -90,6 +100,24 @@ def run(sim: Sim, *, stop: StopFlag, duration_steps: int | None = None) -> RunRe
             elif delay < -MAX_LAG_S:
                 anchor, anchor_k = clock(), sim.k
     return RunResult(sim.k - start_k, clock() - start)
+
+
+def _warm_up(sim: Sim) -> None:
+    """One-time costs before the clock starts, so that step 0 is not late by ~0.2 s.
+
+    The first call of each compiled plant kernel loads it from numba's cache (the RK4 step
+    ~0.2 s, the autopilot's ``affine_probe`` ~10 ms at arming); both are pure, so they are
+    called once on the current state and the results dropped. Then the objects alive after
+    start-up are frozen out of the cyclic garbage collector (see the module docstring).
+    """
+    model, s = sim.model, sim.s
+    with contextlib.suppress(PlantFault):  # the first real step reports a fault properly
+        model.step(s, (0.0, 0.0, 0.0), sim.dt)
+        probe = getattr(model, "affine_probe", None)
+        if probe is not None:
+            probe(s)
+    gc.collect()
+    gc.freeze()
 
 
 def _sleep(sim: Sim, delay: float, stop: StopFlag) -> None:

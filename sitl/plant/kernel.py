@@ -194,6 +194,10 @@ def rk4_kernel(s, cmd_s, cmd_r, cmd_n, c, dt, out):  # type: ignore[no-untyped-d
         c: Packed coefficients.
         dt: Step (s).
         out: State at t + dt (15 float64).
+
+    Returns:
+        The sum of ``out``: finite if and only if (barring overflow) every entry is, so the
+        caller checks finiteness without another pass over the array.
     """
     n = s.shape[0]
     k1 = np.empty(n)
@@ -216,3 +220,36 @@ def rk4_kernel(s, cmd_s, cmd_r, cmd_n, c, dt, out):  # type: ignore[no-untyped-d
     fmax = c[C_FIN_MAX]
     out[I_DS] = _clip(out[I_DS], -fmax, fmax)
     out[I_DR] = _clip(out[I_DR], -fmax, fmax)
+    total = 0.0
+    for i in range(n):
+        total += out[i]
+    return total
+
+
+@njit(cache=True)
+def affine_kernel(x, n_probe, with_thrust, c, out):  # type: ignore[no-untyped-def]
+    """Drift and input columns of the rigid-body derivatives in one compiled call.
+
+    The same ``derivatives_kernel`` evaluated at probe inputs (the physics exists once):
+    ``out[0]`` = x_dot at fins 0 and the propeller at x[14] (rpm), ``out[1]`` / ``out[2]`` =
+    x_dot at a stern plane / rudder of 1 rad minus ``out[0]``, and, when ``with_thrust``,
+    ``out[3]`` = x_dot at the propeller at ``n_probe`` minus ``out[0]`` (else untouched).
+
+    Args:
+        x: State, at least the 12 rigid-body entries and x[14] the propeller speed (rpm).
+        n_probe: Probe propeller speed (rpm) for ``out[3]``.
+        with_thrust: Evaluate ``out[3]``.
+        c: Packed coefficients.
+        out: Output (4 x 12 float64).
+    """
+    n0 = x[I_N]
+    derivatives_kernel(x, 0.0, 0.0, n0, c, out[0])
+    derivatives_kernel(x, 1.0, 0.0, n0, c, out[1])
+    derivatives_kernel(x, 0.0, 1.0, n0, c, out[2])
+    if with_thrust:
+        derivatives_kernel(x, 0.0, 0.0, n_probe, c, out[3])
+    for i in range(N_RIGID):
+        out[1, i] -= out[0, i]
+        out[2, i] -= out[0, i]
+        if with_thrust:
+            out[3, i] -= out[0, i]

@@ -139,6 +139,33 @@ class VehicleModel:
         k.derivatives_kernel(xs, float(u[0]), float(u[1]), float(u[2]), self.coeffs, out)
         return out
 
+    def affine_probe(self, x: Vec, n_probe: float | None = None) -> Vec:
+        """``derivatives`` at the autopilot's probe inputs, in one compiled call.
+
+        Equal to, row by row: ``derivatives(x, (0, 0, n0))`` with n0 = x[14],
+        ``derivatives(x, (1, 0, n0))`` and ``derivatives(x, (0, 1, n0))`` minus that row, and
+        (if ``n_probe`` is given) ``derivatives(x, (0, 0, n_probe))`` minus it; the fourth row
+        is zeros otherwise. The optional fast path of ``autopilot.inversion.InversionModel``.
+
+        Args:
+            x: Full state (at least 15 entries; x[14] is the propeller speed, rpm).
+            n_probe: Probe propeller speed (rpm) for the thrust row, or None.
+
+        Returns:
+            A new 4 x 12 array: drift, stern-plane column, rudder column, thrust difference.
+
+        Raises:
+            AttitudeSingularityError: |theta| at or beyond the 80 deg guard.
+        """
+        xs = np.asarray(x, dtype=np.float64)
+        if xs.shape[0] < k.N_STATE:
+            raise ValueError(f"state needs {k.N_STATE} entries, got {xs.shape[0]}")
+        _check_pitch(float(xs[10]))
+        out = np.zeros((4, k.N_RIGID))
+        with_thrust = n_probe is not None
+        k.affine_kernel(xs, float(n_probe or 0.0), with_thrust, self.coeffs, out)
+        return out
+
     def step(self, s: Vec, cmd: Sequence[float], dt: float) -> Vec:
         """Advance the full 15-entry state (rigid body + actuators) by one RK4 step.
 
@@ -157,8 +184,8 @@ class VehicleModel:
         """
         _check_pitch(float(s[10]))
         out = np.empty(k.N_STATE)
-        k.rk4_kernel(s, float(cmd[0]), float(cmd[1]), float(cmd[2]), self.coeffs, dt, out)
-        if not math.isfinite(out.sum()):
+        total = k.rk4_kernel(s, float(cmd[0]), float(cmd[1]), float(cmd[2]), self.coeffs, dt, out)
+        if not math.isfinite(total):
             bad = [i for i in range(k.N_STATE) if not math.isfinite(out[i])]
             raise NonFiniteStateError(f"state entries {bad} became non-finite")
         _check_pitch(float(out[10]))
