@@ -15,6 +15,9 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
+import numpy as np
+import numpy.typing as npt
+
 from autopilot.guidance import (
     Arrival,
     Point,
@@ -86,7 +89,7 @@ class NavInput:
         return Point(north=self.north, east=self.east)
 
 
-def nav_from_state(s: Sequence[float]) -> NavInput:
+def nav_from_state(s: Sequence[float] | npt.NDArray[np.float64]) -> NavInput:
     """Take x, y, z, psi from the 15-entry plant state [u v w p q r x y z phi theta psi ...]."""
     return NavInput(north=float(s[6]), east=float(s[7]), depth=float(s[8]), heading=float(s[11]))
 

@@ -18,6 +18,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from sitl.inputs import TurnRequest
 from sitl.link import Link
+from sitl.mission import GeoPoint, geo_to_ned
 from sitl.telemetry import home_position
 from sitl.vehicle import Mode
 
@@ -74,7 +75,11 @@ def handle_command(sim: Sim, link: Link, msg: Any) -> None:
         link.rejected += ack.result == DENIED
     link.send(mavlink.MAVLink_command_ack_message(
         args.command, ack.result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent()))  # fmt: skip
-    sim.recorder.event(sim.t, f"command {args.command} -> {ack.result} {ack.text}".rstrip())
+    cmd = getattr(mavlink.enums["MAV_CMD"].get(args.command), "name", f"command {args.command}")
+    res = getattr(mavlink.enums["MAV_RESULT"].get(ack.result), "name", str(ack.result))
+    sender = f"{msg.get_srcSystem()}/{msg.get_srcComponent()}"
+    res = res.removeprefix("MAV_RESULT_")
+    sim.recorder.event(sim.t, f"{cmd} from {sender} -> {res} {ack.text}".rstrip())
     if ack.result != ACCEPTED and ack.text:
         sim.statustext(ack.text, 4)
 
@@ -124,6 +129,8 @@ def _change_speed(sim: Sim, link: Link, a: Args) -> Ack:
         return Ack(DENIED, "DO_CHANGE_SPEED: only speed types 0/1 (air/ground)")
     if speed > 0.0:
         out = sim.vehicle.set_speed(speed)
+        if out.ok and sim.vehicle.mode is Mode.AUTO:
+            sim.auto.set_speed(speed)  # the mission speed from now on
     elif speed == -1.0 and -100.0 <= throttle <= 100.0 and throttle != -1.0:
         out = sim.vehicle.set_rpm(throttle / 100.0 * sim.vehicle.limits.rpm_max)
     else:
@@ -187,15 +194,56 @@ def _terminate(sim: Sim, link: Link, a: Args) -> Ack:
 
 
 def _mission_start(sim: Sim, link: Link, a: Args) -> Ack:
+    if a.p[0] != 0.0 or a.p[1] != 0.0:
+        return Ack(DENIED, "MISSION_START: first/last item (param1/2) must be 0")
     if not sim.vehicle.armed:
         return Ack(FAILED, "MISSION_START: arm first")
+    if sim.vehicle.mode is Mode.AUTO:
+        if sim.missions.is_complete:  # start a finished mission again
+            sim.missions.request_current(1)
+        return Ack(ACCEPTED, "Mission running")
     out = sim.vehicle.set_mode(Mode.AUTO, sim.s)
     return Ack(ACCEPTED if out.ok else FAILED, out.text)
 
 
-_NAN_OK = frozenset({511, 512})  # NaN in unused params is common for these
+def _set_mission_current(sim: Sim, link: Link, a: Args) -> Ack:
+    seq = a.p[0]
+    if seq != int(seq) or seq < 0:
+        return Ack(DENIED, f"DO_SET_MISSION_CURRENT: seq {seq:g} must be an integer >= 0")
+    count = len(sim.missions.wire_items(0))
+    if count <= 1 or seq >= count:
+        return Ack(FAILED, f"DO_SET_MISSION_CURRENT: seq {int(seq)} out of range (count {count})")
+    for reply in sim.missions.request_current(int(seq)):
+        sim.links.broadcast(reply)  # MISSION_CURRENT
+    return Ack(ACCEPTED)
+
+
+#: Largest home move from the NED origin (m): the flat-earth frame is good to a few mm there.
+MAX_HOME_MOVE_M = 50_000.0
+
+
+def set_home(sim: Sim, link: Link, a: Args) -> Ack:
+    """DO_SET_HOME: p1 = 1 (or lat = lon = 0) current position, else p5/p6; alt is the surface."""
+    lat, lon = a.p[4], a.p[5]
+    if a.is_int:
+        lat, lon = lat * 1e-7, lon * 1e-7
+    if a.p[0] == 1.0 or (lat == 0.0 and lon == 0.0):
+        sn = sim.snapshot()
+        lat, lon = sn.lat_e7 * 1e-7, sn.lon_e7 * 1e-7
+    elif not (math.isfinite(lat) and math.isfinite(lon) and abs(lat) <= 90 and abs(lon) <= 180):
+        return Ack(DENIED, f"DO_SET_HOME: bad location {lat}, {lon}")
+    o = sim.origin
+    p = geo_to_ned(lat, lon, origin=GeoPoint(lat_deg=o.lat_deg, lon_deg=o.lon_deg))
+    if math.hypot(p.north, p.east) > MAX_HOME_MOVE_M:
+        return Ack(DENIED, f"DO_SET_HOME: more than {MAX_HOME_MOVE_M / 1000:g} km from origin")
+    sim.set_home(lat, lon)
+    return Ack(ACCEPTED)
+
+
+_NAN_OK = frozenset({511, 512, 179, 224})  # NaN in unused params is common for these
 HANDLERS: dict[int, Handler] = {
     400: _arm, 176: _set_mode, 115: _condition_yaw, 178: _change_speed,
     511: _message_interval, 510: _get_interval, 512: _request_message, 520: _capabilities,
-    410: _home, 21: _land, 185: _terminate, 300: _mission_start,
+    410: _home, 21: _land, 185: _terminate, 300: _mission_start, 224: _set_mission_current,
+    179: set_home,
 }  # fmt: skip

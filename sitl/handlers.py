@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from sitl import decode
-from sitl.commands import handle_command
+from sitl.commands import Args, handle_command, set_home
 from sitl.link import Link
 from sitl.parameters import REAL32
 
@@ -50,6 +50,7 @@ class Handlers:
             "REQUEST_DATA_STREAM": self._data_stream,
             "FILE_TRANSFER_PROTOCOL": self._ftp,
             "TIMESYNC": self._timesync,
+            "SET_HOME_POSITION": self._set_home_position,
         }
         for name in ("MISSION_COUNT", "MISSION_ITEM", "MISSION_ITEM_INT", "MISSION_REQUEST",
                      "MISSION_REQUEST_INT", "MISSION_REQUEST_LIST", "MISSION_ACK",
@@ -181,7 +182,7 @@ class Handlers:
             )
 
     def _mission(self, link: Link, msg: Any) -> None:
-        for reply in self.sim.missions.handle(msg, self.sim.t):
+        for reply in self.sim.missions.handle(msg, self.sim.wall_now):
             if reply.get_type() in _BROADCAST_MISSION:
                 self.sim.links.broadcast(reply)
             else:
@@ -214,6 +215,15 @@ class Handlers:
             reply[12] = FTP_ERR_FILE_NOT_FOUND if opcode in (3, 4, 11) else FTP_ERR_UNKNOWN_COMMAND
         link.send(mavlink.MAVLink_file_transfer_protocol_message(
             0, msg.get_srcSystem(), msg.get_srcComponent(), list(reply)))  # fmt: skip
+
+    def _set_home_position(self, link: Link, msg: Any) -> None:
+        """SET_HOME_POSITION (deprecated message): as DO_SET_HOME at lat/lon; no ACK."""
+        if msg.target_system not in (0, self.sim.sysid):
+            return
+        p = (0.0, 0.0, 0.0, 0.0, float(msg.latitude), float(msg.longitude), 0.0)
+        ack = set_home(self.sim, link, Args(179, p, True))
+        if ack.text:
+            self.sim.statustext(ack.text, 4)
 
     def _timesync(self, link: Link, msg: Any) -> None:
         """TIMESYNC request (tc1 = 0): answer with the simulated clock (ns)."""

@@ -149,9 +149,12 @@ def _float_to_wire(value: float, frame: int, result: int) -> int:
 
 
 def home_item(home: GeoPoint) -> WireItem:
-    """Mission item 0 as the vehicle reports it: NAV_WAYPOINT at home, frame GLOBAL (AMSL)."""
+    """Mission item 0 as the vehicle reports it: NAV_WAYPOINT at home, frame 0 GLOBAL (AMSL).
+
+    Frame 0 (MAV_FRAME_GLOBAL), as ArduPilot reports home, also in MISSION_ITEM_INT.
+    """
     return WireItem(
-        seq=0, frame=mavlink.MAV_FRAME_GLOBAL_INT, command=mavlink.MAV_CMD_NAV_WAYPOINT,
+        seq=0, frame=mavlink.MAV_FRAME_GLOBAL, command=mavlink.MAV_CMD_NAV_WAYPOINT,
         x=round(home.lat_deg * 1e7), y=round(home.lon_deg * 1e7), z=home.alt_m,
     )  # fmt: skip
 

@@ -99,6 +99,8 @@ class MissionProtocol:
         self.version = 0  # +1 each time the mission (type 0) is replaced or cleared
         self.current_seq = 0  # current mission item (MISSION_CURRENT.seq)
         self.current_version = 0  # +1 each time a GCS sets the current item
+        self.is_active = False  # the vehicle runs the mission (AUTO); set by the vehicle side
+        self.is_complete = False  # the mission ran to its end; set by the vehicle side
 
     # ----- public API -------------------------------------------------------------------------
 
@@ -145,12 +147,17 @@ class MissionProtocol:
             return [statustext(f"Mission seq {seq} out of range (count {count})")]
         self.current_seq = max(1, seq)
         self.current_version += 1
-        return [self.mission_current_message(is_active=False, is_complete=False)]
+        return [self.mission_current_message()]
 
     def mission_current_message(
-        self, *, is_active: bool, is_complete: bool
+        self, *, is_active: bool | None = None, is_complete: bool | None = None
     ) -> mavlink.MAVLink_mission_current_message:
-        """MISSION_CURRENT for the EXT_STAT stream (``total`` excludes home, as MAVLink asks)."""
+        """MISSION_CURRENT for the EXT_STAT stream (``total`` excludes home, as MAVLink asks).
+
+        ``is_active`` / ``is_complete`` default to the vehicle-side flags of the same names.
+        """
+        is_active = self.is_active if is_active is None else is_active
+        is_complete = self.is_complete if is_complete is None else is_complete
         total = len(self._stored[0]) - 1
         if total == 0:
             state = mavlink.MISSION_STATE_NO_MISSION

@@ -12,7 +12,7 @@ import logging
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
@@ -20,7 +20,8 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 import autopilot as ap
 from autopilot.types import PitchMode, SpeedMode, YawMode
 from sitl.link import Link, LinkSet
-from sitl.mission import GeoPoint
+from sitl.mission import GeoPoint, geo_to_ned
+from sitl.mission_auto import AutoRunner
 from sitl.mission_protocol import MissionProtocol
 from sitl.plant import PlantFault, VehicleModel
 from sitl.telemetry import (
@@ -31,6 +32,7 @@ from sitl.telemetry import (
     Home,
     Snapshot,
     Targets,
+    home_position,
     lat_lon_e7,
     ned_velocity,
 )
@@ -80,7 +82,8 @@ class Sim:
         self.cfg, self.dt, self.k = config, config.dt, 0
         self.model = model
         self.gains = gains.replace(fin_max=model.params.fin_max)
-        self.home = config.home
+        self.origin = config.home  # NED origin and surface datum (fixed)
+        self.home = config.home  # HOME_POSITION and mission item 0 (DO_SET_HOME moves it)
         self.s = model.initial_state(heading_rad=config.home.heading)
         self.ap_state = ap.initial_state(self.s)
         self.cmd = ap.ActuatorCommand(delta_s=0.0, delta_r=0.0, n=0.0)
@@ -108,11 +111,10 @@ class Sim:
         self._texts: dict[str, float] = {}
         self._text_id = 0
         self._encoders = dict(ENCODERS)
-        self._encoders[42] = lambda sn: self.missions.mission_current_message(
-            is_active=self.vehicle.mode is Mode.AUTO, is_complete=False
-        )
+        self._encoders[42] = lambda sn: self.missions.mission_current_message()
         self.handlers = Handlers(self)
         self.params = build_params(self)
+        self.auto = AutoRunner(self)
 
     # ----------------------------------------------------------------- configuration
     def limits(self) -> Limits:
@@ -144,6 +146,7 @@ class Sim:
             self._script_i += 1
         for link, msg in self.links.poll():
             self.handlers.handle(link, msg)
+        self.auto.update(k)
         vehicle, s = self.vehicle, self.s
         sp = self._sp = vehicle.setpoint(s, self.dt)
         try:  # the autopilot's inversion evaluates the model too, so it can fault as well
@@ -160,12 +163,17 @@ class Sim:
             self._fault(exc)
         cmd = self.cmd
         self.k = k + 1
-        self.recorder.record(self.k * self.dt, state=self.s, command=cmd, setpoint=sp,
-                             ap_state=self.ap_state, mode=vehicle.mode.name)  # fmt: skip
         if self.k % 10 == 0:
-            for reply in self.missions.poll(self.t):
+            # Transfer retries and timeouts wait for a remote peer: wall time, not sim time
+            # (at --speedup max one simulated second is a few ms and would flood the client).
+            for reply in self.missions.poll(self.wall_now):
                 self.handlers.send_mission(reply)
         self._telemetry()
+        # Recorded after the telemetry went out: the recorder's periodic flush (a few ms) then
+        # falls in the loop's slack before the next step instead of delaying this step's sends.
+        self.recorder.record(self.k * self.dt, state=self.s, command=cmd, setpoint=sp,
+                             ap_state=self.ap_state, mode=vehicle.mode.name,
+                             armed=vehicle.armed)  # fmt: skip
 
     def _fault(self, exc: PlantFault) -> None:
         """Plant fault: reset floating at the surface where it was, disarmed, SURFACE mode."""
@@ -212,7 +220,7 @@ class Sim:
             speed=sp.speed if sp.speed_mode is SpeedMode.SPEED else None,
             rpm=self.cmd.n,
         )  # fmt: skip
-        lat, lon = lat_lon_e7(self.home, float(s[6]), float(s[7]))
+        lat, lon = lat_lon_e7(self.origin, float(s[6]), float(s[7]))
         status = MAV_STATE_ACTIVE if self.vehicle.armed else MAV_STATE_STANDBY
         if self.handlers.failsafe_active:
             status = MAV_STATE_CRITICAL
@@ -224,8 +232,22 @@ class Sim:
             cmd=(self.cmd.delta_s, self.cmd.delta_r, self.cmd.n), fin_max=p.fin_max,
             rpm_max=p.max_rpm, rho_g=p.rho * p.g, mode=int(self.vehicle.mode),
             base_mode=self.vehicle.base_mode, system_status=status, targets=targets,
-            rtf=self.rtf,
+            rtf=self.rtf, auto=self.auto.target(self.origin), home_ned=self._home_ned(),
         )  # fmt: skip
+
+    def _home_ned(self) -> tuple[float, float]:
+        h, o = self.home, self.origin
+        if (h.lat_deg, h.lon_deg) == (o.lat_deg, o.lon_deg):
+            return (0.0, 0.0)
+        p = geo_to_ned(h.lat_deg, h.lon_deg, origin=GeoPoint(lat_deg=o.lat_deg, lon_deg=o.lon_deg))
+        return (p.north, p.east)
+
+    def set_home(self, lat_deg: float, lon_deg: float) -> None:
+        """DO_SET_HOME: move home (the surface altitude stays); HOME_POSITION to every link."""
+        self.home = replace(self.home, lat_deg=lat_deg, lon_deg=lon_deg)
+        self.missions.set_home(GeoPoint(lat_deg=lat_deg, lon_deg=lon_deg, alt_m=self.home.alt_m))
+        self.links.broadcast(home_position(self.snapshot()))
+        self.statustext(f"Home set to {lat_deg:.7f}, {lon_deg:.7f}")
 
     def send_now(self, link: Link, msgid: int) -> bool:
         """Send one message now (REQUEST_MESSAGE); False if there is no encoder for it."""

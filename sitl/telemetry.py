@@ -72,6 +72,23 @@ class Targets:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
+class AutoTarget:
+    """AUTO guidance for NAV_CONTROLLER_OUTPUT / POSITION_TARGET_GLOBAL_INT (SI, radians).
+
+    ``lat_e7``/``lon_e7`` are the current target's position (None when the item has none, e.g.
+    surfacing); ``cross_track`` is + to starboard of the leg.
+    """
+
+    lat_e7: int | None
+    lon_e7: int | None
+    depth: float
+    nav_bearing: float
+    target_bearing: float
+    wp_dist: float
+    cross_track: float
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
 class Snapshot:
     """Everything telemetry needs at one step, in SI (radians, m, m/s)."""
 
@@ -91,6 +108,8 @@ class Snapshot:
     system_status: int
     targets: Targets
     rtf: float
+    auto: AutoTarget | None = None  # set while AUTO runs
+    home_ned: tuple[float, float] = (0.0, 0.0)  # home north/east of the NED origin (m)
 
 
 def ned_velocity(s: Any) -> tuple[float, float, float]:
@@ -211,11 +230,12 @@ def gps_raw_int(sn: Snapshot) -> Any:
 
 
 def home_position(sn: Snapshot) -> Any:
-    """HOME_POSITION from a snapshot."""
+    """HOME_POSITION from a snapshot (x, y: home in the local NED frame)."""
     h = sn.home
     return mavlink.MAVLink_home_position_message(
         round(h.lat_deg * 1e7), round(h.lon_deg * 1e7), round(h.alt_m * 1000.0),
-        0.0, 0.0, 0.0, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, sn.time_boot_ms * 1000,
+        sn.home_ned[0], sn.home_ned[1], 0.0, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0,
+        sn.time_boot_ms * 1000,
     )  # fmt: skip
 
 
@@ -227,12 +247,16 @@ def _target_mask(t: Targets) -> int:
 
 
 def position_target_global_int(sn: Snapshot) -> Any:
-    """POSITION_TARGET_GLOBAL_INT from a snapshot."""
+    """POSITION_TARGET_GLOBAL_INT from a snapshot; in AUTO lat/lon are the current target's."""
     t = sn.targets
     if sn.mode == 19:
         return None
+    mask, lat, lon = _target_mask(t), sn.lat_e7, sn.lon_e7
+    a = sn.auto
+    if a is not None and a.lat_e7 is not None and a.lon_e7 is not None:
+        mask, lat, lon = mask & ~3, a.lat_e7, a.lon_e7  # x/y valid: the waypoint
     return mavlink.MAVLink_position_target_global_int_message(
-        sn.time_boot_ms, 6, _target_mask(t), sn.lat_e7, sn.lon_e7,
+        sn.time_boot_ms, 6, mask, lat, lon,
         -(t.depth if t.depth is not None else 0.0), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
         _wrap_pi(t.heading or 0.0), t.yaw_rate or 0.0,
     )  # fmt: skip
@@ -265,15 +289,24 @@ def attitude_target(sn: Snapshot) -> Any:
 
 
 def nav_controller_output(sn: Snapshot) -> Any:
-    """NAV_CONTROLLER_OUTPUT from a snapshot."""
+    """NAV_CONTROLLER_OUTPUT from a snapshot (bearings in deg 0..359).
+
+    alt_error = depth - target depth (= target alt - alt, as ArduPilot); in AUTO also the
+    bearing to and distance from the current target and the cross-track error (m).
+    """
     t, s = sn.targets, sn.state
     if sn.mode == 19:
         return None
     alt_error = float(s[8]) - t.depth if t.depth is not None else 0.0
     aspd_error = (t.speed - float(s[0])) if t.speed is not None else 0.0
-    bearing = round(math.degrees(t.heading if t.heading is not None else float(s[11])))
+    nav = round(math.degrees(t.heading if t.heading is not None else float(s[11]))) % 360
+    target, wp_dist, xtrack = nav, 0, 0.0
+    a = sn.auto
+    if a is not None:
+        target = round(math.degrees(a.target_bearing)) % 360
+        wp_dist, xtrack = min(round(a.wp_dist), 65535), a.cross_track
     return mavlink.MAVLink_nav_controller_output_message(
-        0.0, math.degrees(t.pitch or 0.0), bearing, bearing, 0, alt_error, aspd_error, 0.0
+        0.0, math.degrees(t.pitch or 0.0), nav, target, wp_dist, alt_error, aspd_error, xtrack
     )
 
 

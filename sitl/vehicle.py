@@ -10,7 +10,8 @@ MANUAL     19  boot mode; MANUAL_CONTROL drives stern plane, rudder and thruster
 STABILIZE   0  pitch hold (level) + heading hold; sticks: pitch angle, yaw rate, thruster
 ALT_HOLD    2  depth + heading hold; sticks nudge depth and yaw; accepts depth targets
 GUIDED      4  external setpoints on every channel
-AUTO        3  missions (refused until a mission engine says it can start)
+AUTO        3  missions: ``sitl.mission_auto`` feeds depth/heading/speed references (refused
+               when ``auto_check`` names a reason, e.g. no mission loaded)
 SURFACE     9  controlled ascent: depth 0, heading held, propulsion unchanged
 =========  ==  ==========================================================================
 
@@ -23,6 +24,7 @@ from __future__ import annotations
 
 import enum
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -85,7 +87,8 @@ class Vehicle:
         self.limits = limits
         self.mode = Mode.MANUAL
         self.armed = False
-        self.auto_allowed = False  # set by the mission engine when it can run AUTO
+        #: Why AUTO cannot start now (None = it can); the mission runner replaces it.
+        self.auto_check: Callable[[], str | None] = lambda: "no mission loaded"
         self._pitch_mode, self._yaw_mode, self._speed_mode = (
             PitchMode.MANUAL, YawMode.MANUAL, SpeedMode.RPM,
         )  # fmt: skip
@@ -106,8 +109,8 @@ class Vehicle:
             if name is None:
                 return Outcome(False, f"Mode {number} unknown (ArduSub mode numbers)")
             return Outcome(False, f"Mode {name} ({number}) not supported by this AUV")
-        if mode is Mode.AUTO and not self.auto_allowed:
-            return Outcome(False, "Mode AUTO refused: no mission loaded")
+        if mode is Mode.AUTO and (why := self.auto_check()) is not None:
+            return Outcome(False, f"Mode AUTO refused: {why}")
         self.mode = mode
         self._enter(mode, s)
         return Outcome(True, f"Mode {mode.name}")
@@ -208,7 +211,9 @@ class Vehicle:
         return Outcome(True, f"Speed {speed:.2f} m/s")
 
     def set_rpm(self, rpm: float) -> Outcome:
-        """Direct propeller command (rpm) for every mode but MANUAL."""
+        """Direct propeller command (rpm) for every mode but MANUAL and AUTO."""
+        if self.mode is Mode.AUTO:
+            return Outcome(False, "Rpm refused in AUTO: the mission sets the speed")
         if not abs(rpm) <= self.limits.rpm_max:
             return Outcome(False, f"Rpm {rpm:.0f} outside +-{self.limits.rpm_max:.0f}")
         self._speed_mode, self._rpm = SpeedMode.RPM, rpm
@@ -238,6 +243,19 @@ class Vehicle:
             return [f"MANUAL_CONTROL ignored in {self.mode.name}"]
         self._dirty()
         return []
+
+    def auto_reference(self, *, heading: float, depth: float, speed: float) -> None:
+        """AUTO: the mission executor's references (rad, m, m/s; speed 0 stops the propeller)."""
+        depth = min(max(depth, 0.0), self.limits.depth_max)
+        speed = min(max(speed, 0.0), self.limits.speed_max)
+        self._turn = None
+        self._pitch_mode, self._depth = PitchMode.DEPTH, depth
+        self._yaw_mode, self._heading = YawMode.HEADING, ssa(heading)
+        if speed > 0.0:
+            self._speed_mode, self._speed = SpeedMode.SPEED, speed
+        else:
+            self._speed_mode, self._rpm = SpeedMode.RPM, 0.0
+        self._dirty()
 
     # ----------------------------------------------------------------- per step
     def setpoint(self, s: np.ndarray, dt: float) -> Setpoint:

@@ -96,13 +96,10 @@ def test_mission_upload_download_start(url, capsys, tmp_path):
     assert len(back.read_text().splitlines()) == 1 + 8
     assert run(capsys, url, "arm")[0] == 0
     code, out, err = run(capsys, url, "mission", "start")
-    if code == 0:
-        assert out == "mission started\n"
-        assert "mode      AUTO (ARMED)" in run(capsys, url, "status")[1]
-    else:  # a vehicle may refuse AUTO; the CLI must still say so in one line
-        assert err.startswith("remus-ground: error: mission start refused (")
-        assert err.count("\n") == 1
+    assert (code, out) == (0, "mission started\n"), f"want AUTO accepted got {code}: {err}"
+    assert "mode      AUTO (ARMED)" in run(capsys, url, "status")[1]
     assert run(capsys, url, "disarm")[:2] == (0, "disarmed\n")
+    assert run(capsys, url, "mode", "GUIDED")[0] == 0  # leave AUTO for the next tests
 
 
 def test_watch_ends_cleanly_on_ctrl_c(url):
