@@ -12,10 +12,14 @@ Each test gets its own SITL (``--speedup max``, loopback, free port, ``--no-reco
 is stopped afterwards in bounded time. ``--sitl-record DIR`` records every test to
 ``DIR/<test name>.rrd``; ``@pytest.mark.sitl_args("--home", "...")`` adds SITL arguments;
 the ``sitl_process`` fixture gives the underlying :class:`ground.spawn.SpawnedSitl`.
+MAVLink 2 signing: ``--sitl-signing-key KEY`` (every test) or
+``@pytest.mark.sitl_signing_key("KEY")`` (one test) starts the SITL with ``--signing-key`` and
+signs the Vehicle's link with the same key; KEY is 64 hex digits or a passphrase (SHA-256).
 """
 
 from __future__ import annotations
 
+import hashlib
 import re
 from collections.abc import Iterator
 from pathlib import Path
@@ -35,12 +39,30 @@ def pytest_addoption(parser: pytest.Parser) -> None:
         default=None,
         help="record every sitl fixture run to DIR/<test name>.rrd (default: no recording)",
     )
+    group.addoption(
+        "--sitl-signing-key",
+        metavar="KEY",
+        default=None,
+        help="MAVLink 2 signing for every sitl fixture: 64 hex digits or a passphrase",
+    )
+
+
+def signing_key(text: str) -> bytes:
+    """64 hex digits are the key itself; anything else is a passphrase (SHA-256, as MAVProxy)."""
+    try:
+        key = bytes.fromhex(text)
+    except ValueError:
+        key = b""
+    return key if len(key) == 32 else hashlib.sha256(text.encode()).digest()
 
 
 def pytest_configure(config: pytest.Config) -> None:
-    """Register the ``sitl_args`` marker."""
+    """Register the ``sitl_args`` and ``sitl_signing_key`` markers."""
     config.addinivalue_line(
         "markers", "sitl_args(*args): extra command-line arguments for the sitl fixture's SITL"
+    )
+    config.addinivalue_line(
+        "markers", "sitl_signing_key(key): MAVLink 2 signing key for the sitl fixture (hex or text)"
     )
 
 
@@ -54,7 +76,10 @@ def sitl_process(request: pytest.FixtureRequest) -> Iterator[SpawnedSitl]:
     if record_dir:
         Path(record_dir).mkdir(parents=True, exist_ok=True)
         record = Path(record_dir) / (re.sub(r"[^\w.-]+", "_", request.node.name) + ".rrd")
-    sim = spawn_sitl(record=record, extra_args=extra)
+    key_marker = request.node.get_closest_marker("sitl_signing_key")
+    key_text = key_marker.args[0] if key_marker else request.config.getoption("sitl_signing_key")
+    key = signing_key(str(key_text)) if key_text else None
+    sim = spawn_sitl(record=record, extra_args=extra, signing_key=key)
     try:
         yield sim
     finally:

@@ -70,10 +70,13 @@ def sitl_command(
     record: Path | None = None,
     extra_args: Sequence[str] = (),
     python: str = sys.executable,
+    signing_key: bytes | None = None,
 ) -> list[str]:
     """The SITL command line sending MAVLink to ``udpout:127.0.0.1:<port>``."""
     cmd = [python, "-m", "sitl", "--speedup", speedup, "--out", f"udpout:127.0.0.1:{port}"]
     cmd += ["--record", str(record)] if record is not None else ["--no-record"]
+    if signing_key is not None:
+        cmd += ["--signing-key", signing_key.hex()]
     return cmd + list(extra_args)
 
 
@@ -84,6 +87,7 @@ def spawn_sitl(
     extra_args: Sequence[str] = (),
     connect_timeout_s: float = 30.0,
     ack_timeout_s: float = 3.0,
+    signing_key: bytes | None = None,
 ) -> SpawnedSitl:
     """Start a SITL and return it connected.
 
@@ -93,6 +97,8 @@ def spawn_sitl(
         extra_args: further SITL arguments.
         connect_timeout_s: wall seconds to wait for the first HEARTBEAT.
         ack_timeout_s: the Vehicle's ACK timeout (wall s).
+        signing_key: 32-byte MAVLink 2 signing key for both the SITL (``--signing-key``)
+            and the Vehicle, or None for no signing.
 
     Raises:
         SpawnError: the process exited early or never sent a HEARTBEAT.
@@ -100,7 +106,11 @@ def spawn_sitl(
     vehicle = Vehicle.listen("udpin:127.0.0.1:0", ack_timeout_s=ack_timeout_s)
     port = vehicle.local_port
     assert port is not None
-    cmd = sitl_command(port, speedup=speedup, record=record, extra_args=extra_args)
+    if signing_key is not None and len(signing_key) != 32:
+        vehicle.close()
+        raise ValueError(f"signing_key must be 32 bytes, got {len(signing_key)}")
+    cmd = sitl_command(port, speedup=speedup, record=record, extra_args=extra_args,
+                       signing_key=signing_key)  # fmt: skip
     fd, log_name = tempfile.mkstemp(prefix="remus-sitl-", suffix=".log")
     try:
         process = subprocess.Popen(cmd, stdout=fd, stderr=subprocess.STDOUT, env=_child_env())
@@ -112,7 +122,7 @@ def spawn_sitl(
     sim = SpawnedSitl(process=process, vehicle=vehicle, record_path=record,
                       log_path=Path(log_name), command=cmd)  # fmt: skip
     try:
-        _wait_up(sim, connect_timeout_s)
+        _wait_up(sim, connect_timeout_s, signing_key)
     except BaseException:
         sim.stop(timeout_s=3.0)
         raise
@@ -128,7 +138,7 @@ def _child_env() -> dict[str, str]:
     return env
 
 
-def _wait_up(sim: SpawnedSitl, timeout_s: float) -> None:
+def _wait_up(sim: SpawnedSitl, timeout_s: float, signing_key: bytes | None) -> None:
     deadline = time.monotonic() + timeout_s
     while True:
         if sim.process.poll() is not None:
@@ -137,7 +147,7 @@ def _wait_up(sim: SpawnedSitl, timeout_s: float) -> None:
                 + (sim.log_tail().splitlines() or ["(no output)"])[-1]
             )
         try:
-            sim.vehicle.wait(timeout_s=0.5)
+            sim.vehicle.wait(timeout_s=0.5, signing_key=signing_key)
             return
         except ConnectError:
             if time.monotonic() > deadline:

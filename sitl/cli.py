@@ -8,6 +8,7 @@ remus-sitl --out udpin:127.0.0.1:14551 -I 1  # second vehicle: ports +10, sysid 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import logging
 import math
 import signal
@@ -70,6 +71,23 @@ def _duration(text: str) -> float:
     return value
 
 
+def signing_key(text: str) -> bytes:
+    """``--signing-key``: 64 hex digits are the 32-byte key; anything else is a passphrase.
+
+    A passphrase is hashed with SHA-256 (as MAVProxy's ``signing setup`` and
+    ``remus-ground --signing-key`` do), so both sides accept the same text.
+    """
+    try:
+        key = bytes.fromhex(text)
+    except ValueError:
+        key = b""
+    if len(key) == 32:
+        return key
+    if not text:
+        raise argparse.ArgumentTypeError("want 64 hex digits or a non-empty passphrase")
+    return hashlib.sha256(text.encode()).digest()
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The command-line interface."""
     p = argparse.ArgumentParser(prog="remus-sitl", description=__doc__,
@@ -105,6 +123,13 @@ def build_parser() -> argparse.ArgumentParser:
     rec = p.add_mutually_exclusive_group()
     rec.add_argument("--record", metavar="PATH.rrd", help="recording file (default timestamped)")
     rec.add_argument("--no-record", action="store_true", help="do not record")
+    p.add_argument(
+        "--signing-key",
+        type=signing_key,
+        metavar="KEY",
+        help="MAVLink 2 signing: 64 hex digits or a passphrase (SHA-256); telemetry is signed, "
+        "unsigned or wrongly signed input is refused (STAT_BADSIG)",
+    )
     p.add_argument("--log-level", default="INFO", choices=["DEBUG", "INFO", "WARNING", "ERROR"])
     p.add_argument("--version", action="version", version=f"remus-sitl {__version__}")
     return p
@@ -178,17 +203,29 @@ def _build(args: argparse.Namespace) -> tuple[Any, int | None]:
         for spec in specs:
             endpoints.append(UdpEndpoint(spec))
         links = LinkSet(endpoints, ids=(sysid, 1), dt=config.dt,
-                        available=set(ENCODERS) | {42})  # fmt: skip
+                        available=set(ENCODERS) | {42},
+                        signing_key=args.signing_key)  # fmt: skip
         recorder = _recorder(args, model=model)
     except BaseException:
         for ep in endpoints:
             ep.close()
         raise
-    sim = Sim(config, model=model, gains=gains, links=links, recorder=recorder, script=script)
+    try:
+        sim = Sim(config, model=model, gains=gains, links=links, recorder=recorder,
+                  script=script)  # fmt: skip
+    except (ValueError, ArithmeticError) as exc:  # e.g. a vehicle file with X_uu > 0
+        from sitl.plant import VehicleFileError
+
+        recorder.close()
+        links.close()
+        raise VehicleFileError(
+            f"{model.params.source}: vehicle model unusable ({type(exc).__name__}: {exc})"
+        ) from None
     where = ", ".join(f"{s.url}" for s in specs)
-    log.info("sysid %d on %s, speed-up %s, %s", sysid, where,
+    log.info("sysid %d on %s, speed-up %s, %s%s", sysid, where,
              "max" if math.isinf(args.speedup) else f"{args.speedup:g}",
-             getattr(recorder, "path", "no recording"))  # fmt: skip
+             getattr(recorder, "path", "no recording"),
+             ", MAVLink 2 signing on" if args.signing_key else "")  # fmt: skip
     steps = None if args.duration is None else round(args.duration / config.dt)
     return sim, steps
 

@@ -90,7 +90,17 @@ def build_params(sim: Sim) -> ParamTable:
               lo=-1.0, hi=10000.0, doc="simulation speed-up; <= 0 as fast as possible",
               apply=speedup),
         Param(name="STAT_BADPKT", ptype=INT32, default=0, lo=0, hi=0x7FFFFFFF,
-              doc="rejected packets (garbage, bad CRC, bad fields)", read_only=True),
+              doc="rejected datagrams (garbage, bad CRC, truncated, unknown id) and messages "
+              "(bad fields, refused commands)", live=lambda: sim.links.rejected),
+        Param(name="STAT_BADSIG", ptype=INT32, default=0, lo=0, hi=0x7FFFFFFF,
+              doc="frames refused for a missing or wrong MAVLink 2 signature",
+              live=lambda: sim.links.badsig),
+        Param(name="STAT_DROPPKT", ptype=INT32, default=0, lo=0, hi=0x7FFFFFFF,
+              doc="datagrams dropped unparsed (a peer over its per-step budget: a flood)",
+              live=lambda: sim.links.dropped),
+        Param(name="STAT_FAULTS", ptype=INT32, default=0, lo=0, hi=0x7FFFFFFF,
+              doc="plant faults caught (non-finite state, pitch near 90 deg): reset, disarmed",
+              live=lambda: sim.faults),
     ]  # fmt: skip
     table = ParamTable(params)
     table_ref.append(table)

@@ -29,6 +29,7 @@ class Param:
         doc: One-line meaning.
         apply: Hook called with the new value; returns an error text to refuse, else None.
         read_only: Sets are refused.
+        live: Reads the current value from the running vehicle (counters); implies read-only.
     """
 
     name: str
@@ -40,6 +41,7 @@ class Param:
     doc: str = ""
     apply: Callable[[float], str | None] | None = None
     read_only: bool = False
+    live: Callable[[], float] | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -72,11 +74,12 @@ class ParamTable:
 
     def get(self, name: str) -> float:
         """Current value (wire units); KeyError for an unknown name."""
-        return self._values[self._index[name]]
+        return self.entry(self._index[name])[1]
 
     def entry(self, index: int) -> tuple[Param, float]:
         """Parameter and current value at an index."""
-        return self._params[index], self._values[index]
+        p = self._params[index]
+        return p, float(p.live()) if p.live is not None else self._values[index]
 
     def set_quiet(self, name: str, value: float) -> None:
         """Update a value without running its hook (mirrors of live state)."""
@@ -102,7 +105,7 @@ class ParamTable:
 
 
 def _check(p: Param, value: float) -> str | None:
-    if p.read_only:
+    if p.read_only or p.live is not None:
         return "read-only"
     if not math.isfinite(value):
         return f"value {value} is not finite"
