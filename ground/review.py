@@ -264,6 +264,11 @@ def _fmt(x: float, spec: str = ".2f") -> str:
     return "-" if not math.isfinite(x) else format(x, spec)
 
 
+def display_value(s: StepResponse, value: float) -> float:
+    """A value of ``s`` as printed: headings in [0, 360) (``from_value`` is kept unwrapped)."""
+    return value % 360.0 if s.channel == "heading" and math.isfinite(value) else value
+
+
 def render_table(steps: Sequence[StepResponse]) -> str:
     """Plain-text table: one row per setpoint change; "-" = not reached / not applicable."""
     head = (
@@ -281,7 +286,8 @@ def render_table(steps: Sequence[StepResponse]) -> str:
         (
             f"{s.t_step_s:.2f}",
             s.channel,
-            f"{_fmt(s.from_value)} -> {_fmt(s.to_value)} {s.unit}",
+            f"{_fmt(display_value(s, s.from_value))} -> {_fmt(display_value(s, s.to_value))} "
+            f"{s.unit}",
             _fmt(s.rise_time_s),
             _fmt(s.overshoot_pct, ".1f"),
             _fmt(s.settling_time_s),

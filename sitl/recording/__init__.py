@@ -12,7 +12,7 @@ Each plot is one vector ``Scalars`` entity; its series, in order, are listed in 
 ``/control/depth_m``        setpoint (raw, NaN when the channel is inactive), desired (z_d,
                             the smoothed reference the loop tracks; NaN when inactive), actual
 ``/control/pitch_deg``      setpoint (PITCH mode), desired (theta_d), actual (theta)
-``/control/heading_deg``    setpoint, desired (psi_d), actual (psi), all in [0, 360)
+``/control/heading_deg``    setpoint [0, 360); desired (psi_d), actual (psi) within 180 deg of it
 ``/control/yaw_rate_deg_s`` setpoint (YAW_RATE mode), desired (r_d), actual (r)
 ``/control/speed_m_s``      setpoint (SPEED mode), actual (u)
 ``/control/rpm``            setpoint (RPM mode), command (n), actual (n state)

@@ -20,6 +20,10 @@ _SERIES_STYLE = {  # leaf name -> (colour, width)
 }
 
 
+#: Initial eye of the vehicle view relative to the vehicle (NED, m): aft, to starboard, above.
+_EYE_M = (-3.0, 2.5, -1.5)
+
+
 def log_static(rec: rr.RecordingStream, metadata: Mapping[str, str]) -> None:
     """Coordinates, geometry, series styles and the run metadata document (static).
 
@@ -53,7 +57,11 @@ def _md_escape(x: object) -> str:
 
 
 def _plot(name: str, origin: str) -> Any:
-    return rrb.TimeSeriesView(name=name, origin=origin)
+    """A time-series plot over the whole run (not only a window around the cursor)."""
+    whole = rr.TimeRange(
+        start=rrb.TimeRangeBoundary.infinite(), end=rrb.TimeRangeBoundary.infinite()
+    )
+    return rrb.TimeSeriesView(name=name, origin=origin, axis_x=rrb.TimeAxis(view_range=whole))
 
 
 def _left_column() -> Any:
@@ -69,12 +77,17 @@ def _left_column() -> Any:
                 name="Vehicle (NED)",
                 origin="/world",
                 contents=["+ /world/**", "- /world/trajectory"],
+                eye_controls=rrb.EyeControls3D(  # close behind, above and to starboard; follows
+                    kind=rrb.Eye3DKind.Orbital,
+                    eye_up=(0.0, 0.0, -1.0),
+                    tracking_entity="/world/vehicle",
+                ),
             ),
             rrb.Spatial3DView(
                 name="Trajectory (NED)",
                 origin="/world",
                 time_ranges=trail,
-                contents=["+ /world/trajectory", "+ /world/vehicle/hull"],
+                contents=["+ /world/trajectory", "+ /world/surface", "+ /world/depth_setpoint"],
             ),
         ),
         rrb.TextLogView(name="Events", origin="/", contents=["+ /events/**", "+ /status/**"]),
@@ -106,6 +119,6 @@ def blueprint() -> Any:
     )
     return rrb.Blueprint(
         rrb.Horizontal(left, pitch, yaw, prop, column_shares=[3, 2, 2, 2]),
-        rrb.TimePanel(timeline="sim_time"),
+        rrb.TimePanel(timeline="sim_time", state="collapsed"),
         collapse_panels=True,
     )

@@ -70,7 +70,7 @@ def setpoint_columns(first: Any, changes: list[Any], n: int) -> npt.NDArray[np.f
 
     Args:
         first: Setpoint in force at row 0 (or None).
-        changes: ``(row, setpoint, mode)`` for each row where the setpoint or mode changed.
+        changes: ``(row, setpoint, mode, armed)`` for each row where one of them changed.
         n: Number of rows.
 
     Returns:
@@ -78,7 +78,7 @@ def setpoint_columns(first: Any, changes: list[Any], n: int) -> npt.NDArray[np.f
     """
     starts, table = [0], [setpoint_row(first)]
     prev = first
-    for row, sp, _mode in changes:
+    for row, sp, *_ in changes:
         if sp is prev or sp == prev:
             continue
         starts.append(row)
@@ -86,6 +86,18 @@ def setpoint_columns(first: Any, changes: list[Any], n: int) -> npt.NDArray[np.f
         prev = sp
     lengths = np.diff([*starts, n])
     return np.repeat(np.array(table), lengths, axis=0)
+
+
+def near_setpoint(
+    angle_deg: npt.NDArray[np.float64], sp_deg: npt.NDArray[np.float64]
+) -> npt.NDArray[np.float64]:
+    """Headings within +-180 deg of the setpoint where one is active, else in [0, 360).
+
+    A heading held at 0 deg then plots as small errors around 0 instead of jumping 0/360.
+    """
+    wrapped = angle_deg % 360.0
+    near = sp_deg + (wrapped - sp_deg + 180.0) % 360.0 - 180.0
+    return np.where(np.isfinite(sp_deg), near, wrapped)
 
 
 def scalar_series(
@@ -106,7 +118,11 @@ def scalar_series(
         "/control/depth_m": col((sp[:, 0], rows[:, 5] * sp[:, 6], state[:, 8])),
         "/control/pitch_deg": col((sp[:, 1], deg(rows[:, 6]) * sp[:, 7], deg(state[:, 10]))),
         "/control/heading_deg": col(
-            (sp[:, 2], deg(rows[:, 7]) % 360.0 * sp[:, 8], deg(state[:, 11]) % 360.0)
+            (
+                sp[:, 2],
+                near_setpoint(deg(rows[:, 7]), sp[:, 2]) * sp[:, 8],
+                near_setpoint(deg(state[:, 11]), sp[:, 2]),
+            )
         ),
         "/control/yaw_rate_deg_s": col((sp[:, 3], deg(rows[:, 8]) * sp[:, 9], deg(state[:, 5]))),
         "/control/speed_m_s": col((sp[:, 5], state[:, 0])),

@@ -40,7 +40,15 @@ class NullRecorder:
     """A recorder that records nothing (recording turned off); same methods as ``Recorder``."""
 
     def record(
-        self, t: float, *, state: Any, command: Any, setpoint: Any, ap_state: Any, mode: str
+        self,
+        t: float,
+        *,
+        state: Any,
+        command: Any,
+        setpoint: Any,
+        ap_state: Any,
+        mode: str,
+        armed: bool = True,
     ) -> None:
         """Do nothing."""
 
@@ -60,6 +68,7 @@ class Recorder:
     """
 
     __slots__ = (
+        "_armed",
         "_changes",
         "_closed",
         "_lock",
@@ -86,13 +95,15 @@ class Recorder:
         self._sp: Any = None  # setpoint of the latest row
         self._row_sp: Any = None  # setpoint in force at row 0 of the buffer
         self._mode: Any = None
-        self._changes: list[tuple[int, Any, Any]] = []  # (row, setpoint, mode) changes
+        self._armed = True
+        #: (row, setpoint in force or None when disarmed, mode, armed) at each change
+        self._changes: list[tuple[int, Any, Any, bool]] = []
         self._closed = False
         self._lock = threading.RLock()
         self._w0 = time.time_ns()
         self._next_flush_ns = self._w0 + int(FLUSH_WALL_S * 1e9)
         self._pose_k = -(2**62)  # last 10 Hz pose slot sent
-        self._mode_text: str | None = None
+        self._mode_text: tuple[str, bool] | None = None
 
     @classmethod
     def open(
@@ -147,6 +158,7 @@ class Recorder:
         setpoint: Any,
         ap_state: Any,
         mode: str,
+        armed: bool = True,
     ) -> None:
         """Buffer one physics step (about 1 us; a send happens about once per wall second).
 
@@ -157,6 +169,9 @@ class Recorder:
             setpoint: ``Setpoint`` in force; channels not active in its modes are NaN.
             ap_state: ``AutopilotState`` (z_d m, theta_d rad, psi_d rad, r_d rad/s used).
             mode: Name of the active vehicle mode (a change is logged as text).
+            armed: Whether the vehicle is armed. Disarmed, the autopilot does not run and the
+                engine stops, so no channel is in force: the setpoint and desired series are
+                NaN (a review segment ends there) and the mode text says "(disarmed)".
         """
         if self._closed:
             return
@@ -176,9 +191,11 @@ class Recorder:
                 ap_state.r_d,
             )
         )
-        if setpoint is not self._sp or mode is not self._mode:
-            self._changes.append((n, setpoint, mode))
-            self._sp, self._mode = setpoint, mode
+        if not armed:
+            setpoint = None
+        if setpoint is not self._sp or mode is not self._mode or armed != self._armed:
+            self._changes.append((n, setpoint, mode, armed))
+            self._sp, self._mode, self._armed = setpoint, mode, armed
         self._n = n + 1
         if n + 1 >= CAPACITY_ROWS or w >= self._next_flush_ns:
             self._flush()
@@ -244,13 +261,13 @@ class Recorder:
                 )
 
     def _send_modes(self, rows: npt.NDArray[np.float64], changes: list[Any]) -> None:
-        """Log each change of the mode name as text on ``/status/mode``."""
+        """Log each change of the mode name or arming as text on ``/status/mode``."""
         t_s, texts = [], []
-        for row, _sp, mode in changes:
-            if mode != self._mode_text:
-                self._mode_text = mode
+        for row, _sp, mode, armed in changes:
+            if (mode, armed) != self._mode_text:
+                self._mode_text = (mode, armed)
                 t_s.append(rows[row, 0])
-                texts.append(f"mode {mode}")
+                texts.append(f"mode {mode}" if armed else f"mode {mode} (disarmed)")
         if texts:
             self._rec.send_columns(
                 "/status/mode",

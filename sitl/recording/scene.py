@@ -19,8 +19,9 @@ _FIN_CENTERS = [
     [_FIN_X, 0.0, -0.125],
 ]  # stern planes, then rudders
 _FIN_HALF = [[0.04, 0.03, 0.004], [0.04, 0.03, 0.004], [0.04, 0.004, 0.03], [0.04, 0.004, 0.03]]
-_SURFACE_HALF = (25.0, 25.0, 0.005)  # m, water-surface patch that follows the vehicle
-_PLANE_HALF = (4.0, 4.0, 0.005)  # m, depth-setpoint plane under/over the vehicle
+_SURFACE_HALF = (6.0, 6.0, 0.005)  # m, water-surface patch that follows the vehicle
+_PLANE_HALF = (2.5, 2.5, 0.005)  # m, depth-setpoint plane under/over the vehicle
+_TRAIL_RADIUS = rr.Radius.ui_points(2.0)  # visible at any zoom (negative = UI points)
 
 
 def quat_zyx(phi: Any, theta: Any, psi: Any) -> npt.NDArray[np.float64]:
@@ -124,6 +125,6 @@ def log_world_static(rec: rr.RecordingStream) -> None:
     )
     rec.log(
         "/world/trajectory",
-        rr.Points3D.from_fields(radii=[0.05], colors=[[0, 120, 255]]),
+        rr.Points3D.from_fields(radii=[_TRAIL_RADIUS], colors=[[0, 120, 255]]),
         static=True,
     )

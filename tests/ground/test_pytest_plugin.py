@@ -43,7 +43,8 @@ def test_fixture_from_an_outside_test_file(tmp_path):
     proc = subprocess.run(
         # No -p flag and no conftest: the installed package's pytest11 entry point
         # provides the fixture, exactly as for a user.
-        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--sitl-record", str(tmp_path / "runs"), "test_user.py"],
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+         "--sitl-record", str(tmp_path / "runs"), "test_user.py"],
         capture_output=True, text=True, timeout=120, cwd=tmp_path,
         env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"},
     )  # fmt: skip

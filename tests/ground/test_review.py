@@ -2,14 +2,15 @@
 
 from __future__ import annotations
 
-import enum
+import dataclasses
 import math
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+import autopilot as ap
+from autopilot import ActuatorCommand, PitchMode, Setpoint, YawMode
 from ground import review as rv
 from sitl.recording import Recorder
 
@@ -28,54 +29,6 @@ OVERSHOOT_TOL_PCT = 0.01
 SS_TOL_M = 1e-6
 
 
-class PitchMode(enum.Enum):
-    MANUAL = 0
-    PITCH = 1
-    DEPTH = 2
-
-
-class YawMode(enum.Enum):
-    MANUAL = 0
-    YAW_RATE = 1
-    HEADING = 2
-
-
-class SpeedMode(enum.Enum):
-    RPM = 0
-    SPEED = 1
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class Setpoint:
-    pitch_mode: PitchMode = PitchMode.DEPTH
-    yaw_mode: YawMode = YawMode.HEADING
-    speed_mode: SpeedMode = SpeedMode.RPM
-    depth: float = 0.0
-    pitch: float = 0.0
-    heading: float = 0.0
-    yaw_rate: float = 0.0
-    rpm: float = 1500.0
-    speed: float = 0.0
-    delta_s: float = 0.0
-    delta_r: float = 0.0
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class Cmd:
-    delta_s: float
-    delta_r: float
-    n: float
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class ApState:
-    z_d: float
-    theta_d: float = 0.0
-    psi_d: float = 0.0
-    r_d: float = 0.0
-    n_cmd: float = 1500.0
-
-
 def first_order(t: float, t0: float, tau: float) -> float:
     return 0.0 if t < t0 else 1.0 - math.exp(-(t - t0) / tau)
 
@@ -85,6 +38,7 @@ def recording(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """Synthetic states: first-order depth 2 -> 5 m at 2 s, heading 350 -> 10 deg at 8 s."""
     path = tmp_path_factory.mktemp("rev") / "known.rrd"
     rec = Recorder.open(path, metadata={"test": "known steps"})
+    rest = ap.initial_state(np.zeros(15))
     for k in range(round(DURATION_S / DT_S)):
         t = k * DT_S
         depth_sp = DEPTH_TO_M if t >= DEPTH_STEP_T_S - 1e-9 else DEPTH_FROM_M
@@ -95,13 +49,19 @@ def recording(tmp_path_factory: pytest.TempPathFactory) -> Path:
         s[0], s[8], s[11], s[14] = 1.5, depth, math.radians(heading % 360.0), 1500.0
         fin = PEAK_FIN_DEG if DEPTH_STEP_T_S <= t < DEPTH_STEP_T_S + 0.5 else 1.0
         s[12] = math.radians(fin)
-        sp = Setpoint(depth=depth_sp, heading=math.radians(hdg_sp))
+        sp = Setpoint(
+            pitch_mode=PitchMode.DEPTH,
+            yaw_mode=YawMode.HEADING,
+            depth=depth_sp,
+            heading=math.radians(hdg_sp),
+            rpm=1500.0,
+        )
         rec.record(
             t,
             state=s,
-            command=Cmd(delta_s=s[12], delta_r=0.0, n=1500.0),
+            command=ActuatorCommand(delta_s=s[12], delta_r=0.0, n=1500.0),
             setpoint=sp,
-            ap_state=ApState(z_d=depth_sp),
+            ap_state=dataclasses.replace(rest, z_d=depth_sp, n_cmd=1500.0),
             mode="GUIDED",
         )
     rec.close()

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import enum
+import dataclasses
 import math
 import shutil
 import signal
@@ -15,20 +15,20 @@ from datetime import datetime
 from pathlib import Path
 
 import numpy as np
-import pyarrow as pa
-import pyarrow.compute as pc
 import pytest
 import rerun as rr
 from rerun.chunk import RrdReader
 
+import autopilot as ap
+from autopilot import ActuatorCommand, AutopilotState, PitchMode, Setpoint, YawMode
 from sitl.plant import I_DS, load_vehicle
 from sitl.recording import (
-    SERIES,
     NullRecorder,
     Recorder,
     RecordingError,
     default_recording_path,
 )
+from tests.sitl.rrd_read import read_column, read_scalar
 
 DT_S = 0.01
 DURATION_S = 12.0
@@ -42,80 +42,9 @@ SERVO_RESPONSE_S = 0.5  # applied fin reaches 90 % of a 5 deg step within this (
 SUBPROCESS_TIMEOUT_S = 60.0
 
 
-# --- stand-ins for the autopilot API (duck typing; autopilot/ is written concurrently) --------
-class PitchMode(enum.Enum):
-    MANUAL = 0
-    PITCH = 1
-    DEPTH = 2
-
-
-class YawMode(enum.Enum):
-    MANUAL = 0
-    YAW_RATE = 1
-    HEADING = 2
-
-
-class SpeedMode(enum.Enum):
-    RPM = 0
-    SPEED = 1
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class Setpoint:
-    pitch_mode: PitchMode = PitchMode.MANUAL
-    yaw_mode: YawMode = YawMode.MANUAL
-    speed_mode: SpeedMode = SpeedMode.RPM
-    depth: float = 0.0
-    pitch: float = 0.0
-    heading: float = 0.0
-    yaw_rate: float = 0.0
-    rpm: float = 0.0
-    speed: float = 0.0
-    delta_s: float = 0.0
-    delta_r: float = 0.0
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class ActuatorCommand:
-    delta_s: float
-    delta_r: float
-    n: float
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class ApState:
-    z_d: float = 0.0
-    z_dot_d: float = 0.0
-    theta_d: float = 0.0
-    q_d: float = 0.0
-    psi_d: float = 0.0
-    r_d: float = 0.0
-    n_cmd: float = 0.0
-
-
-def read_scalar(path: Path, series: str) -> tuple[np.ndarray, np.ndarray]:
-    """One named series ("/control/depth_m/actual") of a vector Scalars plot entity."""
-    entity, leaf = series.rsplit("/", 1)
-    ts, vs = [], []
-    for ch in RrdReader(path).stream().filter(content=entity, is_static=False):
-        rb = ch.to_record_batch()
-        ts.append(rb.column("sim_time").cast(pa.int64()).to_numpy() / 1e9)
-        col = rb.column("Scalars:scalars")
-        vs.append(np.asarray(pc.list_flatten(col)).reshape(-1, len(col[0])))
-    t, v = np.concatenate(ts), np.concatenate(vs)
-    order = np.argsort(t, kind="stable")
-    return t[order], v[order, SERIES[entity].index(leaf)]
-
-
-def read_column(path: Path, entity: str, column: str) -> tuple[np.ndarray, list]:
-    ts, vs = [], []
-    for ch in RrdReader(path).stream().filter(content=entity, is_static=False):
-        rb = ch.to_record_batch()
-        ts.append(rb.column("sim_time").cast(pa.int64()).to_numpy() / 1e9)
-        vs.extend(rb.column(column).to_pylist())
-    t = np.concatenate(ts)
-    order = np.argsort(t, kind="stable")
-    return t[order], [vs[i] for i in order]
+def ap_state(**fields: float) -> AutopilotState:
+    """A real autopilot state at rest with some reference fields set."""
+    return dataclasses.replace(ap.initial_state(np.zeros(15)), **fields)
 
 
 def rerun_cli() -> list[str]:
@@ -177,7 +106,7 @@ def run(tmp_path_factory: pytest.TempPathFactory) -> Run:
             state=s,
             command=cmd,
             setpoint=sp,
-            ap_state=ApState(z_d=sp.depth, n_cmd=1500.0),
+            ap_state=ap_state(z_d=sp.depth, n_cmd=1500.0),
             mode="GUIDED" if after else "ALT_HOLD",
         )
         ts.append(t)
@@ -236,11 +165,11 @@ def test_inactive_channels_are_nan_and_units_are_human(run: Run) -> None:
 def test_events_and_mode_changes_are_present(run: Run) -> None:
     t, texts = read_column(run.path, "/events", "TextLog:text")
     _, levels = read_column(run.path, "/events", "TextLog:level")
-    got = [(round(float(a), 2), b[0], c[0]) for a, b, c in zip(t, texts, levels, strict=True)]
+    got = [(round(float(a), 2), b, c) for a, b, c in zip(t, texts, levels, strict=True)]
     want = [(te, text, "WARN" if lv == "WARNING" else lv) for te, text, lv in run.events]
     assert got == want, f"want {want} got {got}"
     tm, modes = read_column(run.path, "/status/mode", "TextLog:text")
-    assert [m[0] for m in modes] == ["mode ALT_HOLD", "mode GUIDED"], f"got {modes}"
+    assert modes == ["mode ALT_HOLD", "mode GUIDED"], f"got {modes}"
     assert abs(tm[1] - STEP_T_S) < TIME_TOL_S, f"want mode change at t={STEP_T_S} got {tm[1]}"
 
 
@@ -248,7 +177,7 @@ def test_pose_is_logged_at_10_hz_with_unit_quaternions(run: Run) -> None:
     t, q = read_column(run.path, "/world/vehicle", "Transform3D:quaternion")
     want_rows = round(DURATION_S * 10)
     assert abs(len(t) - want_rows) <= 1, f"want {want_rows} (± 1) pose rows got {len(t)}"
-    quats = np.array([row[0] for row in q])
+    quats = np.array(q)
     assert np.allclose(np.linalg.norm(quats, axis=1), 1.0), "want unit quaternions"
     i = int(np.argmin(np.abs(run.t - t[-1])))
     phi, theta, psi = run.states[i, 9:12]
@@ -292,10 +221,10 @@ def test_file_passes_rrd_verify(run: Run) -> None:
 def test_close_is_idempotent_and_record_after_close_is_ignored(tmp_path: Path) -> None:
     rec = Recorder.open(tmp_path / "c.rrd", metadata={})
     cmd = ActuatorCommand(delta_s=0.0, delta_r=0.0, n=0.0)
-    rec.record(0.0, state=np.zeros(15), command=cmd, setpoint=None, ap_state=ApState(), mode="M")
+    rec.record(0.0, state=np.zeros(15), command=cmd, setpoint=None, ap_state=ap_state(), mode="M")
     rec.close()
     rec.close()
-    rec.record(0.01, state=np.zeros(15), command=cmd, setpoint=None, ap_state=ApState(), mode="M")
+    rec.record(0.01, state=np.zeros(15), command=cmd, setpoint=None, ap_state=ap_state(), mode="M")
     rec.event(0.01, "late")
     t, _ = read_scalar(tmp_path / "c.rrd", "/control/depth_m/actual")
     assert list(t) == [0.0], f"want one row at t=0 got {t}"
@@ -306,7 +235,7 @@ def test_null_recorder_accepts_the_same_calls() -> None:
     cmd = ActuatorCommand(delta_s=0.0, delta_r=0.0, n=0.0)
     assert (
         rec.record(
-            0.0, state=np.zeros(15), command=cmd, setpoint=None, ap_state=ApState(), mode="M"
+            0.0, state=np.zeros(15), command=cmd, setpoint=None, ap_state=ap_state(), mode="M"
         )
         is None
     )
@@ -387,3 +316,21 @@ def test_sigterm_with_close_handler_leaves_a_verified_file(tmp_path: Path) -> No
     t, depth = read_scalar(path, "/control/depth_m/actual")
     assert len(t) >= 500, f"want >= 500 rows got {len(t)}"
     assert np.allclose(depth, 0.1 * t), "depth rows do not match what the child recorded"
+
+
+def test_fin_rotations_follow_the_plant_sign_convention() -> None:
+    """+delta_s: stern-plane trailing edge down (+z, nose-down moment); +delta_r: rudder
+    trailing edge to port (-y, turn to port). Body FRD; trailing edge at -x of each fin."""
+    from sitl.recording.scene import fin_quats
+
+    q = fin_quats(np.array([math.radians(10.0)]), np.array([math.radians(10.0)]))[0]
+
+    def rotate(qi: np.ndarray, v: np.ndarray) -> np.ndarray:
+        u, w = qi[:3], qi[3]
+        return v + 2.0 * np.cross(u, np.cross(u, v) + w * v)
+
+    trailing = np.array([-1.0, 0.0, 0.0])
+    for i in (0, 1):
+        assert rotate(q[i], trailing)[2] > 0.1, f"want stern plane {i} trailing edge down"
+    for i in (2, 3):
+        assert rotate(q[i], trailing)[1] < -0.1, f"want rudder {i} trailing edge to port"
