@@ -74,6 +74,7 @@ _SCHEMA: Mapping[str, _Entry] = MappingProxyType(
         "yaw_rate_ref_omega": _Entry("yaw_rate", "ref_omega", "1/s", "NDI_YR_RW", 0.01, 50.0),
         "yaw_rate_accel_frac": _Entry("yaw_rate", "accel_frac", "1", "NDI_YR_AFRAC", 0.01, 1.0),
         "yaw_rate_jerk": _Entry("yaw_rate", "jerk_max", "deg/s^3", "NDI_YR_JERK", 0.1, 1e4),
+        "yaw_rate_roll_k": _Entry("yaw_rate", "roll_k", "1", "NDI_YR_ROLL_K", 0.0, 0.5),
         "speed_kp": _Entry("speed", "kp", "1/s", "NDI_SPD_KP", 0.0, 100.0),
         "speed_ki": _Entry("speed", "ki", "1/s^2", "NDI_SPD_KI", 0.0, 100.0),
         "speed_int_max": _Entry("speed", "int_max", "m", "NDI_SPD_IMAX", 0.0, 1e3),
@@ -132,6 +133,7 @@ class Gains:
     yaw_rate_ref_omega: float
     yaw_rate_accel_frac: float
     yaw_rate_jerk: float
+    yaw_rate_roll_k: float
     speed_kp: float
     speed_ki: float
     speed_int_max: float

@@ -2,9 +2,17 @@
 
 The rudder command comes from the injected model's f and g (Eq. 38).
 
-Yaw-rate loop (e = r - r_d, body r): r_dot_des = r_dot_d - K1 e - K2 int(e) (Eq. 62) and
-delta_r = (r_dot_des - F) / G with r_dot = F + G delta_r from the model (the stern plane's
+Yaw-rate loop (e = y - r_d): y_dot_des = r_dot_d - K1 e - K2 int(e) (Eq. 62) and
+delta_r = (y_dot_des - F) / G with y_dot = F + G delta_r from the model (the stern plane's
 share through the coupled mass matrix is folded into F). Error dynamics s^2 + K1 s + K2.
+
+Roll damping: the inverted output is y = r + k phi_dot (k = yaw_rate_roll_k; k = 0 is the
+paper's y = r). With y = r held, the roll mode is the loop's zero dynamics and has almost no
+linear damping (REMUS has no roll actuator; zeta ~ 0.01 at 5 m/s). With k > 0 the loop lets
+r swing by -k phi_dot, and the centripetal heel of the low CG (d p_dot / d r > 0) turns that
+into roll damping (linear zeta ~ 0.12 at 5 m/s, k = 0.1). y_dot = r_dot + k p_dot (phi_ddot
+~ p_dot); both rows come from the model, so G = g_r[r] + k g_r[p] includes the rudder's own
+roll authority through the coupled mass matrix. phi_dot = 0 in a steady turn: no bias.
 
 Heading loop (e = ssa(psi - psi_d), wrapped the short way, so 350 -> 10 deg turns +20 deg):
 psi_dot_cmd = psi_dot_d - K1 e - K2 int(e) (Eq. 54); r_ref = (psi_dot_cmd cos(theta) -
@@ -46,10 +54,13 @@ def _rate_loop(
 ) -> tuple[float, float]:  # fmt: skip
     """(raw rudder command, new integral) of the yaw-rate loop."""
     s = fl.sched
-    e = fl.r - r_d
+    kr = g.yaw_rate_roll_k  # roll-damping blend of the output y = r + kr phi_dot
+    e = fl.r + kr * fl.phi_dot - r_d
     acc = r_dot_d - g.yaw_rate_k1 * s * e - g.yaw_rate_k2 * s * s * r_int
-    F = aff.f[5] + aff.g_s[5] * fl.delta_s
-    G = aff.g_r[5]
+    f, g_s, g_r = aff.f, aff.g_s, aff.g_r
+    # y_dot = r_dot + kr p_dot (phi_ddot ~ p_dot), both rows affine in delta_r.
+    F = f[5] + g_s[5] * fl.delta_s + kr * (f[3] + g_s[3] * fl.delta_s)
+    G = g_r[5] + kr * g_r[3]
     raw = (acc - F) / min(G, -g.g_min) + bump
     # Anti-windup: raising the integral raises delta_r (d delta / d int = -K2 / G > 0).
     hold = -g.g_min < G or (raw >= g.fin_max and e > 0.0) or (raw <= -g.fin_max and e < 0.0)

@@ -113,3 +113,11 @@ def test_params_round_trip_in_wire_units():
 def test_params_reject_bad_values(params, fragment):
     with pytest.raises(ValueError, match=fragment):
         gains_from_params(load_gains(), params)
+
+
+def test_roll_damping_gain_is_a_runtime_parameter():
+    g = load_gains()
+    assert PARAMS["NDI_YR_ROLL_K"] == "yaw_rate_roll_k"
+    assert gains_from_params(g, {"NDI_YR_ROLL_K": 0.0}).yaw_rate_roll_k == 0.0, "want 0 = off"
+    with pytest.raises(ValueError, match="NDI_YR_ROLL_K"):
+        gains_from_params(g, {"NDI_YR_ROLL_K": 0.6})  # toward G_r + k G_p = 0 (k ~ 2.3)
