@@ -31,8 +31,7 @@ ATTITUDE_MASK = 0x07  # SET_ATTITUDE_TARGET: body rates ignored, attitude + thru
 ECHO_DEPTH_TOL_M = 0.01
 ECHO_RATE_TOL_RAD_S = 1e-3
 ECHO_PITCH_TOL_DEG = 0.05
-PITCH_PROGRESS_FRACTION = 0.1  # an echo this much of the step closer counts as accepted
-QUIET_ECHOES = 3  # or this many attitude-active echoes without a STATUSTEXT refusal
+ATTITUDE_IGNORE = 0x80  # ATTITUDE_TARGET type_mask: the quaternion is not a target
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -115,18 +114,13 @@ def confirm_setpoint(
     echo: str,
     matches: Callable[[Any], bool],
     what: str,
-    active: Callable[[Any], bool] | None = None,
 ) -> None:
     """Re-send a setpoint until the vehicle echoes it in an ``echo`` message.
-
-    With ``active``, QUIET_ECHOES echoes in a row for which ``active`` holds and no STATUSTEXT
-    came also count as acceptance (for vehicles that echo a smoothed reference instead).
 
     Raises:
         CommandDenied: no matching echo within the ACK timeout (STATUSTEXT reason if any).
     """
     reason = None
-    quiet = 0
     with ctx.link.subscribe({echo, "STATUSTEXT"}) as sub:
         deadline = time.monotonic() + ctx.ack_timeout_s
         next_send = 0.0
@@ -138,16 +132,26 @@ def confirm_setpoint(
             if msg is None:
                 continue
             if msg.get_type() == "STATUSTEXT":
-                reason, quiet = str(msg.text), 0
+                reason = str(msg.text)
             elif matches(msg):
                 return
-            elif active is not None and active(msg):
-                quiet += 1
-                if quiet >= QUIET_ECHOES:
-                    return
     raise CommandDenied(
         f"{what}: not confirmed by {echo} within {ctx.ack_timeout_s:g} s", reason=reason
     )
+
+
+def read_param(ctx: Context, name: str, *, timeout_s: float) -> float | None:
+    """Read one parameter by name (PARAM_REQUEST_READ); None if no PARAM_VALUE came in time."""
+
+    def is_it(msg: Any) -> bool:
+        pid = msg.param_id
+        pid = pid.decode("ascii", "replace") if isinstance(pid, bytes) else str(pid)
+        return bool(pid.split("\x00", 1)[0] == name and msg.get_srcSystem() == ctx.target_system)
+
+    with ctx.link.subscribe({"PARAM_VALUE"}) as sub:
+        ctx.link.send("param_request_read", **ctx.target(), param_id=name.encode(), param_index=-1)
+        msg = sub.wait_for(is_it, timeout_s)
+    return None if msg is None else float(msg.param_value)
 
 
 def arm(ctx: Context, *, armed: bool, force: bool) -> None:
@@ -253,14 +257,16 @@ def quaternion_from_euler_deg(roll_deg: float, pitch_deg: float, yaw_deg: float)
     ]
 
 
-def set_pitch(ctx: Context, pitch_deg: float, *, yaw_deg: float, baseline_deg: float) -> None:
+def set_pitch(ctx: Context, pitch_deg: float, *, yaw_deg: float) -> None:
     """Pitch target: SET_ATTITUDE_TARGET, level roll, yaw as given, thrust 0.5 (= hold).
+
+    Confirmed when ATTITUDE_TARGET echoes the accepted pitch within ECHO_PITCH_TOL_DEG (the
+    vehicle echoes accepted setpoints, not its smoothed reference).
 
     Args:
         ctx: the command context.
         pitch_deg: pitch setpoint (deg, nose up +).
         yaw_deg: heading to put in the quaternion (deg), normally the current heading target.
-        baseline_deg: the echoed pitch target (or pitch) before this command (deg).
     """
     pitch = _finite(pitch_deg, "pitch_deg")
     q = quaternion_from_euler_deg(0.0, pitch, yaw_deg)
@@ -278,25 +284,13 @@ def set_pitch(ctx: Context, pitch_deg: float, *, yaw_deg: float, baseline_deg: f
             thrust=0.5,
         )
 
-    before = abs(baseline_deg - pitch)
-    margin = max(ECHO_PITCH_TOL_DEG, PITCH_PROGRESS_FRACTION * before)
-
     def accepted(msg: Any) -> bool:
-        # Some vehicles (the REMUS SITL when armed) echo the prefiltered pitch reference, which
-        # reaches the setpoint only after the reference model's transient: accept an echo at
-        # the setpoint, or one that has clearly moved towards it.
-        if msg.type_mask & 0x80:
+        if msg.type_mask & ATTITUDE_IGNORE:
             return False
-        error = abs(quaternion_pitch_deg(msg.q) - pitch)
-        return error <= ECHO_PITCH_TOL_DEG or error <= before - margin
+        return abs(quaternion_pitch_deg(msg.q) - pitch) <= ECHO_PITCH_TOL_DEG
 
     confirm_setpoint(
-        ctx,
-        send,
-        echo="ATTITUDE_TARGET",
-        matches=accepted,
-        what=f"pitch {pitch:g} deg",
-        active=lambda m: not m.type_mask & 0x80,
+        ctx, send, echo="ATTITUDE_TARGET", matches=accepted, what=f"pitch {pitch:g} deg"
     )
 
 

@@ -16,6 +16,7 @@ in the vehicle's simulated time (``time_boot_ms``); a silent link raises LinkLos
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -31,17 +32,21 @@ from ground.link import Link, is_vehicle_heartbeat
 from ground.telemetry import Telemetry, TelemetryTracker
 
 #: Propeller limit of the REMUS 100 SITL's default vehicle (rpm); rpm <-> throttle % on the wire.
+#: Used when the vehicle has no ``RPM_MAX`` parameter.
 REMUS_MAX_RPM = 6000.0
+#: Wall seconds to wait for the ``RPM_MAX`` PARAM_VALUE at connect.
+RPM_MAX_READ_S = 1.0
 LINK_TIMEOUT_S = 5.0  # wall seconds of silence before a wait gives up (MAVProxy uses 5 s)
 
 
 class Vehicle:
     """A connected vehicle. Create with :meth:`connect` (or :meth:`listen` + :meth:`wait`)."""
 
-    def __init__(self, link: Link, *, ack_timeout_s: float, max_rpm: float) -> None:
+    def __init__(self, link: Link, *, ack_timeout_s: float, max_rpm: float | None) -> None:
         self._link = link
         self.ack_timeout_s = ack_timeout_s
-        self.max_rpm = max_rpm
+        self._read_max_rpm = max_rpm is None
+        self.max_rpm = REMUS_MAX_RPM if max_rpm is None else max_rpm
         self.target_system = 0
         self.target_component = 0
 
@@ -53,7 +58,7 @@ class Vehicle:
         source_system: int = 255,
         source_component: int = 190,
         ack_timeout_s: float = 3.0,
-        max_rpm: float = REMUS_MAX_RPM,
+        max_rpm: float | None = None,
     ) -> Vehicle:
         """Open the link without waiting; call :meth:`wait` next (``local_port`` is bound)."""
         link = Link(url, source_system=source_system, source_component=source_component)
@@ -69,7 +74,7 @@ class Vehicle:
         source_component: int = 190,
         signing_key: bytes | None = None,
         ack_timeout_s: float = 3.0,
-        max_rpm: float = REMUS_MAX_RPM,
+        max_rpm: float | None = None,
     ) -> Vehicle:
         """Open ``url`` (pymavlink syntax, e.g. ``udpin:127.0.0.1:14550``) and wait for a vehicle.
 
@@ -80,7 +85,9 @@ class Vehicle:
             source_component: our component id (190 = MAV_COMP_ID_MISSIONPLANNER).
             signing_key: 32-byte MAVLink 2 signing key; outgoing packets are signed.
             ack_timeout_s: wall seconds a setter waits for its ACK or echo.
-            max_rpm: the vehicle's propeller limit (rpm), for rpm <-> throttle % on the wire.
+            max_rpm: the vehicle's propeller limit (rpm), for rpm <-> throttle % on the wire;
+                None reads the vehicle's ``RPM_MAX`` parameter at connect (REMUS_MAX_RPM if
+                it has none).
 
         Raises:
             ConnectError: nothing answered on ``url`` within ``timeout_s``.
@@ -121,6 +128,10 @@ class Vehicle:
             self._link.setup_signing(signing_key)
         self.target_system = beat.get_srcSystem()
         self.target_component = beat.get_srcComponent()
+        if self._read_max_rpm:
+            value = commands.read_param(self._ctx(), "RPM_MAX", timeout_s=RPM_MAX_READ_S)
+            if value is not None and math.isfinite(value) and value > 0.0:
+                self.max_rpm = value  # else REMUS_MAX_RPM
         tracker = TelemetryTracker(
             target_system=self.target_system,
             target_component=self.target_component,
@@ -171,8 +182,9 @@ class Vehicle:
 
         Args:
             predicate: optional ``f(telemetry) -> bool``.
-            timeout_s: simulated seconds by which the condition must first hold.
-            hold_s: simulated seconds it must then keep holding.
+            timeout_s: simulated seconds by which the condition must start holding.
+            hold_s: simulated seconds it must then keep holding without a break; a break
+                restarts the hold, which must still start within ``timeout_s``.
             want: description of ``predicate`` for failure messages.
             **fields: Telemetry field conditions, e.g. ``depth_m=Near(10, tol=0.2)``.
 
@@ -190,20 +202,33 @@ class Vehicle:
                 raise ConnectError("wait_until before the vehicle connected")
             start: float | None = None
             held_since: float | None = None
+            broke = ""
+            prev: float | None = None  # time of the previous look: entries are judged to it
             while True:
                 tel = link.tracker.snapshot()
                 now = tel.time_boot_s
                 if start is None and link.tracker.has_time:
                     start = now
+                late = start is not None and now > start + timeout_s
                 if check.predicate(tel):
-                    held_since = now if held_since is None else held_since
-                    if now - held_since >= hold_s:
+                    # The hold may have begun any time since the previous look (at
+                    # --speedup max the client sees sparse samples): give it that benefit.
+                    if held_since is None and (
+                        prev is None or start is None or prev <= start + timeout_s
+                    ):
+                        held_since = now
+                    if held_since is not None and now - held_since >= hold_s:
                         return tel
-                elif held_since is not None or (start is not None and now > start + timeout_s):
-                    lost = " (no longer held)" if held_since is not None else ""
+                elif held_since is not None:
+                    # A break restarts the hold, as the ArduPilot autotest's minimum_duration
+                    # does: "settles by T" means a hold that starts by T, not the first entry.
+                    broke = f" (held from t={held_since:.2f} s, lost at t={now:.2f} s)"
+                    held_since = None
+                prev = now
+                if late and held_since is None:
                     raise WaitTimeout(
                         f"want {check.describe_want()} got {check.describe_got(tel)} "
-                        f"at t={now:.2f} s{lost} "
+                        f"at t={now:.2f} s{broke} "
                         f"(budget {timeout_s:g} s from t={start or 0.0:.2f} s)"
                     )
                 if time.monotonic() - link.last_rx_wall > LINK_TIMEOUT_S:
@@ -265,10 +290,7 @@ class Vehicle:
         """Command a pitch angle (deg, nose up +) with SET_ATTITUDE_TARGET."""
         tel = self.telemetry
         yaw_deg = tel.heading_target_deg if tel.heading_target_deg is not None else tel.heading_deg
-        baseline = tel.pitch_target_deg if tel.pitch_target_deg is not None else tel.pitch_deg
-        commands.set_pitch(
-            self._ctx(), pitch_deg, yaw_deg=yaw_deg or 0.0, baseline_deg=baseline or 0.0
-        )
+        commands.set_pitch(self._ctx(), pitch_deg, yaw_deg=yaw_deg or 0.0)
 
     def set_speed(self, speed_m_s: float) -> None:
         """Command a speed through the water (m/s) with MAV_CMD_DO_CHANGE_SPEED."""

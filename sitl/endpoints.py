@@ -2,7 +2,9 @@
 
 ``udpout:HOST:PORT`` sends to a listening client (the vehicle binds an ephemeral port on the
 matching interface); ``udpin:HOST:PORT`` (also ``udp:``) listens. Either way the endpoint
-answers whoever writes to it. Sockets are non-blocking and are polled once per physics step.
+answers whoever writes to it. Sockets are non-blocking and are polled once per physics step:
+a zero-timeout ``poll`` readiness check first (about 0.5 us), so an idle socket costs no
+failing ``recvfrom`` (a BlockingIOError raised and caught, about 1.5-2 us).
 """
 
 from __future__ import annotations
@@ -10,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import errno
 import ipaddress
+import select
 import socket
 from dataclasses import dataclass
 
@@ -93,9 +96,13 @@ class UdpEndpoint:
             raise EndpointError(f"{spec.url}: cannot open: {exc.strerror or exc}") from None
         self.sock = sock
         self.local_address: Address = sock.getsockname()
+        self._poller = select.poll()
+        self._poller.register(sock, select.POLLIN)
 
     def receive(self) -> list[tuple[bytes, Address]]:
         """Every datagram waiting (bounded per call); never blocks."""
+        if not self._poller.poll(0):  # nothing readable, no pending error
+            return []
         out = []
         recv = self.sock.recvfrom
         for _ in range(MAX_READS_PER_POLL):
@@ -115,4 +122,6 @@ class UdpEndpoint:
 
     def close(self) -> None:
         """Close the socket (idempotent)."""
+        with contextlib.suppress(KeyError, ValueError):  # already unregistered / closed
+            self._poller.unregister(self.sock)
         self.sock.close()

@@ -16,6 +16,7 @@ from sitl import decode
 from sitl.commands import Args, handle_command, set_home
 from sitl.link import Link
 from sitl.parameters import REAL32
+from sitl.telemetry_targets import attitude_target
 
 if TYPE_CHECKING:
     from sitl.sim import Sim
@@ -56,6 +57,11 @@ class Handlers:
                      "MISSION_REQUEST_INT", "MISSION_REQUEST_LIST", "MISSION_ACK",
                      "MISSION_CLEAR_ALL", "MISSION_SET_CURRENT"):  # fmt: skip
             self._table[name] = self._mission
+        # ATTITUDE_TARGET echoes the accepted pitch setpoint, which only the mode logic holds
+        # (the snapshot's pitch is the smoothed reference, for NAV_CONTROLLER_OUTPUT.nav_pitch).
+        sim._encoders[83] = lambda sn: attitude_target(
+            sn, pitch_setpoint=sim.vehicle.pitch_setpoint
+        )
 
     def handle(self, link: Link, msg: Any) -> None:
         """Dispatch one message (unknown types are ignored, as ArduPilot does)."""

@@ -82,6 +82,10 @@ def build_params(sim: Sim) -> ParamTable:
               unit="Pa", doc="depth-sensor pressure at the surface"),
         Param(name="BARO_SPEC_GRAV", ptype=REAL32, default=p.rho / 1000.0, lo=0.9, hi=1.1,
               doc="water specific gravity (from the vehicle file)", read_only=True),
+        Param(name="RPM_MAX", ptype=REAL32, default=sim.vehicle.limits.rpm_max, lo=0.0,
+              hi=math.inf, unit="rpm", doc="propeller limit = the scale of the throttle % "
+              "route (min of the vehicle's max_rpm and NDI_RPM_MAX)",
+              live=lambda: sim.vehicle.limits.rpm_max),
         Param(name="WPNAV_SPEED", ptype=REAL32, default=150.0, lo=10.0, hi=600.0,
               unit="cm/s", doc="mission horizontal speed", apply=wp_speed),
         Param(name="WP_SPD", ptype=REAL32, default=1.5, lo=0.1, hi=6.0, unit="m/s",

@@ -23,7 +23,7 @@ GROUPS: Mapping[int, tuple[float, tuple[int, ...]]] = {
     6: (3.0, (33, 32)),  # POSITION: GLOBAL_POSITION_INT, LOCAL_POSITION_NED
     10: (10.0, (30,)),  # EXTRA1: ATTITUDE
     11: (10.0, (74,)),  # EXTRA2: VFR_HUD
-    12: (3.0, (2, 193)),  # EXTRA3: SYSTEM_TIME, EKF_STATUS_REPORT
+    12: (3.0, (2, 193, 226)),  # EXTRA3: SYSTEM_TIME, EKF_STATUS_REPORT, RPM (as ArduSub)
 }
 #: Messages outside the groups with a default rate (Hz): HEARTBEAT.
 UNGROUPED_DEFAULTS: Mapping[int, float] = {0: 1.0}

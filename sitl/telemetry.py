@@ -7,7 +7,12 @@ is the surface datum minus depth; SCALED_PRESSURE2 is the water-pressure (depth)
 ``press_abs = 1013.25 hPa + rho g depth``; SERVO_OUTPUT_RAW carries the commanded stern plane
 (servo1), rudder (servo2) and thruster (servo3) as PWM ``1500 + 400 * value / limit`` (so
 1100..1900 us; + is the plant's sign: stern plane + dives, rudder + turns to port, thruster +
-ahead). All times are simulated.
+ahead). RPM (ardupilotmega 226, EXTRA3 group as ArduSub sends it): rpm1 = propeller speed
+(the engine state, rpm, signed: negative astern), rpm2 = propeller command (rpm, signed).
+EXTENDED_SYS_STATE (245, on request only, e.g. MAVSDK's SET_MESSAGE_INTERVAL at arming):
+vtol_state UNDEFINED; landed_state ON_GROUND while floating at the surface disarmed, IN_AIR
+("under way") when armed or submerged. Target echoes live in ``sitl.telemetry_targets``. All
+times are simulated.
 """
 
 from __future__ import annotations
@@ -18,6 +23,16 @@ from dataclasses import dataclass
 from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from sitl.telemetry_targets import (
+    AutoTarget,
+    Targets,
+    attitude_target,
+    nav_controller_output,
+    position_target_global_int,
+    position_target_local_ned,
+    wrap_pi,
+)
 
 #: Surface pressure of the depth sensor (hPa), as ArduSub's BARO2_GND_PRESS default.
 SURFACE_PRESSURE_HPA = 1013.25
@@ -47,6 +62,11 @@ SENSOR_BITS = (
 )
 EKF_FLAGS_OK = 1 | 2 | 4 | 8 | 16 | 32 | 256 | 512
 MAV_STATE_STANDBY, MAV_STATE_ACTIVE, MAV_STATE_CRITICAL = 3, 4, 5
+#: Depth (m) above which the vehicle counts as at the surface (GNSS fix, landed state).
+SURFACE_DEPTH_M = 0.5
+MAV_VTOL_STATE_UNDEFINED = 0
+MAV_LANDED_STATE_ON_GROUND, MAV_LANDED_STATE_IN_AIR = 1, 2
+SAFETY_ARMED = 128
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -57,35 +77,6 @@ class Home:
     lon_deg: float
     alt_m: float
     heading: float
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class Targets:
-    """What the vehicle is trying to do (for POSITION_TARGET_* / NAV_CONTROLLER_OUTPUT)."""
-
-    depth: float | None  # m, None when depth is not controlled
-    pitch: float | None  # rad (the pitch reference, also in depth mode)
-    heading: float | None  # rad
-    yaw_rate: float | None  # rad/s
-    speed: float | None  # m/s
-    rpm: float  # rpm command
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class AutoTarget:
-    """AUTO guidance for NAV_CONTROLLER_OUTPUT / POSITION_TARGET_GLOBAL_INT (SI, radians).
-
-    ``lat_e7``/``lon_e7`` are the current target's position (None when the item has none, e.g.
-    surfacing); ``cross_track`` is + to starboard of the leg.
-    """
-
-    lat_e7: int | None
-    lon_e7: int | None
-    depth: float
-    nav_bearing: float
-    target_bearing: float
-    wp_dist: float
-    cross_track: float
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -131,10 +122,6 @@ def lat_lon_e7(home: Home, north_m: float, east_m: float) -> tuple[int, int]:
     return (round(lat * 1e7), round(lon * 1e7))
 
 
-def _wrap_pi(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
-
-
 def _cdeg360(a: float) -> int:
     return round(math.degrees(a) * 100.0) % 36000
 
@@ -163,7 +150,7 @@ def attitude(sn: Snapshot) -> Any:
     """ATTITUDE from a snapshot."""
     s = sn.state
     return mavlink.MAVLink_attitude_message(
-        sn.time_boot_ms, s[9], s[10], _wrap_pi(s[11]), s[3], s[4], s[5]
+        sn.time_boot_ms, s[9], s[10], wrap_pi(s[11]), s[3], s[4], s[5]
     )
 
 
@@ -220,7 +207,7 @@ def ekf_status_report(sn: Snapshot) -> Any:
 
 def gps_raw_int(sn: Snapshot) -> Any:
     """GPS_RAW_INT from a snapshot."""
-    at_surface = float(sn.state[8]) < 0.5  # no GNSS under water
+    at_surface = float(sn.state[8]) < SURFACE_DEPTH_M  # no GNSS under water
     return mavlink.MAVLink_gps_raw_int_message(
         sn.time_boot_ms * 1000, 3 if at_surface else 1, sn.lat_e7, sn.lon_e7,
         round((sn.home.alt_m - float(sn.state[8])) * 1000.0), 100, 100,
@@ -239,75 +226,16 @@ def home_position(sn: Snapshot) -> Any:
     )  # fmt: skip
 
 
-def _target_mask(t: Targets) -> int:
-    mask = 1 | 2 | 8 | 16 | 32 | 64 | 128 | 256
-    mask |= 0 if t.depth is not None else 4
-    mask |= 0 if t.heading is not None else 1024
-    return mask | (0 if t.yaw_rate is not None else 2048)
+def rpm(sn: Snapshot) -> Any:
+    """RPM (ardupilotmega): rpm1 = propeller speed, rpm2 = propeller command (rpm, signed)."""
+    return mavlink.MAVLink_rpm_message(float(sn.state[14]), float(sn.cmd[2]))
 
 
-def position_target_global_int(sn: Snapshot) -> Any:
-    """POSITION_TARGET_GLOBAL_INT from a snapshot; in AUTO lat/lon are the current target's."""
-    t = sn.targets
-    if sn.mode == 19:
-        return None
-    mask, lat, lon = _target_mask(t), sn.lat_e7, sn.lon_e7
-    a = sn.auto
-    if a is not None and a.lat_e7 is not None and a.lon_e7 is not None:
-        mask, lat, lon = mask & ~3, a.lat_e7, a.lon_e7  # x/y valid: the waypoint
-    return mavlink.MAVLink_position_target_global_int_message(
-        sn.time_boot_ms, 6, mask, lat, lon,
-        -(t.depth if t.depth is not None else 0.0), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
-        _wrap_pi(t.heading or 0.0), t.yaw_rate or 0.0,
-    )  # fmt: skip
-
-
-def position_target_local_ned(sn: Snapshot) -> Any:
-    """POSITION_TARGET_LOCAL_NED from a snapshot."""
-    t, s = sn.targets, sn.state
-    if sn.mode == 19:
-        return None
-    return mavlink.MAVLink_position_target_local_ned_message(
-        sn.time_boot_ms, 1, _target_mask(t), s[6], s[7],
-        t.depth if t.depth is not None else 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
-        _wrap_pi(t.heading or 0.0), t.yaw_rate or 0.0,
-    )  # fmt: skip
-
-
-def attitude_target(sn: Snapshot) -> Any:
-    """ATTITUDE_TARGET from a snapshot."""
-    t = sn.targets
-    if sn.mode == 19:
-        return None
-    th, psi = (t.pitch or 0.0) * 0.5, (t.heading or 0.0) * 0.5
-    q = [math.cos(th) * math.cos(psi), -math.sin(th) * math.sin(psi),
-         math.sin(th) * math.cos(psi), math.cos(th) * math.sin(psi)]  # fmt: skip
-    mask = (0 if t.pitch is not None else 128) | 1 | 2 | (0 if t.yaw_rate is not None else 4)
-    return mavlink.MAVLink_attitude_target_message(
-        sn.time_boot_ms, mask, q, 0.0, 0.0, t.yaw_rate or 0.0, abs(t.rpm) / sn.rpm_max
-    )
-
-
-def nav_controller_output(sn: Snapshot) -> Any:
-    """NAV_CONTROLLER_OUTPUT from a snapshot (bearings in deg 0..359).
-
-    alt_error = depth - target depth (= target alt - alt, as ArduPilot); in AUTO also the
-    bearing to and distance from the current target and the cross-track error (m).
-    """
-    t, s = sn.targets, sn.state
-    if sn.mode == 19:
-        return None
-    alt_error = float(s[8]) - t.depth if t.depth is not None else 0.0
-    aspd_error = (t.speed - float(s[0])) if t.speed is not None else 0.0
-    nav = round(math.degrees(t.heading if t.heading is not None else float(s[11]))) % 360
-    target, wp_dist, xtrack = nav, 0, 0.0
-    a = sn.auto
-    if a is not None:
-        target = round(math.degrees(a.target_bearing)) % 360
-        wp_dist, xtrack = min(round(a.wp_dist), 65535), a.cross_track
-    return mavlink.MAVLink_nav_controller_output_message(
-        0.0, math.degrees(t.pitch or 0.0), nav, target, wp_dist, alt_error, aspd_error, xtrack
-    )
+def extended_sys_state(sn: Snapshot) -> Any:
+    """EXTENDED_SYS_STATE: ON_GROUND floating at the surface disarmed, else IN_AIR (under way)."""
+    floating = float(sn.state[8]) < SURFACE_DEPTH_M and not sn.base_mode & SAFETY_ARMED
+    landed = MAV_LANDED_STATE_ON_GROUND if floating else MAV_LANDED_STATE_IN_AIR
+    return mavlink.MAVLink_extended_sys_state_message(MAV_VTOL_STATE_UNDEFINED, landed)
 
 
 def rtf_value(sn: Snapshot) -> Any:
@@ -321,5 +249,5 @@ ENCODERS: dict[int, Callable[[Snapshot], Any]] = {
     30: attitude, 32: local_position_ned, 33: global_position_int, 36: servo_output_raw,
     62: nav_controller_output, 74: vfr_hud, 83: attitude_target, 85: position_target_local_ned,
     87: position_target_global_int, 137: scaled_pressure2, 193: ekf_status_report,
-    242: home_position, 251: rtf_value,
+    226: rpm, 242: home_position, 245: extended_sys_state, 251: rtf_value,
 }  # fmt: skip

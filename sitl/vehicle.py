@@ -22,15 +22,16 @@ MANUAL_CONTROL mapping (ArduSub axes, normalised to [-1, 1]): in MANUAL, ``delta
 
 from __future__ import annotations
 
-import enum
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import numpy as np
 
 from autopilot.types import PitchMode, Setpoint, SpeedMode, YawMode
 from sitl.inputs import ManualInput, Outcome, SetpointInput, TurnRequest
+from sitl.modes import ARDUSUB_MODE_NAMES, Limits, Mode, ssa
+
+__all__ = ["ARDUSUB_MODE_NAMES", "Limits", "Mode", "Vehicle", "ssa"]
 
 #: Stick deflection below which an axis counts as centred (normalised).
 STICK_DEADBAND = 0.05
@@ -40,41 +41,6 @@ DEPTH_NUDGE_RATE_M_S = 0.5
 DEFAULT_TURN_RATE_RAD_S = math.radians(10.0)
 #: Remaining turn (rad) below which a managed turn hands over to heading hold.
 TURN_HANDOVER_RAD = math.radians(15.0)
-
-
-class Mode(enum.IntEnum):
-    """Supported modes, numbered as ArduSub's ``Mode::Number``."""
-
-    STABILIZE = 0
-    ALT_HOLD = 2
-    AUTO = 3
-    GUIDED = 4
-    SURFACE = 9
-    MANUAL = 19
-
-
-#: Every ArduSub mode number and name (for refusal messages).
-ARDUSUB_MODE_NAMES = {
-    0: "STABILIZE", 1: "ACRO", 2: "ALT_HOLD", 3: "AUTO", 4: "GUIDED", 7: "CIRCLE",
-    9: "SURFACE", 16: "POSHOLD", 19: "MANUAL", 20: "MOTOR_DETECT", 21: "SURFTRAK",
-}  # fmt: skip
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class Limits:
-    """Limits the mode logic validates targets against (SI)."""
-
-    depth_max: float  # m
-    pitch_max: float  # rad
-    yaw_rate_max: float  # rad/s
-    fin_max: float  # rad
-    rpm_max: float  # rpm
-    speed_max: float  # m/s
-
-
-def ssa(angle: float) -> float:
-    """Smallest signed angle, wrapped to [-pi, pi) (rad)."""
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
 class Vehicle:
@@ -296,6 +262,14 @@ class Vehicle:
 
     def _dirty(self) -> None:
         self._setpoint = None
+
+    @property
+    def pitch_setpoint(self) -> float | None:
+        """The accepted pitch setpoint (rad) while the vertical channel holds a pitch, else None.
+
+        GUIDED SET_ATTITUDE_TARGET and STABILIZE's pitch hold; None in depth modes and MANUAL.
+        """
+        return self._pitch if self._pitch_mode is PitchMode.PITCH else None
 
     @property
     def base_mode(self) -> int:

@@ -28,11 +28,16 @@ MAX_RPM = 6000.0
 class FakeVehicle:
     """Fake vehicle sending to ``udpout:127.0.0.1:<port>``; ``sim_rate`` sim s per wall s."""
 
-    def __init__(self, port: int, *, sim_rate: float = 20.0, echo: bool = True) -> None:
+    def __init__(
+        self, port: int, *, sim_rate: float = 20.0, echo: bool = True,
+        rpm_max_param: float | None = MAX_RPM, echo_smoothed_pitch: bool = False,
+    ) -> None:  # fmt: skip
         self.conn = mavutil.mavlink_connection(
             f"udpout:127.0.0.1:{port}", source_system=1, source_component=1, dialect="ardupilotmega"
         )
         self.sim_rate, self.echo = sim_rate, echo
+        self.rpm_max_param, self.echo_smoothed_pitch = rpm_max_param, echo_smoothed_pitch
+        self.max_rpm = rpm_max_param or MAX_RPM
         self.t = 0.0
         self.armed, self.mode = False, 19
         self.depth = self.heading = self.pitch = self.yaw_rate = self.rpm = 0.0
@@ -126,7 +131,11 @@ class FakeVehicle:
                 self.ms, 1, 0x05FF, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, tg["yaw_rate"]
             )
         if "q" in tg:
-            mav.attitude_target_send(self.ms, 0x07, tg["q"], 0, 0, 0, 0.5)
+            q = tg["q"]
+            if self.echo_smoothed_pitch:  # a vehicle echoing its reference, not the setpoint
+                th = math.radians(self.pitch) / 2.0
+                q = [math.cos(th), 0.0, math.sin(th), 0.0]
+            mav.attitude_target_send(self.ms, 0x07, q, 0, 0, 0, 0.5)
 
     # -- inputs ----------------------------------------------------------------------------
     def _ack(self, msg: Any, result: int, text: str = "") -> None:
@@ -160,7 +169,7 @@ class FakeVehicle:
                 self.heading_ref = m.param1
                 self._ack(m, acc)
         elif m.command == ML.MAV_CMD_DO_CHANGE_SPEED and m.param2 == -1.0:
-            self.rpm_ref = m.param3 / 100.0 * MAX_RPM  # the REMUS SITL's direct-rpm route
+            self.rpm_ref = m.param3 / 100.0 * self.max_rpm  # the REMUS SITL's direct-rpm route
             self._ack(m, acc)
         elif m.command == ML.MAV_CMD_DO_CHANGE_SPEED:
             self._ack(m, acc if m.param2 > 0 else denied, "" if m.param2 > 0 else "Bad speed")
@@ -193,6 +202,11 @@ class FakeVehicle:
             self.targets["q"] = list(m.q)
             w, x, y, z = m.q
             self.pitch_ref = math.degrees(math.asin(2.0 * (w * y - z * x)))
+
+    def _on_PARAM_REQUEST_READ(self, m: Any) -> None:
+        name = m.param_id.decode() if isinstance(m.param_id, bytes) else str(m.param_id)
+        if name.rstrip("\x00") == "RPM_MAX" and self.rpm_max_param is not None:
+            self.conn.mav.param_value_send(b"RPM_MAX", self.rpm_max_param, 9, 1, 0)
 
     def _on_MISSION_COUNT(self, m: Any) -> None:
         self._upload = []

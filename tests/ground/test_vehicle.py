@@ -1,18 +1,23 @@
 from __future__ import annotations
 
+import contextlib
+import threading
 import time
+from collections.abc import Iterator
+from typing import Any
 
 import pytest
 
 from ground.conditions import Near, NearAngle
 from ground.errors import CommandDenied, ConnectError, WaitTimeout
-from ground.vehicle import Vehicle
+from ground.vehicle import REMUS_MAX_RPM, Vehicle
 from tests.ground.fake_vehicle import FakeVehicle
 
 DEPTH_TOL_M = 0.05
 ANGLE_TOL_DEG = 0.5
 RATE_TOL_DEG_S = 0.1
 CONNECT_BOUND_S = 2.0  # wall
+RPM_TOL = 0.01
 
 
 def test_connect_reads_identity_and_sim_time(fake):
@@ -140,3 +145,80 @@ def test_signing_key_signs_outgoing_packets():
             vehicle.close()
     with pytest.raises(ValueError, match="signing_key must be 32 bytes"):
         Vehicle.connect("udpin:127.0.0.1:0", timeout_s=5, signing_key=b"short")
+
+
+@contextlib.contextmanager
+def _fake_with(*, max_rpm: float | None = None, **options: Any) -> Iterator[tuple[Vehicle, Any]]:
+    vehicle = Vehicle.listen("udpin:127.0.0.1:0", ack_timeout_s=1.5, max_rpm=max_rpm)
+    assert vehicle.local_port
+    with FakeVehicle(vehicle.local_port, **options) as fv:
+        try:
+            vehicle.wait(timeout_s=5)
+            yield vehicle, fv
+        finally:
+            vehicle.close()
+
+
+def test_set_pitch_needs_the_echoed_setpoint_not_a_moving_reference():
+    # sim_rate 1: the fake's lagging pitch cannot reach 10 deg within the 1.5 s ACK timeout
+    with _fake_with(sim_rate=1.0, echo_smoothed_pitch=True) as (vehicle, _fv):
+        vehicle.set_mode("GUIDED")
+        with pytest.raises(CommandDenied, match="pitch 10 deg: not confirmed by ATTITUDE_TARGET"):
+            vehicle.set_pitch(10.0)
+
+
+def test_max_rpm_is_read_from_rpm_max_at_connect():
+    with _fake_with(rpm_max_param=4000.0) as (vehicle, fv):
+        assert vehicle.max_rpm == 4000.0
+        vehicle.set_mode("GUIDED")
+        vehicle.set_rpm(2000.0)  # 50 % on the wire
+        assert fv.rpm_ref == pytest.approx(2000.0, abs=RPM_TOL)
+        with pytest.raises(ValueError, match=r"outside \+-4000"):
+            vehicle.set_rpm(4500.0)
+
+
+def test_max_rpm_falls_back_without_the_parameter_and_explicit_value_wins():
+    with _fake_with(rpm_max_param=None) as (vehicle, _fv):
+        assert vehicle.max_rpm == REMUS_MAX_RPM
+    with _fake_with(max_rpm=5000.0, rpm_max_param=4000.0) as (vehicle, fv):
+        assert vehicle.max_rpm == 5000.0
+        assert not [m for m in fv.received if m.get_type() == "PARAM_REQUEST_READ"]
+
+
+def _dip(fv: FakeVehicle, *, after_wall_s: float, for_wall_s: float) -> threading.Timer:
+    """Push the fake's depth away from 10 m for a while (a disturbance during a hold)."""
+
+    def go() -> None:
+        fv.depth_ref = 12.0
+        time.sleep(for_wall_s)
+        fv.depth_ref = 10.0
+
+    timer = threading.Timer(after_wall_s, go)
+    timer.start()
+    return timer
+
+
+def test_a_break_restarts_the_hold_within_the_budget(fake):
+    # "settles by T": the hold may start again after a break, as long as it starts by T.
+    vehicle, fv = fake
+    fv.depth_ref = fv.depth = 10.0
+    t0 = vehicle.wait_until(depth_m=Near(10.0, tol=0.2), timeout_s=5).time_boot_s
+    timer = _dip(fv, after_wall_s=0.1, for_wall_s=0.15)  # ~2 s sim in, ~3 s sim long
+    tel = vehicle.wait_until(depth_m=Near(10.0, tol=0.2), timeout_s=30, hold_s=5.0)
+    timer.join()
+    assert tel.time_boot_s - t0 > 7.0, (
+        f"want the hold restarted after the dip (done after t={t0 + 7:.1f} s) "
+        f"got done at t={tel.time_boot_s:.2f} s"
+    )
+
+
+def test_a_break_after_the_budget_fails_and_says_when_it_was_lost(fake):
+    vehicle, fv = fake
+    fv.depth_ref = fv.depth = 10.0
+    vehicle.wait_until(depth_m=Near(10.0, tol=0.2), timeout_s=5)
+    timer = _dip(fv, after_wall_s=0.1, for_wall_s=0.3)
+    with pytest.raises(
+        WaitTimeout, match=r"want depth_m 10 \(± 0\.2\) got .* at t=.* \(held from t="
+    ):
+        vehicle.wait_until(depth_m=Near(10.0, tol=0.2), timeout_s=4.0, hold_s=5.0)
+    timer.join()

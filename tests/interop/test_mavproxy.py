@@ -161,11 +161,6 @@ def test_mode_auto_after_wp_load(mavproxy: Proc) -> None:
     since = mavproxy.mark()
     mavproxy.send("mode AUTO")
     ack = mavproxy.expect(r"DO_SET_MODE: (\w+)", timeout=ANSWER_S, since=since)
-    if ack.group(1) != "ACCEPTED":
-        refused = mavproxy.expect(r"AP: (.*)", timeout=ANSWER_S, since=since)
-        if "no mission loaded" in refused.group(1):
-            pytest.skip(f"issue 7: AUTO execution not wired into the SITL yet; MAVProxy printed "
-                        f"'DO_SET_MODE: {ack.group(1)}' and '{refused.group(0)}'")  # fmt: skip
     assert ack.group(1) == "ACCEPTED", mavproxy.tail(since)
     mavproxy.expect(r"Mode AUTO", timeout=ANSWER_S, since=since)
 

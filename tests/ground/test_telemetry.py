@@ -1,0 +1,35 @@
+"""ground/telemetry.py: rpm from the RPM message when the vehicle sends one, else VFR_HUD."""
+
+from __future__ import annotations
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from ground.telemetry import TelemetryTracker
+
+MAX_RPM = 6000.0
+RPM_TOL = 1e-3
+
+
+def _from_vehicle(msg: mavlink.MAVLink_message) -> mavlink.MAVLink_message:
+    return mavlink.MAVLink(None).parse_buffer(msg.pack(mavlink.MAVLink(None, 1, 1)))[0]
+
+
+def _hud(throttle: int) -> mavlink.MAVLink_message:
+    return _from_vehicle(mavlink.MAVLink_vfr_hud_message(1.5, 1.5, 90, throttle, 0.0, 0.0))
+
+
+def test_rpm_falls_back_to_vfr_hud_throttle():
+    t = TelemetryTracker(target_system=1, target_component=1, max_rpm=MAX_RPM)
+    t.update(_hud(25))
+    assert abs(t.snapshot().rpm - 1500.0) <= RPM_TOL
+    assert t.snapshot().throttle_pct == 25.0
+
+
+def test_rpm_message_wins_over_vfr_hud_and_keeps_sign():
+    t = TelemetryTracker(target_system=1, target_component=1, max_rpm=MAX_RPM)
+    t.update(_hud(25))
+    t.update(_from_vehicle(mavlink.MAVLink_rpm_message(-1234.5, -1500.0)))
+    assert abs(t.snapshot().rpm - -1234.5) <= RPM_TOL
+    t.update(_hud(50))  # a later VFR_HUD does not overwrite the measured rpm
+    assert abs(t.snapshot().rpm - -1234.5) <= RPM_TOL
+    assert t.snapshot().throttle_pct == 50.0
