@@ -19,6 +19,17 @@ REPO = Path(__file__).resolve().parents[2]
 WALL_TIMEOUT_S = 30.0
 
 
+def stop_process(proc: subprocess.Popen[bytes]) -> None:
+    """SIGTERM a SITL (it exits within 2 s), then SIGKILL if it did not; always reaped."""
+    if proc.poll() is None:
+        proc.terminate()
+        try:
+            proc.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
 class Vehicle:
     """A running ``python -m sitl`` and a pymavlink connection it sends to."""
 
@@ -111,13 +122,7 @@ class Vehicle:
         return None if msg is None else msg.text
 
     def close(self) -> int:
-        if self.proc.poll() is None:
-            self.proc.terminate()
-            try:
-                self.proc.wait(timeout=5)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
+        stop_process(self.proc)
         self.conn.close()
         return self.proc.returncode
 

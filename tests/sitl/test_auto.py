@@ -21,7 +21,7 @@ import pytest
 from pymavlink import mavutil, mavwp
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from tests.sitl.sitl_client import REPO, WALL_TIMEOUT_S
+from tests.sitl.sitl_client import REPO, WALL_TIMEOUT_S, stop_process
 
 pytestmark = pytest.mark.integration
 ML = mavutil.mavlink
@@ -142,13 +142,7 @@ class Client:
         return self.log.read().decode(errors="replace")[-2000:]
 
     def close(self) -> None:
-        if self.proc.poll() is None:
-            self.proc.terminate()
-            try:
-                self.proc.wait(timeout=5)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
+        stop_process(self.proc)
         self.sock.close()
         self.log.close()
 
