@@ -116,6 +116,12 @@ def build_parser() -> argparse.ArgumentParser:
         "-I", "--instance", type=int, default=0, help="instance N: default ports +10*N, sysid +N"
     )
     p.add_argument("--sysid", type=int, default=1, help="MAVLink system id (before -I offset)")
+    p.add_argument(
+        "--paused",
+        action="store_true",
+        help="start with simulated time stopped; advance it with the SIM_STEP parameter "
+        "(lock-step) or let it run with SIM_PAUSE=0",
+    )
     p.add_argument("--vehicle", help="vehicle TOML file (default REMUS 100)")
     p.add_argument("--gains", help="autopilot gains TOML file (default shipped gains)")
     p.add_argument("--duration", type=_duration, help="exit after this much simulated time (s)")
@@ -196,7 +202,7 @@ def _build(args: argparse.Namespace) -> tuple[Any, int | None]:
         specs = [offset_spec(s, args.instance) for s in specs]
     sysid = args.sysid + args.instance
     config = SimConfig(home=args.home, sysid=sysid, boot_unix_s=time.time(),
-                       speedup=args.speedup)  # fmt: skip
+                       speedup=args.speedup, paused=args.paused)  # fmt: skip
     script = load_script(args.script, dt=config.dt, target=(sysid, 1)) if args.script else ()
     endpoints: list[UdpEndpoint] = []
     try:

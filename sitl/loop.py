@@ -36,6 +36,8 @@ RTF_LOG_S = 10.0
 FAILSAFE_CHECK_S = 0.1
 #: Longest single sleep, so stop requests and the heartbeat floor stay responsive (s).
 MAX_SLEEP_S = 0.1
+#: How often a paused vehicle looks at the network (s).
+PAUSE_POLL_S = 0.002
 #: Behind schedule by more than this (s): re-anchor rather than run a catch-up burst.
 MAX_LAG_S = 0.25
 
@@ -77,6 +79,11 @@ def run(sim: Sim, *, stop: StopFlag, duration_steps: int | None = None) -> RunRe
     anchor, anchor_k, speed = start, sim.k, sim.speedup
     rtf_wall, rtf_k, log_wall, fs_wall = start, sim.k, start, start
     while not stop.is_set() and (duration_steps is None or sim.k < duration_steps):
+        if not sim.runnable:  # paused (lock-step): time resumes from here, unhurried
+            _idle_paused(sim, stop)
+            anchor = rtf_wall = clock()
+            anchor_k = rtf_k = sim.k
+            continue
         now = sim.wall_now = clock()
         if sim.speedup != speed:
             anchor, anchor_k, speed = now, sim.k, sim.speedup
@@ -118,6 +125,20 @@ def _warm_up(sim: Sim) -> None:
             probe(s)
     gc.collect()
     gc.freeze()
+
+
+def _idle_paused(sim: Sim, stop: StopFlag) -> None:
+    """Simulated time stopped: answer MAVLink, keep the heartbeat floor and GCS failsafe."""
+    fs_wall = -math.inf
+    while not sim.runnable and not stop.is_set():
+        sim.wall_now = now = time.monotonic()
+        sim.service()
+        if now - sim.last_heartbeat_wall >= HEARTBEAT_FLOOR_S:
+            sim.send_heartbeat()
+        if now - fs_wall >= FAILSAFE_CHECK_S:
+            fs_wall = now
+            check_gcs(sim)
+        time.sleep(PAUSE_POLL_S)
 
 
 def _sleep(sim: Sim, delay: float, stop: StopFlag) -> None:

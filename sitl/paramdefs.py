@@ -48,6 +48,16 @@ def build_params(sim: Sim) -> ParamTable:
         sim.speedup = math.inf if value <= 0.0 else value
         return None
 
+    def pause(value: float) -> str | None:
+        sim.paused, sim.step_budget = value >= 0.5, 0
+        return None
+
+    def step(value: float) -> str | None:
+        if not sim.paused:
+            return "SIM_STEP needs SIM_PAUSE = 1 (lock-step)"
+        sim.step_budget = int(value)
+        return None
+
     def wp_speed(value_cm_s: float) -> str | None:
         table_ref[0].set_quiet("WP_SPD", value_cm_s / 100.0)
         return None
@@ -93,6 +103,12 @@ def build_params(sim: Sim) -> ParamTable:
         Param(name="SIM_SPEEDUP", ptype=REAL32, default=_speedup_value(sim.speedup),
               lo=-1.0, hi=10000.0, doc="simulation speed-up; <= 0 as fast as possible",
               apply=speedup),
+        Param(name="SIM_PAUSE", ptype=INT8, default=float(sim.paused), lo=0.0, hi=1.0,
+              doc="1 = simulated time stopped (MAVLink still answered, HEARTBEAT at 1 Hz wall)",
+              apply=pause),
+        Param(name="SIM_STEP", ptype=INT32, default=0.0, lo=0.0, hi=0x7FFFFFFF,
+              doc="while paused: run exactly this many physics steps, then stop again",
+              apply=step),
         Param(name="STAT_BADPKT", ptype=INT32, default=0, lo=0, hi=0x7FFFFFFF,
               doc="rejected datagrams (garbage, bad CRC, truncated, unknown id) and messages "
               "(bad fields, refused commands)", live=lambda: sim.links.rejected),

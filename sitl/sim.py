@@ -58,6 +58,8 @@ class SimConfig:
         boot_unix_s: Unix time of boot; SYSTEM_TIME.time_unix_usec = boot + sim time.
         speedup: Wall-clock pacing (1 real time, math.inf as fast as possible); live copy
             in ``Sim.speedup`` (parameter SIM_SPEEDUP).
+        paused: Start with simulated time stopped (lock-step: the SIM_STEP parameter
+            advances it by a number of steps; SIM_PAUSE = 0 lets it run).
     """
 
     home: Home
@@ -67,6 +69,7 @@ class SimConfig:
     autopilot_divisor: int = 1
     boot_unix_s: float = 0.0
     speedup: float = 1.0
+    paused: bool = False
 
 
 class Sim:
@@ -99,6 +102,8 @@ class Sim:
             max_speed_m_s=self.limits().speed_max,
         )  # fmt: skip
         self.speedup = config.speedup  # SIM_SPEEDUP changes it live
+        self.paused = config.paused  # SIM_PAUSE
+        self.step_budget = 0  # steps still to run while paused (SIM_STEP)
         self.rtf = 0.0
         self.wall_now = time.monotonic()
         self.last_heartbeat_wall = -math.inf
@@ -137,6 +142,20 @@ class Sim:
         return self.k * self.dt
 
     # ----------------------------------------------------------------- the step
+    @property
+    def runnable(self) -> bool:
+        """Whether simulated time may advance now (not paused, or SIM_STEP steps left)."""
+        return not self.paused or self.step_budget > 0
+
+    def service(self) -> None:
+        """Answer the network without advancing simulated time (while paused).
+
+        Messages are handled at once: with time stopped at the boundary of step k they take
+        effect exactly at step k, whatever the wall clock did in between (lock-step).
+        """
+        for link, msg in self.links.poll():
+            self.handlers.handle(link, msg)
+
     def step(self) -> None:
         """One physics step (inputs at the boundary, autopilot, plant, record, telemetry)."""
         k = self.k
@@ -163,6 +182,8 @@ class Sim:
             self._fault(exc)
         cmd = self.cmd
         self.k = k + 1
+        if self.paused and self.step_budget > 0:
+            self.step_budget -= 1
         if self.k % 10 == 0:
             # Transfer retries and timeouts wait for a remote peer: wall time, not sim time
             # (at --speedup max one simulated second is a few ms and would flood the client).
