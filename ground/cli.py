@@ -89,6 +89,12 @@ def build_parser() -> argparse.ArgumentParser:
     msub.add_parser("upload", help="upload FILE").add_argument("file", type=Path)
     msub.add_parser("download", help="download to FILE").add_argument("file", type=Path)
     msub.add_parser("start", help="start the mission (AUTO)")
+    param = sub.add_parser("param", help="read or set a parameter (e.g. a gain)")
+    psub = param.add_subparsers(dest="param_command", required=True, metavar="ACTION")
+    psub.add_parser("get", help="print NAME's value").add_argument("name")
+    pset = psub.add_parser("set", help="set NAME to VALUE (confirmed by the echo)")
+    pset.add_argument("name")
+    pset.add_argument("value", type=_number)
     review = sub.add_parser("review", help="step-response table of a recording")
     review.add_argument("recording", type=Path)
     review.add_argument("--open", action="store_true", help="also open the rerun viewer")
@@ -169,6 +175,10 @@ def _command(args: argparse.Namespace) -> int:
             method, _, _, fmt = _SETTERS[cmd]
             getattr(vehicle, method)(args.value)
             print(f"{fmt.format(args.value)} accepted")
+        elif cmd == "param" and args.param_command == "get":
+            print(f"{args.name} = {vehicle.get_param(args.name):g}")
+        elif cmd == "param":
+            print(f"{args.name} = {vehicle.set_param(args.name, args.value):g}")
         elif args.mission_command == "upload":
             print(f"uploaded {vehicle.upload_mission(args.file)} items from {args.file}")
         elif args.mission_command == "download":

@@ -25,7 +25,7 @@ from typing import Any
 
 from pymavlink import mavutil
 
-from ground import commands, mission
+from ground import commands, mission, params
 from ground.conditions import compile_check
 from ground.errors import ConnectError, LinkLostError, WaitTimeout
 from ground.link import Link, is_vehicle_heartbeat
@@ -37,6 +37,7 @@ REMUS_MAX_RPM = 6000.0
 #: Wall seconds to wait for the ``RPM_MAX`` PARAM_VALUE at connect.
 RPM_MAX_READ_S = 1.0
 LINK_TIMEOUT_S = 5.0  # wall seconds of silence before a wait gives up (MAVProxy uses 5 s)
+SITL_DT_S = 0.01  # remus-sitl's physics step, for step()
 
 
 class Vehicle:
@@ -313,6 +314,38 @@ class Vehicle:
         commands.command_long(
             self._ctx(), mavutil.mavlink.MAV_CMD_MISSION_START, (0, 0), what="mission start"
         )
+
+    # -- parameters and lock-step -------------------------------------------------------------
+
+    def get_param(self, name: str) -> float:
+        """A parameter's value (e.g. ``NDI_DEP_K1``); GroundError if the vehicle does not say."""
+        return params.get_param(self._ctx(), name)
+
+    def set_param(self, name: str, value: float) -> float:
+        """Set a parameter; returns the echoed value, CommandDenied if the vehicle kept another."""
+        return params.set_param(self._ctx(), name, value)
+
+    def pause(self) -> None:
+        """Stop simulated time (remus-sitl's SIM_PAUSE): commands then apply at the next step."""
+        self.set_param("SIM_PAUSE", 1)
+
+    def resume(self) -> None:
+        """Let simulated time run again."""
+        self.set_param("SIM_PAUSE", 0)
+
+    def step(self, steps: int) -> Telemetry:
+        """While paused, run exactly ``steps`` physics steps (SIM_STEP) and wait for them.
+
+        Returns:
+            The telemetry once the vehicle's time has advanced by ``steps`` * 10 ms.
+        """
+        start = self.time_boot_s
+        self.set_param("SIM_STEP", steps)
+        end = start + steps * SITL_DT_S - SITL_DT_S / 2
+        return self.wait_until(
+            lambda t: t.time_boot_s >= end, timeout_s=steps * SITL_DT_S + 1.0,
+            want=f"t >= {end:.2f} s",
+        )  # fmt: skip
 
     def _wait_heartbeat_state(self, done: Callable[[Telemetry], bool], what: str) -> None:
         # HEARTBEAT is at least 1 Hz wall clock, so allow that on top of the ACK timeout.

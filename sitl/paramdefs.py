@@ -55,7 +55,7 @@ def build_params(sim: Sim) -> ParamTable:
     def step(value: float) -> str | None:
         if not sim.paused:
             return "SIM_STEP needs SIM_PAUSE = 1 (lock-step)"
-        sim.step_budget = int(value)
+        sim.step_budget += int(value)  # adds: a client that asks again loses no steps
         return None
 
     def wp_speed(value_cm_s: float) -> str | None:
@@ -107,7 +107,7 @@ def build_params(sim: Sim) -> ParamTable:
               doc="1 = simulated time stopped (MAVLink still answered, HEARTBEAT at 1 Hz wall)",
               apply=pause),
         Param(name="SIM_STEP", ptype=INT32, default=0.0, lo=0.0, hi=0x7FFFFFFF,
-              doc="while paused: run exactly this many physics steps, then stop again",
+              doc="while paused: run this many more physics steps, then stop again",
               apply=step),
         Param(name="STAT_BADPKT", ptype=INT32, default=0, lo=0, hi=0x7FFFFFFF,
               doc="rejected datagrams (garbage, bad CRC, truncated, unknown id) and messages "

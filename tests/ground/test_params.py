@@ -1,0 +1,55 @@
+"""ground/params.py and the Vehicle's parameter and lock-step methods, against a real SITL."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+
+import pytest
+
+from ground.errors import CommandDenied
+
+pytestmark = [pytest.mark.integration, pytest.mark.timeout(120)]
+
+GAIN = "NDI_DEP_K1"  # depth loop K1 (1/s), range 0..10
+
+
+def test_set_param_confirms_and_changes_the_gain(sitl):
+    before = sitl.get_param(GAIN)
+    assert math.isclose(sitl.set_param(GAIN, before * 0.8), before * 0.8, rel_tol=1e-6)
+    assert math.isclose(sitl.get_param(GAIN), before * 0.8, rel_tol=1e-6)
+
+
+def test_refused_set_raises_with_the_vehicle_reason(sitl):
+    with pytest.raises(CommandDenied, match=rf"param {GAIN} = 1e\+06 refused") as info:
+        sitl.set_param(GAIN, 1e6)
+    assert info.value.reason, "want the SITL's STATUSTEXT reason"
+    with pytest.raises(ValueError, match="finite"):
+        sitl.set_param(GAIN, math.nan)
+
+
+def test_pause_and_step_advance_exactly(sitl):
+    sitl.pause()
+    t0 = sitl.time_boot_s
+    tel = sitl.step(150)
+    want = t0 + 1.5
+    assert abs(tel.time_boot_s - want) <= 0.1, (
+        f"want t={want:.2f} s (± 0.1) got {tel.time_boot_s:.2f} at t={tel.time_boot_s:.2f} s"
+    )
+    sitl.resume()
+    sitl.sleep(1.0)
+
+
+def test_cli_param_get_and_set(sitl_process):
+    url = f"udpin:127.0.0.1:{sitl_process.vehicle.local_port}"
+    sitl_process.vehicle.close()  # free the port for the CLI
+    run = [sys.executable, "-m", "ground", "--url", url, "--timeout", "10", "param"]
+    out = subprocess.run([*run, "set", GAIN, "0.5"], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == f"{GAIN} = 0.5"
+    got = subprocess.run([*run, "get", GAIN], capture_output=True, text=True, timeout=60)
+    assert got.stdout.strip() == f"{GAIN} = 0.5", got.stderr
+    bad = subprocess.run([*run, "set", GAIN, "99"], capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 1
+    assert bad.stderr.count("\n") == 1, f"want one error line got {bad.stderr!r}"
