@@ -236,27 +236,11 @@ def _build(args: argparse.Namespace) -> tuple[Any, int | None]:
     return sim, steps
 
 
-class _NoRecording:
-    """``--no-record``: the ``sitl.recording.NullRecorder`` methods, without importing rerun.
-
-    ``sitl.recording`` imports rerun (about 0.3 s) when the package loads, so a run without a
-    recording must not touch it at all.
-    """
-
-    def record(self, t: float, **fields: Any) -> None:
-        """Do nothing."""
-
-    def event(self, t: float, text: str, *, level: str = "INFO") -> None:
-        """Do nothing."""
-
-    def close(self) -> None:
-        """Do nothing."""
-
-
 def _recorder(args: argparse.Namespace, *, model: Any) -> Any:
+    from sitl import recording  # Recorder (and with it rerun) loads only when recording
+
     if args.no_record:
-        return _NoRecording()
-    from sitl import recording  # lazily: loads rerun
+        return recording.NullRecorder()
 
     path = Path(args.record) if args.record else recording.default_recording_path(datetime.now())
     meta = {

@@ -27,21 +27,30 @@ Each plot is one vector ``Scalars`` entity; its series, in order, are listed in 
 
 Modules: ``files`` (file name, writability check, ``RecordingError``), ``columns`` (buffered
 rows to plot columns, no rerun), ``scene`` (3D scene), ``blueprint`` (static content and
-layout), ``recorder`` (``Recorder``, ``NullRecorder``).
+layout), ``recorder`` (``Recorder``, loaded lazily), ``null`` (``NullRecorder``, no rerun).
 """
 
 from __future__ import annotations
 
+from typing import Any
+
 from sitl.recording.columns import SERIES
 from sitl.recording.files import MIN_FREE_BYTES, RecordingError, default_recording_path
-from sitl.recording.recorder import (
-    APPLICATION_ID,
-    CAPACITY_ROWS,
-    FLUSH_WALL_S,
-    POSE_RATE_HZ,
-    NullRecorder,
-    Recorder,
-)
+from sitl.recording.null import NullRecorder
+
+#: Names whose module imports rerun (~0.3 s): loaded on first use, so that a run with
+#: recording off (NullRecorder) never imports rerun at all.
+_RERUN_NAMES = frozenset({"APPLICATION_ID", "CAPACITY_ROWS", "FLUSH_WALL_S", "POSE_RATE_HZ",
+                          "Recorder"})  # fmt: skip
+
+
+def __getattr__(name: str) -> Any:
+    if name in _RERUN_NAMES:
+        from sitl.recording import recorder
+
+        return getattr(recorder, name)
+    raise AttributeError(f"module 'sitl.recording' has no attribute {name!r}")
+
 
 __all__ = [
     "APPLICATION_ID",

@@ -36,29 +36,6 @@ POSE_RATE_HZ = 10.0
 _LEVELS = {"WARNING": "WARN", "FATAL": "CRITICAL"}
 
 
-class NullRecorder:
-    """A recorder that records nothing (recording turned off); same methods as ``Recorder``."""
-
-    def record(
-        self,
-        t: float,
-        *,
-        state: Any,
-        command: Any,
-        setpoint: Any,
-        ap_state: Any,
-        mode: str,
-        armed: bool = True,
-    ) -> None:
-        """Do nothing."""
-
-    def event(self, t: float, text: str, *, level: str = "INFO") -> None:
-        """Do nothing."""
-
-    def close(self) -> None:
-        """Do nothing."""
-
-
 class Recorder:
     """Buffers one row per physics step and writes it to a rerun file in columns.
 

@@ -1,0 +1,28 @@
+"""The recorder used when recording is off: the same methods, no rerun import."""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+class NullRecorder:
+    """A recorder that records nothing (recording turned off); same methods as ``Recorder``."""
+
+    def record(
+        self,
+        t: float,
+        *,
+        state: Any,
+        command: Any,
+        setpoint: Any,
+        ap_state: Any,
+        mode: str,
+        armed: bool = True,
+    ) -> None:
+        """Do nothing."""
+
+    def event(self, t: float, text: str, *, level: str = "INFO") -> None:
+        """Do nothing."""
+
+    def close(self) -> None:
+        """Do nothing."""
