@@ -10,7 +10,9 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from ground.commands import Context, read_param
+from pymavlink import mavutil
+
+from ground.commands import Context, command_long, read_param
 from ground.errors import CommandDenied, GroundError
 
 _READ_TIMEOUT_S = 2.0
@@ -75,3 +77,22 @@ def set_param(ctx: Context, name: str, value: float) -> float:
     if not math.isclose(echo, number, rel_tol=_REL_TOL, abs_tol=_REL_TOL):
         raise CommandDenied(f"param {name} = {number:g} refused (kept {echo:g})", reason=reason)
     return echo
+
+
+def sim_time_s(ctx: Context) -> float:
+    """The vehicle's time now (s), from a SYSTEM_TIME asked for with MAV_CMD_REQUEST_MESSAGE.
+
+    Streamed telemetry can lag or, while the SITL is paused, stop altogether; a requested
+    SYSTEM_TIME carries the time at which the vehicle answered.
+
+    Raises:
+        CommandDenied: the request was refused or not answered.
+    """
+    ml = mavutil.mavlink
+    with ctx.link.subscribe({"SYSTEM_TIME"}) as sub:
+        command_long(ctx, ml.MAV_CMD_REQUEST_MESSAGE, (ml.MAVLINK_MSG_ID_SYSTEM_TIME,),
+                     what="request SYSTEM_TIME")  # fmt: skip
+        msg = sub.wait_for(lambda m: m.get_srcSystem() == ctx.target_system, ctx.ack_timeout_s)
+    if msg is None:
+        raise CommandDenied(f"no SYSTEM_TIME within {ctx.ack_timeout_s:g} s of the request")
+    return float(msg.time_boot_ms) / 1000.0

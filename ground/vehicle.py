@@ -38,6 +38,7 @@ REMUS_MAX_RPM = 6000.0
 RPM_MAX_READ_S = 1.0
 LINK_TIMEOUT_S = 5.0  # wall seconds of silence before a wait gives up (MAVProxy uses 5 s)
 SITL_DT_S = 0.01  # remus-sitl's physics step, for step()
+STEP_POLL_S = 0.02  # wall seconds between time checks while step() waits
 
 
 class Vehicle:
@@ -325,6 +326,10 @@ class Vehicle:
         """Set a parameter; returns the echoed value, CommandDenied if the vehicle kept another."""
         return params.set_param(self._ctx(), name, value)
 
+    def sim_time_s(self) -> float:
+        """The vehicle's time now (s), asked for (REQUEST_MESSAGE SYSTEM_TIME), not streamed."""
+        return params.sim_time_s(self._ctx())
+
     def pause(self) -> None:
         """Stop simulated time (remus-sitl's SIM_PAUSE): commands then apply at the next step."""
         self.set_param("SIM_PAUSE", 1)
@@ -333,19 +338,24 @@ class Vehicle:
         """Let simulated time run again."""
         self.set_param("SIM_PAUSE", 0)
 
-    def step(self, steps: int) -> Telemetry:
+    def step(self, steps: int) -> float:
         """While paused, run exactly ``steps`` physics steps (SIM_STEP) and wait for them.
 
         Returns:
-            The telemetry once the vehicle's time has advanced by ``steps`` * 10 ms.
+            The vehicle's time (s) once the steps have run, read with a requested SYSTEM_TIME
+            (streamed telemetry may lag behind, and stops while paused).
         """
-        start = self.time_boot_s
+        end = self.sim_time_s() + steps * SITL_DT_S
         self.set_param("SIM_STEP", steps)
-        end = start + steps * SITL_DT_S - SITL_DT_S / 2
-        return self.wait_until(
-            lambda t: t.time_boot_s >= end, timeout_s=steps * SITL_DT_S + 1.0,
-            want=f"t >= {end:.2f} s",
-        )  # fmt: skip
+        deadline = time.monotonic() + steps * SITL_DT_S + LINK_TIMEOUT_S
+        while (now := self.sim_time_s()) < end - SITL_DT_S / 2:
+            if time.monotonic() > deadline:
+                raise WaitTimeout(
+                    f"want t={end:.2f} s after {steps} steps got t={now:.2f} s (is it paused?)"
+                )
+            with self._link.cond:
+                self._link.cond.wait(STEP_POLL_S)
+        return now
 
     def _wait_heartbeat_state(self, done: Callable[[Telemetry], bool], what: str) -> None:
         # HEARTBEAT is at least 1 Hz wall clock, so allow that on top of the ACK timeout.

@@ -31,12 +31,12 @@ def test_refused_set_raises_with_the_vehicle_reason(sitl):
 
 def test_pause_and_step_advance_exactly(sitl):
     sitl.pause()
-    t0 = sitl.time_boot_s
-    tel = sitl.step(150)
-    want = t0 + 1.5
-    assert abs(tel.time_boot_s - want) <= 0.1, (
-        f"want t={want:.2f} s (± 0.1) got {tel.time_boot_s:.2f} at t={tel.time_boot_s:.2f} s"
-    )
+    t0 = sitl.sim_time_s()
+    t_paused = sitl.sim_time_s()
+    assert t_paused == t0, f"want time stopped at t={t0:.2f} s got t={t_paused:.2f} s"
+    t1 = sitl.step(150)
+    assert abs(t1 - (t0 + 1.5)) < 1e-6, f"want t={t0 + 1.5:.2f} s got t={t1:.3f} s"
+    assert sitl.sim_time_s() == t1, "want time stopped again after the steps"
     sitl.resume()
     sitl.sleep(1.0)
 
