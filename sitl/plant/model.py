@@ -108,7 +108,7 @@ class VehicleModel:
 
     def __post_init__(self) -> None:
         M = _mass_matrix(self.params)
-        M_inv = np.linalg.inv(M)
+        M_inv: Vec = np.linalg.inv(M).astype(np.float64)
         c = _pack(self.params, M_inv)
         for a in (M, M_inv, c):
             a.setflags(write=False)
