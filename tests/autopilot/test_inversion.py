@@ -30,7 +30,8 @@ def test_affine_decomposition_reproduces_the_model(model):
         assert err < ABS_TOL, f"want x_dot within {ABS_TOL} got max error {err}"
 
 
-def test_autopilot_uses_only_the_injected_model(model):
+def _spy(model):
+    """A model that records every derivatives() call (and has no fast affine_probe)."""
     calls = []
 
     class Spy:
@@ -38,8 +39,13 @@ def test_autopilot_uses_only_the_injected_model(model):
             calls.append(tuple(u))
             return model.derivatives(x, u)
 
+    return calls, Spy()
+
+
+def test_autopilot_uses_only_the_injected_model(model):
+    calls, spy = _spy(model)
     s = model.initial_state(depth_m=5.0, u_m_s=2.0)
-    aff = affine_terms(Spy(), s)
+    aff = affine_terms(spy, s)
     assert len(calls) == 3, f"want 3 model evaluations got {len(calls)}"
     assert aff.g_s[4] < 0.0, f"want +delta_s to pitch nose down got {aff.g_s[4]}"
     assert aff.g_r[5] < 0.0, f"want +delta_r to turn to port got {aff.g_r[5]}"
@@ -87,13 +93,7 @@ def test_fast_path_is_one_model_call(model):
 
 
 def test_generic_path_with_thrust_is_four_model_calls(model):
-    calls = []
-
-    class Spy:
-        def derivatives(self, x, u):
-            calls.append(tuple(u))
-            return model.derivatives(x, u)
-
+    calls, spy = _spy(model)
     s = model.initial_state(depth_m=5.0, u_m_s=2.0)
-    affine_terms(Spy(), s, with_thrust=True)
+    affine_terms(spy, s, with_thrust=True)
     assert len(calls) == 4, f"want 4 model evaluations got {len(calls)}"
