@@ -39,6 +39,9 @@ DEFAULT_BAND = {"depth_m": 0.1, "pitch_deg": 0.5, "heading_deg": 1.0, "yaw_rate_
 STEADY_WINDOW_S = 2.0
 #: The metrics of each stepped channel (column suffixes; units: the channel's or s).
 METRICS = ("overshoot", "rise_s", "settling_s", "steady_error")
+#: Each channel's unit (the unit of its overshoot and steady error).
+UNITS = {"depth_m": "m", "pitch_deg": "deg", "heading_deg": "deg", "yaw_rate_deg_s": "deg/s",
+         "speed_m_s": "m/s"}  # fmt: skip
 _FOLDED = frozenset({"ATTITUDE", "GLOBAL_POSITION_INT", "VFR_HUD"})
 
 
@@ -81,6 +84,12 @@ class Samples:
     def channel(self, name: str) -> np.ndarray:
         """One channel's values."""
         return self.values[:, CHANNELS.index(name)]
+
+
+def metric_unit(column: str) -> str:
+    """The unit of a metric column ``step.J.CHANNEL.METRIC``."""
+    _, _, channel, metric = column.split(".")
+    return "s" if metric.endswith("_s") else UNITS[channel]
 
 
 def metric_columns(scenario: Scenario) -> list[str]:

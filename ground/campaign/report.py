@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from ground.campaign.metrics import metric_unit
 from ground.campaign.summary import metric_label, summary_text, wilson
 
 PASS, FAIL = "#1f77b4", "#d62728"
@@ -139,9 +140,10 @@ def _scatter_figure(cols: Mapping[str, list[Any]], metrics: Sequence[str],
             if i == len(metrics) - 1:
                 ax.set_xlabel(f"{d} ({units.get(d) or '-'})")
             if j == 0:
-                ax.set_ylabel(m.split(".", 3)[3].replace("_", " "))
-        axes[i, 0].set_title(metric_label(m, manifest).split(")")[0] + ")", loc="left",
-                             fontsize=8)  # fmt: skip
+                what = m.split(".", 3)[3].removesuffix("_s").replace("_", " ")
+                ax.set_ylabel(f"{what} ({metric_unit(m)})")
+    fig.suptitle(metric_label(metrics[0], manifest).rsplit(" ", 1)[0], x=0.01, ha="left",
+                 fontsize=10)  # fmt: skip
     fig.tight_layout()
     return _png(fig)
 
@@ -162,8 +164,8 @@ def _histogram_figure(cols: Mapping[str, list[Any]], metrics: Sequence[str]) -> 
         bins = np.histogram_bin_edges(y[good], bins=20) if good.any() else 10
         ax.hist([y[good & passed], y[good & ~passed]], bins=bins, stacked=True,
                 color=[PASS, FAIL], label=["passed", "failed"])  # fmt: skip
-        title = metrics[k].removeprefix("step.")
-        ax.set_title(title + (f"  ({never} never)" if never else ""), fontsize=8)
+        title = f"{metrics[k].removeprefix('step.')} ({metric_unit(metrics[k])})"
+        ax.set_title(title + (f", {never} never" if never else ""), fontsize=8)
     axes.flat[0].legend(fontsize=7, frameon=False)
     fig.tight_layout()
     return _png(fig)
