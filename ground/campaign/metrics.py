@@ -13,7 +13,8 @@ band (s), steady error over the window's last ``STEADY_WINDOW_S`` (channel unit)
 the tolerance of the step's first ``near`` check on that channel, else ``DEFAULT_BAND``. The
 step starts from the previous target of the channel, or the value at the action for the
 first; a target within the band of that start is a hold (no overshoot or rise time).
-Headings are unwrapped about the target.
+Headings are unwrapped along the
+turn the vehicle made and placed to end about the target.
 """
 
 from __future__ import annotations
@@ -143,9 +144,13 @@ def step_metrics_of(scenario: Scenario, samples: Samples, *, t0_s: float) -> dic
             continue
         t, y = t[keep], y[keep]
         start = targets.get(channel, float(y[0]))
-        if channel == "heading_deg":  # errors the short way round, about the target
-            y = target + (y - target + 180.0) % 360.0 - 180.0
-            start = _about(start, target)
+        if channel == "heading_deg":
+            # The path the vehicle turned (unwrapped sample to sample), by whole turns to
+            # end about the target: a turn of nearly 180 deg is measured the way it went,
+            # not folded at 180 deg from the target.
+            y = np.degrees(np.unwrap(np.radians(y)))
+            y = y + 360.0 * round((target - float(y[-1])) / 360.0)
+            start = _about(start, float(y[0]))
         targets[channel] = target
         band = _band(step, channel)
         m = step_metrics(t, y, start=start, target=target, band=band,

@@ -5,8 +5,9 @@ What it shows, top to bottom:
 1. the pass rate of every check with its 95 % Wilson interval;
 2. sensitivities at a glance: Spearman's rank correlation of every metric with every
    dispersed value (a heat map: which dispersion drives which response);
-3. per stepped channel, scatter plots of each metric against each dispersed value, runs
-   that passed in blue, runs that failed in red;
+3. scatter plots against each dispersed value, runs that passed in blue, runs that failed
+   in red: the measured value of every check some runs failed (what makes them fail), then
+   per stepped channel each metric;
 4. histograms of every metric (runs that never settled are counted in the title);
 5. the failing runs, each with its values and the command that replays it with a recording.
 
@@ -119,8 +120,9 @@ def _sensitivity_figure(cols: Mapping[str, list[Any]], metrics: Sequence[str],
     return _png(fig)
 
 
-def _scatter_figure(cols: Mapping[str, list[Any]], metrics: Sequence[str],
+def _scatter_figure(cols: Mapping[str, list[Any]], metrics: Mapping[str, str],
                     dispersions: Sequence[str], manifest: Mapping[str, Any]) -> str:  # fmt: skip
+    """Each column of ``metrics`` (column -> y label) against each dispersed value."""
     plt = _plt()
     passed = np.array(cols["passed"], dtype=bool)
     fig, axes = plt.subplots(
@@ -130,7 +132,7 @@ def _scatter_figure(cols: Mapping[str, list[Any]], metrics: Sequence[str],
         figsize=(2.6 * len(dispersions) + 0.6, 2.0 * len(metrics)),
     )
     units = {d["name"]: d["unit"] for d in manifest["dispersions"]}
-    for i, m in enumerate(metrics):
+    for i, (m, label) in enumerate(metrics.items()):
         y = np.array(cols[m], dtype=np.float64)
         for j, d in enumerate(dispersions):
             ax, x = axes[i, j], np.array(cols[d], dtype=np.float64)
@@ -140,12 +142,28 @@ def _scatter_figure(cols: Mapping[str, list[Any]], metrics: Sequence[str],
             if i == len(metrics) - 1:
                 ax.set_xlabel(f"{d} ({units.get(d) or '-'})")
             if j == 0:
-                what = m.split(".", 3)[3].removesuffix("_s").replace("_", " ")
-                ax.set_ylabel(f"{what} ({metric_unit(m)})")
-    fig.suptitle(metric_label(metrics[0], manifest).rsplit(" ", 1)[0], x=0.01, ha="left",
-                 fontsize=10)  # fmt: skip
+                ax.set_ylabel(label)
+            ax.yaxis.set_major_locator(plt.MaxNLocator(nbins=4))
     fig.tight_layout()
     return _png(fig)
+
+
+def _metric_axis(column: str) -> str:
+    """``overshoot (m)`` for ``step.J.depth_m.overshoot``."""
+    what = column.split(".", 3)[3].removesuffix("_s").replace("_", " ")
+    return f"{what} ({metric_unit(column)})"
+
+
+def _spread_checks(cols: Mapping[str, list[Any]], manifest: Mapping[str, Any]) -> dict[str, str]:
+    """Value columns of the checks that failed in some runs and passed in others (numbers)."""
+    out = {}
+    for c in manifest["checks"]:
+        passed, values = cols[f"{c['key']}.passed"], cols.get(f"{c['key']}.value", [])
+        numeric = values and all(isinstance(v, float | int) and not isinstance(v, bool)
+                                 for v in values)  # fmt: skip
+        if numeric and 0 < sum(map(bool, passed)) < len(passed):
+            out[f"{c['key']}.value"] = f"check {c['key'][6:]}: {c['field']}"
+    return out
 
 
 def _histogram_figure(cols: Mapping[str, list[Any]], metrics: Sequence[str]) -> str:
@@ -166,6 +184,7 @@ def _histogram_figure(cols: Mapping[str, list[Any]], metrics: Sequence[str]) -> 
                 color=[PASS, FAIL], label=["passed", "failed"])  # fmt: skip
         title = f"{metrics[k].removeprefix('step.')} ({metric_unit(metrics[k])})"
         ax.set_title(title + (f", {never} never" if never else ""), fontsize=8)
+        ax.xaxis.set_major_locator(plt.MaxNLocator(nbins=4))
     axes.flat[0].legend(fontsize=7, frameon=False)
     fig.tight_layout()
     return _png(fig)
@@ -216,9 +235,13 @@ def write_report(path: Path, cols: Mapping[str, list[Any]], manifest: Mapping[st
                   f'<img src="{_sensitivity_figure(cols, metrics, dispersions)}">',
                   "<h2>Metrics against the dispersed values</h2>",
                   "<p>Blue: the run passed every check; red: it failed.</p>"]  # fmt: skip
+        if checked := _spread_checks(cols, manifest):
+            figure = _scatter_figure(cols, checked, dispersions, manifest)
+            parts += ["<h3>Checks that some runs failed: the measured value</h3>",
+                      f'<img src="{figure}">']  # fmt: skip
         for prefix in dict.fromkeys(m.rsplit(".", 1)[0] for m in metrics):
-            group = [m for m in metrics if m.startswith(prefix + ".")]
-            title = html.escape(metric_label(group[0], manifest).rsplit(" ", 1)[0])
+            group = {m: _metric_axis(m) for m in metrics if m.startswith(prefix + ".")}
+            title = html.escape(metric_label(next(iter(group)), manifest).rsplit(" ", 1)[0])
             figure = _scatter_figure(cols, group, dispersions, manifest)
             parts += [f"<h3>{title}</h3>", f'<img src="{figure}">']
     if metrics:

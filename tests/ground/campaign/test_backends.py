@@ -60,6 +60,21 @@ def test_two_local_workers_give_the_rows_of_one(
     assert len({r["worker"] for r in rows}) == 2, "want both workers used"
 
 
+@pytest.mark.slow
+@pytest.mark.integration
+def test_sitl_processes_over_udp_give_the_headless_rows(
+    bundle: Bundle, reference: list[dict[str, Any]]
+) -> None:
+    """The whole small campaign with --sitl: every row equals its headless row."""
+    pool = LocalPool(2)
+    try:
+        rows = list(pool.rows(bundle, range(4), sitl=True))
+    finally:
+        pool.close()
+    assert [r["error"] for r in rows] == [""] * 4, [r["traceback"] for r in rows]
+    assert_same_rows(rows, reference, "--sitl against headless")
+
+
 def test_a_killed_local_worker_has_its_runs_run_again(
     bundle: Bundle, reference: list[dict[str, Any]]
 ) -> None:

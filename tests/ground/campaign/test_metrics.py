@@ -65,6 +65,22 @@ def test_a_heading_step_across_north_is_measured_the_short_way() -> None:
     assert got["step.2.heading_deg.steady_error"] == pytest.approx(0.0, abs=TOL_S)
 
 
+def test_a_turn_of_nearly_half_a_circle_is_measured_the_way_it_went() -> None:
+    # From 179.9 deg the vehicle turns right through 270 to 0 (the paper's start at 185 deg,
+    # drifted in a current): the samples cross the point 180 deg from the target, where
+    # folding each sample about the target would flip it to the other side.
+    scenario = parse({"scenario": {"name": "h"}, "step": [
+        {"at_s": 0.0, "heading_deg": 0.0}]}, Path("h.toml"))  # fmt: skip
+    t = np.arange(0.0, 30.0, DT_S)
+    y = (179.9 + 180.1 * np.clip(t / 10.0, 0, 1)) % 360.0
+    got = step_metrics_of(scenario, _samples(t, heading_deg=y), t0_s=0.0)
+    assert got["step.1.heading_deg.overshoot"] == pytest.approx(0.0, abs=TOL_S), (
+        f"want no overshoot got {got['step.1.heading_deg.overshoot']} deg"
+    )
+    assert got["step.1.heading_deg.rise_s"] == pytest.approx(0.8 * 10.0, abs=DT_S)
+    assert got["step.1.heading_deg.steady_error"] == pytest.approx(0.0, abs=TOL_S)
+
+
 def test_a_channel_that_never_settles_and_one_without_samples() -> None:
     scenario = parse({"scenario": {"name": "p"}, "step": [
         {"at_s": 0.0, "pitch_deg": 10.0, "speed_m_s": 2.0}]}, Path("p.toml"))  # fmt: skip

@@ -38,13 +38,14 @@ def test_the_report_is_one_file_with_every_figure(tmp_path: Path) -> None:
     manifest = {
         "campaign": "c", "description": "d", "runs": N, "steps": ["dive"],
         "dispersions": [{"name": "plant.hydro", "unit": "x"}, {"name": "plant.mass", "unit": "x"}],
-        "checks": [{"key": "check.1", "name": "depth 3 m"}],
+        "checks": [{"key": "check.1", "name": "depth 3 m", "field": "depth_m"}],
         "metrics": ["step.1.depth_m.overshoot", "step.1.depth_m.settling_s",
                     "step.1.depth_m.rise_s"],
     }  # fmt: skip
     cols = {
         "run": list(range(N)), "passed": passed.tolist(), "error": [""] * N,
         "failed_actions": [""] * N, "check.1.passed": passed.tolist(),
+        "check.1.value": over.tolist(),
         "plant.hydro": hydro.tolist(), "plant.mass": [1.0] * N,
         "step.1.depth_m.overshoot": over.tolist(), "step.1.depth_m.settling_s": settle.tolist(),
         "step.1.depth_m.rise_s": [math.nan] * N,
@@ -53,8 +54,10 @@ def test_the_report_is_one_file_with_every_figure(tmp_path: Path) -> None:
     write_report(path, cols, manifest, replay="remus-ground run s.toml --replay c.toml {run}")
     html = path.read_text()
     images = re.findall(r'<img src="data:image/png;base64,', html)
-    # checks, sensitivities, one scatter figure (depth step), histograms
-    assert len(images) == 4, f"want 4 embedded figures got {len(images)}"
+    # checks, sensitivities, the failed check's value, one scatter figure (depth step),
+    # histograms
+    assert len(images) == 5, f"want 5 embedded figures got {len(images)}"
+    assert "Checks that some runs failed" in html
     assert 'src="http' not in html, "want a self-contained file"
     assert "<script" not in html, "want a plain file"
     failing = int((~passed).sum())
