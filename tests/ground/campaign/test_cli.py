@@ -42,9 +42,17 @@ def _campaign(tmp_path: Path, runs: int) -> Path:
     return path
 
 
-def _reference(path: Path) -> list[dict[str, Any]]:
+#: Runs of the interrupted campaign (enough that some are left when the first part is saved).
+INTERRUPTED_RUNS = 8
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory: pytest.TempPathFactory) -> list[dict[str, Any]]:
+    """The rows of runs 0..INTERRUPTED_RUNS-1, in this process (a run's row does not depend
+    on how many runs its campaign has: the campaigns below share them)."""
+    path = _campaign(tmp_path_factory.mktemp("reference"), INTERRUPTED_RUNS)
     bundle = bundle_of(load_campaign(path))
-    return [execute(bundle, i) for i in range(load_campaign(path).runs)]
+    return [execute(bundle, i) for i in range(INTERRUPTED_RUNS)]
 
 
 def _rows(out: Path) -> list[dict[str, Any]]:
@@ -60,7 +68,9 @@ def _runs_in_parts(out: Path) -> list[int]:
 
 
 @pytest.mark.slow
-def test_a_limited_campaign_resumes_without_repeating_a_run(tmp_path: Path) -> None:
+def test_a_limited_campaign_resumes_without_repeating_a_run(
+    tmp_path: Path, reference: list[dict[str, Any]]
+) -> None:
     camp, out = _campaign(tmp_path, 4), tmp_path / "out"
     first = _cli("campaign", str(camp), "--out", str(out), "--limit", "2", "--workers", "2",
                  "--no-report", cwd=tmp_path)  # fmt: skip
@@ -73,7 +83,7 @@ def test_a_limited_campaign_resumes_without_repeating_a_run(tmp_path: Path) -> N
     done = _cli("campaign", str(camp), "--out", str(out), "--resume", cwd=tmp_path)
     assert done.returncode == 0, done.stderr
     assert _runs_in_parts(out) == [0, 1, 2, 3], "every run exactly once"
-    assert_same_rows(_rows(out), _reference(camp), "limited, then resumed")
+    assert_same_rows(_rows(out), reference[:4], "limited, then resumed")
     assert "passed every check: " in done.stdout
     html = (out / "report.html").read_text()
     assert html.count("data:image/png;base64,") >= 4, "want the figures embedded"
@@ -82,8 +92,11 @@ def test_a_limited_campaign_resumes_without_repeating_a_run(tmp_path: Path) -> N
 
 @pytest.mark.slow
 @pytest.mark.parametrize("how", [signal.SIGINT, signal.SIGKILL], ids=["ctrl-c", "kill-9"])
-def test_an_interrupted_campaign_loses_and_repeats_nothing(tmp_path: Path, how: int) -> None:
-    camp, out = _campaign(tmp_path, 14), tmp_path / "out"
+def test_an_interrupted_campaign_loses_and_repeats_nothing(
+    tmp_path: Path, how: int, reference: list[dict[str, Any]]
+) -> None:
+    runs = INTERRUPTED_RUNS
+    camp, out = _campaign(tmp_path, runs), tmp_path / "out"
     cmd = [sys.executable, "-m", "ground", "campaign", str(camp), "--out", str(out),
            "--workers", "2", "--no-report"]  # fmt: skip
     proc = subprocess.Popen(cmd, cwd=tmp_path, env=_env(), stdout=subprocess.PIPE,
@@ -96,15 +109,15 @@ def test_an_interrupted_campaign_loses_and_repeats_nothing(tmp_path: Path, how: 
     _, err = proc.communicate(timeout=RUN_S)
     saved = _runs_in_parts(out)
     assert len(saved) == len(set(saved)), f"want no run saved twice got {saved}"
-    assert 0 < len(saved) < 14, f"want an interrupted campaign got {len(saved)} runs"
+    assert 0 < len(saved) < runs, f"want an interrupted campaign got {len(saved)} runs"
     if how == signal.SIGINT:
         assert proc.returncode == 130, f"want exit 130 got {proc.returncode}: {err}"
         assert "continue with --resume" in err
     done = _cli("campaign", str(camp), "--out", str(out), "--resume", "--workers", "2",
                 "--no-report", cwd=tmp_path)  # fmt: skip
     assert done.returncode == 0, done.stderr
-    assert _runs_in_parts(out) == list(range(14)), "want every run exactly once"
-    assert_same_rows(_rows(out), _reference(camp), "interrupted, then resumed")
+    assert _runs_in_parts(out) == list(range(runs)), "want every run exactly once"
+    assert_same_rows(_rows(out), reference, "interrupted, then resumed")
 
 
 def test_errors_are_one_line(tmp_path: Path) -> None:
@@ -123,9 +136,11 @@ def test_errors_are_one_line(tmp_path: Path) -> None:
 
 @pytest.mark.slow
 @pytest.mark.integration
-def test_a_replay_flies_the_run_alone_with_a_recording(tmp_path: Path) -> None:
+def test_a_replay_flies_the_run_alone_with_a_recording(
+    tmp_path: Path, reference: list[dict[str, Any]]
+) -> None:
     camp = _campaign(tmp_path, 4)
-    row = _reference(camp)[2]
+    row = reference[2]
     rec = tmp_path / "run2.rrd"
     res = _cli("run", str(tmp_path / "short.toml"), "--replay", str(camp), "2", "--record",
                str(rec), cwd=tmp_path)  # fmt: skip
