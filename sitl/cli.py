@@ -155,16 +155,21 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-class _Stop:
-    """Stop flag set by SIGINT/SIGTERM (async-signal safe: a plain attribute write)."""
+class StopFlag:
+    """Stop flag set by SIGINT/SIGTERM (async-signal safe: a plain attribute write).
+
+    Also the stop of a campaign run's SITL process (``ground.campaign.host``).
+    """
 
     def __init__(self) -> None:
         self.flag = threading.Event()
 
     def is_set(self) -> bool:
+        """Whether a stop was asked for."""
         return self.flag.is_set()
 
     def __call__(self, signum: int, frame: Any) -> None:
+        """The signal handler."""
         self.flag.set()
 
 
@@ -176,7 +181,7 @@ def main(argv: list[str] | None = None) -> int:
                         format="%(asctime)s %(name)s %(levelname)s: %(message)s")  # fmt: skip
     if not 0 <= args.instance <= 100 or not 1 <= args.sysid + args.instance <= 255:
         parser.error("instance 0..100 and sysid + instance within 1..255")
-    stop = _Stop()
+    stop = StopFlag()
     signal.signal(signal.SIGINT, stop)
     signal.signal(signal.SIGTERM, stop)
     from sitl.app import build

@@ -26,7 +26,6 @@ import logging
 import math
 import signal
 import sys
-import threading
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -152,19 +151,6 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-class _Stop:
-    """Set by SIGINT / SIGTERM (a plain flag write: async-signal safe)."""
-
-    def __init__(self) -> None:
-        self.flag = threading.Event()
-
-    def is_set(self) -> bool:
-        return self.flag.is_set()
-
-    def __call__(self, signum: int, frame: Any) -> None:
-        self.flag.set()
-
-
 def _recorder(args: argparse.Namespace, *, label: str) -> Recorder | None:
     if args.no_record or args.record is None:
         return None
@@ -176,6 +162,7 @@ def _recorder(args: argparse.Namespace, *, label: str) -> Recorder | None:
 
 
 def _serve(args: argparse.Namespace) -> int:
+    from sitl.cli import StopFlag
     from sitl.loop import run as run_loop
 
     for option in ("vehicle", "gains", "script"):
@@ -186,7 +173,7 @@ def _serve(args: argparse.Namespace) -> int:
     endpoints = [UdpEndpoint(spec) for spec in args.out or ()]
     if not endpoints:
         raise ValueError("--out URL is required (where the ground station listens)")
-    stop = _Stop()
+    stop = StopFlag()
     signal.signal(signal.SIGINT, stop)
     signal.signal(signal.SIGTERM, stop)
     recorder = _recorder(args, label=f"{campaign.path} run {args.run}")
