@@ -185,6 +185,7 @@ def _histogram_figure(cols: Mapping[str, list[Any]], metrics: Sequence[str]) -> 
         title = f"{metrics[k].removeprefix('step.')} ({metric_unit(metrics[k])})"
         ax.set_title(title + (f", {never} never" if never else ""), fontsize=8)
         ax.xaxis.set_major_locator(plt.MaxNLocator(nbins=4))
+        ax.tick_params(axis="x", labelsize=7)  # small numbers have long labels
     axes.flat[0].legend(fontsize=7, frameon=False)
     fig.tight_layout()
     return _png(fig)
