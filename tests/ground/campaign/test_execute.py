@@ -15,8 +15,10 @@ DATA = Path(__file__).with_name("data")
 
 
 @pytest.mark.integration
-@pytest.mark.parametrize(("name", "run"), [("small.toml", 1), ("sensors.toml", 0)])
+@pytest.mark.parametrize(("name", "run"), [("sensors.toml", 0)])
 def test_a_headless_row_equals_the_row_flown_over_udp(name: str, run: int) -> None:
+    """With sensors (navigation error from the SITL process); the small campaign's runs
+    are compared in test_backends.py."""
     bundle = bundle_of(load_campaign(DATA / name))
     headless = ex.execute(bundle, run)
     over_udp = ex.execute(bundle, run, sitl=True)
