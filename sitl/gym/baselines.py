@@ -122,6 +122,12 @@ class NdiPolicy:
         self.gains = config.gains.replace(fin_max=config.fin_max)
         self.states: list[ap.AutopilotState] = []
 
+    @classmethod
+    def of(cls, env: Any) -> NdiPolicy:
+        """The policy for an environment (``gymnasium.make``'s, wrapped or not, or a vector one)."""
+        inner = env.unwrapped
+        return cls(inner.config, inner.task)
+
     def reset(self, obs: Obs, rows: Sequence[int] | None = None) -> None:
         """Restart the autopilots (bumpless from the measured state) of ``rows`` (None: all)."""
         x = measurement(self.config, obs)
@@ -164,6 +170,7 @@ class RandomPolicy:
     """Uniform random actions in [-1, 1] from a seeded generator (a floor, not a controller)."""
 
     def __init__(self, seed: int) -> None:
+        """Actions drawn from ``SeedSequence(seed)``."""
         self.rng = np.random.default_rng(np.random.SeedSequence(seed))
 
     def reset(self, obs: Obs, rows: Sequence[int] | None = None) -> None:
@@ -192,6 +199,18 @@ class Returns:
     def sd(self) -> float:
         """Standard deviation of the returns (ddof = 1; 0 for one seed)."""
         return float(np.std(self.returns, ddof=1)) if self.returns.size > 1 else 0.0
+
+
+def run_episode(env: Any, policy: NdiPolicy | RandomPolicy, *, seed: int) -> float:
+    """The return of one episode of a (single) environment from ``reset(seed=seed)``."""
+    obs, _ = env.reset(seed=seed)
+    policy.reset(obs)
+    total, done = 0.0, False
+    while not done:
+        obs, reward, terminated, truncated, _ = env.step(policy(obs))
+        total += float(reward)
+        done = terminated or truncated
+    return total
 
 
 def evaluate(task: str, policy: str, *, seeds: Sequence[int], **options: Any) -> Returns:
