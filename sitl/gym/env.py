@@ -51,10 +51,25 @@ def spaces_of(task: Task) -> tuple[spaces.Box, spaces.Box]:
 
 
 class RemusEnv(gymnasium.Env[Obs, Obs]):
-    """A REMUS 100 task on ``sitl.core.Simulation``.
+    """A REMUS 100 task on ``sitl.core.Simulation`` (the registered ids, by ``task``).
 
-    See the module docstring; options in ``sitl.gym.config``, tasks in ``sitl.gym.tasks``,
-    layouts in ``sitl.gym.layout``.
+    * ``DepthTracking-v0`` (``"depth"``): depth steps of 2-8 m every 60 s within 3-20 m,
+      holding the initial heading and the speed; 180 s.
+    * ``HeadingTracking-v0`` (``"heading"``): heading steps of 30-90 deg every 30 s, holding
+      the initial depth and the speed; 120 s.
+    * ``WaypointFollowing-v0`` (``"waypoint"``): four waypoints 40-80 m apart at 3-15 m,
+      reached within 5 m on the estimate; 300 s.
+
+    Reward per action, from the truth over the time T it ran: ``-T (|z - z_ref| + 5
+    |ssa(psi - psi_ref)| + 2 |u_r - u_ref| + 0.1 (fins / fin_max)^2)``; WaypointFollowing
+    takes the leg's cross-track error (m) for the heading term and adds 1 per m of progress
+    and 20 per waypoint (``sitl.gym.tasks``). A failure costs 10 per second of episode left.
+
+    Terminated (``info["reason"]``): ``BROACH`` (above the surface after diving deeper than
+    1 m), ``BOTTOM`` (the hull at the seafloor), ``FAULT`` (the 80 deg pitch guard or a
+    non-finite state: the last good state is returned), ``ARRIVED`` (the last waypoint).
+    Truncated: ``TIME_LIMIT`` at ``episode_s``. Options in ``sitl.gym.config``, layouts in
+    ``sitl.gym.layout``, the full description in docs/gym.md.
     """
 
     metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012 (gymnasium's convention)

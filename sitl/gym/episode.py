@@ -55,7 +55,7 @@ class Reason(enum.IntEnum):
     """Why an episode ended (``info["reason"]``); NONE while it runs."""
 
     NONE = 0
-    BROACH = 1  # the hull's top left the water after the vehicle had dived
+    BROACH = 1  # the centre of buoyancy above the surface (z < 0) after the vehicle had dived
     BOTTOM = 2  # the hull reached the seafloor
     FAULT = 3  # the plant faulted: the 80 deg pitch guard, or a non-finite state
     ARRIVED = 4  # every waypoint reached (success)

@@ -174,7 +174,7 @@ class Task:
 
 
 def _arm_broach(refs: Refs, s: Vec) -> None:
-    """Once deeper than BROACH_ARM_DEPTH_M a vehicle broaches when its hull's top leaves."""
+    """Once deeper than BROACH_ARM_DEPTH_M a vehicle broaches when its CB breaks the surface."""
     deep = s[:, I_Z] > BROACH_ARM_DEPTH_M
     refs.z_min = np.where(deep & np.isinf(refs.z_min), 0.0, refs.z_min)
 

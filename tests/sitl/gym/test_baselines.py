@@ -72,7 +72,8 @@ def test_the_five_line_example_in_the_docs_prints_both_returns(capsys):
     found = re.search(r"## Five lines.*?```python\n(.*?)```", doc, re.S)
     assert found, "want the five-line example in docs/gym.md"
     code = found.group(1)
-    assert len(code.strip().splitlines()) == 5, f"want five lines got:\n{code}"
+    lines = [line for line in code.splitlines() if line.strip()]
+    assert len(lines) == 5, f"want five lines of code got:\n{code}"
     exec(compile(code, "docs/gym.md", "exec"), {})
     lines = capsys.readouterr().out.strip().splitlines()
     got = dict(m.groups() for m in map(EXAMPLE_LINE.match, lines) if m)
