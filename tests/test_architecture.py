@@ -227,25 +227,28 @@ def test_the_cycle_finder_finds_a_cycle() -> None:
     assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
 
 
-def test_importing_the_core_loads_neither_pymavlink_nor_rerun() -> None:
+def _fresh_python(code: str) -> str:
+    """What ``code`` prints in a new interpreter (nothing imported yet), stripped."""
     import subprocess
     import sys
 
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
+                         text=True, check=True)  # fmt: skip
+    return out.stdout.strip()
+
+
+def test_importing_the_core_loads_neither_pymavlink_nor_rerun() -> None:
     code = (
         "import sys, sitl.core, sitl.vehicle;"
         "sim = sitl.core.simulation(); sim.arm(); sim.step(10);"
         "bad = sorted(m for m in sys.modules if m.split('.')[0] in ('pymavlink', 'rerun'));"
         "print(','.join(bad))"
     )
-    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
-                         text=True, check=True)  # fmt: skip
-    assert out.stdout.strip() == "", f"want no pymavlink/rerun loaded got {out.stdout.strip()}"
+    got = _fresh_python(code)
+    assert got == "", f"want no pymavlink/rerun loaded got {got}"
 
 
 def test_importing_the_core_does_not_load_gymnasium_and_the_gym_loads_no_mavlink() -> None:
-    import subprocess
-    import sys
-
     code = (
         "import sys, sitl.core;"
         "core = sorted(m for m in sys.modules if m.split('.')[0] == 'gymnasium');"
@@ -253,9 +256,7 @@ def test_importing_the_core_does_not_load_gymnasium_and_the_gym_loads_no_mavlink
         "gym = sorted(m for m in sys.modules if m.split('.')[0] in ('pymavlink', 'rerun'));"
         "print(len(core), ','.join(gym))"
     )
-    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
-                         text=True, check=True)  # fmt: skip
-    assert out.stdout.strip() == "0", (
-        f"want gymnasium not loaded by sitl.core and no pymavlink/rerun by sitl.gym, "
-        f"got {out.stdout.strip()!r}"
+    got = _fresh_python(code)
+    assert got == "0", (
+        f"want gymnasium not loaded by sitl.core and no pymavlink/rerun by sitl.gym, got {got!r}"
     )
