@@ -57,6 +57,8 @@ Obs: TypeAlias = npt.NDArray[np.float32]
 #: MAVLink message ids (common.xml, ardupilotmega.xml for RPM).
 ATTITUDE, LOCAL_POSITION_NED, VFR_HUD, SERVO_OUTPUT_RAW, RPM = 30, 32, 74, 36, 226
 PWM_CENTRE_US, PWM_HALF_RANGE_US = 1500.0, 400.0
+#: How far the vehicle's clock may be from the actions' (s): it counts whole 10 ms steps.
+STEP_TOL_S = 1e-6
 
 
 class Client(Protocol):
@@ -83,13 +85,16 @@ class Client(Protocol):
     def request_message(self, msgid: int) -> Any:
         """One message, as it would be streamed now."""
 
+    def sim_time_s(self) -> float:
+        """The vehicle's time now (s)."""
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Flight:
     """A flown episode: time, decoded state and observation at the start and per action.
 
     Attributes:
-        t: Vehicle time (s), N + 1. states: Decoded 15-entry states (N + 1) x 15 (fins:
+        t: Time since the start (s), N + 1. states: Decoded 15-entry states (N + 1) x 15 (fins:
             their commands). observations: (N + 1) x n_obs. actions: N x 3.
     """
 
@@ -145,7 +150,8 @@ def fly(
     """Fly ``steps`` actions of a setpoint policy on a paused (lock-step) vehicle.
 
     Args:
-        client: A connected client, its vehicle paused at the start (``Vehicle.pause()``).
+        client: A connected client, its vehicle paused at the start (``Vehicle.pause()``);
+            the episode's times count from its time then.
         policy: Observation -> action, as in the environment.
         config: The environment's options (``env.unwrapped.config``); actions "setpoints".
         task: Its task (``env.unwrapped.task``).
@@ -156,6 +162,7 @@ def fly(
     Raises:
         ValueError: actuator actions (MAVLink has no direct fin command: ArduSub's MANUAL
             takes the pilot's sticks through the joystick gain), or too many steps.
+        RuntimeError: the vehicle's time did not move by whole control periods (not paused).
     """
     if config.action is not Action.SETPOINTS:
         raise ValueError("fly: only 'setpoints' policies fly over MAVLink (no fin command)")
@@ -163,6 +170,7 @@ def fly(
         raise ValueError(f"steps: want 1..{config.max_steps} actions, got {steps}")
     plan = build_episode(config, task, np.random.SeedSequence(seed).spawn(1)[0]).plan
     refs = Refs(1, segments=task.segments(config.episode_s), waypoints=task.n_waypoints)
+    t0 = client.sim_time_s()
     client.arm()
     client.set_mode("GUIDED")
     est, cmd = decode(config, _messages(client))
@@ -175,10 +183,12 @@ def fly(
         a = np.asarray(policy(rows[-1][2]), dtype=np.float32)
         actions.append(a)
         sent = _send(client, config, a, sent)
-        t = client.step(config.control_steps)
+        t = client.step(config.control_steps) - t0
+        if abs(t - k * config.control_period_s) > STEP_TOL_S:  # not lock-step: not the episode
+            want = k * config.control_period_s
+            raise RuntimeError(f"fly: want the vehicle {want:.2f} s after the start, got {t} s")
         est, cmd = decode(config, _messages(client))
         rows.append(_row(config, task, refs, est, cmd, k * config.control_period_s))
-        assert abs(t - k * config.control_period_s) < 1e-6, f"vehicle at {t} s"
     return Flight(t=np.array([r[0] for r in rows]), states=np.array([r[1] for r in rows]),
                   observations=np.array([r[2] for r in rows]),
                   actions=np.array(actions, dtype=np.float32))  # fmt: skip
