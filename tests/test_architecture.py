@@ -16,8 +16,9 @@ Every ``import`` counts, at module level, inside functions and under ``TYPE_CHEC
 * No import cycles among the modules of sitl/, autopilot/ and ground/.
 * sitl/ocean/ (the ocean models) is MAVLink-free and pure: of the simulator it imports only
   itself and the plant (and the autopilot's state layout), so the core can wrap it.
-* sitl/gym/ (the Gymnasium environments) sits on the core: no MAVLink, rerun, sockets,
-  clocks or ground client; importing sitl.core does not load gymnasium.
+* sitl/gym/ (the Gymnasium environments) sits on the core: of the simulator it imports the
+  core, the ocean and the plant (and the autopilot), no MAVLink, rerun, sockets, clocks or
+  ground client; importing sitl.core does not load gymnasium.
 """
 
 from __future__ import annotations
@@ -61,9 +62,13 @@ FORBIDDEN = {
     },
     "ground": {"sitl", "autopilot"},
     # The learning environments sit on the core: no MAVLink, rerun, sockets or clocks, and
-    # no client (a policy flies on the MAVLink vehicle through one it is handed).
+    # no client (a policy flies on the MAVLink vehicle through one it is handed). Of the
+    # simulator they use the core, the ocean and the plant (the core re-exports what they
+    # need of the vehicle logic and the home).
     "sitl/gym": {
         "ground",
+        "sitl.vehicle",
+        "sitl.geo",
         "sitl.mavlink",
         "sitl.recording",
         "sitl.loop",

@@ -27,14 +27,11 @@ import numpy.typing as npt
 from gymnasium import spaces
 
 from autopilot.state import I_Z
-from sitl.core import SimConfig, Simulation
-from sitl.geo import DEFAULT_HOME
+from sitl.core import DEFAULT_HOME, BottomContact, Fault, SimConfig, Simulation, load_battery
 from sitl.gym.config import DT_S, Action, EnvConfig, make_config, to_commands
 from sitl.gym.episode import Episode, Reason, build_episode, obs_bounds, observe, outcome
 from sitl.gym.tasks import TASKS, Refs, Task
 from sitl.ocean.layout import E_ALTITUDE, N_EST
-from sitl.vehicle.battery import load_battery
-from sitl.vehicle.events import BottomContact, Fault
 
 Vec: TypeAlias = npt.NDArray[np.float64]
 Obs: TypeAlias = npt.NDArray[np.float32]

@@ -17,8 +17,8 @@ import numpy as np
 import numpy.typing as npt
 
 from autopilot.state import I_N, I_P, I_PHI, I_PSI, I_THETA, I_U, I_Z
+from sitl.core import DEFAULT_HOME
 from sitl.core.fleet import plant_in
-from sitl.geo import DEFAULT_HOME
 from sitl.gym.config import DT_S, EnvConfig, Start
 from sitl.gym.dispersion import (
     EpisodeDraw,
