@@ -14,7 +14,8 @@ with u_r the surge speed through the water and delta the fin angles (the actuato
 WaypointFollowing replaces the heading term by W_XT |cross-track error| of the leg and adds
 W_PROGRESS times the progress along the leg (m) and WAYPOINT_BONUS per waypoint reached.
 An episode that ends in a failure (broach, bottom contact, plant fault) adds
-``-FAIL_COST_PER_S`` times the time left, so ending early never pays.
+``-FAIL_COST_PER_S`` times the time left (a 10 m depth error held to the end), so ending
+early pays only a policy doing worse than that.
 """
 
 from __future__ import annotations
