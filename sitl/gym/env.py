@@ -60,7 +60,7 @@ class RemusEnv(gymnasium.Env[Obs, Obs]):
     Reward per action, from the truth over the time T it ran: ``-T (|z - z_ref| + 5
     |ssa(psi - psi_ref)| + 2 |u_r - u_ref| + 0.1 (fins / fin_max)^2)``; WaypointFollowing
     takes the leg's cross-track error (m) for the heading term and adds 1 per m of progress
-    and 20 per waypoint (``sitl.gym.tasks``). A failure costs 10 per second of episode left.
+    and 20 per waypoint (``sitl.gym.tasks``). A failure costs 100 per second of episode left.
 
     Terminated (``info["reason"]``): ``BROACH`` (above the surface after diving deeper than
     1 m), ``BOTTOM`` (the hull at the seafloor), ``FAULT`` (the 80 deg pitch guard or a

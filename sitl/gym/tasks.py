@@ -14,8 +14,8 @@ with u_r the surge speed through the water and delta the fin angles (the actuato
 WaypointFollowing replaces the heading term by W_XT |cross-track error| of the leg and adds
 W_PROGRESS times the progress along the leg (m) and WAYPOINT_BONUS per waypoint reached.
 An episode that ends in a failure (broach, bottom contact, plant fault) adds
-``-FAIL_COST_PER_S`` times the time left (a 10 m depth error held to the end), so ending
-early pays only a policy doing worse than that.
+``-FAIL_COST_PER_S`` times the time left, more than random actions cost per second, so
+ending early does not pay even a policy that has learnt nothing yet.
 """
 
 from __future__ import annotations
@@ -49,8 +49,10 @@ Vec: TypeAlias = npt.NDArray[np.float64]
 W_Z, W_PSI, W_U, W_FIN, W_XT = 1.0, 5.0, 2.0, 0.1, 1.0
 #: WaypointFollowing: reward per m of progress along the leg, and per waypoint reached.
 W_PROGRESS, WAYPOINT_BONUS = 1.0, 20.0
-#: Cost per second of episode left after a failure (a 10 m depth error for the rest).
-FAIL_COST_PER_S = 10.0
+#: Cost per second of episode left after a failure: above what random actions cost (12-65
+#: per second over the baselines' seeds; the NDI autopilot 1.0-1.6), so a policy that has
+#: learnt nothing yet does not learn to end its episodes early.
+FAIL_COST_PER_S = 100.0
 #: Depth references (m) of the depth and heading tasks and of the waypoints.
 DEPTH_LOW_M, DEPTH_HIGH_M = 3.0, 20.0
 #: A broach counts once the vehicle has been this deep (m): a surface start is no broach.
