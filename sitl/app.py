@@ -27,6 +27,7 @@ from sitl.mavlink.link import LinkSet
 from sitl.mavlink.param_store import ParamFileError, ParamStore, default_path
 from sitl.mavlink.script import load_script
 from sitl.mavlink.vehicle import MavlinkVehicle
+from sitl.ocean import load_environment
 from sitl.pacing import Pacing
 from sitl.plant import VehicleFileError, load_vehicle
 from sitl.vehicle.battery import load_battery
@@ -49,6 +50,7 @@ def build(args: argparse.Namespace, *, command_line: str = "") -> App:
     model = load_vehicle(args.vehicle)
     battery = load_battery(args.vehicle)
     gains = ap.load_gains(args.gains)
+    environment = load_environment(args.environment) if args.environment else None
     specs = args.out or [parse_url(f"udpout:127.0.0.1:{p}") for p in DEFAULT_OUT_PORTS]
     if not args.out:
         specs = [offset_spec(s, args.instance) for s in specs]
@@ -69,7 +71,8 @@ def build(args: argparse.Namespace, *, command_line: str = "") -> App:
         raise
     try:
         store = _store(args)
-        sim = Simulation(config, model=model, gains=gains, recorder=recorder, battery=battery)
+        sim = Simulation(config, model=model, gains=gains, recorder=recorder, battery=battery,
+                         environment=environment, seed=args.seed)  # fmt: skip
         vehicle = MavlinkVehicle(sim, links=links, ids=ids, boot_unix_s=time.time(),
                                  pacing=Pacing(speedup=args.speedup, paused=args.paused),
                                  script=script, store=store)  # fmt: skip
@@ -85,9 +88,11 @@ def build(args: argparse.Namespace, *, command_line: str = "") -> App:
             f"{model.params.source}: vehicle model unusable ({type(exc).__name__}: {exc})"
         ) from None
     where = ", ".join(f"{s.url}" for s in specs)
-    log.info("sysid %d on %s, speed-up %s, %s, %s%s", ids.sysid, where,
+    log.info("sysid %d on %s, speed-up %s, %s, %s, %s%s", ids.sysid, where,
              "max" if math.isinf(args.speedup) else f"{args.speedup:g}",
              getattr(recorder, "path", "no recording"),
+             f"environment {args.environment} seed {args.seed}" if args.environment else
+             "default environment",
              f"parameters {store.path}" if store.path else "no parameter file",
              ", MAVLink 2 signing on" if args.signing_key else "")  # fmt: skip
     steps = None if args.duration is None else round(args.duration / config.dt)
@@ -120,4 +125,6 @@ def _recorder(args: argparse.Namespace, *, model: Any, command_line: str) -> Any
         "gains": args.gains or "default",
         "command line": command_line or " ".join(sys.argv),
     }
+    if getattr(args, "environment", None):  # the default run's metadata stays as it was
+        meta |= {"environment": args.environment, "seed": str(args.seed)}
     return recording.Recorder.open(path, metadata=meta)

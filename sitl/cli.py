@@ -4,6 +4,7 @@ remus-sitl                                   # surface at home, disarmed, MANUAL
 remus-sitl --speedup max --duration 600 --no-record
 remus-sitl --out udpin:127.0.0.1:14551 -I 1  # second vehicle: ports +10, sysid 2
 remus-sitl --wipe                            # forget the parameters kept in remus-sitl-I0.parm
+remus-sitl --environment coastal_survey --seed 7   # currents, seafloor, sensors, navigation
 """
 
 from __future__ import annotations
@@ -70,6 +71,16 @@ def _duration(text: str) -> float:
     return value
 
 
+def _seed(text: str) -> int:
+    try:
+        value = int(text, 0)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"want an integer >= 0, got {text!r}")
+    return value
+
+
 def signing_key(text: str) -> bytes:
     """``--signing-key``: 64 hex digits are the 32-byte key; anything else is a passphrase.
 
@@ -123,6 +134,18 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--vehicle", help="vehicle TOML file (default REMUS 100)")
     p.add_argument("--gains", help="autopilot gains TOML file (default shipped gains)")
+    p.add_argument(
+        "--environment",
+        metavar="FILE|NAME",
+        help="ocean: an environment TOML file or a shipped one (coastal_survey, shelf_edge); "
+        "default still, bottomless water with perfect sensors",
+    )
+    p.add_argument(
+        "--seed",
+        type=_seed,
+        default=0,
+        help="run seed: every random draw of the ocean (current variation, sensor noise)",
+    )
     p.add_argument("--duration", type=_duration, help="exit after this much simulated time (s)")
     p.add_argument("--script", help="JSON file of MAVLink messages at simulated times")
     prm = p.add_mutually_exclusive_group()

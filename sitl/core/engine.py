@@ -36,7 +36,7 @@ from autopilot.layout import (
 from autopilot.state import I_N, I_PHI, I_PSI, I_THETA, I_U, I_X, I_Y, I_Z
 from autopilot.types import PitchMode, SpeedMode, YawMode
 from sitl.core.compiled import FAULT_NONE, FAULT_TEXT, measured_vehicle_step, new_work
-from sitl.core.imu import ImuSample, imu_sample
+from sitl.core.imu import ImuSample, imu_sample, sensed_imu
 from sitl.core.types import ControllerView, Recorder, SimConfig, Targets
 from sitl.geo import ned_of
 from sitl.ocean import ContactAction, Environment, Events, Health, NavEstimate, Ocean, OceanRun
@@ -239,7 +239,10 @@ class Engine:
 
     def imu(self) -> ImuSample | None:
         """What the inertial sensors read now (body FRD; ``sitl.core.imu``)."""
-        return imu_sample(self.model, self.s)
+        ideal = imu_sample(self.model, self.s)
+        if ideal is None or self.ocean_run is None:
+            return ideal
+        return sensed_imu(ideal, self.ocean_run.measurement)
 
     def home_ned(self) -> tuple[float, float]:
         """Home north/east of the NED origin (m)."""

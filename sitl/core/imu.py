@@ -1,8 +1,12 @@
 """What the inertial sensors read: specific force, body rates, magnetic field (body FRD, SI).
 
-``imu_sample`` is the one source of the IMU telemetry (RAW_IMU, SCALED_IMU2): today it reads
-the plant, an ideal IMU at the centre of buoyancy; the ocean work's sensor models replace this
-one function. The accelerometer measures the specific force
+``imu_sample`` is the one source of the IMU telemetry (RAW_IMU, SCALED_IMU2): it reads the
+plant, an ideal IMU at the centre of buoyancy; in an ocean with sensors ``sensed_imu`` puts the
+AHRS model's readings in it (``sitl.ocean.sensors``: gyro rates with noise and bias random
+walk, and the field as the measured attitude and compass heading see it). The ocean has no
+accelerometer model, so the specific force stays the plant's.
+
+The accelerometer measures the specific force
 
     f = (d nu_1 / dt + omega x nu_1) - R^T g_n,   g_n = (0, 0, g) NED
 
@@ -78,3 +82,17 @@ def imu_sample(model: VehicleModel, s: np.ndarray) -> ImuSample | None:
     )
     mag = _to_body(EARTH_FIELD_NED_GAUSS, phi=phi, theta=theta, psi=psi)
     return ImuSample(accel=accel, gyro=(p, q, r), mag=mag)
+
+
+def sensed_imu(ideal: ImuSample, x: np.ndarray) -> ImuSample:
+    """The IMU reading with the AHRS's rates and the field in its measured attitude.
+
+    Args:
+        ideal: The plant's reading (``imu_sample``): its specific force is kept.
+        x: The navigation estimate (15 entries): p, q, r the AHRS rates (rad/s), phi, theta
+            the AHRS attitude and psi the compass heading (rad).
+    """
+    mag = _to_body(EARTH_FIELD_NED_GAUSS, phi=float(x[I_PHI]), theta=float(x[I_THETA]),
+                   psi=float(x[I_PSI]))  # fmt: skip
+    return ImuSample(accel=ideal.accel, gyro=(float(x[I_P]), float(x[I_Q]), float(x[I_R])),
+                     mag=mag)  # fmt: skip

@@ -39,6 +39,7 @@ from autopilot.state import (
     I_Y,
     I_Z,
 )  # fmt: skip
+from sitl.mavlink import nav_telemetry as nav_tm
 from sitl.mavlink.imu import ahrs2, raw_imu, scaled_imu2
 from sitl.mavlink.pilot_telemetry import named_values, rc_channels, servo_output_raw
 from sitl.mavlink.power import battery_status, sys_status_battery
@@ -132,10 +133,14 @@ def heartbeat(sn: Snapshot) -> Any:
 def sys_status(sn: Snapshot) -> Any:
     """SYS_STATUS from a snapshot: the battery bit is unhealthy in a battery failsafe."""
     b, health = SENSOR_BITS, SENSOR_BITS
+    if sn.nav is not None:  # in an ocean the sensors' health (sitl.mavlink.nav_telemetry)
+        b = health = SENSOR_BITS | nav_tm.dvl_present(sn.nav)
+        health &= ~nav_tm.unhealthy_sensors(sn.nav)
     if sn.battery is None:
-        b = health = SENSOR_BITS & ~SENSOR_BATTERY
+        b &= ~SENSOR_BATTERY
+        health &= ~SENSOR_BATTERY
     elif sn.battery.level or sn.battery.is_empty:
-        health = SENSOR_BITS & ~SENSOR_BATTERY
+        health &= ~SENSOR_BATTERY
     volts, current, remaining = sys_status_battery(sn.battery)
     return mavlink.MAVLink_sys_status_message(
         b, b, health, 0, volts, current, remaining, 0, 0, 0, 0, 0, 0
@@ -185,7 +190,10 @@ def vfr_hud(sn: Snapshot) -> Any:
 
 
 def scaled_pressure2(sn: Snapshot) -> Any:
-    """SCALED_PRESSURE2 from a snapshot."""
+    """SCALED_PRESSURE2 from a snapshot (in an ocean: the depth sensor's reading)."""
+    reading = None if sn.nav is None else nav_tm.scaled_pressure2(sn, sn.nav)
+    if reading is not None:
+        return reading
     press = SURFACE_PRESSURE_HPA + sn.rho_g * max(float(sn.state[I_Z]), 0.0) / 100.0
     return mavlink.MAVLink_scaled_pressure2_message(
         sn.time_boot_ms, press, 0.0, WATER_TEMPERATURE_CDEG
@@ -198,12 +206,16 @@ def scaled_pressure(sn: Snapshot) -> Any:
 
 
 def ekf_status_report(sn: Snapshot) -> Any:
-    """EKF_STATUS_REPORT from a snapshot."""
+    """EKF_STATUS_REPORT from a snapshot (all good, or the navigation's in an ocean)."""
+    if sn.nav is not None:
+        return nav_tm.ekf_status_report(sn.nav)
     return mavlink.MAVLink_ekf_status_report_message(EKF_FLAGS_OK, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 def gps_raw_int(sn: Snapshot) -> Any:
-    """GPS_RAW_INT from a snapshot."""
+    """GPS_RAW_INT from a snapshot (in an ocean with sensors: the receiver's)."""
+    if sn.nav is not None and sn.nav.has_sensors:
+        return nav_tm.gps_raw_int(sn, sn.nav)
     depth = float(sn.state[I_Z])
     at_surface = depth < sn.surface_depth_m  # no GNSS under water (SURFACE_DEPTH)
     fix = mavlink.GPS_FIX_TYPE_3D_FIX if at_surface else mavlink.GPS_FIX_TYPE_NO_FIX
@@ -275,7 +287,8 @@ ENCODERS: dict[int, Callable[[Snapshot], Any]] = {
     _ID.MAVLINK_MSG_ID_RPM: rpm,
     _ID.MAVLINK_MSG_ID_HOME_POSITION: home_position,
     _ID.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: extended_sys_state,
-    _ID.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT: named_values,
+    _ID.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT: lambda sn: named_values(sn) + nav_tm.nav_named_values(sn),
+    _ID.MAVLINK_MSG_ID_DISTANCE_SENSOR: nav_tm.distance_sensor,
     _ID.MAVLINK_MSG_ID_RC_CHANNELS: rc_channels,
     _ID.MAVLINK_MSG_ID_RAW_IMU: raw_imu,
     _ID.MAVLINK_MSG_ID_SCALED_IMU2: scaled_imu2,

@@ -22,8 +22,24 @@ from sitl.mavlink.params_battery import battery_params
 from sitl.mavlink.params_links import servo_params, stream_params
 from sitl.mavlink.params_pilot import pilot_params
 from sitl.mavlink.pilot_telemetry import DEFAULT_SERVO_FUNCTIONS
+from sitl.ocean import ContactAction
 from sitl.pacing import Pacing
 from sitl.vehicle.failsafe import ACTION_TEXT, GcsAction
+
+#: FS_BOTTOM_ENABLE values, numbered as ArduSub's FS_GCS_ENABLE (0 disabled, 1 warn only,
+#: 4 enter surface mode); 2 (disarm) and 3 (depth hold) make no sense on the seabed.
+CONTACT_TEXT = {ContactAction.DISABLED: "event only", ContactAction.WARN: "warn only",
+                ContactAction.SURFACE: "abort: propeller off, SURFACE"}  # fmt: skip
+
+
+def _contact_action(value: float) -> ContactAction:
+    try:
+        return ContactAction(int(value))
+    except ValueError:
+        raise ValueError(f"FS_BOTTOM_ENABLE {value:g}: want 0, 1 or 4 "
+                         f"({', '.join(f'{int(k)} {v}' for k, v in CONTACT_TEXT.items())})"
+                         ) from None  # fmt: skip
+
 
 #: FRAME_CONFIG: ArduSub's 7 = Custom (none of its thruster frames fits a torpedo).
 FRAME_CUSTOM = 7
@@ -117,6 +133,10 @@ def build_params(
         Param(name="FS_GCS_SIMTIME", ptype=INT8, default=int(fs.sim_clock), lo=0, hi=1,
               doc="measure the GCS timeout in simulated time instead of wall time",
               apply=gcs_failsafe("sim_clock", lambda v: v >= 0.5)),
+        Param(name="FS_BOTTOM_ENABLE", ptype=INT8, default=int(sim.settings.on_bottom_contact),
+              lo=0, hi=4, doc="hull touches the seafloor: " + ", ".join(
+                  f"{int(k)} {v}" for k, v in CONTACT_TEXT.items()) + " (FS_GCS_ENABLE's "
+              "numbers)", apply=setting(sim, ("on_bottom_contact",), _contact_action)),
         Param(name="ARMING_CHECK", ptype=INT32, default=1, lo=0, hi=0x7FFFFFFF,
               doc="pre-arm checks (all pass in simulation)"),
         Param(name="BARO2_GND_PRESS", ptype=REAL32, default=101325.0, lo=80000.0, hi=1.2e6,

@@ -1,7 +1,8 @@
 """The telemetry view of one step: everything every encoder needs, in SI (built once a step).
 
 Encoders (``sitl.mavlink.encoders``, ``sitl.mavlink.targets``) are pure functions of a
-``Snapshot``; the table of them is static, because the snapshot is complete.
+``Snapshot``; the table of them is static, because the snapshot is complete. In an ocean the
+snapshot holds what the vehicle knows (its navigation estimate), not the truth.
 """
 
 from __future__ import annotations
@@ -73,6 +74,36 @@ class PilotView:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
+class NavView:
+    """The vehicle's navigation in an ocean (``sitl.ocean``), for the nav-aware encoders (SI).
+
+    Attributes:
+        health: Valid sensors now (``sitl.ocean.Health`` bits).
+        has_sensors: False: the environment models no sensors (the estimate is the truth).
+        pos_sd_m: Horizontal 1-sigma position uncertainty (m, radial).
+        altitude_m: DVL altitude above the seafloor (m), None without bottom lock.
+        altitude_range_m: The DVL's bottom-lock window (min, max m), None without a DVL.
+        altitude_sd_m: The DVL's altitude noise (m, 1 sigma).
+        pressure_pa: The depth sensor's reading (Pa absolute), None with perfect sensors.
+        gps_fitted: The vehicle carries a GPS receiver.
+        gps_lat_lon_e7: The receiver's latest fix (degE7), None before the first one.
+        nav_error_m: Horizontal distance between the estimate and the truth (m): the SITL's
+            debug value NavErr (a real vehicle cannot know it).
+    """
+
+    health: int
+    has_sensors: bool
+    pos_sd_m: float
+    altitude_m: float | None
+    altitude_range_m: tuple[float, float] | None
+    altitude_sd_m: float
+    pressure_pa: float | None
+    gps_fitted: bool
+    gps_lat_lon_e7: tuple[int, int] | None
+    nav_error_m: float
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
 class Snapshot:
     """Everything telemetry needs at one step, in SI (radians, m, m/s)."""
 
@@ -103,3 +134,8 @@ class Snapshot:
     imu: ImuSample | None = None  # what the inertial sensors read (body FRD, SI)
     #: Shallower than this (m) counts as at the surface: GNSS fix, floating (SURFACE_DEPTH).
     surface_depth_m: float = 0.5
+    #: The navigation in an ocean; None in the default environment (perfect, still water),
+    #: where every message reports the truth as before. With it, ``state``, ``v_ned`` and
+    #: ``lat_e7``/``lon_e7`` are the vehicle's estimate (velocity over ground in ``v_ned``,
+    #: through the water in ``state``).
+    nav: NavView | None = None

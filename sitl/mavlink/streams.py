@@ -24,8 +24,9 @@ GROUPS: Mapping[int, tuple[float, tuple[int, ...]]] = {
     6: (3.0, (33, 32)),  # POSITION: GLOBAL_POSITION_INT, LOCAL_POSITION_NED
     10: (10.0, (30, 178)),  # EXTRA1: ATTITUDE, AHRS2
     11: (10.0, (74,)),  # EXTRA2: VFR_HUD
-    # EXTRA3: SYSTEM_TIME, EKF_STATUS_REPORT, RPM, BATTERY_STATUS (as ArduSub)
-    12: (3.0, (2, 193, 226, 147)),
+    # EXTRA3: SYSTEM_TIME, EKF_STATUS_REPORT, RPM, BATTERY_STATUS, DISTANCE_SENSOR (as
+    # ArduSub; DISTANCE_SENSOR only in an ocean with bottom lock)
+    12: (3.0, (2, 193, 226, 147, 132)),
 }
 #: Messages outside the groups with a default rate (Hz): HEARTBEAT.
 UNGROUPED_DEFAULTS: Mapping[int, float] = {0: 1.0}

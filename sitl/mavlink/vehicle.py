@@ -26,6 +26,7 @@ from sitl.mavlink.dispatch import Dispatcher
 from sitl.mavlink.encoders import ENCODERS, ned_velocity
 from sitl.mavlink.link import LinkSet
 from sitl.mavlink.mission_protocol import MissionProtocol
+from sitl.mavlink.nav_telemetry import ground_velocity, nav_view
 from sitl.mavlink.param_store import ParamStore
 from sitl.mavlink.paramdefs import build_params
 from sitl.mavlink.pilot_telemetry import DEFAULT_SERVO_FUNCTIONS
@@ -172,14 +173,15 @@ class MavlinkVehicle:
     def snapshot(self) -> Snapshot:
         """Telemetry view of the current step."""
         sim = self.sim
-        s, p = sim.s, sim.model.params
+        p, nav = sim.model.params, nav_view(sim)  # nav: what it knows in an ocean, or None
+        s = sim.s if nav is None else sim.measurement.copy()
         lat, lon = lat_lon_e7(float(s[I_X]), float(s[I_Y]), origin=sim.origin)
         ms = round(sim.k * sim.dt * 1000.0)
         mission = sim.mission
         cmd = sim.command
         return Snapshot(
             time_boot_ms=ms, unix_usec=round(self.boot_unix_s * 1e6) + ms * 1000, state=s,
-            v_ned=ned_velocity(s), lat_e7=lat, lon_e7=lon, home=sim.home,
+            v_ned=ground_velocity(ned_velocity(s), sim), lat_e7=lat, lon_e7=lon, home=sim.home,
             cmd=(cmd.delta_s, cmd.delta_r, cmd.n), fin_max=p.fin_max, rpm_max=p.max_rpm,
             rho_g=p.rho * p.g, mode=int(sim.mode), armed=sim.armed,
             failsafe=bool(sim.failsafes), targets=sim.targets(), rtf=self.rtf,
@@ -190,7 +192,7 @@ class MavlinkVehicle:
             battery=self._battery(),
             rc=sim.pilot.channels(t=sim.t, settings=sim.settings.pilot),
             servo_functions=tuple(self.servo_functions), pilot=self._pilot(), imu=sim.imu(),
-            surface_depth_m=sim.settings.surface_depth_m,
+            surface_depth_m=sim.settings.surface_depth_m, nav=nav,
         )  # fmt: skip
 
     def _pilot(self) -> PilotView:

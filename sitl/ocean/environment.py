@@ -67,11 +67,26 @@ def shipped(name: str) -> Path:
     return Path(str(resources.files("sitl.ocean") / "data" / f"{name}.toml"))
 
 
+def shipped_names() -> tuple[str, ...]:
+    """The names of the environments shipped with the package, sorted."""
+    data = resources.files("sitl.ocean") / "data"
+    return tuple(sorted(p.name[:-5] for p in data.iterdir() if p.name.endswith(".toml")))
+
+
 def resolve(spec: str) -> Path:
-    """A path, or the name of a shipped environment (``coastal_survey``)."""
+    """A path, or the name of a shipped environment (``coastal_survey``).
+
+    Raises:
+        EnvironmentFileError: a bare name (no suffix) that is neither a file nor shipped.
+    """
     path = Path(spec)
-    if path.suffix == "" and not path.exists() and shipped(spec).exists():
-        return shipped(spec)
+    if path.suffix == "" and not path.exists():
+        if shipped(spec).exists():
+            return shipped(spec)
+        raise EnvironmentFileError(
+            f"unknown environment {spec!r}: no such file, and not a shipped one "
+            f"({', '.join(shipped_names())})"
+        )
     return path
 
 

@@ -61,6 +61,9 @@ from sitl.ocean.layout import (
     W_CURRENT,
     W_FLOOR,
     W_GM,
+    W_GPS_AGE,
+    W_GPS_POS,
+    W_PRESSURE,
 )  # fmt: skip
 from sitl.ocean.model import Ocean
 from sitl.ocean.navigation import nav_reset
@@ -204,6 +207,25 @@ class OceanRun:
     def floor_depth_m(self) -> float:
         """True seafloor depth under the vehicle (m, inf when bottomless)."""
         return float(self.world[W_FLOOR])
+
+    @property
+    def has_sensors(self) -> bool:
+        """Whether the environment models sensors (False: the estimate is the truth)."""
+        return self.ocean.environment.sensors is not None
+
+    def gps_position(self) -> tuple[float, float] | None:
+        """The GPS receiver's latest fix (north, east, m), None before its first fix."""
+        w = self.world
+        if self.ocean.environment.sensors is None or math.isinf(w[W_GPS_AGE]):
+            return None
+        return (float(w[W_GPS_POS]), float(w[W_GPS_POS + 1]))
+
+    @property
+    def pressure_pa(self) -> float | None:
+        """The depth sensor's pressure reading (Pa, absolute), None with perfect sensors."""
+        if self.ocean.environment.sensors is None:
+            return None
+        return float(self.world[W_PRESSURE])
 
     @property
     def events(self) -> Events:

@@ -14,6 +14,7 @@ from sitl.mavlink.encoders import ENCODERS
 from sitl.mavlink.link import Link, LinkSet
 from sitl.mavlink.streams import StreamTable
 from sitl.mavlink.vehicle import MavlinkVehicle
+from sitl.ocean import load_environment
 from sitl.pacing import Pacing
 from sitl.plant import load_vehicle
 from sitl.vehicle.battery import load_battery
@@ -42,7 +43,7 @@ class _Capture:
 
 
 class Harness:
-    def __init__(self, *, script: Any = ()) -> None:
+    def __init__(self, *, script: Any = (), environment: str | None = None, seed: int = 0) -> None:
         self.model = load_vehicle()
         ids = Ids(1, 1)
         links = LinkSet([], ids=ids, dt=0.01, available=set(ENCODERS))
@@ -55,7 +56,9 @@ class Harness:
         )
         links.links.append(self.link)
         core = Simulation(SimConfig(home=HOME), model=self.model, gains=ap.load_gains(),
-                          battery=load_battery())  # fmt: skip
+                          battery=load_battery(),
+                          environment=environment and load_environment(environment),
+                          seed=seed)  # fmt: skip
         self.sim = MavlinkVehicle(core, links=links, ids=ids, pacing=Pacing(speedup=float("inf")),
                                   script=script)  # fmt: skip
         self.core = core
