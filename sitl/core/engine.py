@@ -53,6 +53,7 @@ from sitl.vehicle.inputs import PilotAxes
 from sitl.vehicle.modes import Limits, Mode
 from sitl.vehicle.pilot import Pilot
 from sitl.vehicle.settings import Settings
+from sitl.vehicle.surftrak import SurfaceTracker
 
 log = logging.getLogger(__name__)
 
@@ -62,7 +63,7 @@ NOTICE_REPEAT_S = 2.0
 SLOW_PERIOD_S = BATTERY_PERIOD_S
 #: A motor test ends this long after its last DO_MOTOR_TEST (s): ArduSub's 2 Hz rule.
 MOTOR_TEST_TIMEOUT_S = 0.5
-PILOT_MODES = frozenset({Mode.MANUAL, Mode.STABILIZE, Mode.ALT_HOLD})
+PILOT_MODES = frozenset({Mode.MANUAL, Mode.STABILIZE, Mode.ALT_HOLD, Mode.SURFTRAK})
 ZERO_CMD = ap.ActuatorCommand(delta_s=0.0, delta_r=0.0, n=0.0)
 NEUTRAL = PilotAxes()
 
@@ -136,6 +137,9 @@ class Engine:
         self._axes: PilotAxes | None = NEUTRAL
         #: The motor test running: (propeller command rpm, time of its last command s).
         self.motor_testing: tuple[float, float] | None = None
+        #: SURFTRAK's wanted altitude and seafloor filter; the pilot moving its depth target.
+        self.surftrak = SurfaceTracker(self.dt)
+        self._pilot_moved_depth = False
 
     def _apply_pilot_rates(self) -> None:
         pilot = self.settings.pilot
@@ -296,6 +300,8 @@ class Engine:
         x = self.measurement  # the vehicle steers by what it knows, not by the truth
         self.guided.update(k, x, self.t)
         self.auto.update(k, x, self.t)
+        if logic.mode is Mode.SURFTRAK:
+            self._surftrak_step(x)
         sp = self.setpoint = logic.setpoint(x, self.dt)
         if logic.armed and self.motor_testing is None:
             self._armed_step(k, s, x, sp)
@@ -315,6 +321,30 @@ class Engine:
             self._motor_test_tick()
         self.k = k + 1
         self._record()
+
+    def altitude_m(self) -> float | None:
+        """The DVL altitude above the seafloor (m), None without bottom lock or an ocean."""
+        return None if self.ocean_run is None else self.ocean_run.nav().altitude_m
+
+    def _surftrak_step(self, x: np.ndarray) -> None:
+        """SURFTRAK: the depth target follows the seafloor (``sitl.vehicle.surftrak``)."""
+        logic, tracker = self.logic, self.surftrak
+        if logic.pilot_moves_depth:  # the pilot has the depth target (as in ALT_HOLD)
+            self._pilot_moved_depth = True
+            return
+        if self._pilot_moved_depth:
+            self._pilot_moved_depth = False
+            tracker.retarget(logic.depth_target)
+        had_lock = tracker.has_lock
+        depth = tracker.depth_target(
+            depth_m=float(x[I_Z]), altitude_m=self.altitude_m(),
+            ceiling_m=self.settings.surftrak_ceiling_m, depth_max_m=logic.limits.depth_max,
+        )  # fmt: skip
+        if depth is not None:
+            logic.track_depth(depth)
+        elif had_lock:
+            self.notify("SURFTRAK: bottom lock lost, holding depth", Severity.WARNING,
+                        key="surftrak-lock")  # fmt: skip
 
     def _record(self) -> None:
         logic = self.logic

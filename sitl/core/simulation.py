@@ -67,7 +67,14 @@ class Simulation(Engine):
                 mode = Mode[mode.strip().upper()]
             except KeyError:
                 return Outcome(False, f"Mode {mode!r} unknown")
-        out = self.logic.set_mode(int(mode), self.s, auto_refusal=self.auto.refusal())
+        altitude = self.altitude_m()
+        out = self.logic.set_mode(int(mode), self.s, auto_refusal=self.auto.refusal(),
+                                  surftrak_refusal=self.surftrak.refusal(altitude))  # fmt: skip
+        if out.ok and self.logic.mode is Mode.SURFTRAK and altitude is not None:
+            self.surftrak.engage(depth_m=float(self.measurement[I_Z]), altitude_m=altitude)
+            self.notify(f"rangefinder target is {altitude:.2f} meters")  # ArduSub's words
+        elif out.ok:
+            self.surftrak.disengage()
         if out.ok:
             self.guided.stop()
             self._axes = None  # the new mode reads the sticks as they are (ArduSub: every loop)

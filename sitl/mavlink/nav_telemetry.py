@@ -20,7 +20,8 @@ and a ``NavView``, and:
   PITCH_270 (25, downward), type ULTRASOUND (acoustic), none without bottom lock;
 * SCALED_PRESSURE2: the depth sensor's pressure reading;
 * NAMED_VALUE_FLOAT ``NavErr``: the horizontal distance estimate - truth (m), the SITL's debug
-  value for scripts and scenarios (a real vehicle cannot know it).
+  value for scripts and scenarios (a real vehicle cannot know it); ``RFTarget`` in SURFTRAK:
+  the wanted altitude (m), as ArduSub sends it.
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ from sitl.core import Simulation
 from sitl.geo import lat_lon_e7
 from sitl.mavlink.snapshot import NavView, Snapshot
 from sitl.ocean import Health
+from sitl.vehicle.modes import Mode
 
 #: pos_horiz_variance of EKF_STATUS_REPORT is pos_sd_m / POS_SD_UNIT_M: 1.0 (a GCS's "bad")
 #: at 10 m 1-sigma, about the error of 1 km of REMUS-grade dead reckoning (docs/ocean.md).
@@ -77,6 +79,7 @@ def nav_view(sim: Simulation) -> NavView | None:
         gps_fitted=sensors is not None and sensors.gps is not None,
         gps_lat_lon_e7=None if fix is None else lat_lon_e7(*fix, origin=sim.origin),
         nav_error_m=math.hypot(nav.north - float(s[I_X]), nav.east - float(s[I_Y])),
+        rf_target_m=sim.surftrak.target_m if sim.mode is Mode.SURFTRAK else None,
     )  # fmt: skip
 
 
@@ -181,8 +184,12 @@ def scaled_pressure2(sn: Snapshot, nav: NavView) -> Any:
 
 
 def nav_named_values(sn: Snapshot) -> tuple[Any, ...]:
-    """NAMED_VALUE_FLOAT NavErr (m) in an ocean, nothing in the default environment."""
-    if sn.nav is None:
+    """NAMED_VALUE_FLOAT NavErr (and RFTarget in SURFTRAK, m) in an ocean, else nothing."""
+    nav = sn.nav
+    if nav is None:
         return ()
-    return (mavlink.MAVLink_named_value_float_message(sn.time_boot_ms, b"NavErr",
-                                                      sn.nav.nav_error_m),)  # fmt: skip
+    values = [(b"NavErr", nav.nav_error_m)]
+    if nav.rf_target_m is not None:
+        values.append((b"RFTarget", nav.rf_target_m))
+    t = sn.time_boot_ms
+    return tuple(mavlink.MAVLink_named_value_float_message(t, name, v) for name, v in values)

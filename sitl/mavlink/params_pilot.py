@@ -1,7 +1,7 @@
 """The pilot's parameters, ArduSub's names: RCMAP_*, RC_OVERRIDE_TIME, JS_*, BTNn_*, FS_PILOT_*.
 
-Also PILOT_SPEED_UP/DN and SURFACE_DEPTH. Each sets a field of ``Settings.pilot`` (or the
-surface depth).
+Also PILOT_SPEED_UP/DN, SURFACE_DEPTH and SURFTRAK_DEPTH. Each sets a field of
+``Settings.pilot`` (or the surface depth, or SURFTRAK's ceiling).
 """
 
 from __future__ import annotations
@@ -51,6 +51,9 @@ def pilot_params(sim: Simulation) -> list[Param]:
               lo=-100.0, hi=0.0, unit="cm", doc="shallower than this counts as at the surface "
               "(GNSS fix, floating)", apply=setting(sim, ("surface_depth_m",),
                                                     lambda v: -v / 100.0)),
+        Param(name="SURFTRAK_DEPTH", ptype=REAL32, default=-sim.settings.surftrak_ceiling_m * 100,
+              lo=-10000.0, hi=0.0, unit="cm", doc="SURFTRAK holds no shallower than this",
+              apply=setting(sim, ("surftrak_ceiling_m",), lambda v: -v / 100.0)),
     ]  # fmt: skip
     return params + _button_params(sim)
 

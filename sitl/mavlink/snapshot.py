@@ -89,6 +89,7 @@ class NavView:
         gps_lat_lon_e7: The receiver's latest fix (degE7), None before the first one.
         nav_error_m: Horizontal distance between the estimate and the truth (m): the SITL's
             debug value NavErr (a real vehicle cannot know it).
+        rf_target_m: SURFTRAK's wanted altitude (m) while in SURFTRAK, else None.
     """
 
     health: int
@@ -101,6 +102,7 @@ class NavView:
     gps_fitted: bool
     gps_lat_lon_e7: tuple[int, int] | None
     nav_error_m: float
+    rf_target_m: float | None = None
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -13,6 +13,8 @@ GUIDED      4  external setpoints on every channel
 AUTO        3  missions: ``sitl.vehicle.auto`` feeds depth/heading/speed references (refused
                when the caller names a reason, e.g. no mission loaded)
 SURFACE     9  controlled ascent: depth 0, heading held, propulsion unchanged
+SURFTRAK   21  ALT_HOLD whose depth target follows the seafloor (``sitl.vehicle.surftrak``;
+               refused when the caller names a reason, e.g. no bottom lock)
 =========  ==  ==========================================================================
 
 Pilot channels (RC channels via RCMAP, ``sitl.vehicle.rc``; MANUAL_CONTROL reaches them through
@@ -38,6 +40,8 @@ from sitl.vehicle.modes import ARDUSUB_MODE_NAMES, Limits, Mode
 STICK_DEADBAND = 0.05
 #: Depth-target rate at full vertical stick in ALT_HOLD (m/s): PILOT_SPEED_UP/DN's default.
 DEPTH_NUDGE_RATE_M_S = 0.5
+#: The modes whose vertical stick moves the depth target.
+DEPTH_STICK_MODES = frozenset({Mode.ALT_HOLD, Mode.SURFTRAK})
 #: Turn rate used for a forced-direction turn when none is given (rad/s).
 DEFAULT_TURN_RATE_RAD_S = math.radians(10.0)
 #: Remaining turn (rad) below which a managed turn hands over to heading hold.
@@ -67,13 +71,17 @@ class ModeLogic:
         self._setpoint: Setpoint | None = None
 
     # ----------------------------------------------------------------- modes and arming
-    def set_mode(self, number: int, s: np.ndarray, *, auto_refusal: str | None = None) -> Outcome:
+    def set_mode(
+        self, number: int, s: np.ndarray, *, auto_refusal: str | None = None,
+        surftrak_refusal: str | None = None,
+    ) -> Outcome:  # fmt: skip
         """Switch to an ArduSub mode number; unknown or unsupported numbers are refused.
 
         Args:
             number: ArduSub mode number.
             s: Full plant state (the hold targets are captured from it).
             auto_refusal: Why AUTO cannot start now (e.g. "no mission loaded"), or None.
+            surftrak_refusal: Why SURFTRAK cannot start now (e.g. no bottom lock), or None.
         """
         try:
             mode = Mode(number)
@@ -84,6 +92,8 @@ class ModeLogic:
             return Outcome(False, f"Mode {name} ({number}) not supported by this AUV")
         if mode is Mode.AUTO and auto_refusal is not None:
             return Outcome(False, f"Mode AUTO refused: {auto_refusal}")
+        if mode is Mode.SURFTRAK and surftrak_refusal is not None:
+            return Outcome(False, f"Mode SURFTRAK refused: {surftrak_refusal}")
         self.mode = mode
         self._enter(mode, s)
         return Outcome(True, f"Mode {mode.name}")
@@ -208,7 +218,7 @@ class ModeLogic:
             self._delta_s = -dive * lim.fin_max
             self._delta_r = -inp.yaw * lim.fin_max
             self._rpm = inp.forward * lim.rpm_max
-        elif self.mode in (Mode.STABILIZE, Mode.ALT_HOLD):
+        elif self.mode in (Mode.STABILIZE, Mode.ALT_HOLD, Mode.SURFTRAK):
             self._stick = inp
             if self.mode is Mode.STABILIZE:
                 self._pitch = dive * lim.pitch_max
@@ -233,6 +243,22 @@ class ModeLogic:
         elif self._yaw_stick_active:
             self._yaw_stick_active = False
             self._hold_heading(float(s[I_PSI]))
+
+    @property
+    def pilot_moves_depth(self) -> bool:
+        """Whether the vertical stick is moving the depth target now (ALT_HOLD, SURFTRAK)."""
+        return self.mode in DEPTH_STICK_MODES and abs(self._stick.vertical) > STICK_DEADBAND
+
+    @property
+    def depth_target(self) -> float:
+        """The depth target of the vertical channel (m; meaningful in the depth modes)."""
+        return self._depth
+
+    def track_depth(self, depth: float) -> None:
+        """SURFTRAK: a new depth target from the seafloor tracker (m, within the limits)."""
+        if depth != self._depth or self._pitch_mode is not PitchMode.DEPTH:
+            self._pitch_mode, self._depth = PitchMode.DEPTH, depth
+            self._dirty()
 
     def stop_propeller(self) -> None:
         """Propeller to 0 rpm (the pilot failsafe): the stick's last rpm is not kept."""
@@ -259,7 +285,7 @@ class ModeLogic:
         if self._turn is not None:
             self._update_turn(s)
         up = self._stick.vertical
-        if self.mode is Mode.ALT_HOLD and abs(up) > STICK_DEADBAND:
+        if self.mode in DEPTH_STICK_MODES and abs(up) > STICK_DEADBAND:
             rate = self.climb_rate_m_s if up > 0.0 else self.descent_rate_m_s
             d = self._depth - up * rate * dt
             self._depth = min(max(d, 0.0), self.limits.depth_max)

@@ -15,6 +15,7 @@ class Mode(enum.IntEnum):
     GUIDED = 4
     SURFACE = 9
     MANUAL = 19
+    SURFTRAK = 21
 
 
 #: Every ArduSub mode number and name (for refusal messages).

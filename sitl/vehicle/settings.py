@@ -26,6 +26,8 @@ class Settings:
             plus waves).
         on_bottom_contact: What the vehicle does when its hull touches the seafloor
             (FS_BOTTOM_ENABLE: record, warn, or abort to the surface as a REMUS does).
+        surftrak_ceiling_m: SURFTRAK never holds shallower than this depth (m; SURFTRAK_DEPTH,
+            ArduSub's -50 cm).
     """
 
     cruise_speed_m_s: float = DEFAULT_CRUISE_SPEED_M_S
@@ -34,3 +36,4 @@ class Settings:
     pilot: PilotSettings = field(default_factory=PilotSettings)
     surface_depth_m: float = 0.5
     on_bottom_contact: ContactAction = ContactAction.SURFACE
+    surftrak_ceiling_m: float = 0.5

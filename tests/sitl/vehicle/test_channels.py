@@ -144,7 +144,7 @@ def test_throttle_and_pitch_share_the_stern_plane_and_roll_has_no_actuator():
     assert v.manual(PilotAxes(yaw=0.3), state()) == ["Pilot input ignored in GUIDED"]
 
 
-@pytest.mark.parametrize("number", [1, 7, 16, 20, 21, 99])
+@pytest.mark.parametrize("number", [1, 7, 16, 20, 99])  # 21 SURFTRAK: test_surftrak.py
 def test_unsupported_modes_refused_with_name(number):
     out = ModeLogic(LIMITS).set_mode(number, state())
     assert not out.ok
