@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from typing import Any
 
 _MAV_MODE_FLAG_SAFETY_ARMED = 128
+_MAV_SENSOR_ROTATION_PITCH_270 = 25  # a downward rangefinder
 _MAV_AUTOPILOT_INVALID = 8
 _MAV_TYPE_GCS = 6
 
@@ -61,6 +62,10 @@ class Telemetry:
     controller's pitch demand and heading target (ArduSub: the attitude controller's targets)
     and depth - target depth (m; ArduPilot's target altitude - altitude), which is how a
     vehicle that does not echo its setpoints shows that it took one.
+    ``altitude_m`` is a downward DISTANCE_SENSOR (orientation 25, ArduSub's rangefinder; on
+    remus-sitl the DVL altitude above the seafloor). ``nav_error_m`` is remus-sitl's debug
+    NAMED_VALUE_FLOAT ``NavErr``: the horizontal distance between the vehicle's navigation
+    estimate and the truth (m), sent in an environment with sensors.
     """
 
     time_boot_s: float = 0.0
@@ -91,6 +96,8 @@ class Telemetry:
     alt_error_m: float | None = None
     mission_seq: int | None = None
     last_statustext: str | None = None
+    altitude_m: float | None = None
+    nav_error_m: float | None = None
 
     @classmethod
     def field_names(cls) -> tuple[str, ...]:
@@ -228,6 +235,16 @@ class TelemetryTracker:
     @staticmethod
     def _on_MISSION_CURRENT(msg: Any, v: dict[str, Any]) -> None:
         v["mission_seq"] = int(msg.seq)
+
+    @staticmethod
+    def _on_DISTANCE_SENSOR(msg: Any, v: dict[str, Any]) -> None:
+        if msg.orientation == _MAV_SENSOR_ROTATION_PITCH_270:
+            v["altitude_m"] = msg.current_distance / 100.0
+
+    @staticmethod
+    def _on_NAMED_VALUE_FLOAT(msg: Any, v: dict[str, Any]) -> None:
+        if msg.name == "NavErr":
+            v["nav_error_m"] = float(msg.value)
 
     @staticmethod
     def _on_STATUSTEXT(msg: Any, v: dict[str, Any]) -> None:

@@ -1,10 +1,11 @@
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import pytest
 
-from ground.conditions import Near, NearAngle
+from ground.conditions import Below, Near, NearAngle
 from ground.errors import ScenarioError
 from ground.scenario import load
 
@@ -53,6 +54,28 @@ def test_paper_scenario_loads():
     depth = plan.steps[1].expects[0]
     assert depth.condition == Near(15.0, 0.1)
     assert depth.within_s == 15.0
+
+
+#: scenarios/coastal_survey.toml's bound is 2 drms rounded to 0.1 m.
+BOUND_ROUNDING_M = 0.05
+
+
+def test_coastal_survey_bound_is_twice_the_predicted_error():
+    from sitl.ocean import load_environment, predicted_error  # the prediction the file cites
+
+    plan = load(ROOT / "scenarios" / "coastal_survey.toml")
+    assert "--environment" in plan.sitl_args
+    actions = dict(plan.steps[0].actions)
+    (check,) = [e for s in plan.steps for e in s.expects if e.field == "nav_error_m"]
+    assert isinstance(check.condition, Below)
+    env = load_environment("coastal_survey")
+    assert env.sensors is not None
+    p = predicted_error(env.sensors, env.navigation, distance_m=1000.0, speed_m_s=1.5,
+                        heading_rad=math.radians(actions["heading_deg"]))  # fmt: skip
+    want = 2.0 * p.drms_m
+    assert abs(check.condition.limit - want) <= BOUND_ROUNDING_M, (
+        f"want the bound 2 drms = {want:.2f} m (+- {BOUND_ROUNDING_M}) got {check.condition.limit}"
+    )
 
 
 def test_good_file_and_angle_fields(tmp_path):

@@ -141,6 +141,18 @@ def test_paper_scenario_spawned_end_to_end(tmp_path):
     assert record.stat().st_size > 0
 
 
+@pytest.mark.slow
+def test_coastal_survey_scenario_spawned_end_to_end(tmp_path):
+    proc = subprocess.run(
+        [sys.executable, "-m", "ground", "run", str(ROOT / "scenarios" / "coastal_survey.toml"),
+         "--spawn", "--no-record"],
+        capture_output=True, text=True, timeout=RUN_BOUND_S, cwd=tmp_path,
+        env={"PYTHONPATH": str(ROOT)},
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr
+    assert "coastal_survey: all 3 passed" in proc.stdout
+
+
 def test_run_against_url_reports_failure_exit_1(url, tmp_path, capsys):
     plan = tmp_path / "bad.toml"
     plan.write_text(

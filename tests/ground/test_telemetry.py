@@ -1,4 +1,4 @@
-"""ground/telemetry.py: rpm from the RPM message when the vehicle sends one, else VFR_HUD."""
+"""ground/telemetry.py: rpm (RPM, else VFR_HUD), the DVL altitude and remus-sitl's NavErr."""
 
 from __future__ import annotations
 
@@ -33,3 +33,17 @@ def test_rpm_message_wins_over_vfr_hud_and_keeps_sign():
     t.update(_hud(50))  # a later VFR_HUD does not overwrite the measured rpm
     assert abs(t.snapshot().rpm - -1234.5) <= RPM_TOL
     assert t.snapshot().throttle_pct == 50.0
+
+
+def test_downward_distance_sensor_is_the_altitude_and_naverr_the_nav_error():
+    t = TelemetryTracker(target_system=1, target_component=1, max_rpm=MAX_RPM)
+    forward = mavlink.MAVLink_distance_sensor_message(0, 50, 3000, 700, 1, 0, 0, 25)
+    t.update(_from_vehicle(forward))
+    assert t.snapshot().altitude_m is None, "a forward rangefinder is not an altitude"
+    down = mavlink.MAVLink_distance_sensor_message(0, 50, 3000, 1508, 1, 0, 25, 25)
+    t.update(_from_vehicle(down))
+    assert t.snapshot().altitude_m == 15.08
+    t.update(_from_vehicle(mavlink.MAVLink_named_value_float_message(0, b"PilotGain", 0.5)))
+    assert t.snapshot().nav_error_m is None
+    t.update(_from_vehicle(mavlink.MAVLink_named_value_float_message(0, b"NavErr", 4.25)))
+    assert t.snapshot().nav_error_m == 4.25
