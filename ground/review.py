@@ -15,6 +15,8 @@ change of a channel's setpoint it measures the response until the next change:
 
 A setpoint that appears (channel becomes active) is a step from the actual value at that time;
 a "step" smaller than the channel tolerance (a hold at the current value) is not reported.
+A recording made in an environment with sensors also has the navigation error: its maximum and
+final values are reported below the table (``ground.review_nav``).
 """
 
 from __future__ import annotations
@@ -31,6 +33,8 @@ import numpy as np
 import numpy.typing as npt
 import pyarrow as pa
 import pyarrow.compute as pc
+
+from ground.review_nav import ERROR_ENTITY, NavErrorSummary, nav_summary, render_nav
 
 Vec = npt.NDArray[np.float64]
 
@@ -256,12 +260,21 @@ def review(path: Path) -> list[StepResponse]:
     Raises:
         ReviewError: unreadable file, or no SITL control series in it.
     """
+    return review_file(path)[0]
+
+
+def review_file(path: Path) -> tuple[list[StepResponse], NavErrorSummary | None]:
+    """The step responses (by time) and the navigation error, if recorded (one read).
+
+    Raises:
+        ReviewError: unreadable file, or no SITL control series in it.
+    """
     entities = [c.entity for c in CHANNELS] + [c.fin for c in CHANNELS if c.fin]
-    series = read_series(path, entities)
-    if not series:
+    series = read_series(path, [*entities, ERROR_ENTITY])
+    if not set(series) - {ERROR_ENTITY}:
         raise ReviewError(f"{path}: no /control/... series: not a remus-sitl recording")
     steps = [s for c in CHANNELS for s in channel_steps(c, series)]
-    return sorted(steps, key=lambda s: s.t_step_s)
+    return sorted(steps, key=lambda s: s.t_step_s), nav_summary(series)
 
 
 def _fmt(x: float, spec: str = ".2f") -> str:
@@ -334,11 +347,13 @@ def main_review(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--open", action="store_true", help="also open it in the rerun viewer")
     args = ap.parse_args(argv)
     try:
-        steps = review(args.recording)
+        steps, nav = review_file(args.recording)
     except ReviewError as e:
         print(f"remus-ground review: error: {e}", file=sys.stderr)
         return 2
     print(render_table(steps) if steps else f"{args.recording}: no setpoint changes")
+    if nav is not None:
+        print(render_nav(nav))
     if args.open:
         try:
             subprocess.Popen(viewer_command(args.recording), start_new_session=True)

@@ -351,6 +351,13 @@ class Engine:
         self.recorder.record(self.k * self.dt, state=self.s, command=self.command,
                              setpoint=self.setpoint, ap_state=self._view, mode=logic.mode.name,
                              armed=logic.armed)  # fmt: skip
+        run = self.ocean_run  # issue 15 hook: the estimate beside the truth, 10 Hz
+        if run is not None and self.k % self._slow_divisor == 0:
+            x = run.measurement
+            self.recorder.navigation(
+                self.k * self.dt, truth=(float(self.s[I_X]), float(self.s[I_Y])),
+                estimate=(float(x[I_X]), float(x[I_Y])), pos_sd_m=run.nav().pos_sd_m,
+            )  # fmt: skip
 
     def _armed_step(self, k: int, s: np.ndarray, x: np.ndarray, sp: ap.Setpoint) -> None:
         """Autopilot (when due) and plant in one compiled call (``sitl.core.compiled``).

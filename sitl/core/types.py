@@ -142,6 +142,13 @@ class Recorder(Protocol):
         """One event at simulated time t (s)."""
         ...
 
+    def navigation(
+        self, t: float, *, truth: tuple[float, float], estimate: tuple[float, float],
+        pos_sd_m: float,
+    ) -> None:  # fmt: skip
+        """The navigation estimate beside the truth at simulated time t (s; m, NED)."""
+        ...
+
     def close(self) -> None:
         """Finish the recording."""
         ...

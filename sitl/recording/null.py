@@ -24,5 +24,8 @@ class NullRecorder:
     def event(self, t: float, text: str, *, level: str = "INFO") -> None:
         """Do nothing."""
 
+    def navigation(self, t: float, *, truth: Any, estimate: Any, pos_sd_m: float) -> None:
+        """Do nothing."""
+
     def close(self) -> None:
         """Do nothing."""

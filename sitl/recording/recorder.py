@@ -22,6 +22,7 @@ import rerun as rr
 from sitl.recording.blueprint import blueprint, log_static
 from sitl.recording.columns import ROW, ns, scalar_series, setpoint_columns
 from sitl.recording.files import MIN_FREE_BYTES, RecordingError, check_writable
+from sitl.recording.navigation import log_navigation
 from sitl.recording.scene import send_scene
 
 logger = logging.getLogger("sitl.recording")  # the package's name, as before the split
@@ -192,6 +193,15 @@ class Recorder:
         self._rec.set_time("sim_time", duration=np.timedelta64(round(t * 1e9), "ns"))
         self._rec.set_time("wall_time", timestamp=np.datetime64(time.time_ns(), "ns"))
         self._rec.log("/events", rr.TextLog(text, level=level))
+
+    # issue 15 (ocean) hook: the navigation beside the truth, ``sitl.recording.navigation``.
+    def navigation(
+        self, t: float, *, truth: tuple[float, float], estimate: tuple[float, float],
+        pos_sd_m: float,
+    ) -> None:  # fmt: skip
+        """Record the navigation estimate beside the truth at simulated time t (s, m)."""
+        if not self._closed:
+            log_navigation(self._rec, t, truth=truth, estimate=estimate, pos_sd_m=pos_sd_m)
 
     def close(self) -> None:
         """Send the buffered rows, write the footer and close the file; safe to call again."""
