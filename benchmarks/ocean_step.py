@@ -11,7 +11,10 @@ at 1500 rpm, DEPTH + HEADING modes:
 * the realistic step: the same plus ``OceanRun.step`` in the shipped ``coastal_survey``
   environment (tidal current with shear and variation, 25 m seafloor, REMUS 100 sensors at
   their rates, the Kalman dead-reckoning filter), the autopilot measuring the estimate;
-* the ocean step alone, and a proxy of the compiled step being built (about 3 plant steps).
+* the ocean step alone, and a proxy of the compiled step being built (about 3 plant steps);
+* the core (``sitl.core.Simulation.step``: mode logic, compiled autopilot + plant, the ocean,
+  the 10 Hz tasks and the navigation hook, no recorder) armed in GUIDED at 1500 rpm, 10 m, in
+  the default environment and in ``coastal_survey``: what a MAVLink vehicle pays per step.
 
 Target (issue 15): the realistic environment costs at most 30 % more per step than the
 default one. The ratio is printed against today's step and against the compiled-step proxy.
@@ -26,6 +29,7 @@ from typing import Any
 import _harness  # noqa: F401 (puts this checkout first on sys.path)
 
 import autopilot as ap
+from sitl.core import Simulation, simulation
 from sitl.ocean import Ocean, OceanRun, load_environment
 from sitl.plant import VehicleModel, load_params
 
@@ -43,6 +47,21 @@ def _best_us(fns: list[Any], n: int = STEPS, repeats: int = 9) -> list[float]:
             fn(n)
             best[i] = min(best[i], (time.perf_counter() - t0) / n * 1e6)
     return best
+
+
+def _cruising(environment: str | None) -> Simulation:
+    sim = simulation(environment=environment, seed=1)
+    sim.arm()
+    sim.set_mode("GUIDED")
+    sim.set_rpm(1500.0)
+    sim.set_depth(10.0)
+    sim.step(1000)  # compiled kernels loaded, under way
+    return sim
+
+
+def _core_ratio() -> tuple[float, float]:
+    still, sea = _cruising(None), _cruising("coastal_survey")
+    return tuple(_best_us([still.step, sea.step], n=1000, repeats=21))  # type: ignore[return-value]
 
 
 def main() -> None:
@@ -94,6 +113,10 @@ def main() -> None:
         ("(ocean + today's step) / today's step", (t_ocean + t_default) / t_default),
         ("(ocean + compiled proxy) / compiled proxy", (t_ocean + compiled) / compiled),
     ]
+    c_default, c_real = _core_ratio()
+    print(f"{'core Simulation.step, default environment':48s} {c_default:8.2f}")
+    print(f"{'core Simulation.step, coastal_survey':48s} {c_real:8.2f}")
+    rows.insert(0, ("core: coastal_survey / default", c_real / c_default))
     for name, ratio in rows:
         verdict = "meets" if ratio <= TARGET_RATIO else "MISSES"
         print(f"{name:48s} {ratio:8.3f}  target <= {TARGET_RATIO:.2f}: {verdict}")

@@ -40,6 +40,7 @@ from sitl.core.imu import ImuSample, imu_sample, sensed_imu
 from sitl.core.types import ControllerView, Recorder, SimConfig, Targets
 from sitl.geo import ned_of
 from sitl.ocean import ContactAction, Environment, Events, Health, NavEstimate, Ocean, OceanRun
+from sitl.ocean.layout import E_EVENTS, E_POS_SD, V_CONTACT_ONSET
 from sitl.plant import PlantFault, VehicleModel
 from sitl.recording.null import NullRecorder
 from sitl.vehicle.auto import AutoRunner, MissionState
@@ -117,6 +118,12 @@ class Engine:
         #: then the vehicle knows its true state and the water is still.
         self.ocean_run = None if self.ocean.is_identity else OceanRun(self.ocean, self.s,
                                                                        seed=seed)  # fmt: skip
+        # The run writes its estimate and current in place: views made once, read every step.
+        run = self.ocean_run
+        self._x_view = None if run is None else run.measurement
+        self._vc_view = self._still if run is None else run.current_ned
+        #: Whether the recorder keeps the navigation (not the null recorder): skip it if not.
+        self._record_nav = run is not None and not isinstance(self.recorder, NullRecorder)
         self._boot()
         # The state before the first step (every other row is recorded after its step), so a
         # command at t = 0 (lock-step) is measured from where the vehicle was.
@@ -154,14 +161,13 @@ class Engine:
         The navigation estimate in the state layout (velocities through the water), or the
         true state in the default ocean (perfect sensors, still water).
         """
-        run = self.ocean_run
-        return self.s if run is None else run.measurement
+        x = self._x_view
+        return self.s if x is None else x
 
     @property
     def current_ned(self) -> np.ndarray:
         """The water velocity over the next step (NED, m/s). Do not keep it."""
-        run = self.ocean_run
-        return self._still if run is None else run.current_ned
+        return self._vc_view
 
     def estimate(self) -> NavEstimate:
         """The navigation estimate as a value (the truth, perfect, in the default ocean)."""
@@ -352,11 +358,11 @@ class Engine:
                              setpoint=self.setpoint, ap_state=self._view, mode=logic.mode.name,
                              armed=logic.armed)  # fmt: skip
         run = self.ocean_run  # issue 15 hook: the estimate beside the truth, 10 Hz
-        if run is not None and self.k % self._slow_divisor == 0:
-            x = run.measurement
+        if self._record_nav and run is not None and self.k % self._slow_divisor == 0:
+            e = run.estimate
             self.recorder.navigation(
                 self.k * self.dt, truth=(float(self.s[I_X]), float(self.s[I_Y])),
-                estimate=(float(x[I_X]), float(x[I_Y])), pos_sd_m=run.nav().pos_sd_m,
+                estimate=(float(e[I_X]), float(e[I_Y])), pos_sd_m=float(e[E_POS_SD]),
             )  # fmt: skip
 
     def _armed_step(self, k: int, s: np.ndarray, x: np.ndarray, sp: ap.Setpoint) -> None:
@@ -416,7 +422,7 @@ class Engine:
         run = self.ocean_run
         assert run is not None
         run.step(self.s)  # stops the hull at the seafloor, in place
-        if run.events & Events.CONTACT_ONSET:
+        if int(run.estimate[E_EVENTS]) & V_CONTACT_ONSET:  # the raw bits: no enum per step
             self._bottom_contact()
 
     def _bottom_contact(self) -> None:
