@@ -2,9 +2,10 @@
 
 RAW_IMU (27) and SCALED_IMU2 (116), RAW_SENS group at 2 Hz as ArduSub: acceleration in mG
 (1000 / g per m/s^2; at rest z reads -1000), rates in mrad/s, field in mgauss, body FRD; the
-IMU temperature is the water's (15 degC). Both IMUs read the same (one simulated sensor until
-the ocean work's sensor models). AHRS2 (178, EXTRA1 at 10 Hz): ArduPilot's second attitude
-estimate; here the vehicle's attitude and position (m AMSL = surface datum - depth).
+IMU temperature is the water's (15 degC). Both IMUs read the same simulated sensor (in an
+environment with sensors: the AHRS model's rates, ``sitl.core.imu.sensed_imu``). AHRS2 (178,
+EXTRA1 at 10 Hz): ArduPilot's second attitude estimate; here the vehicle's attitude and
+position (m AMSL = surface datum - depth): in an environment, its estimate.
 """
 
 from __future__ import annotations

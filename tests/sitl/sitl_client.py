@@ -19,6 +19,21 @@ REPO = Path(__file__).resolve().parents[2]
 WALL_TIMEOUT_S = 30.0
 
 
+def startup_error(*args: str, cwd: Path) -> str:
+    """The one-line start-up error of ``python -m sitl ARGS`` (which must exit 1, no traceback)."""
+    done = subprocess.run(
+        [sys.executable, "-m", "sitl", "--no-record", "--duration", "0", *args,
+         "--out", "udpout:127.0.0.1:9"],
+        cwd=cwd, env=dict(os.environ, PYTHONPATH=str(REPO)), capture_output=True, text=True,
+        timeout=60,
+    )  # fmt: skip
+    assert done.returncode == 1, done.stderr
+    assert "Traceback" not in done.stderr
+    last = done.stderr.strip().splitlines()[-1]
+    assert last.startswith("remus-sitl: error:"), done.stderr
+    return last
+
+
 def stop_process(proc: subprocess.Popen[bytes]) -> None:
     """SIGTERM a SITL (it exits within 2 s), then SIGKILL if it did not; always reaped."""
     if proc.poll() is None:

@@ -7,16 +7,13 @@ time windows, compared message by message); another seed: other noise.
 from __future__ import annotations
 
 import json
-import os
-import subprocess
-import sys
 import time
 from pathlib import Path
 from typing import Any
 
 import pytest
 
-from tests.sitl.sitl_client import REPO, vehicle
+from tests.sitl.sitl_client import startup_error, vehicle
 
 pytestmark = pytest.mark.integration
 
@@ -81,14 +78,5 @@ def test_same_seed_same_telemetry_at_any_speedup_and_another_seed_differs(tmp_pa
 )
 def test_a_bad_environment_is_one_line_at_start(tmp_path: Path, spec: str, message: str):
     (tmp_path / "bad.toml").write_text("[current]\nspeed = 0.2\n")
-    done = subprocess.run(
-        [sys.executable, "-m", "sitl", "--no-record", "--no-params", "--duration", "0",
-         "--environment", spec, "--out", "udpout:127.0.0.1:9"],
-        cwd=tmp_path, env=dict(os.environ, PYTHONPATH=str(REPO)), capture_output=True,
-        text=True, timeout=60,
-    )  # fmt: skip
-    assert done.returncode == 1, done.stderr
-    last = done.stderr.strip().splitlines()[-1]
-    assert last.startswith("remus-sitl: error:"), done.stderr
+    last = startup_error("--no-params", "--environment", spec, cwd=tmp_path)
     assert message in last, f"want {message!r} got {last!r}"
-    assert "Traceback" not in done.stderr

@@ -6,15 +6,12 @@ unknown REQUEST_MESSAGE. Every parameter file lives in the test's tmp dir.
 
 from __future__ import annotations
 
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
 from tests.sitl.reliability import param, set_param
-from tests.sitl.sitl_client import REPO, Vehicle, vehicle
+from tests.sitl.sitl_client import Vehicle, startup_error, vehicle
 
 pytestmark = [pytest.mark.integration, pytest.mark.timeout(120)]
 
@@ -105,14 +102,5 @@ def test_a_bad_parameter_file_is_one_line_at_start(tmp_path: Path, content, wher
     path = tmp_path / where
     if content is not None:
         path.write_text(content)
-    done = subprocess.run(
-        [sys.executable, "-m", "sitl", "--no-record", "--duration", "0", "--params", str(path),
-         "--out", "udpout:127.0.0.1:9"],
-        cwd=tmp_path, env=dict(os.environ, PYTHONPATH=str(REPO)), capture_output=True,
-        text=True, timeout=60,
-    )  # fmt: skip
-    assert done.returncode == 1, done.stderr
-    last = done.stderr.strip().splitlines()[-1]
-    assert last.startswith("remus-sitl: error:"), done.stderr
+    last = startup_error("--params", str(path), cwd=tmp_path)
     assert message in last
-    assert "Traceback" not in done.stderr
