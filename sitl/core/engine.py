@@ -131,11 +131,11 @@ class Engine:
 
     def _boot(self) -> None:
         """The vehicle's computer starting: modes, autopilot, pilot input, targets afresh."""
-        self.ap_state = ap.initial_state(self.s)
+        self.ap_state = ap.initial_state(self.measurement)
         self.command = ZERO_CMD
         self.logic = ModeLogic(self.limits())
         self._apply_pilot_rates()
-        self.setpoint = self.logic.setpoint(self.s, self.dt)
+        self.setpoint = self.logic.setpoint(self.measurement, self.dt)
         self.auto = AutoRunner(self.mission, self.logic, dt=self.dt, emit=self._emit)
         self.auto.cruise_speed_m_s = self.settings.cruise_speed_m_s
         self.guided = GuidedGoto(self.logic, dt=self.dt, emit=self._emit)
@@ -460,9 +460,9 @@ class Engine:
         if self.energy.level.value or self.energy.is_empty:
             self.set_failsafe("battery", active=True)
         if action is BattAction.SURFACE:
-            self.logic.set_mode(Mode.SURFACE, self.s)
+            self.logic.set_mode(Mode.SURFACE, self.measurement)
         elif action is BattAction.DISARM:
-            self.logic.arm(False, self.s)
+            self.logic.arm(False, self.measurement)
 
     def _pilot_tick(self) -> None:
         """Expired overrides reach the modes; the pilot-input failsafe (FS_PILOT_INPUT)."""
@@ -473,7 +473,7 @@ class Engine:
             self.notify("Lost manual control", Severity.CRITICAL)
             self.logic.stop_propeller()
             if settings.failsafe.action is PilotAction.DISARM:
-                self.logic.arm(False, self.s)
+                self.logic.arm(False, self.measurement)
         elif change is not None:
             self.set_failsafe("pilot", active=False)
         self.pilot_changed()
@@ -486,7 +486,7 @@ class Engine:
         if axes == self._axes:
             return []
         self._axes = axes
-        notes = self.logic.manual(axes, self.s)
+        notes = self.logic.manual(axes, self.measurement)
         for note in notes:
             self.notify(note, Severity.WARNING, key=note)
         return notes
@@ -496,7 +496,7 @@ class Engine:
         if test is not None and self.t - test[1] > MOTOR_TEST_TIMEOUT_S:
             self.motor_testing = None
             self.notify("Motor test timed out!")
-            self.logic.arm(False, self.s)
+            self.logic.arm(False, self.measurement)
 
     def _fault(self, exc: PlantFault) -> None:
         """Plant fault: reset floating at the surface where it was, disarmed, SURFACE mode."""

@@ -48,9 +48,9 @@ class Simulation(Engine):
             why = self.energy.arm_refusal(self.settings.battery_failsafe)
             if why is not None:
                 return Outcome(False, why)
-        out = self.logic.arm(armed, self.s)
+        out = self.logic.arm(armed, self.measurement)
         if out.ok and armed:
-            self.ap_state = ap.initial_state(self.s)
+            self.ap_state = ap.initial_state(self.measurement)
             self._axes = None  # arming re-enters the mode: it reads the sticks afresh
         if not armed:
             self.motor_testing = None
@@ -68,7 +68,7 @@ class Simulation(Engine):
             except KeyError:
                 return Outcome(False, f"Mode {mode!r} unknown")
         altitude = self.altitude_m()
-        out = self.logic.set_mode(int(mode), self.s, auto_refusal=self.auto.refusal(),
+        out = self.logic.set_mode(int(mode), self.measurement, auto_refusal=self.auto.refusal(),
                                   surftrak_refusal=self.surftrak.refusal(altitude))  # fmt: skip
         if out.ok and self.logic.mode is Mode.SURFTRAK and altitude is not None:
             self.surftrak.engage(depth_m=float(self.measurement[I_Z]), altitude_m=altitude)
@@ -83,7 +83,7 @@ class Simulation(Engine):
     # ----------------------------------------------------------------- setpoints
     def turn(self, request: TurnRequest) -> Outcome:
         """A heading change (short way, or a forced direction / rate); ends a guided goto."""
-        out = self.logic.turn(request, self.s)
+        out = self.logic.turn(request, self.measurement)
         if out.ok:
             self._end_goto("heading command")
         return out
@@ -96,7 +96,7 @@ class Simulation(Engine):
         """Surge speed through the water (m/s); in AUTO the mission speed, in a goto its speed."""
         out = self.logic.set_speed(speed_m_s)
         if out.ok and self.logic.mode is Mode.AUTO:
-            self.auto.set_speed(speed_m_s, self.s, self.t)
+            self.auto.set_speed(speed_m_s, self.measurement, self.t)
         if out.ok:
             self.guided.set_speed(speed_m_s)
         return out
@@ -112,7 +112,7 @@ class Simulation(Engine):
 
         During a guided goto a depth or speed changes the goto's; a heading or yaw rate ends it.
         """
-        notes = self.logic.apply_setpoint(setpoint, self.s)
+        notes = self.logic.apply_setpoint(setpoint, self.measurement)
         if self.guided.is_active and self.logic.mode is Mode.GUIDED:
             if setpoint.heading is not None or setpoint.yaw_rate is not None:
                 self._end_goto(setpoint.source)
@@ -190,7 +190,7 @@ class Simulation(Engine):
         if not 0.0 < speed <= lim.speed_max:
             why = f"speed {speed:.2f} m/s outside 0..{lim.speed_max:.2f}"
             return Outcome(False, f"Goto refused: {why}")
-        self.guided.start(target, self.s, self.t, speed_m_s=speed)
+        self.guided.start(target, self.measurement, self.t, speed_m_s=speed)
         here = f"{target.depth:.1f} m"
         return Outcome(True, f"Going to {p.north:.1f} m N, {p.east:.1f} m E at {here}")
 
