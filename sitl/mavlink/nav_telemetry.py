@@ -36,6 +36,7 @@ from sitl.core import Simulation
 from sitl.geo import lat_lon_e7
 from sitl.mavlink.snapshot import NavView, Snapshot
 from sitl.ocean import Health
+from sitl.ocean.layout import E_CURRENT
 from sitl.vehicle.modes import Mode
 
 #: pos_horiz_variance of EKF_STATUS_REPORT is pos_sd_m / POS_SD_UNIT_M: 1.0 (a GCS's "bad")
@@ -88,8 +89,8 @@ def ground_velocity(v_water: tuple[float, float, float], sim: Simulation) -> tup
     run = sim.ocean_run
     if run is None:
         return v_water
-    cn, ce = run.nav().current_ned
-    return (v_water[0] + cn, v_water[1] + ce, v_water[2])
+    e = run.estimate  # the estimated current, read in place (no NavEstimate per snapshot)
+    return (v_water[0] + float(e[E_CURRENT]), v_water[1] + float(e[E_CURRENT + 1]), v_water[2])
 
 
 def ekf_flags(nav: NavView) -> int:
