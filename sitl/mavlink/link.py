@@ -25,6 +25,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from sitl.mavlink.addressing import Ids
 from sitl.mavlink.endpoints import Address, UdpEndpoint
+from sitl.mavlink.framing import batches, pack
 from sitl.mavlink.streams import StreamTable
 
 log = logging.getLogger(__name__)
@@ -97,13 +98,28 @@ class Link:
         """Pack (own sequence number, signed when signing is on) and send one message."""
         if self.endpoint is None or self.peer is None:
             return
+        self.endpoint.send(self._frame(msg), self.peer)
+
+    def send_all(self, msgs: list[Any]) -> None:
+        """Send messages in this order, several to a datagram (one step's telemetry).
+
+        The frames and their sequence numbers are those ``send`` would give one by one; only
+        the number of ``sendto`` calls changes (``framing.batches``).
+        """
+        if self.endpoint is None or self.peer is None:
+            return
+        frames = [self._frame(m) for m in msgs]
+        for data in batches(frames) if len(frames) > 1 else frames:
+            self.endpoint.send(data, self.peer)
+
+    def _frame(self, msg: Any) -> bytes:
         mav = self.mav
         mav.srcSystem, mav.srcComponent = self.ids.sysid, self.ids.compid  # SYSID_THISMAV live
         if self.signed:  # keep the signing clock at least at wall time (receivers' replay check)
             mav.signing.timestamp = max(mav.signing.timestamp, signing_timestamp())
-        buf = msg.pack(mav)
+        buf = pack(msg, mav)
         mav.seq = (mav.seq + 1) % 256
-        self.endpoint.send(buf, self.peer)
+        return buf
 
     def parse(self, data: bytes) -> list[Any]:
         """Decode one datagram; garbage is counted (once per datagram), never raised."""
