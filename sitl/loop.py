@@ -42,6 +42,10 @@ PAUSE_POLL_S = 0.002
 COMPILE_NOTE_S = 1.0
 #: Behind schedule by more than this (s): re-anchor rather than run a catch-up burst.
 MAX_LAG_S = 0.25
+#: At --speedup max, steps run as one block at most (``MavlinkVehicle.step``): the network
+#: is read at least this often, in steps (the telemetry and the mission poll end blocks
+#: sooner: every 10 steps with the default streams).
+MAX_BLOCK_STEPS = 50
 
 
 class StopFlag(Protocol):
@@ -90,7 +94,11 @@ def run(sim: MavlinkVehicle, *, stop: StopFlag, duration_steps: int | None = Non
         now = sim.wall_now = clock()
         if pacing.speedup != speed:
             anchor, anchor_k, speed = now, sim.k, pacing.speedup
-        sim.step()
+        if math.isinf(speed):  # as fast as possible: blocks of steps between instants that matter
+            left = MAX_BLOCK_STEPS if duration_steps is None else duration_steps - sim.k
+            sim.step(min(MAX_BLOCK_STEPS, left))
+        else:
+            sim.step()
         if now - sim.last_heartbeat_wall >= HEARTBEAT_FLOOR_S:
             sim.send_heartbeat()
         if now - rtf_wall >= RTF_WINDOW_S:

@@ -41,7 +41,11 @@ class Pacing:
         self.step_budget += steps  # adds: a client that asks again loses no steps
         return None
 
-    def stepped(self) -> None:
-        """One step ran (uses one step of the budget while paused)."""
+    def stepped(self, n: int = 1) -> None:
+        """``n`` steps ran (they use the budget while paused)."""
         if self.paused and self.step_budget > 0:
-            self.step_budget -= 1
+            self.step_budget -= min(n, self.step_budget)
+
+    def steps_allowed(self, n: int) -> int:
+        """How many of ``n`` steps may run now without a stop (the budget, while paused)."""
+        return min(n, self.step_budget) if self.paused else n

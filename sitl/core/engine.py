@@ -288,6 +288,18 @@ class Engine:
             self._step()
         return self.take_events()
 
+    def step_until_event(self, n: int) -> list[Event]:
+        """Up to ``n`` steps, ending early after a step that reported an event; returns them.
+
+        A client of the core that reacts to events at the step they happen (the MAVLink
+        vehicle sends them, and the state of that step) runs blocks of steps with this.
+        """
+        for _ in range(n):
+            self._step()
+            if self._events:
+                break
+        return self.take_events()
+
     def _step(self) -> None:
         k, logic, s = self.k, self.logic, self.s
         x = self.measurement  # the vehicle steers by what it knows, not by the truth

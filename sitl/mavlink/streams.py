@@ -105,6 +105,11 @@ class StreamTable:
         steps = self._interval.get(msgid, 0) if msgid in self.available else 0
         return round(steps * self.dt * 1e6) if steps else -1
 
+    @property
+    def next_due(self) -> int:
+        """The next step with a message due (the loop may run the steps before it as a block)."""
+        return self._next_any
+
     def due(self, step: int) -> list[int]:
         """Message ids due at this step (and reschedule them); cheap when none is due."""
         self._now = step

@@ -17,19 +17,19 @@ from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from autopilot.state import I_X, I_Y
 from sitl import __version__
 from sitl.core import Simulation
 from sitl.geo import lat_lon_e7
 from sitl.mavlink.addressing import Ids
 from sitl.mavlink.dispatch import Dispatcher
-from sitl.mavlink.encoders import ENCODERS, ned_velocity
+from sitl.mavlink.encoders import ENCODERS
 from sitl.mavlink.link import LinkSet
+from sitl.mavlink.live_snapshot import LiveSnapshot
 from sitl.mavlink.mission_protocol import MissionProtocol
 from sitl.mavlink.param_store import ParamStore
 from sitl.mavlink.paramdefs import build_params
 from sitl.mavlink.pilot_telemetry import DEFAULT_SERVO_FUNCTIONS
-from sitl.mavlink.snapshot import AutoTarget, BatteryView, MissionStatus, PilotView, Snapshot
+from sitl.mavlink.snapshot import AutoTarget, BatteryView, PilotView, Snapshot
 from sitl.mavlink.statustext import StatusTexts
 from sitl.pacing import Pacing
 from sitl.vehicle import (
@@ -117,22 +117,48 @@ class MavlinkVehicle:
         for link, msg in self.links.poll():
             self._handle(link, msg)
 
-    def step(self) -> None:
-        """One physics step (inputs at the boundary, the core's step, events, telemetry)."""
+    def step(self, max_steps: int = 1) -> int:
+        """Physics steps as a client sees them: inputs at the boundary, the core, events, telemetry.
+
+        Up to ``max_steps`` steps run as one block when nothing happens in between that a
+        client could see or that could change them: the block ends before the next scripted
+        message, at the next step with telemetry due or a mission-protocol poll, after a step
+        with events and at the end of a lock-step budget. So every message goes out at the
+        same simulated instant, with the same content, as with single steps; only the network
+        is read once a block (``sitl.loop`` runs blocks only at ``--speedup max``).
+
+        Returns:
+            Steps run (at least one).
+        """
         k, script = self.sim.k, self._script
         while self._script_i < len(script) and script[self._script_i][0] <= k:
             self._handle(self._script_link, script[self._script_i][1])
             self._script_i += 1
         for link, msg in self.links.poll():
             self._handle(link, msg)
-        self._send_events(self.sim.step())
-        self.pacing.stepped()
+        n = self._block(k, max_steps)
+        self._send_events(self.sim.step() if n == 1 else self.sim.step_until_event(n))
+        ran = self.sim.k - k
+        self.pacing.stepped(ran)
         if self.sim.k % self._mission_poll == 0:
             # Transfer retries and timeouts wait for a remote peer: wall time, not sim time
             # (at --speedup max one simulated second is a few ms and would flood the client).
             self.dispatch.poll_missions(self.wall_now)
             self._send_events()
         self._telemetry()
+        return ran
+
+    def _block(self, k: int, max_steps: int) -> int:
+        """Steps from k that may run as one block (see ``step``)."""
+        if max_steps <= 1:
+            return 1
+        poll = self._mission_poll
+        n = min(max_steps, poll - k % poll, self.pacing.steps_allowed(max_steps))
+        if self._script_i < len(self._script):
+            n = min(n, self._script[self._script_i][0] - k)
+        for link in self.links.links:
+            n = min(n, link.streams.next_due - k)
+        return max(n, 1)
 
     # ----------------------------------------------------------------- outputs
     def _send_events(self, events: list[Event] | None = None) -> None:
@@ -152,52 +178,36 @@ class MavlinkVehicle:
                 pass  # its notices follow
 
     def _telemetry(self) -> None:
+        """What is due at this step on each link, encoded once, one batch of datagrams a link."""
         k = self.sim.k
         work = [(link, ids) for link in self.links.links if (ids := link.streams.due(k))]
         if not work:
             return
-        sn = self.snapshot()
+        sn = LiveSnapshot(self)  # fields computed as the due encoders read them
         cache: dict[int, Any] = {}
         for link, ids in work:
+            out: list[Any] = []
             for m in ids:
                 msg = cache[m] if m in cache else cache.setdefault(m, ENCODERS[m](sn))
                 if isinstance(msg, tuple):
-                    for one in msg:
-                        link.send(one)
+                    out.extend(msg)
                 elif msg is not None:
-                    link.send(msg)
+                    out.append(msg)
+            link.send_all(out)
         if mavlink.MAVLINK_MSG_ID_HEARTBEAT in cache:
             self.last_heartbeat_wall = self.wall_now
 
     def snapshot(self) -> Snapshot:
-        """Telemetry view of the current step."""
-        sim = self.sim
-        s, p = sim.s, sim.model.params
-        lat, lon = lat_lon_e7(float(s[I_X]), float(s[I_Y]), origin=sim.origin)
-        ms = round(sim.k * sim.dt * 1000.0)
-        mission = sim.mission
-        cmd = sim.command
-        return Snapshot(
-            time_boot_ms=ms, unix_usec=round(self.boot_unix_s * 1e6) + ms * 1000, state=s,
-            v_ned=ned_velocity(s), lat_e7=lat, lon_e7=lon, home=sim.home,
-            cmd=(cmd.delta_s, cmd.delta_r, cmd.n), fin_max=p.fin_max, rpm_max=p.max_rpm,
-            rho_g=p.rho * p.g, mode=int(sim.mode), armed=sim.armed,
-            failsafe=bool(sim.failsafes), targets=sim.targets(), rtf=self.rtf,
-            mission=MissionStatus(seq=mission.current_seq, total=len(mission.items) - 1,
-                                  is_active=mission.is_active,
-                                  is_complete=mission.is_complete),
-            auto=self._auto_target(), home_ned=sim.home_ned(), sysid=self.ids.sysid,
-            battery=self._battery(),
-            rc=sim.pilot.channels(t=sim.t, settings=sim.settings.pilot),
-            servo_functions=tuple(self.servo_functions), pilot=self._pilot(), imu=sim.imu(),
-            surface_depth_m=sim.settings.surface_depth_m,
-        )  # fmt: skip
+        """Telemetry view of the current step (every field computed now)."""
+        return LiveSnapshot(self).filled()
 
-    def _pilot(self) -> PilotView:
+    def pilot_view(self) -> PilotView:
+        """The joystick's gain and holds, for NAMED_VALUE_FLOAT."""
         joy = self.sim.pilot.joystick
         return PilotView(gain=joy.gain, input_hold=joy.input_hold, roll_pitch=joy.roll_pitch)
 
-    def _battery(self) -> BatteryView | None:
+    def battery_view(self) -> BatteryView | None:
+        """The pack for BATTERY_STATUS / SYS_STATUS (None: no battery modelled)."""
         energy = self.sim.energy
         p = energy.params
         if p is None:
@@ -209,7 +219,8 @@ class MavlinkVehicle:
             level=int(energy.level), is_empty=energy.is_empty,
         )  # fmt: skip
 
-    def _auto_target(self) -> AutoTarget | None:
+    def auto_target(self) -> AutoTarget | None:
+        """AUTO's (or a goto's) guidance as telemetry, None when neither runs."""
         ref = self.sim.auto_reference()
         if ref is None:
             return None
@@ -224,7 +235,7 @@ class MavlinkVehicle:
     def message_now(self, msgid: int) -> Any:
         """One message as it would be streamed now (REQUEST_MESSAGE); None if there is none."""
         enc = ENCODERS.get(msgid)
-        return enc(self.snapshot()) if enc is not None else None
+        return enc(LiveSnapshot(self)) if enc is not None else None
 
     def send_heartbeat(self) -> None:
         """HEARTBEAT on every link now (the loop's wall-clock floor)."""

@@ -90,3 +90,28 @@ def test_scaled_pressure2_consistent_with_depth():
     msg = h.sim.message_now(137)
     want = 1013.25 + 1030 * 9.81 * 10.0 / 100.0
     assert msg.press_abs == pytest.approx(want, abs=0.01)
+
+
+def test_blocks_of_steps_send_what_single_steps_send_at_the_same_instants():
+    script = [(k, build_message(m, target=(1, 1))) for k, m in (
+        (10, {"type": "COMMAND_LONG", "command": 400, "param1": 1}),
+        (20, {"type": "COMMAND_LONG", "command": 176, "param1": 1, "param2": 4}),
+        (33, {"type": "COMMAND_LONG", "command": 178, "param1": 1, "param2": -1,
+              "param3": 25}),
+        (47, {"type": "SET_POSITION_TARGET_GLOBAL_INT", "coordinate_frame": 6,
+              "type_mask": 0x0DFB, "alt": -5.0}),
+    )]  # fmt: skip
+    single, block = Harness(script=script), Harness(script=script)
+    steps = 1200
+    for _ in range(steps):
+        single.sim.step()
+    runs = 0
+    while block.core.k < steps:
+        block.sim.step(min(50, steps - block.core.k))
+        runs += 1
+    assert runs < steps // 5, f"want blocks of several steps got {runs} calls for {steps} steps"
+    want = [m.get_msgbuf() for m in single.take()]
+    got = [m.get_msgbuf() for m in block.take()]
+    assert len(got) == len(want), f"want {len(want)} messages got {len(got)}"
+    assert got == want, "want the same messages, bytes and order, as single steps"
+    assert (block.core.state == single.core.state).all(), "want the same trajectory"
