@@ -2,7 +2,8 @@
 
 Times are this process's CPU time (``time.process_time``), not wall time: on a shared
 machine another user's load then delays our rows without being counted in them, while cache
-and memory-bandwidth contention still are. The benchmarks run one thread.
+and memory-bandwidth contention still are. Rows on several threads are timed in wall time
+(their CPU time is the sum over the threads).
 """
 
 from __future__ import annotations
@@ -17,15 +18,18 @@ from collections.abc import Callable
 Rows = dict[str, tuple[Callable[[int], None], int]]
 
 
-def interleaved(rows: Rows, rounds: int) -> dict[str, float]:
-    """Best CPU microseconds per step of each row; the rows run one after the other in every
-    round, so that a load change on a shared machine hits them alike."""
+def interleaved(
+    rows: Rows, rounds: int, clock: Callable[[], float] = time.process_time
+) -> dict[str, float]:
+    """Best microseconds per step of each row; the rows run one after the other in every
+    round, so that a load change on a shared machine hits them alike. ``clock``: CPU time of
+    the process (default), or ``time.perf_counter`` for rows that use several threads."""
     best = dict.fromkeys(rows, math.inf)
     for _ in range(rounds):
         for name, (fn, n) in rows.items():
-            t0 = time.process_time()
+            t0 = clock()
             fn(n)
-            best[name] = min(best[name], (time.process_time() - t0) / n * 1e6)
+            best[name] = min(best[name], (clock() - t0) / n * 1e6)
     return best
 
 

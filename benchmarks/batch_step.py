@@ -21,9 +21,11 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import sys
+import time
 from pathlib import Path
 
 import _harness  # noqa: F401 (puts this checkout first on sys.path)
+import numba
 import numpy as np
 from _timing import Rows, interleaved, machine_figure
 
@@ -43,11 +45,14 @@ SEP_K = 16  # vehicles in the "K separate single steps" rows
 CURRENT_NED = np.array([0.2, -0.1, 0.0])
 
 
-def _fleet(nominal: VehicleModel, k: int, *, still: bool = False) -> VehicleBatch:
+def _fleet(
+    nominal: VehicleModel, k: int, *, still: bool = False, threads: bool = False
+) -> VehicleBatch:
     rng = np.random.default_rng(np.random.SeedSequence(17).spawn(1)[0])
     plants = [VehicleModel(nominal.params.scaled(hydro=h, mass=m))
               for h, m in rng.uniform(0.8, 1.2, (k, 2))]  # fmt: skip
-    batch = VehicleBatch(plants, gains=ap.load_gains(), dt=DT_S, inversions=[nominal] * k)
+    batch = VehicleBatch(plants, gains=ap.load_gains(), dt=DT_S, inversions=[nominal] * k,
+                         threads=threads)  # fmt: skip
     batch.reset(slice(None), nominal.initial_state(depth_m=5.0, u_m_s=1.2))
     batch.set_setpoint(slice(None), _setpoint())
     if not still:
@@ -89,6 +94,34 @@ def rows(nominal: VehicleModel) -> Rows:
     calm = _fleet(nominal, KS[-1], still=True)
     out_rows[f"VehicleBatch K={KS[-1]}, still water"] = (_batch_run(calm), VEHICLE_STEPS)
     return out_rows
+
+
+def thread_rows(nominal: VehicleModel) -> Rows:
+    """Wall-time rows: the kernel alone, and K = 1024 on one thread and on every core."""
+    s0 = nominal.initial_state(depth_m=5.0, u_m_s=1.2)
+    out, c = np.empty_like(s0), nominal.coeffs
+
+    def kernel_only(n: int) -> None:
+        for _ in range(n):
+            kernel.rk4_kernel(s0, 0.0, 0.0, 1500.0, c, CURRENT_NED, DT_S, out)
+
+    def threaded(count: int):  # type: ignore[no-untyped-def]
+        run = _batch_run(_fleet(nominal, KS[-1], threads=True))
+
+        def on(n: int) -> None:
+            numba.set_num_threads(count)
+            run(n)
+
+        return on
+
+    every = numba.config.NUMBA_NUM_THREADS
+    return {
+        "plant kernel alone (rk4_kernel)": (kernel_only, VEHICLE_STEPS),
+        f"VehicleBatch K={KS[-1]}": (_batch_run(_fleet(nominal, KS[-1])), VEHICLE_STEPS),
+        f"VehicleBatch K={KS[-1]}, threads=True, 1 thread": (threaded(1), VEHICLE_STEPS),
+        f"VehicleBatch K={KS[-1]}, threads=True, {every} threads": (threaded(every),
+                                                                    VEHICLE_STEPS * 2),
+    }  # fmt: skip
 
 
 def _batch_run(batch: VehicleBatch):  # type: ignore[no-untyped-def]
@@ -195,8 +228,26 @@ def main() -> int:
         verdict = "meets" if big <= old else "MISSES"
         print(f"target K={KS[-1]} per vehicle-step <= plant kernel at the baseline: {big:.3f} "
               f"vs {old:.3f} us, {verdict}")  # fmt: skip
+    report_threads(nominal, a.rounds)
     print(f'machine: python -m timeit "sum(range(1000))": {machine_figure()}')
     return 0
+
+
+def report_threads(nominal: VehicleModel, rounds: int) -> None:
+    """The threaded batch against the kernel, in wall time (a shared machine: a ratio)."""
+    table = thread_rows(nominal)
+    for fn, _ in table.values():
+        fn(64)  # compile or load the threaded kernel before timing
+    best = interleaved(table, rounds, clock=time.perf_counter)
+    kern = best["plant kernel alone (rk4_kernel)"]
+    print(f"wall time, best of {rounds} interleaved rounds (threads: numba, "
+          f"{numba.config.NUMBA_NUM_THREADS} cores; other users' load counts here)")  # fmt: skip
+    for name, us in best.items():
+        print(f"{name:52s} {us:11.3f} {us / kern:9.2f}")
+    fast = min(us for name, us in best.items() if "threads=True" in name)
+    verdict = "meets" if fast <= kern else "MISSES"
+    print(f"target K={KS[-1]} per vehicle-step <= plant kernel alone (threaded, wall): "
+          f"{fast:.3f} vs {kern:.3f} us, {verdict}")  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -11,7 +11,8 @@ time; on a shared one it leaves out the time other users took). Sets:
   (``rk4_kernel``), ``affine_probe`` and one ``autopilot.step`` (the compiled control law);
 * ``compiled vehicle step``: the same plus ``sitl.core.compiled.vehicle_step`` (what the simulation
   core will call per step once it is wired);
-* ``batch``: ``VehicleBatch.step`` (campaigns, vector environments).
+* ``batch``: ``VehicleBatch.step`` (campaigns, vector environments);
+* ``batch, threads=True``: the same spread over numba's threads (its own compiled kernel).
 
 ``--baseline DIR`` runs the branch point's warm-up (a ``git archive`` of that commit: its
 plant step and ``affine_probe``; its autopilot was pure Python) the same way, side by side.
@@ -59,11 +60,16 @@ _BATCH = """
 from sitl.core.batch import VehicleBatch
 VehicleBatch([model] * 2, gains=gains, dt=0.01).step(2)
 """
+_THREADS = """
+from sitl.core.batch import VehicleBatch
+VehicleBatch([model] * 2, gains=gains, dt=0.01, threads=True).step(2)
+"""
 _END = "print(f'{t1 - t0:.3f} {time.process_time() - t1:.3f}')\n"
 SETS = {
     "sitl warm-up": _PRELUDE + _AP,
     "compiled vehicle step": _PRELUDE + _AP + _VEHICLE,
     "batch": _PRELUDE + _BATCH,
+    "batch, threads=True": _PRELUDE + _THREADS,
 }
 BASELINE = _PRELUDE  # the branch point: the plant step and affine_probe only
 

@@ -61,7 +61,7 @@ from autopilot.layout import (
 )  # fmt: skip
 from autopilot.state import N_STATE
 from autopilot.types import Setpoint
-from sitl.core.compiled import FAULT_NONE, FAULT_TEXT, batch_step
+from sitl.core.compiled import FAULT_NONE, FAULT_TEXT, batch_step, batch_step_threads
 from sitl.plant.kernel import C_FIN_MAX
 from sitl.plant.model import VehicleModel
 
@@ -95,6 +95,7 @@ class VehicleBatch:
     def __init__(
         self, plants: Sequence[VehicleModel], *, gains: Gains | Sequence[Gains], dt: float,
         inversions: Sequence[VehicleModel] | None = None, control_every: int = 1,
+        threads: bool = False,
     ) -> None:  # fmt: skip
         """Build the batch; every vehicle starts floating at rest, autopilot in MANUAL.
 
@@ -107,6 +108,10 @@ class VehicleBatch:
                 perfect model). A dispersed plant with the nominal inversion model is the
                 usual robustness study.
             control_every: Plant steps per autopilot step (>= 1).
+            threads: Spread the vehicles over numba's threads (all cores, or
+                ``numba.set_num_threads(n)``); every vehicle's result is the same bits as
+                on one thread. The threaded kernel compiles on its first use (once per
+                install, about as long again as the single-threaded one).
 
         Raises:
             ValueError: no vehicles, mismatched lengths, bad dt or control_every.
@@ -128,6 +133,7 @@ class VehicleBatch:
         ):
             raise ValueError(f"control_every: want an integer >= 1, got {control_every!r}")
         self.dt, self.control_every = float(dt), control_every
+        self._kernel = batch_step_threads if threads else batch_step
         self._cp = np.array([p.coeffs for p in plants])
         self._ci = np.array([m.coeffs for m in inv])
         self._g = np.array([g.vector for g in gl])
@@ -159,7 +165,7 @@ class VehicleBatch:
             raise ValueError(f"n: want an integer >= 0 steps, got {n!r}")
         self._check_arrays()
         arrays = (self.state, self.setpoint, self.ap_state, self.current, self.steps, self.fault)
-        batch_step(arrays, self._coeffs, self.dt, int(self.control_every), int(n))
+        self._kernel(arrays, self._coeffs, self.dt, int(self.control_every), int(n))
 
     def reset(
         self, index: Index, state: Vec | None = None, *, plant: VehicleModel | None = None,

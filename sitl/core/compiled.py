@@ -30,7 +30,7 @@ from typing import TypeAlias
 
 import numpy as np
 import numpy.typing as npt
-from numba import njit
+from numba import njit, prange
 
 from autopilot.inversion import thrust_probe
 from autopilot.law import control_law, wants_thrust
@@ -161,6 +161,28 @@ def _copy(src, dst):  # type: ignore[no-untyped-def]
         dst[i] = src[i]
 
 
+#: ``new_work`` compiled, for scratch made inside compiled loops (one per thread).
+_new_batch_work = njit(cache=True)(new_work)
+
+
+@njit(cache=True)
+def _run_vehicle(i, arrays, coeffs, dt, every, steps, work):  # type: ignore[no-untyped-def]
+    """``steps`` vehicle steps of vehicle (row) ``i`` of a batch; see ``batch_step``."""
+    S, SP, ST, VC, K_, FAULT = arrays
+    G, CI, CP = coeffs
+    if FAULT[i] != FAULT_NONE:
+        return
+    s, sp, st, vc, g, ci, cp = S[i], SP[i], ST[i], VC[i], G[i], CI[i], CP[i]
+    dt_ctl = dt * every
+    for _ in range(steps):
+        run = dt_ctl if K_[i] % every == 0 else 0.0
+        code = vehicle_step(s, sp, g, st, ci, cp, vc, dt, run, work)
+        if code != FAULT_NONE:
+            FAULT[i] = code
+            break
+        K_[i] += 1
+
+
 @njit(cache=True)
 def batch_step(arrays, coeffs, dt, every, steps):  # type: ignore[no-untyped-def]
     """``steps`` vehicle steps of each of K vehicles (rows), skipping faulted ones.
@@ -176,19 +198,17 @@ def batch_step(arrays, coeffs, dt, every, steps):  # type: ignore[no-untyped-def
         every: The autopilot runs on the steps k with k % every == 0, with dt * every.
         steps: Steps to run (>= 0).
     """
-    S, SP, ST, VC, K_, FAULT = arrays
-    G, CI, CP = coeffs
-    work = (np.empty((N_PROBES, N_RIGID)), np.empty(N_STATE), np.empty(N_AP),
-            np.empty((5, N_STATE)))  # fmt: skip
-    dt_ctl = dt * every
-    for i in range(S.shape[0]):
-        if FAULT[i] != FAULT_NONE:
-            continue
-        s, sp, st, vc, g, ci, cp = S[i], SP[i], ST[i], VC[i], G[i], CI[i], CP[i]
-        for _ in range(steps):
-            run = dt_ctl if K_[i] % every == 0 else 0.0
-            code = vehicle_step(s, sp, g, st, ci, cp, vc, dt, run, work)
-            if code != FAULT_NONE:
-                FAULT[i] = code
-                break
-            K_[i] += 1
+    work = _new_batch_work()
+    for i in range(arrays[0].shape[0]):
+        _run_vehicle(i, arrays, coeffs, dt, every, steps, work)
+
+
+@njit(cache=True, parallel=True)
+def batch_step_threads(arrays, coeffs, dt, every, steps):  # type: ignore[no-untyped-def]
+    """``batch_step`` with the vehicles spread over numba's threads (``numba.set_num_threads``).
+
+    Vehicles are independent (no sum or shared scratch across them: each gets its own), so
+    every vehicle's result is the same bits as ``batch_step``'s, whatever the thread count.
+    """
+    for i in prange(arrays[0].shape[0]):
+        _run_vehicle(i, arrays, coeffs, dt, every, steps, _new_batch_work())

@@ -158,3 +158,29 @@ def test_bad_step_and_arrays_are_clear_errors(nominal):
         batch.step(1)
     with pytest.raises(ValueError, match="finite"):
         VehicleBatch([nominal], gains=ap.load_gains(), dt=DT_S).reset(0, np.full(15, np.nan))
+
+
+@pytest.mark.slow  # the threaded kernel compiles on its first use (cached afterwards)
+def test_threaded_batch_gives_the_same_bits_at_any_thread_count(nominal):
+    numba = pytest.importorskip("numba")
+    gains = ap.load_gains()
+    plants, inversions, setpoints, starts, currents = _fleet(nominal)
+    plants, inversions = plants * 5, inversions * 5  # 30 vehicles: several per thread
+    runs = {}
+    for threads in (None, 1, numba.config.NUMBA_NUM_THREADS):
+        batch = VehicleBatch(plants, gains=gains, dt=DT_S, inversions=inversions,
+                             control_every=EVERY, threads=threads is not None)  # fmt: skip
+        for i in range(len(batch)):
+            batch.reset(i, starts[i % 6])
+            batch.set_setpoint(i, setpoints[i % 6])
+            batch.current[i] = currents[i % 6]
+        if threads is not None:
+            numba.set_num_threads(threads)
+        batch.step(STEPS // 4)
+        runs[threads] = (batch.state.copy(), batch.ap_state.copy(), batch.steps.copy())
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    want = runs[None]
+    for threads, got in runs.items():
+        for name, a, b in zip(("state", "ap_state", "steps"), got, want, strict=True):
+            assert np.array_equal(a, b), f"{threads} threads: want {name} bit-identical to one"
+    assert np.all(want[2] == STEPS // 4), "want every vehicle stepped"
