@@ -1,6 +1,10 @@
 """Microseconds per control step: the plant alone, the autopilot, both compiled, and peers.
 
-    python benchmarks/control_step.py [--rounds 7]      (PVS_PATH=... adds Fossen's peer)
+    python benchmarks/control_step.py [--rounds 7] [--issue17]   (PVS_PATH=... adds Fossen's peer)
+
+``--issue17`` then prints every issue-17 figure with its ratio and target beside the peers:
+the batch of K = 1024 (``batch_step.py``) and the SITL against its bare core loop
+(``sitl_process.py``), measured in the same run.
 
 Closed loop in process from 5 m depth at 1500 rpm, DEPTH + HEADING with the propeller in RPM
 mode (and SPEED mode, whose speed loop needs a fourth, thrust, probe of the model). Rows:
@@ -25,6 +29,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import time
 
 import _harness  # noqa: F401 (puts this checkout first on sys.path)
 import numpy as np
@@ -137,6 +142,13 @@ def rows_peers(plant: VehicleModel, gains: ap.Gains) -> tuple[Rows, list[str]]:
 def main() -> int:
     arg = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     arg.add_argument("--rounds", type=int, default=7, help="interleaved rounds (best kept)")
+    arg.add_argument(
+        "--issue17",
+        action="store_true",
+        help="then every issue-17 figure: the batch, the SITL against its core",
+    )
+    arg.add_argument("--sim-s", type=float, default=120.0,
+                     help="simulated s per SITL run (--issue17)")  # fmt: skip
     a = arg.parse_args()
     plant = load_vehicle()
     gains = ap.load_gains().replace(fin_max=plant.params.fin_max)
@@ -158,8 +170,46 @@ def main() -> int:
         verdict = "meets" if ratio <= TARGET_RATIO else "MISSES"
         print(f"target plant + autopilot compiled <= {TARGET_RATIO:g}x plant step, {mode}: "
               f"{ratio:.2f}x {verdict}")  # fmt: skip
+    if a.issue17:
+        issue17(best, rounds=a.rounds, sim_s=a.sim_s)
     print(f'machine: python -m timeit "sum(range(1000))": {machine_figure()}')
     return 0
+
+
+def issue17(best: dict[str, float], *, rounds: int, sim_s: float) -> None:
+    """Every issue-17 figure with its ratio and target, the peers beside (one run).
+
+    Items 1 and the peers from the table above; item 4 from ``batch_step.py`` (CPU time on
+    one thread; wall time on every core); item 2 from ``sitl_process.py``; item 3 (start-up)
+    is ``sitl_process.py``'s own row and ``cold_start.py``.
+    """
+    import batch_step  # the sibling benchmarks, measured now
+    import sitl_process
+
+    plant = best["plant step alone (VehicleModel.step)"]
+    kern = best["plant kernel alone (rk4_kernel)"]
+    nominal = load_vehicle()
+    batch = interleaved(batch_step.thread_rows(nominal), rounds)  # CPU: one thread
+    k1024 = min(us for name, us in batch.items() if "1 thread" in name or name.endswith("1024"))
+    wall = interleaved(batch_step.thread_rows(nominal), rounds, clock=time.perf_counter)
+    threaded = min(us for name, us in wall.items() if "threads=True" in name)
+    sw, bw, sc, bc = sitl_process.core_ratio(sim_s=sim_s, repeats=2)
+    both = best["plant + autopilot compiled, RPM"]
+    rows = [
+        ("1 plant + autopilot compiled (RPM)", f"{both:.2f} us", both / plant, "<= 3x plant"),
+        ("2 SITL flying + recording (wall)", f"{sw:.0f}x RT", sw / bw, ">= 0.60x bare loop"),
+        ("2 the same per CPU s", f"{sc:.0f}x RT", sc / bc, ">= 0.60x bare loop"),
+        ("4 batch K=1024, one thread (CPU)", f"{k1024:.2f} us", k1024 / kern, "<= 1x kernel"),
+        ("4 batch K=1024, every core (wall)", f"{threaded:.2f} us", threaded / wall[
+            "plant kernel alone (rk4_kernel)"], "<= 1x kernel"),
+    ]  # fmt: skip
+    for name, us in best.items():
+        if name.startswith("peer"):
+            rows.append((name, f"{us:.0f} us", us / plant, "(x plant step)"))
+    print(f"issue 17, measured in this run (bare core loop {bw:.0f}x real time)")
+    print(f"{'figure':44s} {'measured':>12s} {'ratio':>7s}  target")
+    for name, value, ratio, target in rows:
+        print(f"{name:44s} {value:>12s} {ratio:7.2f}  {target}")
 
 
 if __name__ == "__main__":

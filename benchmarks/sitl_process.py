@@ -9,21 +9,29 @@ no autopilot). CPU at speed-up 1 is utime + stime from /proc/<pid>/stat over a w
 starts after start-up. Best of N everywhere (the machine is shared).
 
 Targets (issue 10): flying + recording at max >= 150x real time; at --speedup 1 <= 10 % of
-one core; process start -> first HEARTBEAT <= 2 s.
+one core; process start -> first HEARTBEAT <= 2 s. Issue 17: flying + recording at max >= 60 %
+of the bare core loop's real-time factor (``Simulation.step`` flying the same way in a fresh
+Python, no MAVLink, no recording), the two run alternately; also per CPU second, every thread
+of the SITL counted from its first HEARTBEAT (load on a shared machine then counts less).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import re
+import resource
 import subprocess
 import sys
 import time
 from typing import Any
 
-from _harness import Client, cpu_seconds, fly_script, spawn, stop, temp_dir
+from _harness import REPO, Client, cpu_seconds, fly_script, spawn, stop, temp_dir
+from _timing import machine_figure
 
 TARGET_RTF = 150.0
+#: Issue 17: flying + recording at max >= 60 % of the bare core loop's real-time factor.
+TARGET_CORE_RATIO = 0.60
 TARGET_CPU_PCT = 10.0
 TARGET_STARTUP_S = 2.0
 SETTLE_S = 3.0  # start-up excluded from the CPU window
@@ -44,6 +52,68 @@ def max_rtf(*, sim_s: float, fly: bool, record: bool, repeats: int) -> float:
             m = re.search(r"real-time factor ([0-9.]+)\)", err)
             best = max(best, float(m.group(1)) if m else 0.0)
     return best
+
+
+_BARE = """
+import math, sys, time
+from sitl.core import simulation
+sim = simulation()
+sim.warm_up()
+sim.step(10)
+sim.arm(); sim.set_mode("GUIDED"); sim.set_rpm(1500); sim.set_depth(5.0)
+sim.set_heading(math.radians(90))
+n = round({sim_s} / sim.dt)
+w, c = time.perf_counter(), time.process_time()
+sim.step(n)
+print(n * sim.dt / (time.perf_counter() - w), n * sim.dt / (time.process_time() - c))
+"""
+
+
+def bare_loop(sim_s: float) -> tuple[float, float]:
+    """(wall RTF, CPU RTF) of the core alone flying as FLY_SCRIPT does, in a fresh Python."""
+    out = subprocess.run([sys.executable, "-c", _BARE.format(sim_s=sim_s)], cwd=REPO,
+                         env=dict(os.environ, PYTHONPATH=str(REPO)), capture_output=True,
+                         text=True, check=True)  # fmt: skip
+    wall, cpu = out.stdout.split()
+    return float(wall), float(cpu)
+
+
+def sitl_run(*, sim_s: float, directory: str) -> tuple[float, float]:
+    """(wall RTF as the SITL logs it, CPU RTF) flying with recording, at --speedup max.
+
+    CPU RTF is simulated s per CPU s of the process, every thread counted (the recorder's
+    too), from the first HEARTBEAT (start-up and compile excluded) to its exit.
+    """
+    first: list[float] = []
+    client = Client()
+    args = ["--out", client.url, "--speedup", "max", "--duration", str(sim_s),
+            "--record", f"{directory}/ratio.rrd", "--script", fly_script(directory)]  # fmt: skip
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    proc = spawn(*args, stderr=subprocess.PIPE)
+
+    def on_message(m: Any, t: float) -> None:
+        if not first and m.get_msgId() == 0:
+            first.append(cpu_seconds(proc.pid))
+
+    client.on_message = on_message
+    _, err = proc.communicate(timeout=600)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    client.close()
+    m = re.search(r"real-time factor ([0-9.]+)\)", err)
+    total = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
+    running = total - (first[0] if first else 0.0)
+    return (float(m.group(1)) if m else 0.0), sim_s / max(running, 1e-9)
+
+
+def core_ratio(*, sim_s: float, repeats: int) -> tuple[float, float, float, float]:
+    """Best (SITL wall RTF, bare wall RTF, SITL CPU RTF, bare CPU RTF), runs interleaved."""
+    best = [0.0, 0.0, 0.0, 0.0]
+    with temp_dir() as d:
+        for _ in range(repeats):
+            bw, bc = bare_loop(sim_s)
+            sw, sc = sitl_run(sim_s=sim_s, directory=d)
+            best = [max(a, b) for a, b in zip(best, (sw, bw, sc, bc), strict=True)]
+    return best[0], best[1], best[2], best[3]
 
 
 def cpu_pct(*, fly: bool, record: bool, window_s: float, repeats: int) -> float:
@@ -96,15 +166,20 @@ def main() -> int:
     ap.add_argument("--sim-s", type=float, default=300.0, help="simulated s per max-speed run")
     ap.add_argument("--window-s", type=float, default=10.0, help="CPU window at speed-up 1 (s)")
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--ratio-only", action="store_true", help="only the issue-17 core ratio")
     a = ap.parse_args()
     n = a.repeats
     rows: list[tuple[str, str, str]] = []
+    if a.ratio_only:
+        _print(ratio_rows(sim_s=a.sim_s, repeats=n), f"SITL against its core, best of {n}")
+        return 0
     rtf = {}
     for fly, rec in ((False, False), (True, False), (True, True)):
         rtf[fly, rec] = max_rtf(sim_s=a.sim_s, fly=fly, record=rec, repeats=n)
         name = f"max speed, {'flying' if fly else 'idle'}, {'recording' if rec else 'no recording'}"
         target = f">= {TARGET_RTF:.0f}x" if fly and rec else ""
         rows.append((name, f"{rtf[fly, rec]:.0f}x real time", target))
+    rows += ratio_rows(sim_s=a.sim_s, repeats=n)
     rows.append(("  recording cost (flying)", f"{rtf[True, False] / rtf[True, True]:.2f}x", ""))
     rows.append(("  autopilot cost (no rec.)", f"{rtf[False, False] / rtf[True, False]:.2f}x", ""))
     for fly, rec in ((False, False), (True, True)):
@@ -113,11 +188,27 @@ def main() -> int:
         rows.append((name, f"{pct:.1f} % of one core", f"<= {TARGET_CPU_PCT:.0f} %" if fly else ""))
     rows.append(("start-up to first HEARTBEAT", f"{startup_s(n):.2f} s",
                  f"<= {TARGET_STARTUP_S:.0f} s"))  # fmt: skip
-    print(f"SITL process, best of {n} (CPU: {a.window_s:g} s window after {SETTLE_S:g} s)")
+    _print(rows, f"SITL process, best of {n} (CPU: {a.window_s:g} s window after {SETTLE_S:g} s)")
+    return 0
+
+
+def ratio_rows(*, sim_s: float, repeats: int) -> list[tuple[str, str, str]]:
+    """Issue 17 item 2: the SITL flying + recording against the bare core loop."""
+    sw, bw, sc, bc = core_ratio(sim_s=sim_s, repeats=repeats)
+    return [
+        ("bare core loop (Simulation.step), flying", f"{bw:.0f}x real time", ""),
+        ("  SITL flying + recording / bare, wall", f"{sw / bw:.0%} ({sw:.0f}x)",
+         f">= {TARGET_CORE_RATIO:.0%}"),
+        ("  the same per CPU s (every thread)", f"{sc / bc:.0%} ({sc:.0f}x / {bc:.0f}x)", ""),
+    ]  # fmt: skip
+
+
+def _print(rows: list[tuple[str, str, str]], title: str) -> None:
+    print(title)
     print(f"{'figure':<40} {'measured':>22}  target")
     for name, value, target in rows:
         print(f"{name:<40} {value:>22}  {target}")
-    return 0
+    print(f'machine: python -m timeit "sum(range(1000))": {machine_figure()}')
 
 
 if __name__ == "__main__":
