@@ -82,3 +82,14 @@ class Harness:
         acks = self.take("COMMAND_ACK")
         assert len(acks) <= 1, f"want one COMMAND_ACK got {len(acks)}"
         return acks[0] if acks else None
+
+
+def flying(seconds: float) -> Harness:
+    """A harness armed in GUIDED at 1500 rpm toward 5 m depth, after ``seconds`` of flight."""
+    h = Harness()
+    h.core.arm()
+    h.core.set_mode("GUIDED")
+    h.core.set_rpm(1500)
+    h.core.set_depth(5.0)
+    h.run(seconds)
+    return h

@@ -8,19 +8,14 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from sitl.mavlink.encoders import ENCODERS
 from sitl.mavlink.framing import MAX_BATCH_BYTES, batches, pack
-from tests.sitl.sim_harness import Harness
+from tests.sitl.sim_harness import flying
 
 KEY = bytes(range(32))
 
 
 def _streamed_messages() -> list[Any]:
     """Every message the vehicle can stream, from a flying vehicle (armed, GUIDED, AUTO off)."""
-    h = Harness()
-    h.core.arm()
-    h.core.set_mode("GUIDED")
-    h.core.set_rpm(1500)
-    h.core.set_depth(5.0)
-    h.run(2.0)
+    h = flying(2.0)
     out: list[Any] = []
     for msgid in sorted(ENCODERS):
         msg = h.sim.message_now(msgid)

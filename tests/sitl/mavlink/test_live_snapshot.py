@@ -8,17 +8,7 @@ from dataclasses import fields
 from sitl.mavlink.encoders import ENCODERS
 from sitl.mavlink.live_snapshot import FIELDS, LiveSnapshot
 from sitl.mavlink.snapshot import Snapshot
-from tests.sitl.sim_harness import Harness
-
-
-def _flying() -> Harness:
-    h = Harness()
-    h.core.arm()
-    h.core.set_mode("GUIDED")
-    h.core.set_rpm(1500)
-    h.core.set_depth(5.0)
-    h.run(1.5)
-    return h
+from tests.sitl.sim_harness import flying
 
 
 def test_every_snapshot_field_has_a_live_getter():
@@ -27,7 +17,7 @@ def test_every_snapshot_field_has_a_live_getter():
 
 
 def test_fields_read_in_any_order_equal_the_full_snapshot():
-    h = _flying()
+    h = flying(1.5)
     full = h.sim.snapshot()
     live = LiveSnapshot(h.sim)
     assert isinstance(live, Snapshot)
@@ -38,7 +28,7 @@ def test_fields_read_in_any_order_equal_the_full_snapshot():
 
 
 def test_every_encoder_packs_the_same_from_a_live_snapshot():
-    h = _flying()
+    h = flying(1.5)
     full = h.sim.snapshot()
     for msgid, enc in ENCODERS.items():
         a, b = enc(LiveSnapshot(h.sim)), enc(full)
