@@ -1,7 +1,8 @@
 """The run loop: the one module that sleeps.
 
 Simulated time is ``k * dt``; the loop only decides *when in wall time* step k runs: at
-``anchor + (k - k_anchor) * dt / speedup``, or immediately when the speed-up is infinite. A host
+``anchor + (k - k_anchor) * dt / speedup``, or immediately when the speed-up is infinite (then
+in blocks of steps between the instants a client could see: ``MavlinkVehicle.step``). A host
 that falls behind runs late rather than dropping steps (and re-anchors instead of bursting to
 catch up). Independently of simulated time, a HEARTBEAT goes out at least once per wall second
 so clients keep the link while the simulation is slow. The achieved real-time factor is measured

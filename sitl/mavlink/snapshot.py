@@ -1,4 +1,7 @@
-"""The telemetry view of one step: everything every encoder needs, in SI (built once a step).
+"""The telemetry view of one step: everything every encoder needs, in SI.
+
+The vehicle hands encoders a ``sitl.mavlink.live_snapshot.LiveSnapshot``: a ``Snapshot`` whose
+fields are computed when first read, once per step with telemetry due.
 
 Encoders (``sitl.mavlink.encoders``, ``sitl.mavlink.targets``) are pure functions of a
 ``Snapshot``; the table of them is static, because the snapshot is complete.
