@@ -343,8 +343,11 @@ class Engine:
                 self.s = self.model.step(s, (0.0, 0.0, n), self.dt, self.current_ned)
             except PlantFault as exc:
                 self._fault(exc)
-        if self.ocean_run is not None:
-            self._ocean_step()
+        run = self.ocean_run
+        if run is not None:  # the ocean at t + dt: contact, current, sensors, navigation
+            run.step(self.s)  # stops the hull at the seafloor, in place
+            if int(run.estimate[E_EVENTS]) & V_CONTACT_ONSET:  # raw bits: no enum per step
+                self._bottom_contact()
         if k % self._slow_divisor == 0:
             self._battery_tick()
             self._pilot_tick()
@@ -440,14 +443,6 @@ class Engine:
         except PlantFault as exc:
             return exc
         return PlantFault(FAULT_TEXT[code])
-
-    def _ocean_step(self) -> None:
-        """The ocean after the plant step: contact, current, sensors, navigation at t + dt."""
-        run = self.ocean_run
-        assert run is not None
-        run.step(self.s)  # stops the hull at the seafloor, in place
-        if int(run.estimate[E_EVENTS]) & V_CONTACT_ONSET:  # the raw bits: no enum per step
-            self._bottom_contact()
 
     def _bottom_contact(self) -> None:
         """The hull reached the seafloor: an event, and the reaction the settings name."""

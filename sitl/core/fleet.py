@@ -5,7 +5,7 @@ sensors. ``Fleet`` adds what ``Simulation`` does around that step when an enviro
 (``sitl.core.engine``): each vehicle's autopilot steers by its navigation estimate, and after
 every plant step its ocean (``sitl.ocean.kernel.ocean_step``: bottom contact, the current for
 the next step, the sensors due, the navigation filter) advances. Per vehicle-step it runs
-exactly what ``Engine._armed_step`` and ``Engine._ocean_step`` run, the same compiled
+exactly what ``Engine._armed_step`` and the ocean part of ``Engine._step`` run, the same compiled
 functions in the same order, so K vehicles equal K armed ``Simulation`` runs in an AUTO-free
 mode with the same setpoint (tested to 1e-12).
 

@@ -189,7 +189,11 @@ class OceanRun:
             ``s`` (stopped at the floor on contact).
         """
         self.k += 1
-        self._advance(s)
+        # _advance inlined: this runs every physics step, and a Python frame is a third of
+        # the ocean's cost next to its compiled kernel
+        mask = ocean_step(self.ocean.ps, self.world, s, self.k, self.noise.z, self.estimate)
+        if mask:
+            self.noise.refill(mask, self.world)
         self.state = s
         return s
 
