@@ -94,20 +94,29 @@ class CampaignVehicle(MavlinkVehicle):
         super().__init__(sim, **kwargs)
         self.probe = NavProbe()
 
-    def step(self) -> None:
-        """One physics step as remus-sitl runs it, then the probe."""
-        super().step()
+    def step(self, max_steps: int = 1) -> int:
+        """Physics steps as remus-sitl runs them, then the probe.
+
+        A block of steps ends at every probe instant, so the samples do not depend on how
+        the loop groups the steps.
+        """
+        to_probe = NAV_PROBE_STEPS - self.sim.k % NAV_PROBE_STEPS
+        ran = super().step(min(max_steps, to_probe))
         self.probe.sample(self.sim)
+        return ran
 
 
 def build_simulation(run: RunSetup, *, recorder: Recorder | None = None) -> Simulation:
     """The run's simulation core: dispersed plant, nominal inversion model, ocean, start."""
-    config = SimConfig(home=run.home, initial_depth_m=run.initial_depth_m)
+    plant = VehicleModel(run.plant)
+    start = None  # at rest and level at the surface, heading home.heading
+    if run.initial_depth_m is not None:
+        start = plant.initial_state(depth_m=run.initial_depth_m, heading_rad=run.home.heading)
     settings = Settings(gcs_failsafe=GcsFailsafe(action=GcsAction.DISABLED))
     return Simulation(
-        config, model=VehicleModel(run.plant), gains=run.gains, recorder=recorder,
+        SimConfig(home=run.home), model=plant, gains=run.gains, recorder=recorder,
         settings=settings, battery=run.battery, inversion_model=VehicleModel(run.inversion),
-        environment=run.environment, seed=run.seed,
+        environment=run.environment, seed=run.seed, initial_state=start,
     )  # fmt: skip
 
 
