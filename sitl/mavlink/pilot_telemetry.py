@@ -20,6 +20,8 @@ from sitl.mavlink.snapshot import Snapshot
 
 PWM_CENTRE, PWM_HALF_RANGE = 1500, 400
 RSSI_UNKNOWN = 255
+#: SERVO_OUTPUT_RAW's time_usec is a uint32: it wraps every 71.6 min, as ArduPilot's micros32.
+UINT32_WRAP = 1 << 32
 #: SERVOn_FUNCTION values an output can carry here (ArduPilot's SRV_Channel numbers).
 FUNCTION_NONE, FUNCTION_ELEVATOR, FUNCTION_RUDDER, FUNCTION_MOTOR1, FUNCTION_THROTTLE = (
     0, 19, 21, 33, 70,
@@ -46,7 +48,7 @@ def servo_output_raw(sn: Snapshot) -> Any:
     }  # fmt: skip
     pwm = [by_function.get(f, 0) for f in sn.servo_functions[:8]]
     pwm += [0] * (8 - len(pwm))
-    return mavlink.MAVLink_servo_output_raw_message(sn.time_boot_ms * 1000, 0, *pwm)
+    return mavlink.MAVLink_servo_output_raw_message(sn.time_boot_ms * 1000 % UINT32_WRAP, 0, *pwm)
 
 
 def rc_channels(sn: Snapshot) -> Any:

@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import struct
+from dataclasses import replace
+
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from sitl.mavlink.encoders import ENCODERS
 from sitl.mavlink.streams import GROUPS
 from tests.sitl.sim_harness import Harness
 
@@ -71,3 +75,31 @@ def test_surface_depth_decides_the_gnss_fix():
     assert h.sim.message_now(24).fix_type == 3
     h.feed(mavlink.MAVLink_param_set_message(1, 1, b"SURFACE_DEPTH", -20.0, 9))
     assert h.sim.message_now(24).fix_type == 1, "want no fix below SURFACE_DEPTH -20 cm"
+
+
+LONG_MISSION_S = 30 * 24 * 3600.0  # a month of simulated time: past every uint32 us wrap
+
+
+def test_every_message_packs_after_a_month_of_simulated_time():
+    """Timestamps in uint32 fields wrap as ArduPilot's do; none stops the telemetry.
+
+    SERVO_OUTPUT_RAW's time_usec is a uint32 of microseconds: unwrapped, it overflowed after
+    71.6 simulated minutes and ended a --speedup max run with a struct.error.
+    """
+    h = Harness()
+    sn = h.sim.snapshot()
+    ms = round(LONG_MISSION_S * 1000)
+    sn = replace(sn, time_boot_ms=ms, unix_usec=sn.unix_usec + ms * 1000)
+    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    for msg_id, encode in ENCODERS.items():
+        out = encode(sn)
+        for m in out if isinstance(out, tuple) else () if out is None else (out,):
+            try:
+                m.pack(mav)
+            except struct.error as exc:
+                raise AssertionError(f"want message {msg_id} packed at t={LONG_MISSION_S:.0f} s "
+                                     f"got {exc}") from None  # fmt: skip
+    servo = ENCODERS[mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW](sn)
+    assert servo.time_usec == ms * 1000 % (1 << 32), (
+        f"want time_usec {ms * 1000 % (1 << 32)} (wrapped) got {servo.time_usec}"
+    )
