@@ -7,6 +7,7 @@ maximum and final values when the file has it.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -18,8 +19,10 @@ ERROR_ENTITY = "/navigation/error_m"
 
 
 class _Series(Protocol):
-    t: npt.NDArray[np.float64]
-    v: npt.NDArray[np.float64]
+    @property
+    def t(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def v(self) -> npt.NDArray[np.float64]: ...
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -33,7 +36,7 @@ class NavErrorSummary:
     final_sd_m: float  # the vehicle's own 1-sigma uncertainty at the end
 
 
-def nav_summary(series: dict[str, _Series]) -> NavErrorSummary | None:
+def nav_summary(series: Mapping[str, _Series]) -> NavErrorSummary | None:
     """The summary of the error series, None when the recording has none."""
     s = series.get(ERROR_ENTITY)
     if s is None or len(s.t) == 0:
