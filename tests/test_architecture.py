@@ -14,7 +14,8 @@ Every ``import`` counts, at module level, inside functions and under ``TYPE_CHEC
   sitl/loop.py sleeps and only sitl/mavlink/endpoints.py opens sockets.
 * ground/ is a thin client: it never imports the simulator's packages, except
   ground/campaign/, whose headless runs are the simulator: it may import the core, the
-  ocean, the plant, remus-sitl's MAVLink vehicle and the autopilot, and its host.py (a
+  ocean, the plant, the distributions (sitl.dispersions, shared with sitl/gym/),
+  remus-sitl's MAVLink vehicle and the autopilot, and its host.py (a
   campaign run as a SITL process) also remus-sitl's loop, options, recorder and start-up
   errors. Of the rest of ground/ only the command line (cli.py) imports ground.campaign.
 * No import cycles among the modules of sitl/, autopilot/ and ground/.
@@ -88,7 +89,9 @@ ALLOWED = {"sitl/plant": _SHARED, "sitl/ocean": _SHARED}
 #: Folders inside a checked folder that have rules of their own.
 SEPARATE = {"ground": ("ground/campaign",)}
 #: ground/campaign/: the simulator a headless run needs (no sockets, loop, recorder, CLI).
-CAMPAIGN_ENGINE = {"sitl.core", "sitl.ocean", "sitl.plant", "sitl.mavlink", "autopilot"}
+CAMPAIGN_ENGINE = {
+    "sitl.core", "sitl.ocean", "sitl.plant", "sitl.mavlink", "sitl.dispersions", "autopilot",
+}  # fmt: skip
 #: ground/campaign/host.py is a SITL process: remus-sitl's loop, options, recorder, version.
 CAMPAIGN_HOST = CAMPAIGN_ENGINE | {
     "sitl.__version__", "sitl.loop", "sitl.cli", "sitl.pacing", "sitl.recording", "sitl.errors",

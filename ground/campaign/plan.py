@@ -2,7 +2,7 @@
 
 ``draw_run(campaign, i)`` gives every dispersion's value for run i and the run's seed; the
 seeds come from ``numpy.random.SeedSequence(master)``'s children as
-:mod:`ground.campaign.distributions` describes (one stream per dispersion per run), never a
+:mod:`sitl.dispersions` describes (one stream per dispersion per run), never a
 global generator, so the same run is the same on any worker, in any order, at any count.
 """
 
@@ -12,9 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ground.campaign import distributions as dist
 from ground.campaign.spec import Campaign
 from ground.campaign.targets import RunSetup, setup
+from sitl import dispersions as dist
 
 #: The stream the run's own ocean and sensor seed is drawn from (when not dispersed).
 SEED_STREAM = "sensors.seed"

@@ -18,7 +18,7 @@ Schema (paths relative to the campaign file; errors name the key path, e.g.
 
     [dispersions.plant.hydro]            # [dispersions.GROUP.KEY]: see ground.campaign.targets
     distribution = "uniform"             # fixed / uniform / normal / choice / grid
-    low = 0.8                            #   (keys: ground.campaign.distributions)
+    low = 0.8                            #   (keys: sitl.dispersions)
     high = 1.2
 """
 
@@ -33,9 +33,9 @@ from typing import Any
 
 import autopilot as ap
 from ground import scenario as scenario_file
-from ground.campaign import distributions as dist
 from ground.campaign.targets import Base, Target, check_base, target
 from ground.errors import GroundError, ScenarioError
+from sitl import dispersions as dist
 from sitl.core import DEFAULT_HOME, Home, load_battery
 from sitl.ocean import Environment, EnvironmentFileError, load_environment, shipped
 from sitl.plant import VehicleFileError, load_params

@@ -26,15 +26,8 @@ import logging
 
 import gymnasium
 
-from sitl.gym.dispersion import (
-    DEFAULT_DISPERSION,
-    Choice,
-    Dispersion,
-    EpisodeDraw,
-    Fixed,
-    Normal,
-    Uniform,
-)  # fmt: skip
+from sitl.dispersions import Choice, Fixed, Normal, Uniform
+from sitl.gym.dispersion import DEFAULT_DISPERSION, Dispersion, EpisodeDraw
 from sitl.gym.env import RemusEnv
 from sitl.gym.episode import Reason
 from sitl.gym.vector import RemusVectorEnv

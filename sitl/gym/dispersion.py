@@ -3,7 +3,7 @@
 The same kinds and names as a campaign's dispersions (model factors ``hydro`` and ``mass``
 and single coefficients on the *plant*, with the autopilot keeping the nominal inversion
 model; the current's speed and direction; the sensor seed), with the same distributions
-(fixed, uniform, normal, choice). Every number is drawn from the episode's
+(fixed, uniform, normal, choice: ``sitl.dispersions``). Every number is drawn from the episode's
 ``numpy.random.Generator``, itself spawned from ``numpy.random.SeedSequence``: never a global
 generator, so an episode is a pure function of its seed.
 
@@ -12,7 +12,8 @@ generator, so an episode is a pure function of its seed.
     =======================  ================================================================
     ``hydro``                factor on every hydrodynamic coefficient (``params.scaled``)
     ``mass``                 factor on the combined mass matrix (``params.scaled``)
-    ``coefficients``         factor per named coefficient (``{"M_qq": Uniform(0.8, 1.2)}``)
+    ``coefficients``         factor per named coefficient
+                             (``{"M_qq": Uniform(low=0.8, high=1.2)}``)
     ``current_speed_m_s``    a uniform mean flow of this speed replaces the file's mean flow
                              (its tide and variation stay); None keeps the file's current
     ``current_toward_deg``   the direction it flows toward (deg from north)
@@ -27,75 +28,16 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from types import MappingProxyType
-from typing import TypeAlias
 
 import numpy as np
 
+from sitl.dispersions import Drawn as Distribution
+from sitl.dispersions import Uniform
+from sitl.dispersions import draw as draw_value
 from sitl.ocean import Environment
 from sitl.ocean.current import CurrentSpec
 from sitl.plant import VehicleModel
 from sitl.plant.params import VehicleParams
-
-
-@dataclass(frozen=True, slots=True)
-class Fixed:
-    """Always ``value``."""
-
-    value: float
-
-    def draw(self, rng: np.random.Generator) -> float:
-        """The value (draws nothing)."""
-        return float(self.value)
-
-
-@dataclass(frozen=True, slots=True)
-class Uniform:
-    """Uniform on [low, high)."""
-
-    low: float
-    high: float
-
-    def __post_init__(self) -> None:
-        if not (math.isfinite(self.low) and math.isfinite(self.high) and self.low <= self.high):
-            raise ValueError(f"Uniform: want finite low <= high, got {self.low}, {self.high}")
-
-    def draw(self, rng: np.random.Generator) -> float:
-        """One draw."""
-        return float(rng.uniform(self.low, self.high))
-
-
-@dataclass(frozen=True, slots=True)
-class Normal:
-    """Normal with ``mean`` and standard deviation ``sd``."""
-
-    mean: float
-    sd: float
-
-    def __post_init__(self) -> None:
-        if not (math.isfinite(self.mean) and math.isfinite(self.sd) and self.sd >= 0.0):
-            raise ValueError(f"Normal: want finite mean and sd >= 0, got {self.mean}, {self.sd}")
-
-    def draw(self, rng: np.random.Generator) -> float:
-        """One draw."""
-        return float(rng.normal(self.mean, self.sd))
-
-
-@dataclass(frozen=True, slots=True)
-class Choice:
-    """One of ``values``, equally likely."""
-
-    values: tuple[float, ...]
-
-    def __post_init__(self) -> None:
-        if not self.values:
-            raise ValueError("Choice: want at least one value")
-
-    def draw(self, rng: np.random.Generator) -> float:
-        """One draw."""
-        return float(self.values[int(rng.integers(len(self.values)))])
-
-
-Distribution: TypeAlias = Fixed | Uniform | Normal | Choice
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -117,8 +59,8 @@ class Dispersion:
 #: The campaigns' robustness study: hydrodynamics +-20 %, mass +-10 %, 0-0.3 m/s currents
 #: from any direction (issue 16's shipped example).
 DEFAULT_DISPERSION = Dispersion(
-    hydro=Uniform(0.8, 1.2), mass=Uniform(0.9, 1.1), current_speed_m_s=Uniform(0.0, 0.3),
-    current_toward_deg=Uniform(0.0, 360.0),
+    hydro=Uniform(low=0.8, high=1.2), mass=Uniform(low=0.9, high=1.1),
+    current_speed_m_s=Uniform(low=0.0, high=0.3), current_toward_deg=Uniform(low=0.0, high=360.0),
 )  # fmt: skip
 
 
@@ -151,13 +93,13 @@ def draw(dispersion: Dispersion | None, rng: np.random.Generator) -> EpisodeDraw
     if dispersion is None:
         return EpisodeDraw(sensor_seed=sensor_seed)
     d = dispersion
-    hydro = d.hydro.draw(rng) if d.hydro is not None else 1.0
-    mass = d.mass.draw(rng) if d.mass is not None else 1.0
-    coeffs = {name: d.coefficients[name].draw(rng) for name in sorted(d.coefficients)}
+    hydro = draw_value(d.hydro, rng) if d.hydro is not None else 1.0
+    mass = draw_value(d.mass, rng) if d.mass is not None else 1.0
+    coeffs = {name: draw_value(d.coefficients[name], rng) for name in sorted(d.coefficients)}
     speed = toward = None
     if d.current_speed_m_s is not None and d.current_toward_deg is not None:
-        speed = max(0.0, d.current_speed_m_s.draw(rng))
-        toward = d.current_toward_deg.draw(rng)
+        speed = max(0.0, draw_value(d.current_speed_m_s, rng))
+        toward = draw_value(d.current_toward_deg, rng)
     return EpisodeDraw(hydro=hydro, mass=mass, coefficients=coeffs, current_speed_m_s=speed,
                        current_toward_deg=toward, sensor_seed=sensor_seed)  # fmt: skip
 

@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from ground.campaign import distributions as dist
 from ground.campaign.spec import CampaignError, load_campaign
+from sitl import dispersions as dist
 
 ROOT = Path(__file__).resolve().parents[3]
 DATA = Path(__file__).with_name("data")

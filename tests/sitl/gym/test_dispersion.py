@@ -7,14 +7,11 @@ import math
 import numpy as np
 import pytest
 
+from sitl.dispersions import Fixed
 from sitl.gym.dispersion import (
     DEFAULT_DISPERSION,
-    Choice,
     Dispersion,
     EpisodeDraw,
-    Fixed,
-    Normal,
-    Uniform,
     dispersed_environment,
     dispersed_params,
     dispersed_plant,
@@ -41,17 +38,9 @@ def test_draws_are_a_function_of_the_seed_and_within_their_ranges():
     assert draw(None, _rng(1)) == EpisodeDraw(sensor_seed=draw(None, _rng(1)).sensor_seed)
 
 
-def test_the_distributions_draw_what_they_say_and_reject_bad_parameters():
-    rng = _rng(0)
-    assert Fixed(1.5).draw(rng) == 1.5
-    assert Choice((0.9, 1.1)).draw(rng) in (0.9, 1.1)
-    xs = [Normal(1.0, 0.1).draw(rng) for _ in range(2000)]
-    assert abs(np.mean(xs) - 1.0) < 0.01, f"want mean 1.0 (+- 0.01) got {np.mean(xs)}"
-    for bad in (lambda: Uniform(2.0, 1.0), lambda: Normal(0.0, -1.0), lambda: Choice(())):
-        with pytest.raises(ValueError, match="want"):
-            bad()
+def test_a_current_needs_both_speed_and_direction():
     with pytest.raises(ValueError, match="together"):
-        Dispersion(current_speed_m_s=Fixed(0.1))
+        Dispersion(current_speed_m_s=Fixed(value=0.1))
 
 
 def test_model_factors_and_single_coefficients_scale_the_plant_only():

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from ground.campaign import distributions as dist
+from sitl import dispersions as dist
 
 DRAWS = 4000
 #: Sampling tolerance on a mean: 5 standard errors.
@@ -95,3 +95,15 @@ def test_support_and_values() -> None:
     assert dist.support(dist.Grid(values=(3.0, 1.0, 2.0))) == (1.0, 3.0)
     assert dist.values_of(dist.Uniform(low=0, high=1)) is None
     assert dist.values_of(dist.Choice(values=(1.0, 2.0))) == (1.0, 2.0)
+
+
+def test_bad_parameters_are_refused_when_built_from_python():
+    """A campaign file is checked key by key first; code building values gets a ValueError."""
+    bad = (
+        lambda: dist.Uniform(low=2.0, high=1.0), lambda: dist.Normal(mean=0.0, sd=-1.0),
+        lambda: dist.Normal(mean=0.0, sd=1.0, low=1.0, high=0.0), lambda: dist.Choice(values=()),
+        lambda: dist.Fixed(value=math.nan),
+    )  # fmt: skip
+    for make in bad:
+        with pytest.raises(ValueError, match="want"):
+            make()

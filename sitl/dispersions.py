@@ -1,5 +1,8 @@
 """The distributions a dispersion draws from, and how run i draws: its own seeded stream.
 
+One definition for campaigns (``ground.campaign``, from a campaign file) and the Gymnasium
+environments (``sitl.gym``, per episode from ``reset(seed=...)``).
+
 Five kinds, as a campaign file writes them (``distribution = "..."``):
 
 =========  ==============================  ==============================================
@@ -43,6 +46,10 @@ class Fixed:
 
     value: float
 
+    def __post_init__(self) -> None:
+        if not math.isfinite(self.value):
+            raise ValueError(f"Fixed: want a finite value, got {self.value}")
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Uniform:
@@ -50,6 +57,10 @@ class Uniform:
 
     low: float
     high: float
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.low) and math.isfinite(self.high) and self.low <= self.high):
+            raise ValueError(f"Uniform: want finite low <= high, got {self.low}, {self.high}")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -60,6 +71,12 @@ class Normal:
     sd: float
     low: float = -math.inf
     high: float = math.inf
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.mean) and math.isfinite(self.sd) and self.sd >= 0.0):
+            raise ValueError(f"Normal: want finite mean and sd >= 0, got {self.mean}, {self.sd}")
+        if self.low > self.high:
+            raise ValueError(f"Normal: want low <= high, got {self.low}, {self.high}")
 
     @property
     def is_truncated(self) -> bool:
@@ -80,6 +97,10 @@ class Choice:
     values: tuple[float, ...]
     weights: tuple[float, ...] | None = None
 
+    def __post_init__(self) -> None:
+        if not self.values:
+            raise ValueError("Choice: want at least one value")
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Grid:
@@ -89,6 +110,8 @@ class Grid:
 
 
 Distribution = Fixed | Uniform | Normal | Choice | Grid
+#: The kinds a run or an episode draws a value from (a grid is walked, not drawn).
+Drawn = Fixed | Uniform | Normal | Choice
 
 
 def support(dist: Distribution) -> tuple[float, float]:
