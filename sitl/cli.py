@@ -21,6 +21,7 @@ from typing import Any
 
 from sitl import __version__
 from sitl.endpoints import DEFAULT_OUT_PORTS, EndpointError, EndpointSpec, parse_url
+from sitl.recording import options as recording_options  # i20 (no rerun import)
 from sitl.telemetry import Home
 
 log = logging.getLogger("remus-sitl")
@@ -129,6 +130,7 @@ def build_parser() -> argparse.ArgumentParser:
     rec = p.add_mutually_exclusive_group()
     rec.add_argument("--record", metavar="PATH.rrd", help="recording file (default timestamped)")
     rec.add_argument("--no-record", action="store_true", help="do not record")
+    recording_options.add_arguments(p)  # i20: --view, --connect, --record-hz
     p.add_argument(
         "--signing-key",
         type=signing_key,
@@ -162,6 +164,7 @@ def main(argv: list[str] | None = None) -> int:
                         format="%(asctime)s %(name)s %(levelname)s: %(message)s")  # fmt: skip
     if not 0 <= args.instance <= 100 or not 1 <= args.sysid + args.instance <= 255:
         parser.error("instance 0..100 and sysid + instance within 1..255")
+    recording_options.check_arguments(parser, args)  # i20
     stop = _Stop()
     signal.signal(signal.SIGINT, stop)
     signal.signal(signal.SIGTERM, stop)
@@ -211,7 +214,7 @@ def _build(args: argparse.Namespace) -> tuple[Any, int | None]:
         links = LinkSet(endpoints, ids=(sysid, 1), dt=config.dt,
                         available=set(ENCODERS) | {42},
                         signing_key=args.signing_key)  # fmt: skip
-        recorder = _recorder(args, model=model)
+        recorder = _recorder(args, model=model, dt=config.dt)  # i20: dt for --record-hz
     except BaseException:
         for ep in endpoints:
             ep.close()
@@ -236,7 +239,7 @@ def _build(args: argparse.Namespace) -> tuple[Any, int | None]:
     return sim, steps
 
 
-def _recorder(args: argparse.Namespace, *, model: Any) -> Any:
+def _recorder(args: argparse.Namespace, *, model: Any, dt: float) -> Any:
     from sitl import recording  # Recorder (and with it rerun) loads only when recording
 
     if args.no_record:
@@ -249,4 +252,5 @@ def _recorder(args: argparse.Namespace, *, model: Any) -> Any:
         "gains": args.gains or "default",
         "command line": " ".join(sys.argv),
     }
-    return recording.Recorder.open(path, metadata=meta)
+    config = recording.config_from_args(args, model=model, dt=dt)  # i20
+    return recording.Recorder.open(path, metadata=meta, config=config)

@@ -24,6 +24,7 @@ from sitl.mission import GeoPoint, geo_to_ned
 from sitl.mission_auto import AutoRunner
 from sitl.mission_protocol import MissionProtocol
 from sitl.plant import PlantFault, VehicleModel
+from sitl.recording import mission_path  # i20: the planned path for the recording (no rerun)
 from sitl.telemetry import (
     ENCODERS,
     MAV_STATE_ACTIVE,
@@ -120,6 +121,7 @@ class Sim:
         self.handlers = Handlers(self)
         self.params = build_params(self)
         self.auto = AutoRunner(self)
+        self._recorded_mission = self.missions.version  # i20: mission drawn in the recording
 
     # ----------------------------------------------------------------- configuration
     def limits(self) -> Limits:
@@ -165,6 +167,10 @@ class Sim:
             self._script_i += 1
         for link, msg in self.links.poll():
             self.handlers.handle(link, msg)
+        if self.missions.version != self._recorded_mission:  # i20: an upload completed: draw it
+            self._recorded_mission = self.missions.version
+            path = mission_path(self.missions.items)
+            self.recorder.mission(self.t, path.points_ned, path.labels)
         self.auto.update(k)
         vehicle, s = self.vehicle, self.s
         sp = self._sp = vehicle.setpoint(s, self.dt)

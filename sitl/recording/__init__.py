@@ -1,12 +1,15 @@
 """Rerun recording sink: every SITL run leaves an ``.rrd`` file laid out like the paper's figures.
 
 This package is the only part of ``sitl`` that imports rerun. ``record`` is called once per
-physics step and only appends to buffers (about 1 us); the rows go to the file with ``send_columns``
-when a wall-clock second has passed or the buffer is full, so a real-time run sends once per
-simulated second and a fast run sends in larger batches (issue 5: logging must not slow the loop).
+physics step and only appends to buffers (about 1 us); the rows go to the file in large chunks
+(``FILE_CHUNK_SIM_S`` of simulation or ``FILE_WALL_S`` of wall time) and, with a live view
+(``--view``, ``--connect``), to the viewer every ``LIVE_WALL_S`` through a worker thread that
+never blocks the loop. ``--record-hz N`` keeps the series at N Hz, with events, mode/arming
+changes and setpoint steps at their exact steps (``decimate``).
 
-Entities (timelines ``sim_time`` = k*dt as a duration, ``wall_time`` = exact ns timestamps).
-Each plot is one vector ``Scalars`` entity; its series, in order, are listed in ``SERIES``:
+Entities (timelines ``sim_time`` = k*dt as a duration, ``wall_time`` = exact ns timestamps;
+the 3D scene is on ``sim_time`` only). Each plot is one vector ``Scalars`` entity; its series,
+in order, are listed in ``SERIES``:
 
 ==========================  ==============================================================
 ``/control/depth_m``        setpoint (raw, NaN when the channel is inactive), desired (z_d,
@@ -20,14 +23,20 @@ Each plot is one vector ``Scalars`` entity; its series, in order, are listed in 
 ``/control/roll_deg``       actual (phi)
 ``/status/mode``            TextLog: "mode <name>" at each change of the mode name
 ``/events``                 TextLog: events given to ``Recorder.event``
-``/world/...``              NED 3D scene at 10 Hz: vehicle pose, hull, fins, trail, water
-                            surface patch, depth-setpoint plane
-``/run/metadata``           static markdown: vehicle file, gains, version, command line
+``/world/...``              NED 3D scene (``scene``, ``world``): vehicle position, attitude,
+                            hull mesh, fins at the applied angles, chase-camera frame, trail,
+                            water surface, depth-setpoint square, mission, seafloor, current
+``/run/metadata``           static markdown: vehicle file, gains, version, command line, rate
 ==========================  ==============================================================
 
-Modules: ``files`` (file name, writability check, ``RecordingError``), ``columns`` (buffered
-rows to plot columns, no rerun), ``scene`` (3D scene), ``blueprint`` (static content and
-layout), ``recorder`` (``Recorder``, loaded lazily), ``null`` (``NullRecorder``, no rerun).
+Modules (those marked * import no rerun): ``files``* (file name, writability check,
+``RecordingError``), ``columns``* (buffered rows to plot columns), ``decimate``* (which steps a
+decimated recording keeps), ``hull``* (hull mesh and fins), ``plan``* (mission items to a
+path), ``target``* (``--view``/``--connect`` targets), ``options``* (``RecorderConfig``, the
+flags), ``null``* (``NullRecorder``), ``scene`` (3D rows), ``world`` (mission, seafloor,
+current), ``batch`` (rows to one sink), ``outlet`` (file and live sinks), ``live`` (viewer
+spawn, live stream), ``blueprint`` (static content and layout), ``recorder`` (``Recorder``,
+loaded lazily).
 """
 
 from __future__ import annotations
@@ -35,32 +44,71 @@ from __future__ import annotations
 from typing import Any
 
 from sitl.recording.columns import SERIES
+from sitl.recording.decimate import stride
 from sitl.recording.files import MIN_FREE_BYTES, RecordingError, default_recording_path
 from sitl.recording.null import NullRecorder
+from sitl.recording.options import (
+    RecorderConfig,
+    add_arguments,
+    check_arguments,
+    config_from_args,
+    quiet_rerun_connection_logs,
+)
+from sitl.recording.plan import MissionPath, mission_path
+from sitl.recording.target import (
+    DEFAULT_VIEW_PORT,
+    RERUN_QUIET_LOG,
+    LiveTarget,
+    connect_target,
+    view_target,
+)
 
 #: Names whose module imports rerun (~0.3 s): loaded on first use, so that a run with
 #: recording off (NullRecorder) never imports rerun at all.
-_RERUN_NAMES = frozenset({"APPLICATION_ID", "CAPACITY_ROWS", "FLUSH_WALL_S", "POSE_RATE_HZ",
-                          "Recorder"})  # fmt: skip
+_RECORDER_NAMES = frozenset(
+    {"APPLICATION_ID", "FILE_CHUNK_SIM_S", "FILE_WALL_S", "FLUSH_WALL_S", "LIVE_WALL_S",
+     "POSE_RATE_HZ", "Recorder"}
+)  # fmt: skip
+_LIVE_NAMES = frozenset({"find_viewer"})
 
 
 def __getattr__(name: str) -> Any:
-    if name in _RERUN_NAMES:
+    if name in _RECORDER_NAMES:
         from sitl.recording import recorder
 
         return getattr(recorder, name)
+    if name in _LIVE_NAMES:
+        from sitl.recording import live
+
+        return getattr(live, name)
     raise AttributeError(f"module 'sitl.recording' has no attribute {name!r}")
 
 
 __all__ = [
     "APPLICATION_ID",
-    "CAPACITY_ROWS",
+    "DEFAULT_VIEW_PORT",
+    "FILE_CHUNK_SIM_S",
+    "FILE_WALL_S",
     "FLUSH_WALL_S",
+    "LIVE_WALL_S",
     "MIN_FREE_BYTES",
     "POSE_RATE_HZ",
+    "RERUN_QUIET_LOG",
     "SERIES",
+    "LiveTarget",
+    "MissionPath",
     "NullRecorder",
     "Recorder",
+    "RecorderConfig",
     "RecordingError",
+    "add_arguments",
+    "check_arguments",
+    "config_from_args",
+    "connect_target",
     "default_recording_path",
+    "find_viewer",
+    "mission_path",
+    "quiet_rerun_connection_logs",
+    "stride",
+    "view_target",
 ]

@@ -21,25 +21,29 @@ _SERIES_STYLE = {  # leaf name -> (colour, width)
 
 
 #: Initial eye of the vehicle view relative to the vehicle (NED, m): aft, to starboard, above.
-_EYE_M = (-3.0, 2.5, -1.5)
+_EYE_M = (-2.6, 1.2, -0.8)
+_LEGEND_CORNER = rrb.Corner2D.LeftTop
 
 
-def log_static(rec: rr.RecordingStream, metadata: Mapping[str, str]) -> None:
+def log_static(
+    rec: rr.RecordingStream, metadata: Mapping[str, str], *, length_m: float, diameter_m: float
+) -> None:
     """Coordinates, geometry, series styles and the run metadata document (static).
 
     Args:
         rec: The recording stream.
         metadata: Run facts (vehicle file, gains, version, command line, ...) as a table.
+        length_m: Hull length for the 3D view (m).
+        diameter_m: Hull diameter for the 3D view (m).
     """
-    log_world_static(rec)
+    log_world_static(rec, length_m=length_m, diameter_m=diameter_m)
     for path, leaves in SERIES.items():
-        quantity = path.rsplit("/", 1)[1]
         rec.log(
             path,
             rr.SeriesLines(
                 colors=[_SERIES_STYLE[x][0] for x in leaves],
                 widths=[_SERIES_STYLE[x][1] for x in leaves],
-                names=[f"{quantity} {x}" for x in leaves],
+                names=list(leaves),
             ),
             static=True,
         )
@@ -61,64 +65,70 @@ def _plot(name: str, origin: str) -> Any:
     whole = rr.TimeRange(
         start=rrb.TimeRangeBoundary.infinite(), end=rrb.TimeRangeBoundary.infinite()
     )
-    return rrb.TimeSeriesView(name=name, origin=origin, axis_x=rrb.TimeAxis(view_range=whole))
+    return rrb.TimeSeriesView(
+        name=name,
+        origin=origin,
+        axis_x=rrb.TimeAxis(view_range=whole),
+        plot_legend=rrb.PlotLegend(corner=_LEGEND_CORNER),
+    )
 
 
-def _left_column() -> Any:
-    """3D views (vehicle, trajectory with an infinite trail), events and run metadata."""
+def _views_3d() -> Any:
+    """The vehicle close up (the camera follows it) over the mission overview with the trail."""
     trail = rrb.VisibleTimeRange(
         "sim_time",
         start=rrb.TimeRangeBoundary.infinite(),
         end=rrb.TimeRangeBoundary.cursor_relative(),
     )
-    return rrb.Vertical(
-        rrb.Horizontal(
-            rrb.Spatial3DView(
-                name="Vehicle (NED)",
-                origin="/world",
-                contents=["+ /world/**", "- /world/trajectory"],
-                eye_controls=rrb.EyeControls3D(  # close behind, above and to starboard; follows
-                    kind=rrb.Eye3DKind.Orbital,
-                    eye_up=(0.0, 0.0, -1.0),
-                    tracking_entity="/world/vehicle",
-                ),
-            ),
-            rrb.Spatial3DView(
-                name="Trajectory (NED)",
-                origin="/world",
-                time_ranges=trail,
-                contents=["+ /world/trajectory", "+ /world/surface", "+ /world/depth_setpoint"],
-            ),
+    vehicle = rrb.Spatial3DView(
+        name="Vehicle (NED, camera follows)",
+        origin="/world/chase",  # position and heading: the camera stays behind the vehicle
+        contents=[
+            "+ /world/**",
+            "- /world/trajectory",
+            "- /world/mission/waypoints",
+            "- /world/near/marker",
+        ],
+        line_grid=rrb.LineGrid3D(visible=False),  # it would move with the vehicle: misleading
+        eye_controls=rrb.EyeControls3D(
+            kind=rrb.Eye3DKind.Orbital,
+            position=_EYE_M,
+            look_target=(0.0, 0.0, 0.0),
+            eye_up=(0.0, 0.0, -1.0),
         ),
-        rrb.TextLogView(name="Events", origin="/", contents=["+ /events/**", "+ /status/**"]),
-        rrb.TextDocumentView(name="Run", origin="/run/metadata"),
-        row_shares=[3, 2, 1],
     )
+    overview = rrb.Spatial3DView(
+        name="Mission and track (NED)",
+        origin="/world",
+        time_ranges=trail,
+        contents=["+ /world/trajectory", "+ /world/mission/**", "+ /world/seafloor",
+                  "+ /world/current", "+ /world/near/marker"],
+        eye_controls=rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, eye_up=(0.0, 0.0, -1.0)),
+    )  # fmt: skip
+    return rrb.Vertical(vehicle, overview, row_shares=[3, 2])
 
 
 def blueprint() -> Any:
-    """Layout: 3D views and events | pitch plane | yaw plane | propulsion and roll."""
-    left = _left_column()
-    pitch = rrb.Vertical(
+    """Layout: 3D views | the paper's plots (pitch plane, yaw plane, propulsion) over events."""
+    plots = rrb.Grid(
         _plot("Depth [m]", "/control/depth_m"),
-        _plot("Pitch [deg]", "/control/pitch_deg"),
-        _plot("Stern plane [deg]", "/control/stern_plane_deg"),
-        name="Pitch plane",
-    )
-    yaw = rrb.Vertical(
         _plot("Heading [deg]", "/control/heading_deg"),
-        _plot("Yaw rate [deg/s]", "/control/yaw_rate_deg_s"),
-        _plot("Rudder [deg]", "/control/rudder_deg"),
-        name="Yaw plane",
-    )
-    prop = rrb.Vertical(
         _plot("Propeller [rpm]", "/control/rpm"),
+        _plot("Pitch [deg]", "/control/pitch_deg"),
+        _plot("Yaw rate [deg/s]", "/control/yaw_rate_deg_s"),
         _plot("Speed u [m/s]", "/control/speed_m_s"),
+        _plot("Stern plane [deg]", "/control/stern_plane_deg"),
+        _plot("Rudder [deg]", "/control/rudder_deg"),
         _plot("Roll [deg]", "/control/roll_deg"),
-        name="Propulsion and roll",
+        grid_columns=3,
     )
+    events = rrb.Tabs(
+        rrb.TextLogView(name="Events", origin="/", contents=["+ /events/**", "+ /status/**"]),
+        rrb.TextDocumentView(name="Run", origin="/run/metadata"),
+    )
+    right = rrb.Vertical(plots, events, row_shares=[4, 1])
     return rrb.Blueprint(
-        rrb.Horizontal(left, pitch, yaw, prop, column_shares=[3, 2, 2, 2]),
+        rrb.Horizontal(_views_3d(), right, column_shares=[5, 6]),
         rrb.TimePanel(timeline="sim_time", state="collapsed"),
         collapse_panels=True,
     )

@@ -24,5 +24,13 @@ class NullRecorder:
     def event(self, t: float, text: str, *, level: str = "INFO") -> None:
         """Do nothing."""
 
+    def mission(self, t: float, points_ned: Any, labels: Any = ()) -> None:
+        """Do nothing."""
+
+    def environment(
+        self, t: float | None = None, *, seafloor: Any = None, current: Any = None
+    ) -> None:
+        """Do nothing."""
+
     def close(self) -> None:
         """Do nothing."""

@@ -1,7 +1,12 @@
-"""The recorder: buffers one row per physics step and sends them to the ``.rrd`` file in columns.
+"""The recorder: buffers the kept physics steps and sends them to the ``.rrd`` file in columns.
 
-``record`` only appends to buffers (about 1 us); the rows go to the file with ``send_columns``
-when a wall-clock second has passed or the buffer is full (issue 5: logging must not slow the loop).
+``record`` only appends to buffers (about 1 us; issue 5: logging must not slow the loop). The
+file gets the rows in chunks of ``FILE_CHUNK_SIM_S`` of simulation, or after ``FILE_WALL_S`` of
+wall time if that comes first: every chunk costs about 2.4 kB per entity in the file (its Arrow
+schema), so few large chunks keep the file small and its size per simulated hour nearly
+independent of the speed-up. A live viewer gets the rows every ``LIVE_WALL_S``. At
+``record_hz`` below the physics rate only the grid steps and the jumps are buffered
+(``decimate``), so a decimated step costs less than a full-rate one.
 """
 
 from __future__ import annotations
@@ -11,7 +16,7 @@ import logging
 import threading
 import time
 import uuid
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -19,72 +24,116 @@ import numpy as np
 import numpy.typing as npt
 import rerun as rr
 
+from autopilot.state import N_STATE
+from sitl.recording import world
+from sitl.recording.batch import Buffered, Cursor, send_rows
 from sitl.recording.blueprint import blueprint, log_static
-from sitl.recording.columns import ROW, ns, scalar_series, setpoint_columns
+from sitl.recording.columns import ROW, ns, setpoint_columns
+from sitl.recording.decimate import is_step, stride
 from sitl.recording.files import MIN_FREE_BYTES, RecordingError, check_writable
-from sitl.recording.scene import send_scene
+from sitl.recording.live import LiveStream
+from sitl.recording.options import RecorderConfig
+from sitl.recording.outlet import Both, FileSink, LiveSink
 
 logger = logging.getLogger("sitl.recording")  # the package's name, as before the split
 
 APPLICATION_ID = "remus_sitl"
-#: Send buffered rows at least this often in wall time (s); real time: once per simulated second.
-FLUSH_WALL_S = 1.0
-#: Rows buffered before a send regardless of wall time (300 s of simulation at 100 Hz).
-CAPACITY_ROWS = 30000
-#: 3D scene rate (Hz): pose, fins, trail, surface patch, depth plane.
+#: Simulated seconds per file chunk (10 000 rows at 100 Hz, 1000 at 10 Hz).
+FILE_CHUNK_SIM_S = 100.0
+#: Wall seconds between file chunks at most: what a hard kill (SIGKILL) can lose; a normal
+#: end, --duration, Ctrl-C and SIGTERM lose nothing.
+FILE_WALL_S = 60.0
+#: Wall seconds between batches to a live viewer (its latency).
+LIVE_WALL_S = 1.0
+FLUSH_WALL_S = LIVE_WALL_S  # the shortest send interval (the name the benchmarks print)
+#: 3D scene rate (Hz) at the full recording rate: pose, fins, trail, camera frame.
 POSE_RATE_HZ = 10.0
+#: Decimated, the scene keeps this fraction of the series rate (10 Hz series: 5 Hz scene),
+#: so that the file shrinks by about the decimation ratio.
+SCENE_FRACTION = 0.5
 _LEVELS = {"WARNING": "WARN", "FATAL": "CRITICAL"}
 
 
 class Recorder:
-    """Buffers one row per physics step and writes it to a rerun file in columns.
+    """Buffers the kept physics steps and writes them to a rerun file (and a live viewer).
 
-    Thread use: ``record`` from the loop thread; ``event`` and ``close`` from any thread or a
-    signal handler. ``close`` is idempotent; a signal arriving in the middle of a send loses at
-    most that batch (<= 1 s of wall time); the file is still complete after ``close``.
+    Thread use: ``record`` from the loop thread; ``event``, ``mission``, ``environment`` and
+    ``close`` from any thread or a signal handler. ``close`` is idempotent; a signal arriving
+    in the middle of a send loses at most that batch (<= 1 s of wall time); the file is still
+    complete after ``close``.
     """
 
     __slots__ = (
         "_armed",
+        "_both",
+        "_capacity",
         "_changes",
         "_closed",
+        "_file",
+        "_file_cur",
+        "_file_due_ns",
+        "_hz",
+        "_live",
+        "_live_cur",
+        "_live_due_ns",
         "_lock",
         "_mode",
-        "_mode_text",
         "_n",
         "_next_flush_ns",
         "_path",
-        "_pose_k",
-        "_rec",
+        "_pose_hz",
+        "_prev",
         "_row_sp",
         "_rows",
+        "_slot",
         "_sp",
         "_state",
+        "_step",
+        "_stride",
         "_w0",
     )
 
-    def __init__(self, rec: rr.RecordingStream, path: Path) -> None:
-        """Use ``Recorder.open``; this wraps an already saved stream."""
-        self._rec, self._path = rec, path
-        self._state = np.empty((CAPACITY_ROWS, 15))
+    def __init__(
+        self, file: FileSink, path: Path, *, config: RecorderConfig, live: LiveSink | None
+    ) -> None:
+        """Use ``Recorder.open``; this wraps already saved streams."""
+        self._file, self._live, self._path = file, live, path
+        self._both = Both(file, live)
+        self._file_cur, self._live_cur = Cursor(), Cursor()
+        self._stride = stride(config.record_hz, config.dt)
+        self._hz = 1.0 / (self._stride * config.dt)
+        # + 2: the pair of rows kept at a jump may overrun a full grid chunk
+        self._capacity = round(FILE_CHUNK_SIM_S * self._hz) + 2
+        self._pose_hz = (
+            POSE_RATE_HZ if self._stride == 1 else min(POSE_RATE_HZ, self._hz * SCENE_FRACTION)
+        )
+        self._state = np.empty((self._capacity, N_STATE))
         self._rows: list[float] = []
         self._n = 0
-        self._sp: Any = None  # setpoint of the latest row
+        self._sp: Any = None  # setpoint of the latest buffered row
         self._row_sp: Any = None  # setpoint in force at row 0 of the buffer
         self._mode: Any = None
         self._armed = True
         #: (row, setpoint in force or None when disarmed, mode, armed) at each change
         self._changes: list[tuple[int, Any, Any, bool]] = []
+        self._step: tuple[Any, Any, bool] = (None, None, True)  # setpoint, mode, armed last step
+        self._prev: tuple[Any, ...] | None = None  # the last step, if it was not buffered
+        self._slot = -1
         self._closed = False
         self._lock = threading.RLock()
         self._w0 = time.time_ns()
-        self._next_flush_ns = self._w0 + int(FLUSH_WALL_S * 1e9)
-        self._pose_k = -(2**62)  # last 10 Hz pose slot sent
-        self._mode_text: tuple[str, bool] | None = None
+        self._file_due_ns = self._w0 + int(FILE_WALL_S * 1e9)
+        self._live_due_ns = self._w0 + int(LIVE_WALL_S * 1e9) if live is not None else 2**62
+        self._next_flush_ns = min(self._file_due_ns, self._live_due_ns)
 
     @classmethod
     def open(
-        cls, path: Path, *, metadata: Mapping[str, str], min_free_bytes: int = MIN_FREE_BYTES
+        cls,
+        path: Path,
+        *,
+        metadata: Mapping[str, str],
+        min_free_bytes: int = MIN_FREE_BYTES,
+        config: RecorderConfig | None = None,
     ) -> Recorder:
         """Start a recording file (checked writable first), with blueprint and metadata.
 
@@ -93,17 +142,30 @@ class Recorder:
             metadata: Run facts for the static metadata document (vehicle file, gains,
                 version, command line, ...).
             min_free_bytes: Free space required on the file system (B).
+            config: Rate, live view and hull size (default: every step, file only, REMUS).
 
         Returns:
             The open recorder; call ``close`` on every exit path.
 
         Raises:
-            RecordingError: the directory is missing, the file cannot be written, or the
-                disk has less than ``min_free_bytes`` free.
+            RecordingError: the directory is missing, the file cannot be written, the disk
+                has less than ``min_free_bytes`` free, or the rate does not divide the
+                physics rate.
         """
+        config = config or RecorderConfig()
+        try:
+            stride(config.record_hz, config.dt)
+        except ValueError as e:
+            raise RecordingError(str(e)) from None
         path = Path(path)
         check_writable(path, min_free_bytes)
         rec_id = f"{path.stem}-{uuid.uuid4().hex[:8]}"
+        meta = {**metadata, "recording rate": _rate_text(config)}
+
+        def setup(rec: Any) -> None:
+            rec.send_blueprint(blueprint())
+            log_static(rec, meta, length_m=config.hull_length_m, diameter_m=config.hull_diameter_m)
+
         try:
             rec = rr.RecordingStream(
                 APPLICATION_ID,
@@ -112,13 +174,15 @@ class Recorder:
             )
             rec.set_log_time_enabled(False)
             rec.save(path)
-            rec.send_blueprint(blueprint())
-            log_static(rec, metadata)
+            setup(rec)
         except Exception as e:  # rerun raises plain exceptions for sink failures
             raise RecordingError(f"cannot record to {path}: {e}") from None
-        self = cls(rec, path)
+        live = None
+        if config.live is not None:
+            live = LiveSink(LiveStream(config.live, ids=(APPLICATION_ID, rec_id), setup=setup))
+        self = cls(FileSink(rec), path, config=config, live=live)
         atexit.register(self.close)
-        logger.info("recording to %s (recording id %s)", path, rec_id)
+        logger.info("recording to %s (recording id %s, %s)", path, rec_id, meta["recording rate"])
         return self
 
     @property
@@ -137,7 +201,7 @@ class Recorder:
         mode: str,
         armed: bool = True,
     ) -> None:
-        """Buffer one physics step (about 1 us; a send happens about once per wall second).
+        """Record one physics step (about 1 us; a send happens about once per wall second).
 
         Args:
             t: Simulated time k*dt (s).
@@ -152,6 +216,28 @@ class Recorder:
         """
         if self._closed:
             return
+        if not armed:
+            setpoint = None
+        if self._stride == 1:
+            self._append(t, state, command, setpoint, ap_state, mode, armed)
+            return
+        sp0, mode0, armed0 = self._step
+        jumped = (
+            mode != mode0 or armed != armed0 or (setpoint is not sp0 and is_step(sp0, setpoint))
+        )
+        self._step = (setpoint, mode, armed)
+        slot = int(t * self._hz + 1e-6)
+        if jumped and self._prev is not None:
+            self._append(*self._prev)  # the step before the jump: a vertical edge in the plots
+        if jumped or slot != self._slot:
+            self._slot, self._prev = slot, None
+            self._append(t, state, command, setpoint, ap_state, mode, armed)
+        else:
+            self._prev = (t, state.copy(), command, setpoint, ap_state, mode, armed)
+
+    def _append(self, *row: Any) -> None:
+        """Buffer one step: (t, state, command, setpoint, ap_state, mode, armed)."""
+        t, state, command, setpoint, ap_state, mode, armed = row
         n = self._n
         self._state[n] = state
         w = time.time_ns()
@@ -168,20 +254,19 @@ class Recorder:
                 ap_state.r_d,
             )
         )
-        if not armed:
-            setpoint = None
         if setpoint is not self._sp or mode is not self._mode or armed != self._armed:
             self._changes.append((n, setpoint, mode, armed))
             self._sp, self._mode, self._armed = setpoint, mode, armed
         self._n = n + 1
-        if n + 1 >= CAPACITY_ROWS or w >= self._next_flush_ns:
-            self._flush()
+        full = n + 1 >= self._capacity - 2
+        if full or w >= self._next_flush_ns:
+            self._flush(to_file=full or w >= self._file_due_ns)
 
     def event(self, t: float, text: str, *, level: str = "INFO") -> None:
         """Log a text event (mode change, command and ACK, STATUSTEXT, failsafe) at sim time t.
 
         Args:
-            t: Simulated time (s).
+            t: Simulated time (s), logged exactly whatever the recording rate.
             text: Human-readable message.
             level: ``TRACE``, ``DEBUG``, ``INFO``, ``WARN``/``WARNING``, ``ERROR``, ``CRITICAL``.
         """
@@ -189,9 +274,49 @@ class Recorder:
             logger.debug("event after close dropped: %s", text)
             return
         level = _LEVELS.get(level.upper(), level.upper())
-        self._rec.set_time("sim_time", duration=np.timedelta64(round(t * 1e9), "ns"))
-        self._rec.set_time("wall_time", timestamp=np.datetime64(time.time_ns(), "ns"))
-        self._rec.log("/events", rr.TextLog(text, level=level))
+        times = [
+            rr.TimeColumn("sim_time", duration=ns(np.array([t]))),
+            rr.TimeColumn("wall_time", timestamp=np.array([time.time_ns()], "datetime64[ns]")),
+        ]
+        with self._lock:
+            self._both.send_row("/events", times, rr.TextLog(text, level=level))
+
+    def mission(self, t: float, points_ned: npt.ArrayLike, labels: Sequence[str] = ()) -> None:
+        """Draw the planned mission from sim time t on (call when an upload completes).
+
+        Args:
+            t: Simulated time (s).
+            points_ned: n x 3 NED points (north, east, depth; m), in flying order.
+            labels: n labels (default "1", "2", ...).
+        """
+        pts = np.asarray(points_ned, dtype=np.float64).reshape(-1, 3)
+        names = list(labels) or [str(i + 1) for i in range(len(pts))]
+        with self._lock:
+            if not self._closed:
+                world.send_mission(self._both, t, pts, names)
+
+    def environment(
+        self, t: float | None = None, *, seafloor: Any = None, current: Any = None
+    ) -> None:
+        """Draw the seafloor and/or the current (static, or from sim time t on).
+
+        Args:
+            t: Simulated time (s) they hold from; None = for the whole run (static).
+            seafloor: Flat depth (m, > 0), or a grid ``(north_m[n], east_m[m],
+                depth_m[n x m])`` in NED metres; None leaves it as it is.
+            current: Uniform NED water velocity (3,) m/s (arrows around the vehicle), or a
+                field ``(points_ned[k x 3] m, velocity_ned[k x 3] m/s)``; None leaves it.
+
+        Raises:
+            ValueError: shapes that do not fit or non-finite values (the message says which).
+        """
+        with self._lock:
+            if self._closed:
+                return
+            if seafloor is not None:
+                world.send_seafloor(self._both, t, seafloor)
+            if current is not None:
+                world.send_current(self._both, t, current)
 
     def close(self) -> None:
         """Send the buffered rows, write the footer and close the file; safe to call again."""
@@ -199,55 +324,53 @@ class Recorder:
             if self._closed:
                 return
             try:
-                self._flush()
+                if self._prev is not None:
+                    self._append(*self._prev)  # the last step, so the series end where the run did
+                    self._prev = None
+                self._flush(to_file=True)
             except Exception:
                 logger.exception("recording: final send failed; closing %s anyway", self._path)
             self._closed = True
-            self._rec.disconnect()
+            try:
+                self._file.rec.disconnect()  # footer written: the file is complete
+            finally:
+                if self._live is not None:
+                    self._live.live.close()
         atexit.unregister(self.close)
         logger.info("recording closed: %s", self._path)
 
-    def _flush(self) -> None:
-        """Send the buffered rows as columns and empty the buffer."""
+    def _flush(self, *, to_file: bool) -> None:
+        """Send the buffered rows to the live viewer and, if ``to_file``, to the file."""
         with self._lock:
             n = self._n
-            self._next_flush_ns = time.time_ns() + int(FLUSH_WALL_S * 1e9)
+            now = time.time_ns()
+            if self._live is not None:
+                self._live_due_ns = now + int(LIVE_WALL_S * 1e9)
+            if to_file:
+                self._file_due_ns = now + int(FILE_WALL_S * 1e9)
+            self._next_flush_ns = min(self._file_due_ns, self._live_due_ns)
             if self._closed or n == 0:
                 return
             rows = np.array(self._rows[: n * ROW]).reshape(n, ROW)
-            state = self._state[:n].copy()
-            changes, row_sp = self._changes, self._row_sp
-            self._n, self._rows, self._changes, self._row_sp = 0, [], [], self._sp
-            wall = (rows[:, 1].astype(np.int64) + self._w0).astype("datetime64[ns]")
-            times = [
-                rr.TimeColumn("sim_time", duration=ns(rows[:, 0])),
-                rr.TimeColumn("wall_time", timestamp=wall),
-            ]
-            sp = setpoint_columns(row_sp, changes, n)
-            for path, values in scalar_series(state, rows, sp).items():
-                self._rec.send_columns(
-                    path, indexes=times, columns=rr.Scalars.columns(scalars=values)
-                )
-            self._send_modes(rows, changes)
-            k = np.floor(rows[:, 0] * POSE_RATE_HZ + 1e-6).astype(np.int64)
-            sel = k != np.concatenate(([self._pose_k], k[:-1]))
-            self._pose_k = int(k[-1])
-            if sel.any():
-                send_scene(
-                    self._rec, state[sel], t=rows[sel, 0], wall=wall[sel], depth_sp=sp[sel, 0]
-                )
-
-    def _send_modes(self, rows: npt.NDArray[np.float64], changes: list[Any]) -> None:
-        """Log each change of the mode name or arming as text on ``/status/mode``."""
-        t_s, texts = [], []
-        for row, _sp, mode, armed in changes:
-            if (mode, armed) != self._mode_text:
-                self._mode_text = (mode, armed)
-                t_s.append(rows[row, 0])
-                texts.append(f"mode {mode}" if armed else f"mode {mode} (disarmed)")
-        if texts:
-            self._rec.send_columns(
-                "/status/mode",
-                indexes=[rr.TimeColumn("sim_time", duration=ns(np.array(t_s)))],
-                columns=rr.TextLog.columns(text=texts, level=["INFO"] * len(texts)),
+            buf = Buffered(
+                rows=rows,
+                state=self._state[:n],
+                changes=self._changes,
+                sp=setpoint_columns(self._row_sp, self._changes, n),
+                w0_ns=self._w0,
             )
+            if self._live is not None and self._live.live.is_live:
+                send_rows(self._live, self._live_cur, buf, pose_hz=self._pose_hz)
+                self._live.commit()
+            if to_file:
+                send_rows(self._file, self._file_cur, buf, pose_hz=self._pose_hz)
+                self._n, self._rows, self._changes, self._row_sp = 0, [], [], self._sp
+                self._file_cur.mark = self._live_cur.mark = 0
+
+
+def _rate_text(config: RecorderConfig) -> str:
+    """The recording rate as the metadata states it."""
+    physics_hz = 1.0 / config.dt
+    if config.record_hz is None or stride(config.record_hz, config.dt) == 1:
+        return f"{physics_hz:g} Hz (every physics step)"
+    return f"{config.record_hz:g} Hz of {physics_hz:g} Hz (events and setpoint steps exact)"

@@ -40,6 +40,7 @@ TIME_TOL_S = 1e-6
 VALUE_TOL = 1e-9
 SERVO_RESPONSE_S = 0.5  # applied fin reaches 90 % of a 5 deg step within this (lag 0.05 s)
 SUBPROCESS_TIMEOUT_S = 60.0
+POSITION_TOL_M = 1e-5  # the 3D scene stores float32 positions
 
 
 def ap_state(**fields: float) -> AutopilotState:
@@ -174,9 +175,14 @@ def test_events_and_mode_changes_are_present(run: Run) -> None:
 
 
 def test_pose_is_logged_at_10_hz_with_unit_quaternions(run: Run) -> None:
-    t, q = read_column(run.path, "/world/vehicle", "Transform3D:quaternion")
+    t, q = read_column(run.path, "/world/vehicle/body", "Transform3D:quaternion")
     want_rows = round(DURATION_S * 10)
     assert abs(len(t) - want_rows) <= 1, f"want {want_rows} (± 1) pose rows got {len(t)}"
+    tp, pos = read_column(run.path, "/world/vehicle", "Transform3D:translation")
+    np.testing.assert_array_equal(tp, t, err_msg="position and attitude rows differ in time")
+    i = int(np.argmin(np.abs(run.t - tp[-1])))
+    err = np.abs(np.array(pos[-1]) - run.states[i, 6:9]).max()
+    assert err < POSITION_TOL_M, f"want position {run.states[i, 6:9]} got {pos[-1]} at t={tp[-1]}"
     quats = np.array(q)
     assert np.allclose(np.linalg.norm(quats, axis=1), 1.0), "want unit quaternions"
     i = int(np.argmin(np.abs(run.t - t[-1])))

@@ -1,0 +1,104 @@
+"""Which physics steps a decimated recording keeps (pure; no rerun).
+
+At ``--record-hz N`` the series are a sample of the true ones at exact step times: the first
+step of every 1/N s slot, never an average. Besides the grid, a step where something jumps is
+kept exactly, together with the step just before it, so the plots show the jump at its own step
+(not rounded to the grid) as a vertical edge between two true samples:
+
+* the vehicle mode or arming changed;
+* a setpoint channel switched mode (depth <-> pitch <-> manual, heading <-> yaw rate, rpm <->
+  speed), or an active channel jumped by more than its ``STEP_TOLERANCE`` between two
+  consecutive steps. Guidance that moves a setpoint a little every step (LOS headings in
+  AUTO, a depth nudged by the stick) is a continuous signal: it is sampled, not kept.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+#: A change of an active setpoint channel between two consecutive steps larger than this is a
+#: step (SI: m, rad, rad/s, rpm, m/s, rad). Far below what a user or a mission item commands.
+STEP_TOLERANCE = {
+    "depth": 0.01,
+    "pitch": math.radians(0.1),
+    "heading": math.radians(0.5),
+    "yaw_rate": math.radians(0.1),
+    "rpm": 1.0,
+    "speed": 0.01,
+    "delta_s": math.radians(0.1),
+    "delta_r": math.radians(0.1),
+}
+#: The channel each setpoint mode uses (mode names of ``autopilot.types``).
+_CHANNEL = {
+    "DEPTH": "depth",
+    "PITCH": "pitch",
+    "HEADING": "heading",
+    "YAW_RATE": "yaw_rate",
+    "RPM": "rpm",
+    "SPEED": "speed",
+}
+_MANUAL = {"pitch_mode": "delta_s", "yaw_mode": "delta_r"}
+
+
+def stride(record_hz: float | None, dt: float) -> int:
+    """Physics steps per recorded sample.
+
+    Args:
+        record_hz: Recording rate (Hz); None records every step.
+        dt: Physics step (s).
+
+    Returns:
+        1 for every step, else 1 / (record_hz * dt).
+
+    Raises:
+        ValueError: the rate is not positive, above the physics rate, or 1/rate is not a
+            whole number of physics steps.
+    """
+    if record_hz is None:
+        return 1
+    physics_hz = 1.0 / dt
+    steps = physics_hz / record_hz if record_hz > 0 else math.inf
+    if not (math.isfinite(steps) and steps >= 1.0 - 1e-9 and abs(steps - round(steps)) < 1e-6):
+        raise ValueError(
+            f"--record-hz {record_hz:g}: want a rate that divides the {physics_hz:g} Hz physics "
+            f"rate (e.g. {physics_hz:g}, {physics_hz / 2:g}, {physics_hz / 10:g}, 1)"
+        )
+    return round(steps)
+
+
+def _channels(sp: Any) -> list[tuple[str, float]]:
+    """(channel, value) of each channel the setpoint's modes use."""
+    out = []
+    for attr in ("pitch_mode", "yaw_mode", "speed_mode"):
+        name = getattr(getattr(sp, attr), "name", str(getattr(sp, attr)))
+        channel = _CHANNEL.get(name) or _MANUAL.get(attr)
+        if channel is not None:
+            out.append((channel, float(getattr(sp, channel))))
+    return out
+
+
+def is_step(prev: Any, new: Any) -> bool:
+    """Whether the setpoint jumped between two consecutive physics steps.
+
+    Args:
+        prev: Setpoint of the previous step (None: nothing in force, e.g. disarmed).
+        new: Setpoint of this step.
+
+    Returns:
+        True on a change of presence or of any mode, or when an active channel moved by more
+        than ``STEP_TOLERANCE`` (headings compared across north).
+    """
+    if prev is None or new is None:
+        return prev is not new
+    if (prev.pitch_mode, prev.yaw_mode, prev.speed_mode) != (
+        new.pitch_mode,
+        new.yaw_mode,
+        new.speed_mode,
+    ):
+        return True
+    for (channel, a), (_, b) in zip(_channels(prev), _channels(new), strict=True):
+        d = math.remainder(b - a, 2.0 * math.pi) if channel == "heading" else b - a
+        if abs(d) > STEP_TOLERANCE[channel]:
+            return True
+    return False

@@ -1,0 +1,159 @@
+"""The planned mission and the environment in the 3D scene (NED, m; plain arrays in).
+
+* ``/world/mission/path`` (line) and ``/world/mission/waypoints`` (labelled points): logged
+  when a mission upload completes; a later upload replaces them from its time on.
+* ``/world/follow/seafloor`` (+ ``_grid``): a flat seafloor (a patch with world-fixed grid lines
+  under the vehicle at the given depth), or
+  ``/world/seafloor``: a gridded one (a mesh, shaded by depth).
+* ``/world/vehicle/current``: a uniform current as arrows around the vehicle, or
+  ``/world/current``: a current field as arrows at its points. An arrow is the distance the
+  water moves in ``CURRENT_ARROW_S`` seconds.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+import rerun as rr
+
+from sitl.recording.columns import ns
+from sitl.recording.outlet import Sink
+from sitl.recording.scene import GRID_M
+
+Vec = npt.NDArray[np.float64]
+
+#: An arrow of the current is the drift of the water in this time (s): 0.2 m/s -> 4 m.
+CURRENT_ARROW_S = 20.0
+SEAFLOOR_HALF_M = 40.0  # m, half-size of a flat seafloor patch around the vehicle
+_NEAR_ARROWS_M = np.array([-6.0, 0.0, 6.0])  # m, grid of uniform-current arrows around the vehicle
+_PATH_RGB = [255, 80, 200]
+_SEAFLOOR_RGB = np.array([120, 100, 70])
+_CURRENT_RGB = [80, 230, 230]
+
+
+def _times(t: float | None) -> list[Any]:
+    """Index columns for one row at sim time t, or none (static) when t is None."""
+    return [] if t is None else [rr.TimeColumn("sim_time", duration=ns(np.array([t])))]
+
+
+def send_mission(out: Sink, t: float, points_ned: Vec, labels: Sequence[str]) -> None:
+    """The planned path (line through the points, in order) and its labelled waypoints.
+
+    Args:
+        out: Where to send.
+        t: Simulated time the mission became the vehicle's (s).
+        points_ned: n x 3 NED points (m): north, east, depth.
+        labels: n labels.
+    """
+    pts = np.asarray(points_ned, dtype=np.float64).reshape(-1, 3)
+    width, dot = rr.Radius.ui_points(2.0), rr.Radius.ui_points(5.0)
+    out.send_row(
+        "/world/mission/path", _times(t), rr.LineStrips3D([pts], colors=[_PATH_RGB], radii=[width])
+    )
+    out.send_row(
+        "/world/mission/waypoints",
+        _times(t),
+        rr.Points3D(
+            pts,
+            labels=list(labels),
+            colors=[_PATH_RGB] * len(pts),
+            radii=[dot] * len(pts),
+            show_labels=True,
+        ),
+    )
+
+
+def send_seafloor(out: Sink, t: float | None, seafloor: Any) -> None:
+    """A flat seafloor (depth, m) or a grid ``(north_m[n], east_m[m], depth_m[n x m])``.
+
+    Raises:
+        ValueError: a depth <= 0, a grid whose shapes do not match, or non-finite values.
+    """
+    if np.ndim(seafloor) == 0:
+        depth = float(seafloor)
+        if not np.isfinite(depth) or depth <= 0:
+            raise ValueError(f"seafloor depth must be finite and > 0 m, got {seafloor!r}")
+        h = SEAFLOOR_HALF_M
+        out.send_row(
+            "/world/follow/seafloor",
+            _times(t),
+            rr.Boxes3D(
+                centers=[[0.0, 0.0, depth]],
+                half_sizes=[[h, h, 0.0]],
+                colors=[_SEAFLOOR_RGB],
+                fill_mode="Solid",
+            ),
+        )
+        g = np.arange(-h, h + 1e-9, 2.0 * GRID_M)
+        lines = [[[x, -h, depth], [x, h, depth]] for x in g]
+        lines += [[[-h, y, depth], [h, y, depth]] for y in g]
+        out.send_row(
+            "/world/follow/seafloor_grid",
+            _times(t),
+            rr.LineStrips3D(lines, colors=[_SEAFLOOR_RGB * 1.5], radii=[rr.Radius.ui_points(1.0)]),
+        )
+        return
+    north, east, depth = (np.asarray(a, dtype=np.float64) for a in seafloor)
+    if depth.shape != (len(north), len(east)) or len(north) < 2 or len(east) < 2:
+        raise ValueError(
+            f"seafloor grid: want depth of shape ({len(north)}, {len(east)}) "
+            f"with >= 2 x 2 points, got {depth.shape}"
+        )
+    if not (np.isfinite(north).all() and np.isfinite(east).all() and np.isfinite(depth).all()):
+        raise ValueError("seafloor grid: non-finite values")
+    nn, ee = np.meshgrid(north, east, indexing="ij")
+    verts = np.stack([nn.ravel(), ee.ravel(), depth.ravel()], axis=1)
+    m = len(east)
+    i = (np.arange(len(north) - 1)[:, None] * m + np.arange(m - 1)[None, :]).ravel()
+    tris = np.concatenate(
+        [np.stack([i, i + m, i + 1], -1), np.stack([i + 1, i + m, i + m + 1], -1)]
+    )
+    span = max(float(np.ptp(depth)), 1e-9)
+    shade = 1.15 - 0.45 * (depth.ravel() - depth.min()) / span  # deeper is darker
+    colors = np.clip(shade[:, None] * _SEAFLOOR_RGB, 0, 255).astype(np.uint8)
+    out.send_row(
+        "/world/seafloor",
+        _times(t),
+        rr.Mesh3D(
+            vertex_positions=verts, triangle_indices=tris.astype(np.uint32), vertex_colors=colors
+        ),
+    )
+
+
+def send_current(out: Sink, t: float | None, current: Any) -> None:
+    """A uniform NED current (3,) m/s, or a field ``(points_ned[k x 3], velocity_ned[k x 3])``.
+
+    Raises:
+        ValueError: wrong shapes or non-finite values.
+    """
+    if np.shape(current) == (3,):
+        v = np.asarray(current, dtype=np.float64)
+        if not np.isfinite(v).all():
+            raise ValueError(f"current must be finite m/s (NED), got {current!r}")
+        g = _NEAR_ARROWS_M
+        origins = np.array([[n, e, 0.0] for n in g for e in g if n or e])  # not through the hull
+        vectors = np.tile(v * CURRENT_ARROW_S, (len(origins), 1))
+        entity = "/world/vehicle/current"
+    else:
+        origins, vel = (np.asarray(a, dtype=np.float64) for a in current)
+        if origins.ndim != 2 or origins.shape[1] != 3 or vel.shape != origins.shape:
+            raise ValueError(
+                f"current field: want k x 3 points and k x 3 velocities, got "
+                f"{origins.shape} and {vel.shape}"
+            )
+        if not (np.isfinite(origins).all() and np.isfinite(vel).all()):
+            raise ValueError("current field: non-finite values")
+        vectors, entity = vel * CURRENT_ARROW_S, "/world/current"
+    out.send_row(
+        entity,
+        _times(t),
+        rr.Arrows3D(
+            origins=origins,
+            vectors=vectors,
+            colors=[_CURRENT_RGB] * len(origins),
+            radii=[0.04] * len(origins),
+        ),
+    )
