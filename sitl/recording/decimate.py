@@ -18,11 +18,13 @@ import math
 from typing import Any
 
 #: A change of an active setpoint channel between two consecutive steps larger than this is a
-#: step (SI: m, rad, rad/s, rpm, m/s, rad). Far below what a user or a mission item commands.
+#: step (SI: m, rad, rad/s, rpm, m/s, rad). Below what a user or a mission item commands, above
+#: what guidance moves per update: the AUTO executor's LOS heading moves up to about 1.1 deg per
+#: 0.1 s tick in a turn (measured on the survey square), the stick nudges the depth 5 mm a step.
 STEP_TOLERANCE = {
     "depth": 0.01,
     "pitch": math.radians(0.1),
-    "heading": math.radians(0.5),
+    "heading": math.radians(2.0),
     "yaw_rate": math.radians(0.1),
     "rpm": 1.0,
     "speed": 0.01,

@@ -72,31 +72,40 @@ def send_seafloor(out: Sink, t: float | None, seafloor: Any) -> None:
     Raises:
         ValueError: a depth <= 0, a grid whose shapes do not match, or non-finite values.
     """
-    if np.ndim(seafloor) == 0:
-        depth = float(seafloor)
-        if not np.isfinite(depth) or depth <= 0:
-            raise ValueError(f"seafloor depth must be finite and > 0 m, got {seafloor!r}")
-        h = SEAFLOOR_HALF_M
-        out.send_row(
-            "/world/follow/seafloor",
-            _times(t),
-            rr.Boxes3D(
-                centers=[[0.0, 0.0, depth]],
-                half_sizes=[[h, h, 0.0]],
-                colors=[_SEAFLOOR_RGB],
-                fill_mode="Solid",
-            ),
-        )
-        g = np.arange(-h, h + 1e-9, 2.0 * GRID_M)
-        lines = [[[x, -h, depth], [x, h, depth]] for x in g]
-        lines += [[[-h, y, depth], [h, y, depth]] for y in g]
-        out.send_row(
-            "/world/follow/seafloor_grid",
-            _times(t),
-            rr.LineStrips3D(lines, colors=[_SEAFLOOR_RGB * 1.5], radii=[rr.Radius.ui_points(1.0)]),
-        )
-        return
-    north, east, depth = (np.asarray(a, dtype=np.float64) for a in seafloor)
+    if isinstance(seafloor, tuple | list):
+        _grid_seafloor(out, t, seafloor)
+    else:
+        _flat_seafloor(out, t, float(seafloor))
+
+
+def _flat_seafloor(out: Sink, t: float | None, depth_m: float) -> None:
+    """A patch with world-fixed grid lines at the depth, under the vehicle (``/world/follow``)."""
+    if not np.isfinite(depth_m) or depth_m <= 0:
+        raise ValueError(f"seafloor depth must be finite and > 0 m, got {depth_m!r}")
+    h = SEAFLOOR_HALF_M
+    out.send_row(
+        "/world/follow/seafloor",
+        _times(t),
+        rr.Boxes3D(
+            centers=[[0.0, 0.0, depth_m]],
+            half_sizes=[[h, h, 0.0]],
+            colors=[_SEAFLOOR_RGB],
+            fill_mode="Solid",
+        ),
+    )
+    g = np.arange(-h, h + 1e-9, 2.0 * GRID_M)
+    lines = [[[x, -h, depth_m], [x, h, depth_m]] for x in g]
+    lines += [[[-h, y, depth_m], [h, y, depth_m]] for y in g]
+    out.send_row(
+        "/world/follow/seafloor_grid",
+        _times(t),
+        rr.LineStrips3D(lines, colors=[_SEAFLOOR_RGB * 1.5], radii=[rr.Radius.ui_points(1.0)]),
+    )
+
+
+def _grid_seafloor(out: Sink, t: float | None, grid: Sequence[Any]) -> None:
+    """A mesh through the grid depths, darker where deeper (``/world/seafloor``)."""
+    north, east, depth = (np.asarray(a, dtype=np.float64) for a in grid)
     if depth.shape != (len(north), len(east)) or len(north) < 2 or len(east) < 2:
         raise ValueError(
             f"seafloor grid: want depth of shape ({len(north)}, {len(east)}) "
@@ -129,10 +138,10 @@ def send_current(out: Sink, t: float | None, current: Any) -> None:
     Raises:
         ValueError: wrong shapes or non-finite values.
     """
-    if np.shape(current) == (3,):
+    if not (isinstance(current, tuple | list) and len(current) == 2 and np.ndim(current[0]) == 2):
         v = np.asarray(current, dtype=np.float64)
-        if not np.isfinite(v).all():
-            raise ValueError(f"current must be finite m/s (NED), got {current!r}")
+        if v.shape != (3,) or not np.isfinite(v).all():
+            raise ValueError(f"current: want a finite NED velocity (3,) m/s, got {current!r}")
         g = _NEAR_ARROWS_M
         origins = np.array([[n, e, 0.0] for n in g for e in g if n or e])  # not through the hull
         vectors = np.tile(v * CURRENT_ARROW_S, (len(origins), 1))
