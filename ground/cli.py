@@ -84,6 +84,7 @@ def build_parser() -> argparse.ArgumentParser:
     rec.add_argument("--record", type=Path, metavar="PATH",
                      help="with --spawn: recording (default runs/<name>-<time>.rrd)")  # fmt: skip
     rec.add_argument("--no-record", action="store_true", help="with --spawn: do not record")
+    _live_flags(run)  # i20: passed to the spawned SITL as they are
     mission = sub.add_parser("mission", help="mission transfer (QGC WPL 110 files)")
     msub = mission.add_subparsers(dest="mission_command", required=True, metavar="ACTION")
     msub.add_parser("upload", help="upload FILE").add_argument("file", type=Path)
@@ -99,6 +100,28 @@ def build_parser() -> argparse.ArgumentParser:
     review.add_argument("recording", type=Path)
     review.add_argument("--open", action="store_true", help="also open the rerun viewer")
     return ap
+
+
+def _live_flags(run: argparse.ArgumentParser) -> None:
+    """``--view [PORT]``, ``--connect URL``, ``--record-hz N`` for the spawned SITL (i20)."""
+    live = run.add_mutually_exclusive_group()
+    live.add_argument(
+        "--view", nargs="?", const="", metavar="PORT",
+        help="with --spawn: also stream to a local rerun viewer (127.0.0.1, default port 9876)",
+    )  # fmt: skip
+    live.add_argument(
+        "--connect", metavar="URL", help="with --spawn: also stream to a running rerun viewer"
+    )
+    run.add_argument(
+        "--record-hz", metavar="N", help="with --spawn: record the time series at N Hz"
+    )
+
+
+def _live_args(args: argparse.Namespace) -> list[str]:
+    """The SITL arguments of the live-view flags (the SITL checks their values)."""
+    out = [] if args.view is None else ["--view", *([args.view] if args.view else [])]
+    out += ["--connect", args.connect] if args.connect else []
+    return out + (["--record-hz", args.record_hz] if args.record_hz else [])
 
 
 def render(tel: Telemetry, url: str) -> str:
@@ -193,6 +216,8 @@ def _run(args: argparse.Namespace) -> int:
     from ground import runner, scenario, spawn  # only this command needs them
 
     plan = scenario.load(args.scenario)
+    if _live_args(args) and not args.spawn:  # i20
+        raise ValueError("--view, --connect and --record-hz need --spawn")
     if not args.spawn:
         with _connect(args) as vehicle:
             report = runner.Runner(vehicle, plan, out=sys.stdout).run()
@@ -204,7 +229,7 @@ def _run(args: argparse.Namespace) -> int:
         record = args.record or Path("runs") / f"{plan.name}-{stamp}.rrd"
         record.parent.mkdir(parents=True, exist_ok=True)
         record = record.resolve()
-    sim = spawn.spawn_sitl(record=record, extra_args=plan.sitl_args)
+    sim = spawn.spawn_sitl(record=record, extra_args=[*plan.sitl_args, *_live_args(args)])
     print(f"SITL pid {sim.process.pid}: {' '.join(sim.command[1:])}", flush=True)
     try:
         report = runner.Runner(sim.vehicle, plan, out=sys.stdout).run()

@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from sitl.cli import build_parser as build_sitl_parser
 from sitl.recording import (
     LiveTarget,
     Recorder,
@@ -323,3 +324,31 @@ def test_bad_flags_are_one_usage_line(
     assert exc.value.code == 2, f"want usage exit 2 got {exc.value.code}"
     err = capsys.readouterr().err.strip().splitlines()[-1]
     assert message in err, f"want {message!r} got {err!r}"
+
+
+@pytest.mark.parametrize(
+    ("argv", "sitl_args"),
+    [
+        ([], []),
+        (["--view"], ["--view"]),
+        (["--view", "9000", "--record-hz", "10"], ["--view", "9000", "--record-hz", "10"]),
+        (["--connect", "viewer.lan:9876"], ["--connect", "viewer.lan:9876"]),
+    ],
+)
+def test_remus_ground_run_passes_the_flags_to_the_spawned_sitl(
+    argv: list[str], sitl_args: list[str]
+) -> None:
+    from ground import cli
+
+    args = cli.build_parser().parse_args(["run", "x.toml", "--spawn", *argv])
+    assert cli._live_args(args) == sitl_args, f"want {sitl_args} got {cli._live_args(args)}"
+    build_sitl_parser().parse_args(sitl_args)  # what ground passes, the SITL accepts
+
+
+def test_remus_ground_run_live_flags_need_spawn(capsys: pytest.CaptureFixture[str]) -> None:
+    from ground import cli
+
+    code = cli.main(["run", str(REPO / "scenarios" / "paper.toml"), "--view"])
+    err = capsys.readouterr().err.strip()
+    assert code != 0, "want a failure without --spawn"
+    assert err == "remus-ground: error: --view, --connect and --record-hz need --spawn", err
