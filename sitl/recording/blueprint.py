@@ -22,6 +22,9 @@ _SERIES_STYLE = {  # leaf name -> (colour, width)
 
 #: Initial eye of the vehicle view relative to the vehicle (NED, m): aft, to starboard, above.
 _EYE_M = (-2.6, 1.2, -0.8)
+#: Eye of the mission map relative to the vehicle (NED, m): south of it and high above, so that
+#: north is up and east is right, as on a chart; scroll to see a whole survey.
+_MAP_EYE_M = (-40.0, 0.0, -150.0)
 _LEGEND_CORNER = rrb.Corner2D.LeftTop
 
 
@@ -82,12 +85,13 @@ def _views_3d() -> Any:
     )
     vehicle = rrb.Spatial3DView(
         name="Vehicle (NED, camera follows)",
-        origin="/world/chase",  # position and heading: the camera stays behind the vehicle
+        origin="/world/vehicle/chase",  # position and heading: the camera stays behind the vehicle
+        # Not the mission: a path running past the camera breaks up into a band across the view.
         contents=[
             "+ /world/**",
             "- /world/trajectory",
-            "- /world/mission/waypoints",
-            "- /world/near/marker",
+            "- /world/mission/**",
+            "- /world/vehicle/marker",
         ],
         line_grid=rrb.LineGrid3D(visible=False),  # it would move with the vehicle: misleading
         eye_controls=rrb.EyeControls3D(
@@ -98,12 +102,15 @@ def _views_3d() -> Any:
         ),
     )
     overview = rrb.Spatial3DView(
-        name="Mission and track (NED)",
-        origin="/world",
+        name="Mission and track (NED, north up)",
+        origin="/world/vehicle",  # its position only: a map that keeps the vehicle in the middle
         time_ranges=trail,
         contents=["+ /world/trajectory", "+ /world/mission/**", "+ /world/seafloor",
-                  "+ /world/current", "+ /world/near/marker"],
-        eye_controls=rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, eye_up=(0.0, 0.0, -1.0)),
+                  "+ /world/current", "+ /world/vehicle/marker"],
+        eye_controls=rrb.EyeControls3D(
+            kind=rrb.Eye3DKind.Orbital, position=_MAP_EYE_M, look_target=(0.0, 0.0, 0.0),
+            eye_up=(0.0, 0.0, -1.0),
+        ),
     )  # fmt: skip
     return rrb.Vertical(vehicle, overview, row_shares=[3, 2])
 

@@ -352,12 +352,9 @@ class Recorder:
             if self._closed or n == 0:
                 return
             rows = np.array(self._rows[: n * ROW]).reshape(n, ROW)
+            sp = setpoint_columns(self._row_sp, self._changes, n)
             buf = Buffered(
-                rows=rows,
-                state=self._state[:n],
-                changes=self._changes,
-                sp=setpoint_columns(self._row_sp, self._changes, n),
-                w0_ns=self._w0,
+                rows=rows, state=self._state[:n], changes=self._changes, sp=sp, w0_ns=self._w0
             )
             if self._live is not None and self._live.live.is_live:
                 send_rows(self._live, self._live_cur, buf, pose_hz=self._pose_hz)

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import rerun.blueprint as rrb
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 import autopilot as ap
@@ -22,6 +23,7 @@ from autopilot.mission_items import ChangeSpeed, Home, Loiter, Surface, Waypoint
 from autopilot.state import I_DR, I_DS, I_PSI, I_Z
 from sitl.plant import load_vehicle
 from sitl.recording import Recorder, RecorderConfig, mission_path
+from sitl.recording.blueprint import blueprint
 from sitl.recording.hull import fins, hull_mesh, myring_radius
 from sitl.recording.scene import fin_quats, quat_zyx
 from sitl.recording.world import CURRENT_ARROW_S
@@ -41,6 +43,8 @@ OFFSET_TOL_M = 1e-4
 SEAFLOOR_M = 30.0
 CURRENT_NED_M_S = (0.2, -0.1, 0.0)
 MISSION = [[0.0, 0.0, 0.0], [50.0, 0.0, 5.0], [50.0, 30.0, 8.0]]
+#: View contents only a gridded seafloor or a current field fill (this run has flat/uniform).
+_OPTIONAL = {"/world/seafloor", "/world/current"}
 
 
 @dataclass
@@ -61,6 +65,7 @@ def run(tmp_path_factory: pytest.TempPathFactory) -> Run:
     rec = Recorder.open(path, metadata={"test": "scene"}, config=config)
     rec.environment(seafloor=SEAFLOOR_M, current=CURRENT_NED_M_S)
     rec.mission(1.0, MISSION, ["H", "1", "2"])
+    rec.event(STEP_T_S, "fin step")
     s = model.initial_state(depth_m=3.0, u_m_s=1.5)
     rest = ap.initial_state(s)
     ts, states, cmds = [], [], []
@@ -243,3 +248,29 @@ def test_sim_draws_each_uploaded_mission_at_the_step_it_completes(tmp_path: Path
     assert ned.shape == (3, 3), f"want home and two waypoints got {ned}"
     assert np.allclose(ned[1:, :2], [[30.0, 0.0], [30.0, 30.0]], atol=0.05), f"got {ned}"
     assert np.allclose(ned[1:, 2], 2.0), f"want the waypoints at 2 m depth got {ned[:, 2]}"
+
+
+def _views(node: object) -> list[object]:
+    """Every view of a blueprint container tree."""
+    if isinstance(node, rrb.View):
+        return [node]
+    return [v for child in getattr(node, "contents", []) for v in _views(child)]
+
+
+def test_every_view_looks_at_entities_the_recording_has(run: Run) -> None:
+    logged = entities(run.path)
+    views = _views(blueprint().root_container)
+    assert len(views) >= 13, f"want the 3D views, 9 plots, events and run: {len(views)}"
+    for view in views:
+        origin = str(view.origin)  # type: ignore[attr-defined]
+        assert origin == "/" or any(e == origin or e.startswith(origin + "/") for e in logged), (
+            f"view {view.name!r}: origin {origin} has no data"  # type: ignore[attr-defined]
+        )
+        rules = view.contents  # type: ignore[attr-defined]
+        for rule in [rules] if isinstance(rules, str) else list(rules or []):
+            path = str(rule).removeprefix("+ ").removeprefix("- ").removesuffix("/**")
+            assert (
+                path in {"/", "$origin"}
+                or any(e.startswith(path) for e in logged)
+                or (path in _OPTIONAL)
+            ), f"view {view.name!r}: {rule} matches nothing"  # type: ignore[attr-defined]

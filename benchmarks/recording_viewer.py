@@ -1,0 +1,118 @@
+"""Open a recording in a headless rerun viewer (127.0.0.1 only): time the load, save screenshots.
+
+Needs a Vulkan adapter; on a machine without a GPU, Mesa's software one (Debian:
+``apt-get install mesa-vulkan-drivers``). The viewer is started bound to loopback (the SDK's
+``ViewerClient.spawn`` binds every interface) and stopped by its own process group.
+
+    python benchmarks/recording_viewer.py RUN.rrd --at 120 --screenshot out.png
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from rerun.experimental import ViewerClient
+
+RERUN = Path(sys.executable).parent / "rerun"
+START_WALL_S = 60.0  # a software-rendered viewer takes a few seconds to come up
+LOAD_WALL_S = 600.0  # an eight-hour file on one CPU core
+SETTLE_S = 3.0  # after the load, frames to lay out the views before a screenshot
+
+
+def _free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+class HeadlessViewer:
+    """A headless ``rerun`` on 127.0.0.1 and a ViewerClient connected to it."""
+
+    def __init__(self, *, size: str = "1600x900") -> None:
+        self.port = _free_port()
+        self.log = open(os.devnull, "wb")  # noqa: SIM115  (closed in close)
+        self.proc = subprocess.Popen(
+            [str(RERUN), "--headless", "--bind", "127.0.0.1", "--port", str(self.port),
+             "--window-size", size], stdout=self.log, stderr=subprocess.STDOUT,
+            start_new_session=True, env=dict(os.environ, RERUN_APP_ONLY="true"),
+        )  # fmt: skip
+        self.client = self._connect()
+
+    def _connect(self) -> Any:
+        end = time.monotonic() + START_WALL_S
+        while True:
+            try:
+                client = ViewerClient.connect(f"rerun+http://127.0.0.1:{self.port}/proxy")
+                client.get_state()
+                return client
+            except Exception:
+                if time.monotonic() > end or self.proc.poll() is not None:
+                    raise RuntimeError("the headless viewer did not start (Vulkan?)") from None
+                time.sleep(0.5)
+
+    def open(self, path: Path) -> float:
+        """Open a recording; returns the wall seconds until everything is loaded."""
+        t0 = time.monotonic()
+        self.client.open(str(path))
+        while time.monotonic() - t0 < LOAD_WALL_S:
+            state = self.client.get_state()
+            times = [tl for r in state.recordings for tl in r.timelines if tl.name == "sim_time"]
+            if not state.loading and times and times[0].end is not None:
+                return time.monotonic() - t0
+            time.sleep(0.2)
+        raise RuntimeError(f"{path} not loaded within {LOAD_WALL_S:g} s")
+
+    def screenshot(self, out: Path, *, at_s: float, view: str | None = None) -> None:
+        """Cursor to sim time ``at_s``, let it draw, save the window (or one view by name)."""
+        self.client.set_time("sim_time", duration=at_s)
+        time.sleep(SETTLE_S)
+        view_id = None
+        if view is not None:
+            views = {v.name: v.view_id for v in self.client.get_state().views}
+            view_id = views[view]
+        self.client.save_screenshot(str(out), view_id=view_id)
+
+    def close(self) -> None:
+        """Stop the viewer (its process group) and reap it."""
+        if self.proc.poll() is None:
+            os.killpg(self.proc.pid, signal.SIGTERM)
+            try:
+                self.proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+                self.proc.wait()
+        self.log.close()
+
+
+def open_headless(path: Path, *, screenshot: Path, at_s: float) -> float:
+    """Load ``path`` in a fresh headless viewer, save a screenshot; returns the load time (s)."""
+    viewer = HeadlessViewer()
+    try:
+        took = viewer.open(path)
+        viewer.screenshot(screenshot, at_s=at_s)
+        return took
+    finally:
+        viewer.close()
+
+
+def main() -> None:
+    """Time the load of a recording and save a screenshot."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("recording", type=Path)
+    ap.add_argument("--at", type=float, default=0.0, help="sim time of the screenshot (s)")
+    ap.add_argument("--screenshot", type=Path, default=Path("screenshot.png"))
+    args = ap.parse_args()
+    took = open_headless(args.recording, screenshot=args.screenshot, at_s=args.at)
+    print(f"{args.recording}: loaded in {took:.1f} s (headless); screenshot {args.screenshot}")
+
+
+if __name__ == "__main__":
+    main()
