@@ -3,9 +3,11 @@
 Runs the real plant plus an autopilot stand-in (a PD law that builds new command/state objects
 every step, like the real step function; the cheapest loop, so the worst case) and then, if
 ``autopilot`` is importable, the real NDI autopilot, each as fast as possible, alternately with
-``NullRecorder`` and ``Recorder`` (close included), and prints the best of each and the ratio.
+``NullRecorder``, ``Recorder`` at every step (100 Hz) and ``Recorder`` at ``--record-hz 10``
+(close included), and prints the best of each and the ratios (issue 20: decimating must make
+``record`` cheaper, not dearer).
 
-    cd /work/main && PYTHONPATH=. /tmp/venv/bin/python benchmarks/recording_overhead.py
+    python benchmarks/recording_overhead.py
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from types import SimpleNamespace
 from typing import Any
 
 from sitl.plant import load_vehicle
-from sitl.recording import NullRecorder, Recorder
+from sitl.recording import NullRecorder, Recorder, RecorderConfig
 
 DT_S = 0.01
 TARGET_OVERHEAD = 0.15
@@ -118,32 +120,40 @@ def run(model: Any, recorder: Any, *, steps: int, controller: Any) -> float:
 
 
 def compare(model: Any, make: Any, *, steps: int, repeats: int, label: str) -> None:
-    """Alternate NullRecorder / Recorder runs; print the best of each and the ratio."""
+    """Alternate NullRecorder / Recorder 100 Hz / 10 Hz runs; print the best of each, ratios."""
     run(model, NullRecorder(), steps=500, controller=make())  # JIT warm-up
-    null_s, rec_s, size = [], [], 0
+    rates = {"100 Hz": None, " 10 Hz": 10.0}
+    null_s: list[float] = []
+    rec_s: dict[str, list[float]] = {k: [] for k in rates}
+    size: dict[str, int] = {}
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(repeats):
             null_s.append(run(model, NullRecorder(), steps=steps, controller=make()))
-            path = Path(tmp) / f"bench{i}.rrd"
-            rec = Recorder.open(path, metadata={"benchmark": label})
-            rec_s.append(run(model, rec, steps=steps, controller=make()))
-            size = path.stat().st_size
-    t_null, t_rec = min(null_s), min(rec_s)
-    extra = t_rec / t_null - 1.0
+            for name, hz in rates.items():
+                path = Path(tmp) / f"bench{i}-{name.strip()}.rrd"
+                config = RecorderConfig(record_hz=hz)
+                rec = Recorder.open(path, metadata={"benchmark": label}, config=config)
+                rec_s[name].append(run(model, rec, steps=steps, controller=make()))
+                size[name] = path.stat().st_size
+    t_null = min(null_s)
     sim_s = steps * DT_S
     print(f"{label}: {steps} steps ({sim_s:g} s sim at 100 Hz), best of {repeats}")
     print(
-        f"  NullRecorder {t_null:7.3f} s {t_null / steps * 1e6:7.2f} us/step "
+        f"  NullRecorder        {t_null:7.3f} s {t_null / steps * 1e6:7.2f} us/step "
         f"({sim_s / t_null:.0f}x real time)"
     )
-    print(
-        f"  Recorder     {t_rec:7.3f} s {t_rec / steps * 1e6:7.2f} us/step "
-        f"(+{(t_rec - t_null) / steps * 1e6:.2f} us/step), file {size / 2**20:.1f} MiB"
-    )
-    print(
-        f"  ratio {t_rec / t_null:.3f}: overhead {100 * extra:.1f} % "
-        f"(target <= {100 * TARGET_OVERHEAD:.0f} %: {'OK' if extra <= TARGET_OVERHEAD else 'OVER'})"
-    )
+    for name in rates:
+        t_rec = min(rec_s[name])
+        extra = t_rec / t_null - 1.0
+        verdict = "OK" if extra <= TARGET_OVERHEAD else "OVER"
+        print(
+            f"  Recorder {name}     {t_rec:7.3f} s {t_rec / steps * 1e6:7.2f} us/step "
+            f"(+{(t_rec - t_null) / steps * 1e6:.2f} us/step), file {size[name] / 2**20:.1f} MiB; "
+            f"ratio {t_rec / t_null:.3f}: overhead {100 * extra:.1f} % "
+            f"(target <= {100 * TARGET_OVERHEAD:.0f} %: {verdict})"
+        )
+    full, deci = min(rec_s["100 Hz"]) - t_null, min(rec_s[" 10 Hz"]) - t_null
+    print(f"  10 Hz recording costs {deci / full:.2f} of the 100 Hz one per step")
 
 
 def main() -> None:

@@ -21,7 +21,7 @@ _SERIES_STYLE = {  # leaf name -> (colour, width)
 
 
 #: Initial eye of the vehicle view relative to the vehicle (NED, m): aft, to starboard, above.
-_EYE_M = (-2.6, 1.2, -0.8)
+_EYE_M = (-2.1, 1.0, -0.65)
 #: Eye of the mission map relative to the vehicle (NED, m): south of it and high above, so that
 #: north is up and east is right, as on a chart; scroll to see a whole survey.
 _MAP_EYE_M = (-40.0, 0.0, -150.0)

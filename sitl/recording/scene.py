@@ -39,8 +39,8 @@ _SETPOINT_HALF_M = 1.2  # m, half-size of the depth-setpoint outline around the 
 _SURFACE_RGBA = [70, 150, 230, 60]
 _GRID_RGBA = [120, 190, 255, 110]
 _SETPOINT_RGBA = [255, 150, 0, 255]
-_TRAIL_RGB = [0, 160, 255]
-_TRAIL_RADIUS = rr.Radius.ui_points(1.5)  # visible at any zoom (UI points, not metres)
+_TRAIL_RGB = [40, 200, 255]
+_TRAIL_RADIUS = rr.Radius.ui_points(2.5)  # visible at any zoom (UI points, not metres)
 
 
 def quat_zyx(phi: Any, theta: Any, psi: Any) -> Vec:

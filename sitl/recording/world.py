@@ -3,8 +3,8 @@
 * ``/world/mission/path`` (line) and ``/world/mission/waypoints`` (labelled points): logged
   when a mission upload completes; a later upload replaces them from its time on.
 * ``/world/follow/seafloor`` (+ ``_grid``): a flat seafloor (a patch with world-fixed grid lines
-  under the vehicle at the given depth), or
-  ``/world/seafloor``: a gridded one (a mesh, shaded by depth).
+  under the vehicle at the given depth), or ``/world/seafloor`` (+ ``/grid``): a gridded one (a
+  mesh shaded by depth, with lines along the grid).
 * ``/world/vehicle/current``: a uniform current as arrows around the vehicle, or
   ``/world/current``: a current field as arrows at its points. An arrow is the distance the
   water moves in ``CURRENT_ARROW_S`` seconds.
@@ -25,8 +25,8 @@ from sitl.recording.scene import GRID_M
 
 Vec = npt.NDArray[np.float64]
 
-#: An arrow of the current is the drift of the water in this time (s): 0.2 m/s -> 4 m.
-CURRENT_ARROW_S = 20.0
+#: An arrow of the current is the drift of the water in this time (s): 0.2 m/s -> 6 m.
+CURRENT_ARROW_S = 30.0
 SEAFLOOR_HALF_M = 40.0  # m, half-size of a flat seafloor patch around the vehicle
 _NEAR_ARROWS_M = np.array([-6.0, 0.0, 6.0])  # m, grid of uniform-current arrows around the vehicle
 _PATH_RGB = [255, 80, 200]
@@ -49,7 +49,7 @@ def send_mission(out: Sink, t: float, points_ned: Vec, labels: Sequence[str]) ->
         labels: n labels.
     """
     pts = np.asarray(points_ned, dtype=np.float64).reshape(-1, 3)
-    width, dot = rr.Radius.ui_points(2.0), rr.Radius.ui_points(5.0)
+    width, dot = rr.Radius.ui_points(1.5), rr.Radius.ui_points(5.0)
     out.send_row(
         "/world/mission/path", _times(t), rr.LineStrips3D([pts], colors=[_PATH_RGB], radii=[width])
     )
@@ -129,6 +129,14 @@ def _grid_seafloor(out: Sink, t: float | None, grid: Sequence[Any]) -> None:
         rr.Mesh3D(
             vertex_positions=verts, triangle_indices=tris.astype(np.uint32), vertex_colors=colors
         ),
+    )
+    # Lines along the grid, just above the mesh: the distance and slope read at a glance.
+    lifted = np.stack([nn, ee, depth - 0.05], axis=-1)
+    lines = [*lifted, *lifted.transpose(1, 0, 2)]
+    out.send_row(
+        "/world/seafloor/grid",
+        _times(t),
+        rr.LineStrips3D(lines, colors=[_SEAFLOOR_RGB * 1.5], radii=[rr.Radius.ui_points(1.0)]),
     )
 
 

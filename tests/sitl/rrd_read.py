@@ -15,17 +15,9 @@ from sitl.recording import SERIES
 
 
 def read_column(path: Path, entity: str, component: str) -> tuple[np.ndarray, list[Any]]:
-    """(sim times s, values) of a temporal component, sorted by time."""
-    ts, vs = [], []
-    for ch in RrdReader(path).stream().filter(content=entity, is_static=False):
-        rb = ch.to_record_batch()
-        if component not in rb.schema.names:
-            continue
-        ts.append(rb.column("sim_time").cast(pa.int64()).to_numpy() / 1e9)
-        vs.extend(x[0] if isinstance(x, list) else x for x in rb.column(component).to_pylist())
-    t = np.concatenate(ts) if ts else np.empty(0)
-    order = np.argsort(t, kind="stable")
-    return t[order], [vs[i] for i in order]
+    """(sim times s, first instance of each row) of a temporal component, sorted by time."""
+    t, rows = read_rows(path, entity, component)
+    return t, [x[0] if isinstance(x, list) else x for x in rows]
 
 
 def read_scalars(path: Path, entity: str) -> tuple[np.ndarray, np.ndarray]:
