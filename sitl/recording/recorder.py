@@ -344,19 +344,20 @@ class Recorder:
         with self._lock:
             n = self._n
             now = time.time_ns()
-            if self._live is not None:
-                self._live_due_ns = now + int(LIVE_WALL_S * 1e9)
+            live = self._live is not None and self._live.live.is_live
+            # A live view that was turned off no longer wakes the recorder every second.
+            self._live_due_ns = now + int(LIVE_WALL_S * 1e9) if live else 2**62
             if to_file:
                 self._file_due_ns = now + int(FILE_WALL_S * 1e9)
             self._next_flush_ns = min(self._file_due_ns, self._live_due_ns)
-            if self._closed or n == 0:
+            if self._closed or n == 0 or not (live or to_file):
                 return
             rows = np.array(self._rows[: n * ROW]).reshape(n, ROW)
             sp = setpoint_columns(self._row_sp, self._changes, n)
             buf = Buffered(
                 rows=rows, state=self._state[:n], changes=self._changes, sp=sp, w0_ns=self._w0
             )
-            if self._live is not None and self._live.live.is_live:
+            if live and self._live is not None:
                 send_rows(self._live, self._live_cur, buf, pose_hz=self._pose_hz)
                 self._live.commit()
             if to_file:
