@@ -43,8 +43,9 @@ CONNECT_GRACE_S = 30.0
 FLUSH_WAIT_S = 5.0
 #: Batches (about one per wall second) held for a slow viewer before the live view is dropped.
 QUEUE_BATCHES = 120
-#: Wall seconds ``close`` gives the worker to deliver what is queued.
-CLOSE_WAIT_S = 10.0
+#: Wall seconds ``close`` gives the worker to deliver what is queued (the file is already
+#: complete by then; ``remus-ground``'s spawn gives a stopping SITL 10 s).
+CLOSE_WAIT_S = 5.0
 _ANSI = re.compile(r"\x1b\[[0-9;]*m")
 
 
