@@ -7,7 +7,7 @@ kept exactly, together with the step just before it, so the plots show the jump 
 
 * the vehicle mode or arming changed;
 * a setpoint channel switched mode (depth <-> pitch <-> manual, heading <-> yaw rate, rpm <->
-  speed), or an active channel jumped by more than its ``STEP_TOLERANCE`` between two
+  speed), or an active channel jumped by its ``STEP_TOLERANCE`` or more between two
   consecutive steps. Guidance that moves a setpoint a little every step (LOS headings in
   AUTO, a depth nudged by the stick) is a continuous signal: it is sampled, not kept.
 """
@@ -17,14 +17,17 @@ from __future__ import annotations
 import math
 from typing import Any
 
-#: A change of an active setpoint channel between two consecutive steps larger than this is a
-#: step (SI: m, rad, rad/s, rpm, m/s, rad). Below what a user or a mission item commands, above
-#: what guidance moves per update: the AUTO executor's LOS heading moves up to about 1.1 deg per
-#: 0.1 s tick in a turn (measured on the survey square), the stick nudges the depth 5 mm a step.
+#: A change of an active setpoint channel between two consecutive steps of at least this is a
+#: step (SI: m, rad, rad/s, rpm, m/s, rad). Each is at most the tolerance below which
+#: ``remus-ground review`` does not call a change a step (depth 0.05 m, pitch 0.5 deg, heading
+#: 1 deg, yaw rate 0.2 deg/s, speed 0.02 m/s, rpm 10), so the review of a decimated file has
+#: the same rows at the same times. Guidance moves a setpoint less per update: the AUTO
+#: executor's LOS heading mostly well under 1 deg per 0.1 s tick (up to 1.1 deg in a tight
+#: turn, then kept), the stick nudges the depth 5 mm a step.
 STEP_TOLERANCE = {
     "depth": 0.01,
     "pitch": math.radians(0.1),
-    "heading": math.radians(2.0),
+    "heading": math.radians(0.999),
     "yaw_rate": math.radians(0.1),
     "rpm": 1.0,
     "speed": 0.01,
@@ -88,8 +91,8 @@ def is_step(prev: Any, new: Any) -> bool:
         new: Setpoint of this step.
 
     Returns:
-        True on a change of presence or of any mode, or when an active channel moved by more
-        than ``STEP_TOLERANCE`` (headings compared across north).
+        True on a change of presence or of any mode, or when an active channel moved by
+        ``STEP_TOLERANCE`` or more (headings compared across north).
     """
     if prev is None or new is None:
         return prev is not new
@@ -101,6 +104,6 @@ def is_step(prev: Any, new: Any) -> bool:
         return True
     for (channel, a), (_, b) in zip(_channels(prev), _channels(new), strict=True):
         d = math.remainder(b - a, 2.0 * math.pi) if channel == "heading" else b - a
-        if abs(d) > STEP_TOLERANCE[channel]:
+        if abs(d) >= STEP_TOLERANCE[channel]:
             return True
     return False

@@ -128,7 +128,7 @@ def _jump_times(path: Path) -> set[float]:
         if entity == "/control/heading_deg":
             d = (d + 180.0) % 360.0 - 180.0
         nan_change = np.isnan(sp[1:]) != np.isnan(sp[:-1])
-        big = nan_change | (np.nan_to_num(np.abs(d)) > tol)
+        big = nan_change | (np.nan_to_num(np.abs(d)) >= tol)
         jumps |= {round(float(x), 6) for x in t[1:][big]}
     tm, _ = read_column(path, "/status/mode", "TextLog:text")
     return jumps | {round(float(x), 6) for x in tm}
@@ -225,8 +225,8 @@ def _sp(**kw: Any) -> Setpoint:
 def test_is_step_sees_jumps_and_mode_switches_not_small_moves() -> None:
     a = _sp(heading=math.radians(359.9))
     assert not is_step(a, a)
-    assert not is_step(a, _sp(heading=math.radians(1.5)))  # across north: 1.6 deg
-    assert is_step(a, _sp(heading=math.radians(2.5)))
+    assert not is_step(a, _sp(heading=math.radians(0.5)))  # across north: 0.6 deg
+    assert is_step(a, _sp(heading=math.radians(1.0)))  # 1.1 deg: a step for review too
     assert not is_step(a, _sp(heading=a.heading, depth=5.005))
     assert is_step(a, _sp(heading=a.heading, depth=5.5))
     assert not is_step(a, _sp(heading=a.heading, pitch=1.0))  # pitch inactive in DEPTH mode
@@ -235,3 +235,19 @@ def test_is_step_sees_jumps_and_mode_switches_not_small_moves() -> None:
     assert is_step(None, a)
     assert is_step(a, None)
     assert not is_step(None, None)
+
+
+def test_review_reads_a_decimated_file_like_a_full_one(pair: Pair) -> None:
+    from ground import review as rv
+
+    full, deci = rv.review(pair.full), rv.review(pair.deci)
+    assert [(s.channel, s.t_step_s) for s in deci] == [(s.channel, s.t_step_s) for s in full], (
+        f"want the same steps at the same times: {deci} vs {full}"
+    )
+    assert full, "want some setpoint changes reviewed"
+    for f, d in zip(full, deci, strict=True):
+        assert d.to_value == f.to_value, f"want the same target got {d} vs {f}"
+        for name in ("rise_time_s", "settling_time_s"):
+            a, b = getattr(f, name), getattr(d, name)
+            if math.isfinite(a):
+                assert abs(a - b) <= GRID_S + TIME_TOL_S, f"{name}: want {a} (± {GRID_S}) got {b}"
