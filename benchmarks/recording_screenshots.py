@@ -105,7 +105,8 @@ def main() -> None:
         fly(rrd, duration_s=math.ceil(args.at + 30.0))
         viewer = HeadlessViewer(size="1600x900")
         try:
-            print(f"loaded in {viewer.open(rrd):.1f} s")
+            known = viewer.open(rrd)
+            print(f"loaded in {known:.1f} s, drawn {viewer.drawn(at_s=args.at):.1f} s later")
             full = Path(tmp) / "full.png"
             viewer.screenshot(full, at_s=args.at)
             close = Path(tmp) / "vehicle.png"

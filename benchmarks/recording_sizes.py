@@ -107,8 +107,9 @@ def main() -> None:
             from recording_viewer import open_headless
 
             shot = out / f"{path.stem}.png"
-            took = open_headless(path, screenshot=shot, at_s=args.hours * 3600.0 * 0.75)
-            print(f"  viewer: {path.name} loaded in {took:.1f} s (headless, CPU), {shot}")
+            known, drawn = open_headless(path, screenshot=shot, at_s=args.hours * 3600.0 * 0.75)
+            print(f"  viewer: {path.name} known end to end after {known:.1f} s, every view "
+                  f"drawn after {drawn:.1f} s (headless, CPU), {shot}")  # fmt: skip
 
 
 if __name__ == "__main__":

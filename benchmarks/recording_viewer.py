@@ -59,16 +59,52 @@ class HeadlessViewer:
                 time.sleep(0.5)
 
     def open(self, path: Path) -> float:
-        """Open a recording; returns the wall seconds until everything is loaded."""
+        """Open a recording; returns the wall seconds until the viewer knows all of it.
+
+        The viewer's ``loading`` list empties before the data has arrived, so this waits for
+        its ``sim_time`` timeline to reach the file's last simulated time. A file with a
+        footer is then known end to end, but its chunks still stream in: see ``drawn``.
+        """
+        end_ns = last_sim_time_ns(path)
         t0 = time.monotonic()
         self.client.open(str(path))
         while time.monotonic() - t0 < LOAD_WALL_S:
             state = self.client.get_state()
-            times = [tl for r in state.recordings for tl in r.timelines if tl.name == "sim_time"]
-            if not state.loading and times and times[0].end is not None:
+            ends = [tl.end for r in state.recordings for tl in r.timelines if tl.name == "sim_time"]
+            if not state.loading and ends and ends[0] is not None and ends[0] >= end_ns:
                 return time.monotonic() - t0
             time.sleep(0.2)
         raise RuntimeError(f"{path} not loaded within {LOAD_WALL_S:g} s")
+
+    def drawn(self, *, at_s: float) -> float:
+        """With the cursor at ``at_s``: wall seconds until two pictures ``SETTLE_S`` apart match.
+
+        That is when every view has all the data it shows (the plots span the whole run).
+        """
+        self.pause()
+        self.client.set_time("sim_time", duration=at_s)
+        t0, last = time.monotonic(), b""
+        while time.monotonic() - t0 < LOAD_WALL_S:
+            time.sleep(SETTLE_S)
+            png = self.client.take_screenshot(max_size=800)
+            if png == last:
+                return time.monotonic() - t0 - SETTLE_S
+            last = png
+        raise RuntimeError(f"the views did not settle within {LOAD_WALL_S:g} s")
+
+    def _cursor(self) -> int | None:
+        recordings = self.client.get_state().recordings
+        return recordings[0].current_time if recordings else None
+
+    def pause(self) -> None:
+        """Stop the time cursor (a file opens playing); the play state is not in the state."""
+        for _ in range(3):
+            before = self._cursor()
+            time.sleep(1.0)
+            if self._cursor() == before:
+                return
+            self.client.run_command("recording.toggle_play_pause")
+        raise RuntimeError("the viewer's time cursor does not stop")
 
     def screenshot(self, out: Path, *, at_s: float, view: str | None = None) -> None:
         """Cursor to sim time ``at_s``, let it draw, save the window (or one view by name)."""
@@ -92,13 +128,30 @@ class HeadlessViewer:
         self.log.close()
 
 
-def open_headless(path: Path, *, screenshot: Path, at_s: float) -> float:
-    """Load ``path`` in a fresh headless viewer, save a screenshot; returns the load time (s)."""
+def last_sim_time_ns(path: Path) -> int:
+    """The last ``sim_time`` (ns) of a recording's plot series."""
+    import pyarrow as pa
+    from rerun.chunk import RrdReader
+
+    last = 0
+    for ch in RrdReader(path).stream().filter(content="/control/roll_deg", is_static=False):
+        t = ch.to_record_batch().column("sim_time").cast(pa.int64()).to_numpy()
+        last = max(last, int(t.max()))
+    return last
+
+
+def open_headless(path: Path, *, screenshot: Path, at_s: float) -> tuple[float, float]:
+    """Load ``path`` in a fresh headless viewer and save a screenshot once it is drawn.
+
+    Returns:
+        Wall seconds until the viewer knew the whole file, and until every view was drawn.
+    """
     viewer = HeadlessViewer()
     try:
-        took = viewer.open(path)
+        known = viewer.open(path)
+        drawn = viewer.drawn(at_s=at_s)
         viewer.screenshot(screenshot, at_s=at_s)
-        return took
+        return known, known + drawn
     finally:
         viewer.close()
 
@@ -110,8 +163,9 @@ def main() -> None:
     ap.add_argument("--at", type=float, default=0.0, help="sim time of the screenshot (s)")
     ap.add_argument("--screenshot", type=Path, default=Path("screenshot.png"))
     args = ap.parse_args()
-    took = open_headless(args.recording, screenshot=args.screenshot, at_s=args.at)
-    print(f"{args.recording}: loaded in {took:.1f} s (headless); screenshot {args.screenshot}")
+    known, drawn = open_headless(args.recording, screenshot=args.screenshot, at_s=args.at)
+    print(f"{args.recording}: known end to end after {known:.1f} s, every view drawn after "
+          f"{drawn:.1f} s (headless, wall); screenshot {args.screenshot}")  # fmt: skip
 
 
 if __name__ == "__main__":
