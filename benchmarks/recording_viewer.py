@@ -10,6 +10,7 @@ Needs a Vulkan adapter; on a machine without a GPU, Mesa's software one (Debian:
 from __future__ import annotations
 
 import argparse
+import io
 import os
 import signal
 import socket
@@ -19,12 +20,16 @@ import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+from PIL import Image
 from rerun.experimental import ViewerClient
 
 RERUN = Path(sys.executable).parent / "rerun"
 START_WALL_S = 60.0  # a software-rendered viewer takes a few seconds to come up
 LOAD_WALL_S = 600.0  # an eight-hour file on one CPU core
 SETTLE_S = 3.0  # after the load, frames to lay out the views before a screenshot
+SETTLED_PIXELS = 5e-4  # fraction of pixels that may still change in a drawn picture
+PIXEL_LEVELS = 30  # grey levels (0-255) a pixel must change by to count
 
 
 def _free_port() -> int:
@@ -80,16 +85,21 @@ class HeadlessViewer:
         """With the cursor at ``at_s``: wall seconds until two pictures ``SETTLE_S`` apart match.
 
         That is when every view has all the data it shows (the plots span the whole run).
+        "Match": under ``SETTLED_PIXELS`` of the pixels differ (the time bar's loading marks
+        and a few points of a long trail keep changing).
         """
         self.pause()
         self.client.set_time("sim_time", duration=at_s)
-        t0, last = time.monotonic(), b""
+        t0, last = time.monotonic(), None
         while time.monotonic() - t0 < LOAD_WALL_S:
             time.sleep(SETTLE_S)
             png = self.client.take_screenshot(max_size=800)
-            if png == last:
-                return time.monotonic() - t0 - SETTLE_S
-            last = png
+            img = np.asarray(Image.open(io.BytesIO(png)).convert("L"), dtype=np.int16)
+            if last is not None and last.shape == img.shape:
+                changed = float((np.abs(img - last) > PIXEL_LEVELS).mean())
+                if changed < SETTLED_PIXELS:
+                    return time.monotonic() - t0 - SETTLE_S
+            last = img
         raise RuntimeError(f"the views did not settle within {LOAD_WALL_S:g} s")
 
     def _cursor(self) -> int | None:

@@ -232,15 +232,15 @@ class Recorder:
         if jumped or slot != self._slot:
             self._slot, self._prev = slot, None
             self._append(t, state, command, setpoint, ap_state, mode, armed)
-        else:
-            self._prev = (t, state.copy(), command, setpoint, ap_state, mode, armed)
+        else:  # kept aside, with its own wall time, in case the next step jumps
+            self._prev = (t, state.copy(), command, setpoint, ap_state, mode, armed, time.time_ns())
 
     def _append(self, *row: Any) -> None:
-        """Buffer one step: (t, state, command, setpoint, ap_state, mode, armed)."""
-        t, state, command, setpoint, ap_state, mode, armed = row
+        """Buffer one step: (t, state, command, setpoint, ap_state, mode, armed[, wall ns])."""
+        t, state, command, setpoint, ap_state, mode, armed = row[:7]
         n = self._n
         self._state[n] = state
-        w = time.time_ns()
+        w = row[7] if len(row) > 7 else time.time_ns()
         self._rows.extend(
             (
                 t,
