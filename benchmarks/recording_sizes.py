@@ -20,7 +20,7 @@ from pathlib import Path
 from _harness import REPO  # noqa: F401  (puts this checkout first on sys.path)
 
 from ground.spawn import spawn_sitl
-from sitl.mission import GeoPoint, ned_to_geo
+from sitl.geo import GeoPoint, geo_of
 
 HOME = GeoPoint(lat_deg=41.524, lon_deg=-70.671)
 LEG_M, SPACING_M, DEPTH_M, SPEED_M_S = 1000.0, 20.0, 10.0, 1.5
@@ -42,7 +42,7 @@ def survey_file(path: Path, hours: float) -> Path:
     for leg in range(legs):
         east = leg * SPACING_M
         for north in (0.0, LEG_M) if leg % 2 == 0 else (LEG_M, 0.0):
-            g = ned_to_geo(Point(north=north, east=east), origin=HOME)
+            g = geo_of(Point(north=north, east=east), origin=HOME)
             lines.append(f"{seq}\t0\t3\t16\t0\t5\t0\t0\t{g.lat_deg:.8f}\t{g.lon_deg:.8f}"
                          f"\t{-DEPTH_M}\t1")  # fmt: skip
             seq += 1

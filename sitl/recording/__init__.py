@@ -54,7 +54,7 @@ from sitl.recording.options import (
     config_from_args,
     quiet_rerun_connection_logs,
 )
-from sitl.recording.plan import MissionPath, mission_path
+from sitl.recording.plan import MissionPath, mission_path, seafloor_arrays
 from sitl.recording.target import (
     DEFAULT_VIEW_PORT,
     RERUN_QUIET_LOG,
@@ -109,6 +109,7 @@ __all__ = [
     "find_viewer",
     "mission_path",
     "quiet_rerun_connection_logs",
+    "seafloor_arrays",
     "stride",
     "view_target",
 ]

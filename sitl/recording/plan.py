@@ -1,4 +1,4 @@
-"""The planned path of a mission as plain arrays for ``Recorder.mission`` (pure; no rerun)."""
+"""Mission and seafloor as plain arrays for ``Recorder.mission`` and ``environment`` (pure)."""
 
 from __future__ import annotations
 
@@ -44,3 +44,31 @@ def mission_path(items: Sequence[Any]) -> MissionPath:
     return MissionPath(
         points_ned=np.array(points, dtype=np.float64).reshape(-1, 3), labels=tuple(labels)
     )
+
+
+#: The most grid nodes drawn along a side: a finer survey grid is sampled down (every k-th
+#: node), so that the mesh stays a few hundred kB in the file whatever the grid file holds.
+MAX_SEAFLOOR_NODES = 200
+
+
+def seafloor_arrays(spec: Any) -> Any:
+    """A ``sitl.ocean`` seafloor as ``Recorder.environment(seafloor=...)`` takes it.
+
+    Args:
+        spec: ``SeafloorSpec`` (``depth`` m; or ``grid`` rows north x columns east with
+            ``origin_north``, ``origin_east``, ``spacing`` m), or None.
+
+    Returns:
+        None (no seafloor: bottomless water), the flat depth (m), or the grid
+        ``(north_m[n], east_m[m], depth_m[n x m])`` with at most ``MAX_SEAFLOOR_NODES`` a side.
+    """
+    if spec is None:
+        return None
+    if spec.grid is None:
+        return float(spec.depth) if np.isfinite(spec.depth) else None
+    grid = np.asarray(spec.grid, dtype=np.float64)
+    k = max(1, -(-max(grid.shape) // MAX_SEAFLOOR_NODES))  # ceil: the stride that fits
+    rows, cols = np.arange(0, grid.shape[0], k), np.arange(0, grid.shape[1], k)
+    north = spec.origin_north + spec.spacing * rows
+    east = spec.origin_east + spec.spacing * cols
+    return north, east, grid[np.ix_(rows, cols)]

@@ -18,7 +18,7 @@ import time
 import uuid
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -233,7 +233,9 @@ class Recorder:
             self._slot, self._prev = slot, None
             self._append(t, state, command, setpoint, ap_state, mode, armed)
         else:  # kept aside, with its own wall time, in case the next step jumps
-            self._prev = (t, state.copy(), command, setpoint, ap_state, mode, armed, time.time_ns())
+            refs = _Refs(ap_state.z_d, ap_state.theta_d, ap_state.psi_d, ap_state.r_d)  # a copy:
+            # the controller state is a live view of the engine's packed vector
+            self._prev = (t, state.copy(), command, setpoint, refs, mode, armed, time.time_ns())
 
     def _append(self, *row: Any) -> None:
         """Buffer one step: (t, state, command, setpoint, ap_state, mode, armed[, wall ns])."""
@@ -364,6 +366,15 @@ class Recorder:
                 send_rows(self._file, self._file_cur, buf, pose_hz=self._pose_hz)
                 self._n, self._rows, self._changes, self._row_sp = 0, [], [], self._sp
                 self._file_cur.mark = self._live_cur.mark = 0
+
+
+class _Refs(NamedTuple):
+    """The four controller references a row records, as they were at its step."""
+
+    z_d: float
+    theta_d: float
+    psi_d: float
+    r_d: float
 
 
 def _rate_text(config: RecorderConfig) -> str:

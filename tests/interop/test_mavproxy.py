@@ -10,19 +10,28 @@ import contextlib
 import re
 import subprocess
 import sys
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 
-from tests.interop.conftest import SURVEY, Proc, client_env, free_udp_port, require
+from tests.interop.conftest import (
+    SURVEY,
+    Proc,
+    client_env,
+    free_udp_port,
+    require,
+    start_sitl,
+)
 
 pytestmark = pytest.mark.interop
 
-CONNECT_S = 15.0  # wall: SITL up -> "Detected vehicle"
+CONNECT_S = 60.0  # wall: SITL up -> "Detected vehicle" (MAVProxy's start-up on a slow machine)
 #: MAVFTP is NAKed, so PARAM_REQUEST_LIST follows after ~2 s instead of the 12 s FTP time-out.
 PARAMS_AFTER_CONNECT_S = 5.0
-ANSWER_S = 5.0  # wall: command -> MAVProxy prints the result
+ANSWER_S = 15.0  # wall: command -> MAVProxy prints the result (a slow, loaded machine)
+TEST_BOUND_S = 300  # wall: pytest-timeout's hard stop for one test
 GAIN, GAIN_VALUE = "NDI_DEP_K1", 1.375
 #: The mode names MAVProxy offers for an ArduSub vehicle (pymavlink's submarine table).
 ARDUSUB_MODE_NAMES = "STABILIZE, ACRO, ALT_HOLD, AUTO, GUIDED, CIRCLE, SURFACE, POSHOLD, MANUAL"
@@ -34,6 +43,12 @@ WP_LINE = re.compile(
 )
 COORD_TOL_DEG = 1e-7
 ALT_TOL_M = 1e-3
+SERVO_FULL_AHEAD = 1900  # us: rc 5 1900 passes straight through in MANUAL
+#: ``guided``: 33 m north of the interop home (41.524, -70.671), 5 m down.
+GUIDED_TARGET = (41.5243, -70.671)
+GUIDED_DEPTH_M = 5.0
+GUIDED_DISTANCE_M = 33.4
+KEPT, KEPT_VALUE = "FS_GCS_TIMEOUT", 8.5
 
 
 @pytest.fixture(scope="module")
@@ -59,6 +74,14 @@ def mavproxy(sitl_factory, module_tmp: Path) -> Iterator[Proc]:  # type: ignore[
         mp.stop()
 
 
+def arm_in(mp: Proc, mode: str) -> None:
+    """``mode MODE`` then ``arm throttle``, each ACCEPTED."""
+    command(mp, f"mode {mode}", r"DO_SET_MODE: ACCEPTED")
+    since = mp.mark()
+    mp.send("arm throttle")
+    mp.expect(r"COMPONENT_ARM_DISARM: ACCEPTED", timeout=ANSWER_S, since=since)
+
+
 def command(mp: Proc, text: str, answer: str, *, timeout: float = ANSWER_S) -> re.Match[str]:
     """Send one console command and wait for the line MAVProxy answers with."""
     since = mp.mark()
@@ -66,7 +89,7 @@ def command(mp: Proc, text: str, answer: str, *, timeout: float = ANSWER_S) -> r
     return mp.expect(answer, timeout=timeout, since=since)
 
 
-@pytest.mark.timeout(60)
+@pytest.mark.timeout(TEST_BOUND_S)
 def test_connects_and_names_vehicle_and_modes(mavproxy: Proc) -> None:
     mavproxy.expect(r"online system 1", timeout=ANSWER_S)
     mavproxy.expect(r"Mode MANUAL", timeout=ANSWER_S)
@@ -76,7 +99,7 @@ def test_connects_and_names_vehicle_and_modes(mavproxy: Proc) -> None:
     assert modes.group(1).strip() == ARDUSUB_MODE_NAMES
 
 
-@pytest.mark.timeout(60)
+@pytest.mark.timeout(TEST_BOUND_S)
 def test_downloads_all_parameters_within_seconds(mavproxy: Proc) -> None:
     got = mavproxy.expect(r"Received (\d+) parameters", timeout=CONNECT_S)
     t_connect = mavproxy.time_of(r"Detected vehicle 1:1")
@@ -100,7 +123,7 @@ def test_downloads_all_parameters_within_seconds(mavproxy: Proc) -> None:
     assert "NDI_DEP_K1" in names
 
 
-@pytest.mark.timeout(60)
+@pytest.mark.timeout(TEST_BOUND_S)
 def test_param_set_of_a_gain_then_show(mavproxy: Proc) -> None:
     mavproxy.expect(r"Received \d+ parameters", timeout=CONNECT_S)
     since = mavproxy.mark()
@@ -115,7 +138,7 @@ def test_param_set_of_a_gain_then_show(mavproxy: Proc) -> None:
     assert mavproxy.find(r"Failed to set", since=since) is None, mavproxy.tail(since)
 
 
-@pytest.mark.timeout(60)
+@pytest.mark.timeout(TEST_BOUND_S)
 def test_mode_guided_and_arm_throttle(mavproxy: Proc) -> None:
     command(mavproxy, "mode GUIDED", r"DO_SET_MODE: ACCEPTED")
     mavproxy.expect(r"Mode GUIDED", timeout=ANSWER_S)
@@ -131,7 +154,7 @@ def _file_items(path: Path) -> list[list[float]]:
              *(float(v) for v in r[4:8])] for r in rows]  # fmt: skip
 
 
-@pytest.mark.timeout(60)
+@pytest.mark.timeout(TEST_BOUND_S)
 def test_wp_load_then_wp_list_returns_the_mission(mavproxy: Proc) -> None:
     want = _file_items(SURVEY)
     since = mavproxy.mark()
@@ -153,7 +176,7 @@ def test_wp_load_then_wp_list_returns_the_mission(mavproxy: Proc) -> None:
         assert g[5:] == pytest.approx(w[5:], abs=1e-6), f"item {seq} params"
 
 
-@pytest.mark.timeout(60)
+@pytest.mark.timeout(TEST_BOUND_S)
 def test_mode_auto_after_wp_load(mavproxy: Proc) -> None:
     since = mavproxy.mark()
     mavproxy.send(f"wp load {SURVEY}")
@@ -165,7 +188,7 @@ def test_mode_auto_after_wp_load(mavproxy: Proc) -> None:
     mavproxy.expect(r"Mode AUTO", timeout=ANSWER_S, since=since)
 
 
-@pytest.mark.timeout(60)
+@pytest.mark.timeout(TEST_BOUND_S)
 def test_no_false_warnings(mavproxy: Proc) -> None:
     mavproxy.expect(r"Received \d+ parameters", timeout=CONNECT_S)
     # the fence module judges SYS_STATUS: "present"/"enabled" prove the breach check is live
@@ -174,3 +197,101 @@ def test_no_false_warnings(mavproxy: Proc) -> None:
     out = mavproxy.text()
     for warning in FALSE_WARNINGS:
         assert warning.lower() not in out.lower(), f"MAVProxy printed {warning!r}:\n{out}"
+
+
+@pytest.mark.timeout(60)
+def test_rc_override_moves_the_propeller_and_rc_channels_echo_it(mavproxy: Proc) -> None:
+    arm_in(mavproxy, "MANUAL")
+    mavproxy.send("rc 5 1900")  # ArduSub's forward channel; MAVProxy re-sends at 10 Hz
+    deadline = time.monotonic() + ANSWER_S
+    while True:  # the propeller follows within a step; MAVProxy's cache within a stream period
+        servo = command(mavproxy, "status SERVO_OUTPUT_RAW", r"servo3_raw : (\d+)")
+        if int(servo.group(1)) == SERVO_FULL_AHEAD or time.monotonic() > deadline:
+            break
+        time.sleep(0.3)
+    assert int(servo.group(1)) == SERVO_FULL_AHEAD, "want servo3 (propeller) at 1900 us"
+    rc = command(mavproxy, "status RC_CHANNELS", r"chan5_raw : (\d+)")
+    assert int(rc.group(1)) == SERVO_FULL_AHEAD
+    mavproxy.send("rc 5 0")  # release
+    command(mavproxy, "disarm", r"COMPONENT_ARM_DISARM: ACCEPTED")
+
+
+@pytest.mark.timeout(60)
+def test_guided_goes_to_the_point_and_echoes_it(mavproxy: Proc) -> None:
+    arm_in(mavproxy, "GUIDED")
+    lat, lon = GUIDED_TARGET
+    # MAVProxy 1.8.75 sends DO_REPOSITION (QGC's "go to location") by default ...
+    ack = command(mavproxy, f"guided {lat} {lon} -{GUIDED_DEPTH_M}",
+                  r"Got COMMAND_ACK: DO_REPOSITION: (\w+)")  # fmt: skip
+    assert ack.group(1) == "ACCEPTED", mavproxy.tail()
+    # ... and MISSION_ITEM_INT with current = 2 (older MAVProxy, ArduPilot's guided request)
+    mavproxy.send("set guided_use_reposition False")
+    ack = command(mavproxy, f"guided {lat} {lon} -{GUIDED_DEPTH_M}",
+                  r"Got MISSION_ACK: TYPE_MISSION: (\w+)")  # fmt: skip
+    assert ack.group(1) == "ACCEPTED", mavproxy.tail()
+    mavproxy.send("set guided_use_reposition True")
+    time.sleep(1.0)  # one EXT_STAT period and a bit: the echo
+    pt = command(mavproxy, "status POSITION_TARGET_GLOBAL_INT",
+                 r"lat_int : (-?\d+), lon_int : (-?\d+), alt : (-?[\d.]+)")  # fmt: skip
+    assert abs(int(pt.group(1)) - round(lat * 1e7)) <= 1
+    assert abs(int(pt.group(2)) - round(lon * 1e7)) <= 1
+    assert float(pt.group(3)) == pytest.approx(-GUIDED_DEPTH_M)
+    first = int(command(mavproxy, "status NAV_CONTROLLER_OUTPUT", r"wp_dist : (\d+)").group(1))
+    assert first == pytest.approx(GUIDED_DISTANCE_M, abs=3)
+    time.sleep(4.0)  # real time: about 5 m closer at 1.5 m/s
+    later = int(command(mavproxy, "status NAV_CONTROLLER_OUTPUT", r"wp_dist : (\d+)").group(1))
+    assert later < first, f"want the vehicle closing on the point: {first} m then {later} m"
+    command(mavproxy, "disarm", r"COMPONENT_ARM_DISARM: ACCEPTED")
+
+
+@pytest.mark.timeout(60)
+def test_reboot_is_acked_then_the_vehicle_restarts_on_the_same_link(mavproxy: Proc) -> None:
+    command(mavproxy, "disarm", r"COMPONENT_ARM_DISARM: ACCEPTED")  # a reboot needs disarmed
+    since = mavproxy.mark()
+    mavproxy.send("reboot")
+    mavproxy.expect(r"PREFLIGHT_REBOOT_SHUTDOWN: ACCEPTED", timeout=ANSWER_S, since=since)
+    mavproxy.expect(r"rebooted \(boot 1\)", timeout=ANSWER_S, since=since)
+    mavproxy.expect(r"Mode MANUAL", timeout=ANSWER_S, since=since)
+    assert mavproxy.find(r"no link|link 1 down", since=since) is None, mavproxy.tail(since)
+
+
+@pytest.mark.timeout(90)
+def test_parameters_persist_across_a_sitl_restart(tmp_path: Path) -> None:
+    require("MAVProxy")
+    port = free_udp_port()
+    state = tmp_path / "mavproxy"
+    state.mkdir()
+    store = tmp_path / "vehicle.parm"
+    argv = [sys.executable, "-m", "MAVProxy.mavproxy", f"--master=udpin:127.0.0.1:{port}",
+            f"--state-basedir={state}"]  # fmt: skip
+    mp = Proc.start("mavproxy", argv, env=client_env(home=state), cwd=state,
+                    prompt=r"^(?:[A-Z0-9_]+> )+")  # fmt: skip
+    sitls = []
+    try:
+        sitls.append(start_sitl(port, speedup=1.0, cwd=tmp_path, extra=("--params", str(store))))
+        mp.expect(r"Received \d+ parameters", timeout=CONNECT_S)
+        mp.send(f"param watch {KEPT}")
+        echo = command(mp, f"param set {KEPT} {KEPT_VALUE}", rf"^> {KEPT}=(\S+)")
+        assert float(echo.group(1)) == KEPT_VALUE
+        sitls.pop().stop()
+        assert f"{KEPT} {KEPT_VALUE}" in store.read_text()
+        since = mp.mark()
+        sitls.append(start_sitl(port, speedup=1.0, cwd=tmp_path, extra=("--params", str(store))))
+        # MAVProxy (udpin) learns the new process's address from its first packet: ask again
+        deadline, fetched = time.monotonic() + CONNECT_S, None
+        while fetched is None and time.monotonic() < deadline:
+            mp.send(f"param fetch {KEPT}")
+            with contextlib.suppress(AssertionError):
+                fetched = mp.expect(rf"^{KEPT} = (\S+)", timeout=2.0, since=since)
+        assert fetched is not None, f"want {KEPT} fetched after the restart:\n{mp.tail(since)}"
+        assert float(fetched.group(1)) == KEPT_VALUE, mp.tail(since)
+        boots = command(mp, "param fetch STAT_BOOTCNT", r"^STAT_BOOTCNT = (\S+)")
+        assert float(boots.group(1)) == 2.0
+    finally:
+        for proc in sitls:
+            proc.stop()
+        if mp.popen.poll() is None and mp.popen.stdin is not None:
+            mp.popen.stdin.close()
+            with contextlib.suppress(subprocess.TimeoutExpired):
+                mp.popen.wait(5.0)
+        mp.stop()

@@ -21,7 +21,7 @@ from sitl.recording import SERIES, Recorder, RecorderConfig, RecordingError, str
 from sitl.recording.decimate import STEP_TOLERANCE, is_step
 from tests.sitl.rrd_read import read_column, read_scalars
 from tests.sitl.sim_harness import Harness
-from tests.sitl.test_mission_auto import SQUARE, upload
+from tests.sitl.vehicle.test_auto import SQUARE, upload
 
 DT_S = 0.01
 RECORD_HZ = 10.0
@@ -95,7 +95,7 @@ def pair(tmp_path_factory: pytest.TempPathFactory) -> Pair:
         d / "deci.rrd", metadata={"test": "decimate"}, config=RecorderConfig(record_hz=RECORD_HZ)
     )
     h = Harness()
-    h.sim.recorder = Tee(full, deci)
+    h.core.recorder = Tee(full, deci)
     assert h.command(ARM, 1).result == 0
     assert h.command(MODE, 1, GUIDED).result == 0
     assert h.command(SPEED, 1, -1, 25).result == 0
@@ -104,7 +104,7 @@ def pair(tmp_path_factory: pytest.TempPathFactory) -> Pair:
     _run_to(h, 10.57)
     assert h.command(YAW, 90.0).result == 0
     _run_to(h, EVENT_AT_S)
-    h.sim.recorder.event(EVENT_AT_S, "test event")
+    h.core.recorder.event(EVENT_AT_S, "test event")
     _run_to(h, DISARM_AT_S)
     assert h.command(ARM, 0).result == 0
     _run_to(h, REARM_AT_S)

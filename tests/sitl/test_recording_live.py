@@ -149,7 +149,7 @@ def test_the_viewer_receives_what_the_file_holds(tmp_path: Path, server: Server)
     for entity, rows in want.items():
         assert got[entity] == rows, f"{entity}: want {len(rows)} rows got {len(got[entity])}"
     t, _ = read_scalars(path, "/control/depth_m")
-    assert len(t) == 2000, f"want 2000 rows got {len(t)}"
+    assert len(t) == 2001, f"want 2001 rows (t = 0 to 20 s) got {len(t)}"
     assert abs(t[-1] - 20.0) < 1e-6, f"want the series to t=20 s got {t[-1]}"
 
 
@@ -185,8 +185,8 @@ def test_a_viewer_going_away_neither_stalls_the_sitl_nor_truncates_the_file(
     assert "went away" in lines[0], f"want 'went away' got {lines[0]!r}"
     assert "re_grpc_client" not in err, f"want no rerun gRPC noise: {err[-800:]}"
     t, _ = read_scalars(path, "/control/depth_m")
-    want_t = np.arange(1, 4001) * DT_S
-    assert len(t) == len(want_t), f"want 4000 rows got {len(t)}"
+    want_t = np.arange(0, 4001) * DT_S  # t = 0 (the state before the first step) to 40 s
+    assert len(t) == len(want_t), f"want {len(want_t)} rows got {len(t)}"
     assert np.allclose(t, want_t), "want every step's sim time"
     from rerun.chunk import RrdReader
 
@@ -269,7 +269,7 @@ def test_an_unreachable_viewer_is_one_line_and_the_run_is_complete(tmp_path: Pat
     assert len(lines) == 1, f"want one live-view line got {lines}: {err[-800:]}"
     assert "no viewer accepted" in lines[0], f"got {lines[0]!r}"
     t, _ = read_scalars(path, "/control/depth_m")
-    assert len(t) == 500, f"want 500 rows got {len(t)}"
+    assert len(t) == 501, f"want 501 rows (t = 0 to 5 s) got {len(t)}"
 
 
 @pytest.mark.parametrize(
@@ -351,4 +351,6 @@ def test_remus_ground_run_live_flags_need_spawn(capsys: pytest.CaptureFixture[st
     code = cli.main(["run", str(REPO / "scenarios" / "paper.toml"), "--view"])
     err = capsys.readouterr().err.strip()
     assert code != 0, "want a failure without --spawn"
-    assert err == "remus-ground: error: --view, --connect and --record-hz need --spawn", err
+    want = ("remus-ground: error: --speedup, --record, --no-record, --view, --connect and "
+            "--record-hz go with --spawn")  # fmt: skip
+    assert err == want, f"want {want!r} got {err!r}"

@@ -21,6 +21,8 @@ from autopilot import ActuatorCommand, PitchMode, Setpoint, YawMode
 from autopilot.guidance import Point
 from autopilot.mission_items import ChangeSpeed, Home, Loiter, Surface, Waypoint
 from autopilot.state import I_DR, I_DS, I_PSI, I_Z
+from sitl.core import SimConfig, Simulation
+from sitl.ocean import load_environment
 from sitl.plant import load_vehicle
 from sitl.recording import Recorder, RecorderConfig, mission_path
 from sitl.recording.blueprint import blueprint
@@ -28,8 +30,8 @@ from sitl.recording.hull import fins, hull_mesh, myring_radius
 from sitl.recording.scene import fin_quats, quat_zyx
 from sitl.recording.world import CURRENT_ARROW_S
 from tests.sitl.rrd_read import entities, read_rows, read_static
-from tests.sitl.sim_harness import Harness
-from tests.sitl.test_mission_auto import SQUARE, upload
+from tests.sitl.sim_harness import HOME, Harness
+from tests.sitl.vehicle.test_auto import SQUARE, upload
 
 DT_S = 0.01
 DURATION_S = 6.0
@@ -41,6 +43,7 @@ VOLUME_TOL = 0.02  # 24-sided polygon sections and 48 stations vs the smooth pro
 ANGLE_TOL_RAD = 1e-6  # float32 quaternions
 OFFSET_TOL_M = 1e-4
 SEAFLOOR_M = 30.0
+CURRENT_TOL_M_S = 1e-6  # float32 arrow vectors
 CURRENT_NED_M_S = (0.2, -0.1, 0.0)
 MISSION = [[0.0, 0.0, 0.0], [50.0, 0.0, 5.0], [50.0, 30.0, 8.0]]
 #: View contents only a gridded seafloor or a current field fill (this run has flat/uniform).
@@ -235,7 +238,7 @@ def test_mission_path_of_typed_items() -> None:
 def test_sim_draws_each_uploaded_mission_at_the_step_it_completes(tmp_path: Path) -> None:
     path = tmp_path / "sim.rrd"
     h = Harness()
-    h.sim.recorder = Recorder.open(path, metadata={})
+    h.core.recorder = Recorder.open(path, metadata={})
     h.run(0.5)
     assert upload(h, SQUARE) == mavlink.MAV_MISSION_ACCEPTED
     t_upload = h.sim.t
@@ -274,3 +277,40 @@ def test_every_view_looks_at_entities_the_recording_has(run: Run) -> None:
                 or any(e.startswith(path) for e in logged)
                 or (path in _OPTIONAL)
             ), f"view {view.name!r}: {rule} matches nothing"  # type: ignore[attr-defined]
+
+
+def _core_run(path: Path, environment: str, seconds: float) -> Simulation:
+    """A still vehicle in a shipped environment for ``seconds``, recorded to ``path``."""
+    sim = Simulation(SimConfig(home=HOME), model=load_vehicle(), gains=ap.load_gains(),
+                     recorder=Recorder.open(path, metadata={}),
+                     environment=load_environment(environment))  # fmt: skip
+    sim.step(round(seconds / sim.dt))
+    sim.close()
+    return sim
+
+
+def test_the_simulation_draws_its_seafloor_and_current(tmp_path: Path) -> None:
+    path = tmp_path / "coastal.rrd"
+    sim = _core_run(path, "coastal_survey", 2.01)  # ends on the third arrow row
+    centers = read_static(path, "/world/follow/seafloor", "Boxes3D:centers")
+    want_floor = sim.environment.seafloor.depth  # type: ignore[union-attr]
+    assert centers[0][2] == want_floor, f"want the 25 m shelf at {want_floor} m got {centers}"
+    t, vectors = read_rows(path, "/world/vehicle/current", "Arrows3D:vectors")
+    np.testing.assert_allclose(t, [0.01, 1.01, 2.01], atol=1e-9, err_msg="want arrows at 1 Hz")
+    got = np.array(vectors[-1][0]) / CURRENT_ARROW_S
+    want = sim.current_ned  # the water velocity for the next plant step: drawn at t = 2.01 s
+    assert np.allclose(got, want, atol=CURRENT_TOL_M_S), f"want {want} m/s got {got} at t=2.01"
+    assert np.linalg.norm(want) > 0.1, f"want the tide flowing got {want} m/s"
+
+
+def test_a_charted_seafloor_is_drawn_from_its_grid(tmp_path: Path) -> None:
+    path = tmp_path / "shelf.rrd"
+    sim = _core_run(path, "shelf_edge", 0.05)
+    floor = sim.environment.seafloor
+    assert floor is not None, "want the shelf edge's seafloor"
+    assert floor.grid is not None, "want the shelf edge gridded"
+    verts = np.array(read_static(path, "/world/seafloor", "Mesh3D:vertex_positions"))
+    assert len(verts) == floor.grid.size, f"want a vertex per node got {len(verts)}"
+    for n, e, d in verts[:: max(1, len(verts) // 7)]:
+        want = floor.depth_at(float(n), float(e))
+        assert abs(d - want) < OFFSET_TOL_M, f"want depth {want} m at ({n}, {e}) got {d}"

@@ -1,0 +1,288 @@
+"""One simulated REMUS on one clock, k * dt: every command the MAVLink surface accepts, in SI.
+
+``Simulation`` is the ``Engine`` (state, clock, step, parts, events: ``sitl.core.engine``) plus
+its commands. Commands (``arm``, ``set_mode``, ``set_depth``, ``goto``, ``manual``, ...) take
+effect at the next step boundary and return an ``Outcome`` (accepted or not, and why), or
+the list of reasons for the parts of a setpoint they could not apply. What happens on the
+way (notices for the operator, mission items reached, faults) is collected as events:
+``step`` returns them, ``take_events`` drains them. Nothing here touches a socket or a clock;
+the MAVLink vehicle (``sitl.mavlink``) and headless users drive the same object.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import replace
+
+import autopilot as ap
+from autopilot import mission_executor as mx
+from autopilot.state import I_Z
+from sitl.core.engine import Engine
+from sitl.geo import ned_of
+from sitl.recording.plan import mission_path  # i20 (no rerun)
+from sitl.vehicle.events import HomeMoved, MissionCurrent, Severity
+from sitl.vehicle.guided import GotoTarget
+from sitl.vehicle.inputs import ManualInput, Outcome, SetpointInput, TurnRequest
+from sitl.vehicle.joystick import ButtonRequest, Request, boot_gain
+from sitl.vehicle.modes import Mode
+from sitl.vehicle.settings import Settings
+
+#: Largest home or goto distance from the NED origin (m): the flat-earth frame is good to a
+#: few mm there (ArduSub's EKF_ORIGIN_MAX_DIST_M is the same 50 km).
+MAX_HOME_MOVE_M = 50_000.0
+#: The vehicle's one motor (DO_MOTOR_TEST): the propeller.
+PROPELLER_MOTOR = 1
+
+
+class Simulation(Engine):
+    """One vehicle: state, clock and every command the MAVLink surface accepts, in SI."""
+
+    # ----------------------------------------------------------------- arming and modes
+    def arm(self, armed: bool = True) -> Outcome:
+        """Arm (ArduSub arms in every mode) or disarm; arming restarts the autopilot bumpless.
+
+        Arming is refused (with ArduPilot's pre-arm text) while the battery is empty, in
+        failsafe, or below BATT_ARM_VOLT / BATT_ARM_MAH.
+        """
+        if armed and not self.logic.armed:
+            why = self.energy.arm_refusal(self.settings.battery_failsafe)
+            if why is not None:
+                return Outcome(False, why)
+        out = self.logic.arm(armed, self.s)
+        if out.ok and armed:
+            self.ap_state = ap.initial_state(self.s)
+            self._axes = None  # arming re-enters the mode: it reads the sticks afresh
+        if not armed:
+            self.motor_testing = None
+        return out
+
+    def disarm(self) -> Outcome:
+        """Disarm."""
+        return self.arm(False)
+
+    def set_mode(self, mode: Mode | int | str) -> Outcome:
+        """Switch mode (a ``Mode``, an ArduSub mode number or name); ends a guided goto."""
+        if isinstance(mode, str):
+            try:
+                mode = Mode[mode.strip().upper()]
+            except KeyError:
+                return Outcome(False, f"Mode {mode!r} unknown")
+        out = self.logic.set_mode(int(mode), self.s, auto_refusal=self.auto.refusal())
+        if out.ok:
+            self.guided.stop()
+            self._axes = None  # the new mode reads the sticks as they are (ArduSub: every loop)
+        return out
+
+    # ----------------------------------------------------------------- setpoints
+    def turn(self, request: TurnRequest) -> Outcome:
+        """A heading change (short way, or a forced direction / rate); ends a guided goto."""
+        out = self.logic.turn(request, self.s)
+        if out.ok:
+            self._end_goto("heading command")
+        return out
+
+    def set_heading(self, heading_rad: float) -> Outcome:
+        """Hold a heading (rad, NED), turning the short way."""
+        return self.turn(TurnRequest(heading=heading_rad))
+
+    def set_speed(self, speed_m_s: float) -> Outcome:
+        """Surge speed through the water (m/s); in AUTO the mission speed, in a goto its speed."""
+        out = self.logic.set_speed(speed_m_s)
+        if out.ok and self.logic.mode is Mode.AUTO:
+            self.auto.set_speed(speed_m_s, self.s, self.t)
+        if out.ok:
+            self.guided.set_speed(speed_m_s)
+        return out
+
+    def set_rpm(self, rpm: float) -> Outcome:
+        """Propeller command (rpm, negative astern); refused during a guided goto."""
+        if self.guided.is_active:
+            return Outcome(False, "Rpm refused during a guided goto: set a speed instead")
+        return self.logic.set_rpm(rpm)
+
+    def apply_setpoint(self, setpoint: SetpointInput) -> list[str]:
+        """Apply the channels a setpoint carries; each ignored part is a notice (and returned).
+
+        During a guided goto a depth or speed changes the goto's; a heading or yaw rate ends it.
+        """
+        notes = self.logic.apply_setpoint(setpoint, self.s)
+        if self.guided.is_active and self.logic.mode is Mode.GUIDED:
+            if setpoint.heading is not None or setpoint.yaw_rate is not None:
+                self._end_goto(setpoint.source)
+            sp = self.setpoint_depth(setpoint)
+            if sp is not None:
+                self.guided.set_depth(sp)
+            if setpoint.speed is not None and 0.0 < setpoint.speed <= self.logic.limits.speed_max:
+                self.guided.set_speed(setpoint.speed)
+        for note in notes:
+            self.notify(note, Severity.WARNING, key=note)
+        return notes
+
+    def setpoint_depth(self, setpoint: SetpointInput) -> float | None:
+        """The depth (m) a setpoint asks for, if it carries an acceptable one."""
+        if setpoint.depth is None:
+            return None
+        depth = setpoint.depth + (float(self.s[I_Z]) if setpoint.depth_is_offset else 0.0)
+        return depth if 0.0 <= depth <= self.logic.limits.depth_max else None
+
+    def set_depth(self, depth_m: float) -> list[str]:
+        """Depth target (m, positive down), GUIDED or ALT_HOLD."""
+        return self.apply_setpoint(SetpointInput(source="depth target", depth=depth_m))
+
+    def set_pitch(self, pitch_rad: float) -> list[str]:
+        """Pitch target (rad, nose up +), GUIDED."""
+        return self.apply_setpoint(SetpointInput(source="pitch target", pitch=pitch_rad))
+
+    def set_yaw_rate(self, yaw_rate_rad_s: float) -> list[str]:
+        """Yaw-rate target (rad/s, body, + to starboard), GUIDED."""
+        return self.apply_setpoint(SetpointInput(source="yaw-rate target", yaw_rate=yaw_rate_rad_s))
+
+    # ----------------------------------------------------------------- the pilot
+    def manual(self, stick: ManualInput) -> list[str]:
+        """A joystick (MANUAL_CONTROL): gain-scaled channel overrides, then its buttons' requests.
+
+        Returns the reasons for ignored inputs (each also a notice).
+        """
+        requests = self.pilot.manual(stick, t=self.t, settings=self.settings.pilot,
+                                     armed=self.logic.armed)  # fmt: skip
+        for req in requests:
+            self._button(req)
+        return self.pilot_changed()
+
+    def rc_override(self, channels: Sequence[int | None]) -> list[str]:
+        """RC_CHANNELS_OVERRIDE: per channel (1 first) a PWM (us), 0 to release, None to leave."""
+        self.pilot.override(channels, t=self.t)
+        return self.pilot_changed()
+
+    def _button(self, req: ButtonRequest) -> None:
+        if req.request is Request.MODE:
+            out = self.set_mode(req.mode)
+        elif req.request is Request.ARM_TOGGLE:
+            out = self.arm(not self.logic.armed)
+        else:
+            out = self.arm(req.request is Request.ARM)
+        if not out.ok:
+            self.notify(out.text, Severity.WARNING)
+
+    # ----------------------------------------------------------------- guided goto
+    def goto(self, target: GotoTarget) -> Outcome:
+        """GUIDED: fly to a point at a depth by LOS guidance, then loiter on a circle there."""
+        if self.logic.mode is not Mode.GUIDED:
+            return Outcome(False, f"Goto refused in {self.logic.mode.name}: GUIDED only")
+        lim = self.logic.limits
+        p = target.position
+        if (
+            not (math.isfinite(p.north) and math.isfinite(p.east))
+            or math.hypot(p.north, p.east) > MAX_HOME_MOVE_M
+        ):
+            return Outcome(False, f"Goto refused: more than {MAX_HOME_MOVE_M / 1000:g} km away")
+        if not 0.0 <= target.depth <= lim.depth_max:
+            why = f"depth {target.depth:.1f} m outside 0..{lim.depth_max:g}"
+            return Outcome(False, f"Goto refused: {why}")
+        speed = target.speed_m_s or self.targets().speed or self.settings.cruise_speed_m_s
+        if not 0.0 < speed <= lim.speed_max:
+            why = f"speed {speed:.2f} m/s outside 0..{lim.speed_max:.2f}"
+            return Outcome(False, f"Goto refused: {why}")
+        self.guided.start(target, self.s, self.t, speed_m_s=speed)
+        here = f"{target.depth:.1f} m"
+        return Outcome(True, f"Going to {p.north:.1f} m N, {p.east:.1f} m E at {here}")
+
+    def _end_goto(self, why: str) -> None:
+        if self.guided.is_active:
+            self.guided.stop()
+            self.notify(f"Guided goto ended: {why}")
+
+    # ----------------------------------------------------------------- other commands
+    def surface(self) -> Outcome:
+        """Controlled ascent (NAV_LAND): SURFACE mode."""
+        return self.set_mode(Mode.SURFACE)
+
+    def terminate(self) -> Outcome:
+        """Flight termination: disarm at once."""
+        self.arm(False)
+        self.notify("Flight termination: disarmed", Severity.CRITICAL)
+        return Outcome(True, "Terminated")
+
+    def motor_test(self, motor: int, rpm: float) -> Outcome:
+        """DO_MOTOR_TEST: run a motor (1 = the propeller) at rpm; ends 0.5 s after the last one.
+
+        As ArduSub: the vehicle must be armed, the test overrides the autopilot (fins neutral)
+        and, when the commands stop, ends with "Motor test timed out!" and a disarm.
+        """
+        if motor != PROPELLER_MOTOR:
+            return Outcome(False, f"Motor test: no motor {motor}; motor 1 is the propeller")
+        if not self.logic.armed:
+            return Outcome(False, "Arm motors before testing motors.")
+        if not abs(rpm) <= self.logic.limits.rpm_max:
+            return Outcome(False, f"Motor test: {rpm:.0f} rpm beyond the limit")
+        self.motor_testing = (rpm, self.t)
+        return Outcome(True, f"Motor test: propeller at {rpm:.0f} rpm")
+
+    def set_battery_charge(self, soc: float) -> Outcome:
+        """Put the pack at a state of charge (0..1), at rest; its failsafe restarts."""
+        if not (math.isfinite(soc) and 0.0 <= soc <= 1.0):
+            return Outcome(False, f"Battery charge {soc} outside 0..1")
+        if not self.energy.has_battery:
+            return Outcome(False, "No battery: the vehicle file has no [battery] section")
+        self.energy.set_charge(soc)
+        self.set_failsafe("battery", active=False)
+        return Outcome(True, f"Battery at {soc:.0%}")
+
+    def reset_pilot_gain(self) -> float:
+        """Put the pilot gain back at its boot value (JS_GAIN_DEFAULT); returns it (0..1)."""
+        self.pilot.joystick.gain = boot_gain(self.settings.pilot.gains)
+        return self.pilot.joystick.gain
+
+    def set_gains(self, gains: ap.Gains) -> None:
+        """Use new gains from the next step on (the fin limit stays the vehicle's)."""
+        self.gains = gains.replace(fin_max=self.model.params.fin_max)
+        self.logic.limits = self.limits()
+
+    def set_settings(self, settings: Settings) -> None:
+        """Use new vehicle settings (cruise speed, failsafes, pilot input) from the next step on."""
+        if settings.pilot.gains != self.settings.pilot.gains:
+            self.pilot.joystick.gain = boot_gain(settings.pilot.gains)  # at once, not at boot
+        self.settings = settings
+        self.auto.cruise_speed_m_s = settings.cruise_speed_m_s
+        self._apply_pilot_rates()
+
+    # ----------------------------------------------------------------- missions and home
+    def set_mission(self, items: Sequence[mx.MissionItem]) -> None:
+        """A new mission (SI items, seq 1..n; home is item 0); an empty one clears it."""
+        self.mission.replace_items(items)
+        path = mission_path(self.mission.items)  # i20: the planned path in the recording
+        self.recorder.mission(self.t, path.points_ned, path.labels)
+
+    def start_mission(self) -> Outcome:
+        """MISSION_START: needs arming; switches to AUTO (a completed mission restarts)."""
+        if not self.logic.armed:
+            return Outcome(False, "MISSION_START: arm first")
+        if self.logic.mode is Mode.AUTO:
+            if self.mission.is_complete:
+                self.mission.request_current(1)
+            return Outcome(True, "Mission running")
+        return self.set_mode(Mode.AUTO)
+
+    def set_mission_current(self, seq: int) -> Outcome:
+        """Make ``seq`` the current item (in AUTO the vehicle goes there at once)."""
+        out = self.mission.request_current(seq)
+        if out.ok:
+            self._emit(MissionCurrent(t=self.t, seq=self.mission.current_seq))
+        return out
+
+    def set_home(self, lat_deg: float, lon_deg: float) -> Outcome:
+        """Move home (DO_SET_HOME) to lat/lon (deg); the surface altitude and the origin stay."""
+        if not (math.isfinite(lat_deg) and math.isfinite(lon_deg)
+                and abs(lat_deg) <= 90.0 and abs(lon_deg) <= 180.0):  # fmt: skip
+            return Outcome(False, f"DO_SET_HOME: bad location {lat_deg}, {lon_deg}")
+        p = ned_of(lat_deg, lon_deg, origin=self.origin)
+        if math.hypot(p.north, p.east) > MAX_HOME_MOVE_M:
+            return Outcome(
+                False, f"DO_SET_HOME: more than {MAX_HOME_MOVE_M / 1000:g} km from origin"
+            )
+        self.home = replace(self.home, lat_deg=lat_deg, lon_deg=lon_deg)
+        self.mission.set_home(mx.Home(position=p))
+        self._emit(HomeMoved(t=self.t, home=self.home))
+        self.notify(f"Home set to {lat_deg:.7f}, {lon_deg:.7f}")
+        return Outcome(True, "Home set")
