@@ -7,7 +7,8 @@ cadences, get the same rows and the same scene selection.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -15,7 +16,7 @@ import numpy.typing as npt
 import rerun as rr
 
 from sitl.recording.columns import ns, scalar_series
-from sitl.recording.outlet import Sink
+from sitl.recording.outlet import Sink, row_columns
 from sitl.recording.scene import SceneMemo, send_scene
 
 Vec = npt.NDArray[np.float64]
@@ -100,3 +101,59 @@ def _send_modes(sink: Sink, cur: Cursor, buf: Buffered, *, lo: int, hi: int) -> 
             [rr.TimeColumn("sim_time", duration=ns(np.array(t_s)))],
             rr.TextLog.columns(text=texts, level=["INFO"] * len(texts)),
         )
+
+
+class Plan:
+    """A sink that only collects: the sends of one flush, prepared before any is made.
+
+    A flush is prepared on copies of the cursors (``planned``), then sent item by item
+    (``Outbox``), then committed. A close run by a signal handler in the middle of a flush
+    (``signal.signal(SIGTERM, lambda *_: rec.close())``) then finds the flush either not
+    started (nothing changed), or half sent (it sends the rest), or sent (it commits): every
+    step already recorded reaches the file, at worst one column batch twice.
+    """
+
+    __slots__ = ("items", "sink")
+
+    def __init__(self, sink: Sink, items: list[tuple[Sink, str, list[Any], list[Any]]]) -> None:
+        self.sink, self.items = sink, items
+
+    def send(self, entity: str, indexes: Iterable[Any], columns: Iterable[Any]) -> None:
+        """Keep one column batch for ``sink``."""
+        self.items.append((self.sink, entity, list(indexes), list(columns)))
+
+    def send_row(self, entity: str, indexes: Iterable[Any], archetype: Any) -> None:
+        """Keep one row for ``sink``."""
+        self.send(entity, indexes, row_columns(archetype))
+
+
+def planned(cur: Cursor) -> Cursor:
+    """A copy of a cursor for preparing a flush (the original moves only at the commit)."""
+    return replace(cur, scene=replace(cur.scene))
+
+
+@dataclass(slots=True)
+class Outbox:
+    """One prepared flush: its sends in order, how many went out, and its commit.
+
+    Attributes:
+        items: (sink, entity, indexes, columns) per column batch.
+        commit: Moves the cursors and empties the buffer; idempotent.
+        sent: Items sent so far.
+        done: The commit ran.
+    """
+
+    items: list[tuple[Sink, str, list[Any], list[Any]]]
+    commit: Callable[[], None]
+    sent: int = 0
+    done: bool = False
+
+    def drain(self) -> None:
+        """Send what is left, then commit (safe to re-enter from a signal handler)."""
+        while self.sent < len(self.items):
+            sink, entity, indexes, columns = self.items[self.sent]
+            sink.send(entity, indexes, columns)
+            self.sent += 1
+        if not self.done:
+            self.commit()
+            self.done = True

@@ -26,7 +26,7 @@ import rerun as rr
 
 from autopilot.state import N_STATE
 from sitl.recording import world
-from sitl.recording.batch import Buffered, Cursor, send_rows
+from sitl.recording.batch import Buffered, Cursor, Outbox, Plan, planned, send_rows
 from sitl.recording.blueprint import blueprint, log_static
 from sitl.recording.columns import ROW, ns, setpoint_columns
 from sitl.recording.decimate import is_step, stride
@@ -58,9 +58,9 @@ class Recorder:
     """Buffers the kept physics steps and writes them to a rerun file (and a live viewer).
 
     Thread use: ``record`` from the loop thread; ``event``, ``mission``, ``environment`` and
-    ``close`` from any thread or a signal handler. ``close`` is idempotent; a signal arriving
-    in the middle of a send loses at most that batch (<= 1 s of wall time); the file is still
-    complete after ``close``.
+    ``close`` from any thread or a signal handler. ``close`` is idempotent; called by a signal
+    handler in the middle of a send it finishes that send first (``batch.Plan``), so the file
+    holds every step recorded before the signal (at worst one column batch twice).
     """
 
     __slots__ = (
@@ -80,6 +80,7 @@ class Recorder:
         "_mode",
         "_n",
         "_next_flush_ns",
+        "_outbox",
         "_path",
         "_pose_hz",
         "_prev",
@@ -120,6 +121,7 @@ class Recorder:
         self._prev: tuple[Any, ...] | None = None  # the last step, if it was not buffered
         self._slot = -1
         self._closed = False
+        self._outbox: Outbox | None = None  # the flush being sent
         self._lock = threading.RLock()
         self._w0 = time.time_ns()
         self._file_due_ns = self._w0 + int(FILE_WALL_S * 1e9)
@@ -321,11 +323,17 @@ class Recorder:
                 world.send_current(self._both, t, current)
 
     def close(self) -> None:
-        """Send the buffered rows, write the footer and close the file; safe to call again."""
+        """Send the buffered rows, write the footer and close the file; safe to call again.
+
+        Safe from a signal handler that interrupts a flush: the interrupted flush is finished
+        first (``batch.Outbox``), then the rest is sent.
+        """
         with self._lock:
             if self._closed:
                 return
             try:
+                if self._outbox is not None:
+                    self._outbox.drain()  # a flush this close interrupted: finish it first
                 if self._prev is not None:
                     self._append(*self._prev)  # the last step, so the series end where the run did
                     self._prev = None
@@ -334,6 +342,7 @@ class Recorder:
                 logger.exception("recording: final send failed; closing %s anyway", self._path)
             self._closed = True
             try:
+                self._file.rec.flush()  # every chunk written before the footer
                 self._file.rec.disconnect()  # footer written: the file is complete
             finally:
                 if self._live is not None:
@@ -359,13 +368,28 @@ class Recorder:
             buf = Buffered(
                 rows=rows, state=self._state[:n], changes=self._changes, sp=sp, w0_ns=self._w0
             )
+            # Prepared on cursor copies, sent, then committed: see ``batch.Plan``.
+            items: list[Any] = []
+            live_cur = file_cur = None
             if live and self._live is not None:
-                send_rows(self._live, self._live_cur, buf, pose_hz=self._pose_hz)
-                self._live.commit()
+                live_cur = planned(self._live_cur)
+                send_rows(Plan(self._live, items), live_cur, buf, pose_hz=self._pose_hz)
             if to_file:
-                send_rows(self._file, self._file_cur, buf, pose_hz=self._pose_hz)
-                self._n, self._rows, self._changes, self._row_sp = 0, [], [], self._sp
-                self._file_cur.mark = self._live_cur.mark = 0
+                file_cur = planned(self._file_cur)
+                send_rows(Plan(self._file, items), file_cur, buf, pose_hz=self._pose_hz)
+            self._outbox = Outbox(items, lambda: self._commit(live_cur, file_cur, self._sp))
+            self._outbox.drain()
+            self._outbox = None
+
+    def _commit(self, live_cur: Cursor | None, file_cur: Cursor | None, sp_end: Any) -> None:
+        """A flush went out: move the cursors; after a file send, start an empty buffer."""
+        if live_cur is not None and self._live is not None:
+            self._live_cur = live_cur
+            self._live.commit()
+        if file_cur is not None:
+            self._file_cur = file_cur
+            self._n, self._rows, self._changes, self._row_sp = 0, [], [], sp_end
+            self._file_cur.mark = self._live_cur.mark = 0
 
 
 class _Refs(NamedTuple):

@@ -13,6 +13,7 @@ import time
 from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -23,12 +24,13 @@ import autopilot as ap
 from autopilot import ActuatorCommand, AutopilotState, PitchMode, Setpoint, YawMode
 from sitl.plant import I_DS, load_vehicle
 from sitl.recording import (
+    POSE_RATE_HZ,
     NullRecorder,
     Recorder,
     RecordingError,
     default_recording_path,
 )
-from tests.sitl.rrd_read import read_column, read_scalar
+from tests.sitl.rrd_read import read_column, read_rows, read_scalar
 
 DT_S = 0.01
 DURATION_S = 12.0
@@ -284,6 +286,7 @@ CHILD = textwrap.dedent("""
     rec = Recorder.open(Path(sys.argv[1]), metadata={"test": "sigterm"})
     def finish(signum, frame):
         rec.close()
+        print(k, flush=True)  # steps recorded (the one being recorded may be in or out)
         sys.exit(128 + signum)
     signal.signal(signal.SIGTERM, finish)
     cmd, ap = NS(delta_s=0.0, delta_r=0.0, n=0.0), NS(z_d=0.0, theta_d=0.0, psi_d=0.0, r_d=0.0)
@@ -311,17 +314,75 @@ def test_sigterm_with_close_handler_leaves_a_verified_file(tmp_path: Path) -> No
     try:
         assert proc.stdout is not None
         assert proc.stdout.readline().strip() == "ready", "child did not start"
-        time.sleep(0.3)
+        time.sleep(0.3)  # several capacity flushes at this rate: SIGTERM may land in one
         proc.send_signal(signal.SIGTERM)
         rc = proc.wait(timeout=SUBPROCESS_TIMEOUT_S)
+        recorded = int(proc.stdout.readline())
     finally:
         proc.kill()
     assert rc == 128 + signal.SIGTERM, f"want rc {128 + signal.SIGTERM} got {rc}"
     res = verify(path)
     assert res.returncode == 0, f"want verify rc 0 got {res.returncode}: {res.stderr[-500:]}"
     t, depth = read_scalar(path, "/control/depth_m/actual")
-    assert len(t) >= 500, f"want >= 500 rows got {len(t)}"
+    steps = np.unique(np.round(t / DT_S)).astype(int)
+    assert steps[0] == 0, f"want the rows from step 0 got {steps[0]}"
+    assert recorded - 1 <= len(steps) <= recorded + 1, (
+        f"want every recorded step ({recorded}) got {len(steps)} up to step {steps[-1]}"
+    )
+    assert steps[-1] == len(steps) - 1, f"want no gap: {len(steps)} steps up to {steps[-1]}"
     assert np.allclose(depth, 0.1 * t), "depth rows do not match what the child recorded"
+
+
+#: The first and the last scene entity a flush sends.
+SCENE_FIRST_LAST = (
+    ("/world/vehicle", "Transform3D:translation"),
+    ("/world/trajectory", "Points3D:positions"),
+)
+
+
+class _CloseInSend:
+    """The file sink, with ``close`` called after its n-th column batch: as a SIGTERM handler
+    that closes the recording would run when the signal lands in the middle of a flush."""
+
+    def __init__(self, recorder: Any, after: int) -> None:
+        self.file, self.recorder, self.after, self.sent = recorder._file, recorder, after, 0
+        self.rec = self.file.rec
+
+    def send(self, entity: str, indexes: Any, columns: Any) -> None:
+        self.file.send(entity, indexes, columns)
+        self.sent += 1
+        if self.sent == self.after:
+            self.recorder.close()
+
+    def send_row(self, entity: str, indexes: Any, archetype: Any) -> None:
+        self.file.send_row(entity, indexes, archetype)
+
+
+@pytest.mark.parametrize("after", [1, 12, 14])  # in a series, in the scene, the last
+def test_a_close_inside_a_flush_finishes_it(tmp_path: Path, after: int) -> None:
+    path = tmp_path / "reentrant.rrd"
+    rec = Recorder.open(path, metadata={})
+    rec._file = _CloseInSend(rec, after)  # type: ignore[assignment]
+    cmd, refs, s = ActuatorCommand(delta_s=0.0, delta_r=0.0, n=0.0), ap_state(), np.zeros(15)
+    k = 0
+    while not rec._closed:  # the capacity flush closes it
+        s[8] = 0.001 * k
+        rec.record(k * DT_S, state=s, command=cmd, setpoint=None, ap_state=refs, mode="MANUAL")
+        k += 1
+    t, _ = read_scalar(path, "/control/depth_m/actual")
+    steps = np.unique(np.round(t / DT_S)).astype(int)
+    np.testing.assert_array_equal(steps, np.arange(k), err_msg="want every recorded step")
+    roll_t, _ = read_scalar(path, "/control/roll_deg/actual")  # sent before the interruption
+    assert len(roll_t) == k, (
+        f"want the {k} roll rows once (a finished flush not redone) got {len(roll_t)}"
+    )
+    want_pose = math.floor((k - 1) * DT_S * POSE_RATE_HZ + 1e-6) + 1
+    for entity, component in SCENE_FIRST_LAST:
+        pose_t, _ = read_rows(path, entity, component)
+        got = len(np.unique(pose_t))
+        assert got == want_pose, f"{entity}: want {want_pose} scene rows got {got}"
+    mode_t, _ = read_rows(path, "/status/mode", "TextLog:text")
+    assert len(mode_t) >= 1, "want the mode text of the interrupted flush"
 
 
 def test_fin_rotations_follow_the_plant_sign_convention() -> None:
