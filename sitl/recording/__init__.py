@@ -48,6 +48,7 @@ from sitl.recording.decimate import stride
 from sitl.recording.files import MIN_FREE_BYTES, RecordingError, default_recording_path
 from sitl.recording.null import NullRecorder
 from sitl.recording.options import (
+    APPLICATION_ID,
     RecorderConfig,
     add_arguments,
     check_arguments,
@@ -63,10 +64,11 @@ from sitl.recording.target import (
     view_target,
 )
 
-#: Names whose module imports rerun (~0.3 s): loaded on first use, so that a run with
-#: recording off (NullRecorder) never imports rerun at all.
+#: The recorder's names, loaded on first use. The recorder imports no rerun itself: rerun
+#: (~0.3 s) loads on a thread once a recording has taken its first steps (``recorder``), and
+#: never in a run with recording off (NullRecorder).
 _RECORDER_NAMES = frozenset(
-    {"APPLICATION_ID", "FILE_CHUNK_SIM_S", "FILE_WALL_S", "FLUSH_WALL_S", "LIVE_WALL_S",
+    {"FILE_CHUNK_SIM_S", "FILE_WALL_S", "FLUSH_WALL_S", "LIVE_WALL_S",
      "POSE_RATE_HZ", "Recorder"}
 )  # fmt: skip
 _LIVE_NAMES = frozenset({"find_viewer"})

@@ -21,6 +21,9 @@ from sitl.recording.target import (
     view_target,
 )
 
+#: The rerun application id of every recording.
+APPLICATION_ID = "remus_sitl"
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class RecorderConfig:
@@ -33,6 +36,9 @@ class RecorderConfig:
         live: Also stream to this viewer (``--view`` / ``--connect``); None = file only.
         hull_length_m: Hull length for the 3D view (m, the vehicle file's ``length``).
         hull_diameter_m: Hull diameter for the 3D view (m, the vehicle file's ``diameter``).
+        freeze_gc: Once rerun is loaded, freeze the objects it brought out of the cyclic
+            garbage collector (``gc.freeze``), as the SITL loop froze those loaded before
+            its first HEARTBEAT: a full collection over them would stall a step now and then.
     """
 
     record_hz: float | None = None
@@ -40,6 +46,7 @@ class RecorderConfig:
     live: LiveTarget | None = None
     hull_length_m: float = 1.33
     hull_diameter_m: float = 0.191
+    freeze_gc: bool = False
 
 
 def quiet_rerun_connection_logs() -> None:
@@ -124,4 +131,5 @@ def config_from_args(args: argparse.Namespace, *, model: Any, dt: float) -> Reco
         live=live,
         hull_length_m=model.params.length,
         hull_diameter_m=model.params.diameter,
+        freeze_gc=True,  # the SITL process (its loop freezes the start-up objects too)
     )

@@ -72,3 +72,58 @@ def seafloor_arrays(spec: Any) -> Any:
     north = spec.origin_north + spec.spacing * rows
     east = spec.origin_east + spec.spacing * cols
     return north, east, grid[np.ix_(rows, cols)]
+
+
+Vec = npt.NDArray[np.float64]
+
+
+def check_seafloor(seafloor: Any) -> float | tuple[Vec, Vec, Vec]:
+    """A seafloor as ``Recorder.environment`` takes it, checked: flat depth or grid arrays.
+
+    Raises:
+        ValueError: a depth <= 0, a grid whose shapes do not match, or non-finite values.
+    """
+    if not isinstance(seafloor, tuple | list):
+        depth_m = float(seafloor)
+        if not np.isfinite(depth_m) or depth_m <= 0:
+            raise ValueError(f"seafloor depth must be finite and > 0 m, got {depth_m!r}")
+        return depth_m
+    north, east, depth = (np.asarray(a, dtype=np.float64) for a in seafloor)
+    if depth.shape != (len(north), len(east)) or len(north) < 2 or len(east) < 2:
+        raise ValueError(
+            f"seafloor grid: want depth of shape ({len(north)}, {len(east)}) "
+            f"with >= 2 x 2 points, got {depth.shape}"
+        )
+    if not (np.isfinite(north).all() and np.isfinite(east).all() and np.isfinite(depth).all()):
+        raise ValueError("seafloor grid: non-finite values")
+    return north, east, depth
+
+
+def check_current(current: Any) -> Vec | tuple[Vec, Vec]:
+    """A current as ``Recorder.environment`` takes it, checked: (3,) NED m/s or a field.
+
+    Raises:
+        ValueError: wrong shapes or non-finite values.
+    """
+    if not (isinstance(current, tuple | list) and len(current) == 2 and np.ndim(current[0]) == 2):
+        v = np.asarray(current, dtype=np.float64)
+        if v.shape != (3,) or not np.isfinite(v).all():
+            raise ValueError(f"current: want a finite NED velocity (3,) m/s, got {current!r}")
+        return v
+    origins, vel = (np.asarray(a, dtype=np.float64) for a in current)
+    if origins.ndim != 2 or origins.shape[1] != 3 or vel.shape != origins.shape:
+        raise ValueError(
+            f"current field: want k x 3 points and k x 3 velocities, got "
+            f"{origins.shape} and {vel.shape}"
+        )
+    if not (np.isfinite(origins).all() and np.isfinite(vel).all()):
+        raise ValueError("current field: non-finite values")
+    return origins, vel
+
+
+def check_environment(*, seafloor: Any, current: Any) -> None:
+    """Raise ``ValueError`` now for what ``Recorder.environment`` would refuse to draw."""
+    if seafloor is not None:
+        check_seafloor(seafloor)
+    if current is not None:
+        check_current(current)

@@ -7,6 +7,12 @@ schema), so few large chunks keep the file small and its size per simulated hour
 independent of the speed-up. A live viewer gets the rows every ``LIVE_WALL_S``. At
 ``record_hz`` below the physics rate only the grid steps and the jumps are buffered
 (``decimate``), so a decimated step costs less than a full-rate one.
+
+This module imports no rerun (issue 17: start-up). ``open`` checks the file and returns at
+once; the rerun side (``stream``) opens on a thread started by the second recorded step (the
+first after the state at t = 0, i.e. after the SITL's first HEARTBEAT), and everything recorded
+or logged before it is ready stays in the buffer or a queue and is sent as it would have been:
+the file holds the same data as if rerun had been open from the start.
 """
 
 from __future__ import annotations
@@ -16,28 +22,22 @@ import logging
 import threading
 import time
 import uuid
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
-import rerun as rr
 
 from autopilot.state import N_STATE
-from sitl.recording import world
-from sitl.recording.batch import Buffered, Cursor, Outbox, Plan, planned, send_rows
-from sitl.recording.blueprint import blueprint, log_static
-from sitl.recording.columns import ROW, ns, setpoint_columns
+from sitl.recording.columns import ROW, setpoint_columns
 from sitl.recording.decimate import is_step, stride
 from sitl.recording.files import MIN_FREE_BYTES, RecordingError, check_writable
-from sitl.recording.live import LiveStream
 from sitl.recording.options import RecorderConfig
-from sitl.recording.outlet import Both, FileSink, LiveSink
+from sitl.recording.plan import check_environment
 
-logger = logging.getLogger("sitl.recording")  # the package's name, as before the split
+logger = logging.getLogger("sitl.recording")
 
-APPLICATION_ID = "remus_sitl"
 #: Simulated seconds per file chunk (10 000 rows at 100 Hz, 1000 at 10 Hz).
 FILE_CHUNK_SIM_S = 100.0
 #: Wall seconds between file chunks at most: what a hard kill (SIGKILL) can lose; a normal
@@ -51,7 +51,8 @@ POSE_RATE_HZ = 10.0
 #: Decimated, the scene keeps this fraction of the series rate (10 Hz series: 5 Hz scene),
 #: so that the file shrinks by about the decimation ratio.
 SCENE_FRACTION = 0.5
-_LEVELS = {"WARNING": "WARN", "FATAL": "CRITICAL"}
+#: While the rerun side opens, the buffer is looked at this often (wall s).
+OPEN_POLL_S = 0.05
 
 
 class Recorder:
@@ -65,42 +66,43 @@ class Recorder:
 
     __slots__ = (
         "_armed",
-        "_both",
         "_capacity",
         "_changes",
         "_closed",
-        "_file",
-        "_file_cur",
+        "_config",
         "_file_due_ns",
         "_hz",
-        "_live",
-        "_live_cur",
-        "_live_due_ns",
         "_lock",
+        "_meta",
         "_mode",
         "_n",
         "_next_flush_ns",
-        "_outbox",
+        "_opener",
         "_path",
         "_pose_hz",
         "_prev",
+        "_queued",
+        "_rec_id",
         "_row_sp",
         "_rows",
         "_slot",
         "_sp",
         "_state",
         "_step",
+        "_stream",
         "_stride",
         "_w0",
     )
 
     def __init__(
-        self, file: FileSink, path: Path, *, config: RecorderConfig, live: LiveSink | None
+        self, path: Path, *, config: RecorderConfig, rec_id: str, metadata: Mapping[str, str]
     ) -> None:
-        """Use ``Recorder.open``; this wraps already saved streams."""
-        self._file, self._live, self._path = file, live, path
-        self._both = Both(file, live)
-        self._file_cur, self._live_cur = Cursor(), Cursor()
+        """Use ``Recorder.open``; this only sets up the buffers (the file was checked)."""
+        self._path, self._config, self._rec_id, self._meta = path, config, rec_id, metadata
+        self._stream: Any = None  # ``stream.Stream`` once open
+        self._opener: threading.Thread | None = None
+        #: Sends asked for before the stream was open, in order (events, mission, ...).
+        self._queued: list[Callable[[Any], None]] = []
         self._stride = stride(config.record_hz, config.dt)
         self._hz = 1.0 / (self._stride * config.dt)
         # + 2: the pair of rows kept at a jump may overrun a full grid chunk
@@ -121,12 +123,10 @@ class Recorder:
         self._prev: tuple[Any, ...] | None = None  # the last step, if it was not buffered
         self._slot = -1
         self._closed = False
-        self._outbox: Outbox | None = None  # the flush being sent
         self._lock = threading.RLock()
         self._w0 = time.time_ns()
         self._file_due_ns = self._w0 + int(FILE_WALL_S * 1e9)
-        self._live_due_ns = self._w0 + int(LIVE_WALL_S * 1e9) if live is not None else 2**62
-        self._next_flush_ns = min(self._file_due_ns, self._live_due_ns)
+        self._next_flush_ns = 0  # the first steps look at once: the second one opens rerun
 
     @classmethod
     def open(
@@ -137,7 +137,7 @@ class Recorder:
         min_free_bytes: int = MIN_FREE_BYTES,
         config: RecorderConfig | None = None,
     ) -> Recorder:
-        """Start a recording file (checked writable first), with blueprint and metadata.
+        """Start a recording file (checked writable first); rerun opens it after the first steps.
 
         Args:
             path: ``.rrd`` file to write (overwritten if it exists).
@@ -163,26 +163,7 @@ class Recorder:
         check_writable(path, min_free_bytes)
         rec_id = f"{path.stem}-{uuid.uuid4().hex[:8]}"
         meta = {**metadata, "recording rate": _rate_text(config)}
-
-        def setup(rec: Any) -> None:
-            rec.send_blueprint(blueprint())
-            log_static(rec, meta, length_m=config.hull_length_m, diameter_m=config.hull_diameter_m)
-
-        try:
-            rec = rr.RecordingStream(
-                APPLICATION_ID,
-                recording_id=rec_id,
-                batcher_config=rr.ChunkBatcherConfig(flush_tick=1.0),
-            )
-            rec.set_log_time_enabled(False)
-            rec.save(path)
-            setup(rec)
-        except Exception as e:  # rerun raises plain exceptions for sink failures
-            raise RecordingError(f"cannot record to {path}: {e}") from None
-        live = None
-        if config.live is not None:
-            live = LiveSink(LiveStream(config.live, ids=(APPLICATION_ID, rec_id), setup=setup))
-        self = cls(FileSink(rec), path, config=config, live=live)
+        self = cls(path, config=config, rec_id=rec_id, metadata=meta)
         atexit.register(self.close)
         logger.info("recording to %s (recording id %s, %s)", path, rec_id, meta["recording rate"])
         return self
@@ -277,13 +258,8 @@ class Recorder:
         if self._closed:
             logger.debug("event after close dropped: %s", text)
             return
-        level = _LEVELS.get(level.upper(), level.upper())
-        times = [
-            rr.TimeColumn("sim_time", duration=ns(np.array([t]))),
-            rr.TimeColumn("wall_time", timestamp=np.array([time.time_ns()], "datetime64[ns]")),
-        ]
-        with self._lock:
-            self._both.send_row("/events", times, rr.TextLog(text, level=level))
+        wall_ns = time.time_ns()
+        self._send(lambda st: st.event(t, text, level=level, wall_ns=wall_ns))
 
     def mission(self, t: float, points_ned: npt.ArrayLike, labels: Sequence[str] = ()) -> None:
         """Draw the planned mission from sim time t on (call when an upload completes).
@@ -295,9 +271,7 @@ class Recorder:
         """
         pts = np.asarray(points_ned, dtype=np.float64).reshape(-1, 3)
         names = list(labels) or [str(i + 1) for i in range(len(pts))]
-        with self._lock:
-            if not self._closed:
-                world.send_mission(self._both, t, pts, names)
+        self._send(lambda st: st.mission(t, pts, names))
 
     def environment(
         self, t: float | None = None, *, seafloor: Any = None, current: Any = None
@@ -314,26 +288,36 @@ class Recorder:
         Raises:
             ValueError: shapes that do not fit or non-finite values (the message says which).
         """
+        if seafloor is None and current is None:
+            return
+        check_environment(seafloor=seafloor, current=current)
+        self._send(lambda st: st.environment(t, seafloor=seafloor, current=current))
+
+    def _send(self, send: Callable[[Any], None]) -> None:
+        """Send now, or once the stream is open (in the order asked)."""
         with self._lock:
             if self._closed:
                 return
-            if seafloor is not None:
-                world.send_seafloor(self._both, t, seafloor)
-            if current is not None:
-                world.send_current(self._both, t, current)
+            st = self._ready(wait=False)  # the queued sends first, so the order is kept
+            if st is None:
+                self._queued.append(send)
+            else:
+                send(st)
 
     def close(self) -> None:
         """Send the buffered rows, write the footer and close the file; safe to call again.
 
         Safe from a signal handler that interrupts a flush: the interrupted flush is finished
-        first (``batch.Outbox``), then the rest is sent.
+        first (``batch.Outbox``), then the rest is sent. Opens the stream first if the run
+        ended before it was (a run of a few steps).
         """
         with self._lock:
             if self._closed:
                 return
+            st = self._ready(wait=True)
             try:
-                if self._outbox is not None:
-                    self._outbox.drain()  # a flush this close interrupted: finish it first
+                if st is not None:
+                    st.finish_interrupted()  # a flush this close interrupted: finish it first
                 if self._prev is not None:
                     self._append(*self._prev)  # the last step, so the series end where the run did
                     self._prev = None
@@ -341,55 +325,73 @@ class Recorder:
             except Exception:
                 logger.exception("recording: final send failed; closing %s anyway", self._path)
             self._closed = True
-            try:
-                self._file.rec.flush()  # every chunk written before the footer
-                self._file.rec.disconnect()  # footer written: the file is complete
-            finally:
-                if self._live is not None:
-                    self._live.live.close()
+            if st is not None:
+                st.close()
         atexit.unregister(self.close)
         logger.info("recording closed: %s", self._path)
+
+    def _open_stream(self) -> None:
+        """Open the rerun side (on the opener thread), or log once why it could not."""
+        from sitl.recording import stream  # rerun: off the path to the first HEARTBEAT
+
+        try:
+            st = stream.open_stream(self._path, rec_id=self._rec_id, metadata=self._meta,
+                                    config=self._config)  # fmt: skip
+        except Exception as e:
+            logger.error("recording off: %s", e)  # one line: the run goes on
+            self._closed = True
+            return
+        self._stream = st
+
+    def _ready(self, *, wait: bool) -> Any:
+        """The open stream with the queued sends made, or None (not yet, or it failed).
+
+        The opener thread starts here (on the second step); ``wait`` joins it.
+        """
+        if self._stream is None and self._opener is None and (wait or self._n > 1):
+            self._opener = threading.Thread(target=self._open_stream, name="rerun-open",
+                                            daemon=True)  # fmt: skip
+            self._opener.start()
+        if self._stream is None and self._opener is not None and wait:
+            self._opener.join()
+        st = self._stream
+        if st is not None and self._queued:
+            queued, self._queued = self._queued, []
+            for send in queued:
+                send(st)
+        return st
 
     def _flush(self, *, to_file: bool) -> None:
         """Send the buffered rows to the live viewer and, if ``to_file``, to the file."""
         with self._lock:
             n = self._n
+            full = n + 1 >= self._capacity - 2
+            st = self._ready(wait=full or self._closed)
             now = time.time_ns()
-            live = self._live is not None and self._live.live.is_live
+            if st is None:  # not open yet: look again soon, keep buffering
+                self._next_flush_ns = now + int(OPEN_POLL_S * 1e9)
+                return
+            live = st.is_live
             # A live view that was turned off no longer wakes the recorder every second.
-            self._live_due_ns = now + int(LIVE_WALL_S * 1e9) if live else 2**62
+            live_due = now + int(LIVE_WALL_S * 1e9) if live else 2**62
             if to_file:
                 self._file_due_ns = now + int(FILE_WALL_S * 1e9)
-            self._next_flush_ns = min(self._file_due_ns, self._live_due_ns)
+            self._next_flush_ns = min(self._file_due_ns, live_due)
             if self._closed or n == 0 or not (live or to_file):
                 return
             rows = np.array(self._rows[: n * ROW]).reshape(n, ROW)
             sp = setpoint_columns(self._row_sp, self._changes, n)
-            buf = Buffered(
-                rows=rows, state=self._state[:n], changes=self._changes, sp=sp, w0_ns=self._w0
-            )
-            # Prepared on cursor copies, sent, then committed: see ``batch.Plan``.
-            items: list[Any] = []
-            live_cur = file_cur = None
-            if live and self._live is not None:
-                live_cur = planned(self._live_cur)
-                send_rows(Plan(self._live, items), live_cur, buf, pose_hz=self._pose_hz)
-            if to_file:
-                file_cur = planned(self._file_cur)
-                send_rows(Plan(self._file, items), file_cur, buf, pose_hz=self._pose_hz)
-            self._outbox = Outbox(items, lambda: self._commit(live_cur, file_cur, self._sp))
-            self._outbox.drain()
-            self._outbox = None
+            st.send_buffer(rows=rows, state=self._state[:n], changes=self._changes, sp=sp,
+                           w0_ns=self._w0, to_file=to_file, pose_hz=self._pose_hz,
+                           emptied=self._emptied(self._sp))  # fmt: skip
 
-    def _commit(self, live_cur: Cursor | None, file_cur: Cursor | None, sp_end: Any) -> None:
-        """A flush went out: move the cursors; after a file send, start an empty buffer."""
-        if live_cur is not None and self._live is not None:
-            self._live_cur = live_cur
-            self._live.commit()
-        if file_cur is not None:
-            self._file_cur = file_cur
+    def _emptied(self, sp_end: Any) -> Callable[[], None]:
+        """What starts an empty buffer once the file has had this one (idempotent)."""
+
+        def empty() -> None:
             self._n, self._rows, self._changes, self._row_sp = 0, [], [], sp_end
-            self._file_cur.mark = self._live_cur.mark = 0
+
+        return empty
 
 
 class _Refs(NamedTuple):

@@ -21,6 +21,7 @@ import rerun as rr
 
 from sitl.recording.columns import ns
 from sitl.recording.outlet import Sink
+from sitl.recording.plan import check_current, check_seafloor
 from sitl.recording.scene import GRID_M
 
 Vec = npt.NDArray[np.float64]
@@ -72,16 +73,15 @@ def send_seafloor(out: Sink, t: float | None, seafloor: Any) -> None:
     Raises:
         ValueError: a depth <= 0, a grid whose shapes do not match, or non-finite values.
     """
-    if isinstance(seafloor, tuple | list):
-        _grid_seafloor(out, t, seafloor)
+    checked = check_seafloor(seafloor)
+    if isinstance(checked, tuple):
+        _grid_seafloor(out, t, checked)
     else:
-        _flat_seafloor(out, t, float(seafloor))
+        _flat_seafloor(out, t, checked)
 
 
 def _flat_seafloor(out: Sink, t: float | None, depth_m: float) -> None:
     """A patch with world-fixed grid lines at the depth, under the vehicle (``/world/follow``)."""
-    if not np.isfinite(depth_m) or depth_m <= 0:
-        raise ValueError(f"seafloor depth must be finite and > 0 m, got {depth_m!r}")
     h = SEAFLOOR_HALF_M
     out.send_row(
         "/world/follow/seafloor",
@@ -103,16 +103,9 @@ def _flat_seafloor(out: Sink, t: float | None, depth_m: float) -> None:
     )
 
 
-def _grid_seafloor(out: Sink, t: float | None, grid: Sequence[Any]) -> None:
+def _grid_seafloor(out: Sink, t: float | None, grid: tuple[Vec, Vec, Vec]) -> None:
     """A mesh through the grid depths, darker where deeper (``/world/seafloor``)."""
-    north, east, depth = (np.asarray(a, dtype=np.float64) for a in grid)
-    if depth.shape != (len(north), len(east)) or len(north) < 2 or len(east) < 2:
-        raise ValueError(
-            f"seafloor grid: want depth of shape ({len(north)}, {len(east)}) "
-            f"with >= 2 x 2 points, got {depth.shape}"
-        )
-    if not (np.isfinite(north).all() and np.isfinite(east).all() and np.isfinite(depth).all()):
-        raise ValueError("seafloor grid: non-finite values")
+    north, east, depth = grid
     nn, ee = np.meshgrid(north, east, indexing="ij")
     verts = np.stack([nn.ravel(), ee.ravel(), depth.ravel()], axis=1)
     m = len(east)
@@ -146,24 +139,15 @@ def send_current(out: Sink, t: float | None, current: Any) -> None:
     Raises:
         ValueError: wrong shapes or non-finite values.
     """
-    if not (isinstance(current, tuple | list) and len(current) == 2 and np.ndim(current[0]) == 2):
-        v = np.asarray(current, dtype=np.float64)
-        if v.shape != (3,) or not np.isfinite(v).all():
-            raise ValueError(f"current: want a finite NED velocity (3,) m/s, got {current!r}")
+    checked = check_current(current)
+    if isinstance(checked, tuple):
+        origins, vel = checked
+        vectors, entity = vel * CURRENT_ARROW_S, "/world/current"
+    else:
         g = _NEAR_ARROWS_M
         origins = np.array([[n, e, 0.0] for n in g for e in g if n or e])  # not through the hull
-        vectors = np.tile(v * CURRENT_ARROW_S, (len(origins), 1))
+        vectors = np.tile(checked * CURRENT_ARROW_S, (len(origins), 1))
         entity = "/world/vehicle/current"
-    else:
-        origins, vel = (np.asarray(a, dtype=np.float64) for a in current)
-        if origins.ndim != 2 or origins.shape[1] != 3 or vel.shape != origins.shape:
-            raise ValueError(
-                f"current field: want k x 3 points and k x 3 velocities, got "
-                f"{origins.shape} and {vel.shape}"
-            )
-        if not (np.isfinite(origins).all() and np.isfinite(vel).all()):
-            raise ValueError("current field: non-finite values")
-        vectors, entity = vel * CURRENT_ARROW_S, "/world/current"
     out.send_row(
         entity,
         _times(t),

@@ -344,9 +344,9 @@ class _CloseInSend:
     """The file sink, with ``close`` called after its n-th column batch: as a SIGTERM handler
     that closes the recording would run when the signal lands in the middle of a flush."""
 
-    def __init__(self, recorder: Any, after: int) -> None:
-        self.file, self.recorder, self.after, self.sent = recorder._file, recorder, after, 0
-        self.rec = self.file.rec
+    def __init__(self, file: Any, recorder: Any, after: int) -> None:
+        self.file, self.recorder, self.after, self.sent = file, recorder, after, 0
+        self.rec = file.rec
 
     def send(self, entity: str, indexes: Any, columns: Any) -> None:
         self.file.send(entity, indexes, columns)
@@ -362,7 +362,8 @@ class _CloseInSend:
 def test_a_close_inside_a_flush_finishes_it(tmp_path: Path, after: int) -> None:
     path = tmp_path / "reentrant.rrd"
     rec = Recorder.open(path, metadata={})
-    rec._file = _CloseInSend(rec, after)  # type: ignore[assignment]
+    stream = rec._ready(wait=True)  # open the rerun side now, to wrap its file sink
+    stream.file = _CloseInSend(stream.file, rec, after)
     cmd, refs, s = ActuatorCommand(delta_s=0.0, delta_r=0.0, n=0.0), ap_state(), np.zeros(15)
     k = 0
     while not rec._closed:  # the capacity flush closes it
