@@ -30,7 +30,7 @@ from sitl.recording import (
     RecordingError,
     default_recording_path,
 )
-from tests.sitl.rrd_read import read_column, read_rows, read_scalar
+from tests.sitl.rrd_read import read_column, read_rows, read_scalar, read_static
 
 DT_S = 0.01
 DURATION_S = 12.0
@@ -402,3 +402,41 @@ def test_fin_rotations_follow_the_plant_sign_convention() -> None:
         assert rotate(q[i], trailing)[2] > 0.1, f"want stern plane {i} trailing edge down"
     for i in (2, 3):
         assert rotate(q[i], trailing)[1] < -0.1, f"want rudder {i} trailing edge to port"
+
+
+LAZY_CHILD = textwrap.dedent("""
+    import sys, numpy as np
+    from pathlib import Path
+    from types import SimpleNamespace as NS
+    from sitl.recording import Recorder
+    rec = Recorder.open(Path(sys.argv[1]), metadata={"test": "lazy"})
+    cmd, ap = NS(delta_s=0.0, delta_r=0.0, n=0.0), NS(z_d=0.0, theta_d=0.0, psi_d=0.0, r_d=0.0)
+    rec.environment(seafloor=30.0)
+    rec.event(0.0, "before rerun")
+    rec.record(0.0, state=np.zeros(15), command=cmd, setpoint=None, ap_state=ap, mode="MANUAL")
+    print("rerun" in sys.modules, flush=True)
+    for k in range(1, 5):
+        rec.record(k * 0.01, state=np.full(15, k * 0.1), command=cmd, setpoint=None,
+                   ap_state=ap, mode="MANUAL")
+    rec.close()
+    print("rerun" in sys.modules, flush=True)
+""")
+
+
+def test_rerun_loads_after_the_first_step_and_nothing_before_it_is_lost(tmp_path: Path) -> None:
+    path = tmp_path / "lazy.rrd"
+    root = Path(__file__).resolve().parents[2]
+    out = subprocess.run([sys.executable, "-c", LAZY_CHILD, str(path)], cwd=root,
+                         env={"PYTHONPATH": str(root), "PATH": "/usr/bin:/bin"},
+                         capture_output=True, text=True, timeout=SUBPROCESS_TIMEOUT_S)  # fmt: skip
+    assert out.returncode == 0, f"want exit 0 got {out.returncode}: {out.stderr[-800:]}"
+    before, after = out.stdout.split()
+    assert before == "False", "want rerun not imported by open and the step at t = 0"
+    assert after == "True", "want rerun imported once the recording went on"
+    t, depth = read_scalar(path, "/control/depth_m/actual")
+    np.testing.assert_allclose(t, np.arange(5) * DT_S, atol=TIME_TOL_S, err_msg="want t = 0 on")
+    np.testing.assert_allclose(depth, np.arange(5) * 0.1, atol=VALUE_TOL)
+    _, texts = read_column(path, "/events", "TextLog:text")
+    assert "before rerun" in str(texts), f"want the event queued before rerun got {texts}"
+    centers = read_static(path, "/world/follow/seafloor", "Boxes3D:centers")
+    assert centers[0][2] == 30.0, f"want the seafloor queued before rerun at 30 m got {centers}"
