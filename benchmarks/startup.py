@@ -1,6 +1,6 @@
 """Start-up: process start -> first HEARTBEAT on loopback, warm numba cache (issue 17 item 3).
 
-    python benchmarks/startup.py [--runs 7] [--importtime]
+    python benchmarks/startup.py [--runs 7] [--importtime] [--source DIR]
 
 Each run starts ``python -m sitl`` as a user does (real time, default streams, recording to a
 temporary file, or ``--no-record``) with ``--out`` pointing at a loopback socket of this
@@ -11,6 +11,9 @@ one run first. The phases (interpreter, imports, build, kernel load, collector f
 from N runs of a child that does what ``remus-sitl`` does before its first HEARTBEAT, with a
 clock between the steps. ``--importtime`` adds one ``python -X importtime`` run and prints
 the cumulative import time of the heavy top-level packages until the vehicle is built.
+
+``--source`` measures another checkout (e.g. ``git archive`` of an earlier commit) with this
+interpreter.
 
 Target: <= 1.0 s to the first HEARTBEAT with recording on, the vehicle ready when it speaks
 (kernels loaded, sockets bound, recording file checked writable).
@@ -39,19 +42,21 @@ FIRST_HEARTBEAT_BOUND_S = 600.0  # wall: a cold compile on a slow machine (the w
 HEAVY_ROWS = 10
 
 
-def once(record: Path | None, *, extra_env: dict[str, str] | None = None) -> tuple[float, str]:
+def once(
+    source: Path, record: Path | None, *, extra_env: dict[str, str] | None = None
+) -> tuple[float, str]:
     """(Popen -> first HEARTBEAT wall s, the SITL's stderr) of one start."""
     conn = mavutil.mavlink_connection("udpin:127.0.0.1:0", source_system=255,
                                       source_component=190)  # fmt: skip
     port = conn.port.getsockname()[1]
     rec = ["--no-record"] if record is None else ["--record", str(record)]
-    env = dict(os.environ, PYTHONPATH=str(REPO), **(extra_env or {}))
+    env = dict(os.environ, PYTHONPATH=str(source), **(extra_env or {}))
     with tempfile.TemporaryFile() as err:
         start = time.monotonic()
         proc = subprocess.Popen(
             [sys.executable, "-m", "sitl", *rec, "--no-params", "--out",
              f"udpout:127.0.0.1:{port}"],
-            cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=err,
+            cwd=source, env=env, stdout=subprocess.DEVNULL, stderr=err,
         )  # fmt: skip
         try:
             hb = conn.wait_heartbeat(timeout=FIRST_HEARTBEAT_BOUND_S)
@@ -94,13 +99,13 @@ PHASE_NAMES = ("imports (sitl.cli, sitl.app, sitl.loop)", "build (files, sockets
                "first HEARTBEAT sent")  # fmt: skip
 
 
-def phases(record: Path) -> tuple[float, list[float]]:
+def phases(source: Path, record: Path) -> tuple[float, list[float]]:
     """(Popen -> interpreter running s, each phase's duration s) of one child run."""
     start = time.monotonic()
     out = subprocess.run(
         [sys.executable, "-c", PHASES, "--record", str(record), "--no-params", "--out",
          "udpout:127.0.0.1:9"],
-        cwd=REPO, env=dict(os.environ, PYTHONPATH=str(REPO)), capture_output=True, text=True,
+        cwd=source, env=dict(os.environ, PYTHONPATH=str(source)), capture_output=True, text=True,
         check=True,
     )  # fmt: skip
     ends = [float(v) for v in out.stdout.split()]
@@ -124,18 +129,22 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=7)
     ap.add_argument("--importtime", action="store_true", help="one -X importtime run as well")
+    ap.add_argument("--source", type=Path, default=REPO, help="checkout to run (default: this)")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory(prefix="startup-") as d:
         path = Path(d) / "run.rrd"
-        once(path)  # fills the numba cache if it is cold
+        src = args.source.resolve()
+        once(src, path)  # fills the numba cache if it is cold
         times: dict[str, list[float]] = {"recording on": [], "--no-record": []}
         for _ in range(args.runs):
-            times["recording on"].append(once(path)[0])
-            times["--no-record"].append(once(None)[0])
-        parts = [phases(path) for _ in range(args.runs)]
+            times["recording on"].append(once(src, path)[0])
+            times["--no-record"].append(once(src, None)[0])
+        parts = [phases(src, path) for _ in range(args.runs)]
         imports = {}
         if args.importtime:
-            imports = import_times(once(path, extra_env={"PYTHONPROFILEIMPORTTIME": "1"})[1])
+            log = once(src, path, extra_env={"PYTHONPROFILEIMPORTTIME": "1"})[1]
+            imports = import_times(log)
+    print(f"source: {args.source}")
     print(f"machine: {machine_figure()}")
     print(f"process start -> first HEARTBEAT, warm numba cache, {args.runs} runs each:")
     for name, runs in times.items():
