@@ -258,10 +258,10 @@ def _run(args: argparse.Namespace) -> int:
     plan = scenario.load(args.scenario)
     if args.spawn:
         return _run_spawned(args, plan)
-    if args.speedup != "max" or args.record or args.no_record or _live_args(args):  # i20
-        raise ValueError(
-            "--speedup, --record, --no-record, --view, --connect and --record-hz go with --spawn"
-        )
+    if args.speedup != "max" or args.record or args.no_record:
+        raise ValueError("--speedup, --record and --no-record go with --spawn")
+    if _live_args(args):  # i20
+        raise ValueError("--view, --connect and --record-hz go with --spawn")
     with _connect(args) as vehicle:
         if args.lockstep:
             vehicle.pause()

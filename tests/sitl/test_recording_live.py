@@ -351,6 +351,5 @@ def test_remus_ground_run_live_flags_need_spawn(capsys: pytest.CaptureFixture[st
     code = cli.main(["run", str(REPO / "scenarios" / "paper.toml"), "--view"])
     err = capsys.readouterr().err.strip()
     assert code != 0, "want a failure without --spawn"
-    want = ("remus-ground: error: --speedup, --record, --no-record, --view, --connect and "
-            "--record-hz go with --spawn")  # fmt: skip
+    want = "remus-ground: error: --view, --connect and --record-hz go with --spawn"
     assert err == want, f"want {want!r} got {err!r}"
