@@ -112,6 +112,40 @@ def phases(source: Path, record: Path) -> tuple[float, list[float]]:
     return ends[0] - start, [b - a for a, b in itertools.pairwise(ends)]
 
 
+#: The loop thread's view of rerun importing on another thread: the gaps of a 1 ms sleep
+#: loop for as long as the import takes, and for 1.5 s without it (numpy and numba loaded, as
+#: in the SITL). Prints: import s, worst and p99 gap with the import, worst and p99 without.
+STALL = """
+import threading, time, numpy, numba
+
+def gaps(until):
+    last, out = time.perf_counter(), []
+    while not until(last):
+        time.sleep(0.001)
+        now = time.perf_counter()
+        out.append(now - last)
+        last = now
+    out.sort()
+    return out[-1], out[int(len(out) * 0.99)]
+
+t0 = time.perf_counter()
+base = gaps(lambda now: now - t0 > 1.5)
+done = threading.Event()
+threading.Thread(target=lambda: (__import__("rerun"), done.set()), daemon=True).start()
+t1 = time.perf_counter()
+during = gaps(lambda now: done.is_set())
+print(time.perf_counter() - t1, *during, *base)
+"""
+
+
+def import_stall(source: Path) -> list[float]:
+    """(rerun import s, worst and p99 loop gap during it, worst and p99 without) in s."""
+    env = dict(os.environ, PYTHONPATH=str(source))
+    out = subprocess.run([sys.executable, "-c", STALL], cwd=source, env=env,
+                         capture_output=True, text=True, check=True)  # fmt: skip
+    return [float(v) for v in out.stdout.split()]
+
+
 def import_times(stderr: str) -> dict[str, float]:
     """Import time (s) by top-level package in a ``-X importtime`` log: the self time of every
     module of the package (its dependencies count for themselves), up to the line the SITL
@@ -140,6 +174,7 @@ def main() -> int:
             times["recording on"].append(once(src, path)[0])
             times["--no-record"].append(once(src, None)[0])
         parts = [phases(src, path) for _ in range(args.runs)]
+        stalls = [import_stall(src) for _ in range(3)]
         imports = {}
         if args.importtime:
             log = once(src, path, extra_env={"PYTHONPROFILEIMPORTTIME": "1"})[1]
@@ -156,6 +191,10 @@ def main() -> int:
           f"{statistics.median(p[0] for p in parts):5.3f}")  # fmt: skip
     for i, name in enumerate(PHASE_NAMES):
         print(f"  {name:45s} {statistics.median(p[1][i] for p in parts):5.3f}")
+    print("the loop thread while rerun imports on another (1 ms sleep loop, 3 runs, ms):")
+    for imp, worst, p99, base_worst, base_p99 in stalls:
+        print(f"  import {imp:5.2f} s: gaps worst {worst * 1e3:4.0f}, p99 {p99 * 1e3:5.1f}; "
+              f"without it worst {base_worst * 1e3:4.0f}, p99 {base_p99 * 1e3:5.1f}")  # fmt: skip
     if imports:
         print("imports until the vehicle is built (self time by package, -X importtime):")
         top = sorted(imports.items(), key=lambda kv: -kv[1])
