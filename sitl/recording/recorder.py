@@ -139,6 +139,9 @@ class Recorder:
     ) -> Recorder:
         """Start a recording file (checked writable first); rerun opens it after the first steps.
 
+        With a live view (``config.live``) rerun opens here, so that the viewer is started or
+        connected while the SITL starts (before its first HEARTBEAT, as before issue 17).
+
         Args:
             path: ``.rrd`` file to write (overwritten if it exists).
             metadata: Run facts for the static metadata document (vehicle file, gains,
@@ -164,6 +167,8 @@ class Recorder:
         rec_id = f"{path.stem}-{uuid.uuid4().hex[:8]}"
         meta = {**metadata, "recording rate": _rate_text(config)}
         self = cls(path, config=config, rec_id=rec_id, metadata=meta)
+        if config.live is not None:  # the viewer is spawned / connected from the start
+            self._stream = self._new_stream()
         atexit.register(self.close)
         logger.info("recording to %s (recording id %s, %s)", path, rec_id, meta["recording rate"])
         return self
@@ -332,16 +337,18 @@ class Recorder:
 
     def _open_stream(self) -> None:
         """Open the rerun side (on the opener thread), or log once why it could not."""
-        from sitl.recording import stream  # rerun: off the path to the first HEARTBEAT
-
         try:
-            st = stream.open_stream(self._path, rec_id=self._rec_id, metadata=self._meta,
-                                    config=self._config)  # fmt: skip
+            self._stream = self._new_stream()
         except Exception as e:
             logger.error("recording off: %s", e)  # one line: the run goes on
             self._closed = True
-            return
-        self._stream = st
+
+    def _new_stream(self) -> Any:
+        """The open rerun side (``stream.Stream``); raises ``RecordingError``."""
+        from sitl.recording import stream  # rerun: off the path to the first HEARTBEAT
+
+        return stream.open_stream(self._path, rec_id=self._rec_id, metadata=self._meta,
+                                  config=self._config)  # fmt: skip
 
     def _ready(self, *, wait: bool) -> Any:
         """The open stream with the queued sends made, or None (not yet, or it failed).
