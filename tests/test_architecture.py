@@ -16,6 +16,9 @@ Every ``import`` counts, at module level, inside functions and under ``TYPE_CHEC
 * No import cycles among the modules of sitl/, autopilot/ and ground/.
 * sitl/ocean/ (the ocean models) is MAVLink-free and pure: of the simulator it imports only
   itself and the plant (and the autopilot's state layout), so the core can wrap it.
+* sitl/gym/ (the Gymnasium environments) sits on the core: of the simulator it imports the
+  core, the ocean and the plant (and the autopilot), no MAVLink, rerun, sockets, clocks or
+  ground client; importing sitl.core does not load gymnasium.
 """
 
 from __future__ import annotations
@@ -58,6 +61,21 @@ FORBIDDEN = {
         *_IO,
     },
     "ground": {"sitl", "autopilot"},
+    # The learning environments sit on the core: no MAVLink, rerun, sockets or clocks, and
+    # no client (a policy flies on the MAVLink vehicle through one it is handed). Of the
+    # simulator they use the core, the ocean and the plant (the core re-exports what they
+    # need of the vehicle logic and the home).
+    "sitl/gym": {
+        "ground",
+        "sitl.vehicle",
+        "sitl.geo",
+        "sitl.mavlink",
+        "sitl.recording",
+        "sitl.loop",
+        "sitl.app",
+        "sitl.cli",
+        *_IO,
+    },
 }
 #: Exceptions to a forbidden package: the one state layout, the one angle wrap (and the
 #: module it is compiled with).
@@ -214,16 +232,36 @@ def test_the_cycle_finder_finds_a_cycle() -> None:
     assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
 
 
-def test_importing_the_core_loads_neither_pymavlink_nor_rerun() -> None:
+def _fresh_python(code: str) -> str:
+    """What ``code`` prints in a new interpreter (nothing imported yet), stripped."""
     import subprocess
     import sys
 
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
+                         text=True, check=True)  # fmt: skip
+    return out.stdout.strip()
+
+
+def test_importing_the_core_loads_neither_pymavlink_nor_rerun() -> None:
     code = (
         "import sys, sitl.core, sitl.vehicle;"
         "sim = sitl.core.simulation(); sim.arm(); sim.step(10);"
         "bad = sorted(m for m in sys.modules if m.split('.')[0] in ('pymavlink', 'rerun'));"
         "print(','.join(bad))"
     )
-    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
-                         text=True, check=True)  # fmt: skip
-    assert out.stdout.strip() == "", f"want no pymavlink/rerun loaded got {out.stdout.strip()}"
+    got = _fresh_python(code)
+    assert got == "", f"want no pymavlink/rerun loaded got {got}"
+
+
+def test_importing_the_core_does_not_load_gymnasium_and_the_gym_loads_no_mavlink() -> None:
+    code = (
+        "import sys, sitl.core;"
+        "core = sorted(m for m in sys.modules if m.split('.')[0] == 'gymnasium');"
+        "import sitl.gym;"
+        "gym = sorted(m for m in sys.modules if m.split('.')[0] in ('pymavlink', 'rerun'));"
+        "print(len(core), ','.join(gym))"
+    )
+    got = _fresh_python(code)
+    assert got == "0", (
+        f"want gymnasium not loaded by sitl.core and no pymavlink/rerun by sitl.gym, got {got!r}"
+    )

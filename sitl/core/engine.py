@@ -33,14 +33,17 @@ from autopilot.layout import (
     pack_state,
     unpack_state,
 )
-from autopilot.state import I_N, I_PHI, I_PSI, I_THETA, I_U, I_X, I_Y, I_Z
+from autopilot.state import I_N, I_PHI, I_PSI, I_THETA, I_U, I_X, I_Y, I_Z, N_STATE
 from autopilot.types import PitchMode, SpeedMode, YawMode
 from sitl.core.compiled import FAULT_NONE, FAULT_TEXT, measured_vehicle_step, new_work
-from sitl.core.imu import ImuSample, imu_sample
+from sitl.core.fleet import plant_in
+from sitl.core.imu import ImuSample, imu_sample, sensed_imu
 from sitl.core.types import ControllerView, Recorder, SimConfig, Targets
 from sitl.geo import ned_of
 from sitl.ocean import ContactAction, Environment, Events, Health, NavEstimate, Ocean, OceanRun
+from sitl.ocean.layout import E_EVENTS, E_POS_SD, V_CONTACT_ONSET
 from sitl.plant import PlantFault, VehicleModel
+from sitl.plant.model import PITCH_LIMIT_RAD
 from sitl.recording.null import NullRecorder
 from sitl.recording.plan import seafloor_arrays  # i20: the seafloor drawn in the recording
 from sitl.vehicle.auto import AutoRunner, MissionState
@@ -54,6 +57,7 @@ from sitl.vehicle.inputs import PilotAxes
 from sitl.vehicle.modes import Limits, Mode
 from sitl.vehicle.pilot import Pilot
 from sitl.vehicle.settings import Settings
+from sitl.vehicle.surftrak import SurfaceTracker
 
 log = logging.getLogger(__name__)
 
@@ -65,9 +69,19 @@ SLOW_PERIOD_S = BATTERY_PERIOD_S
 MOTOR_TEST_TIMEOUT_S = 0.5
 #: Period of the current arrows in the recording (s of simulated time; i20).
 CURRENT_DRAW_PERIOD_S = 1.0
-PILOT_MODES = frozenset({Mode.MANUAL, Mode.STABILIZE, Mode.ALT_HOLD})
+PILOT_MODES = frozenset({Mode.MANUAL, Mode.STABILIZE, Mode.ALT_HOLD, Mode.SURFTRAK})
 ZERO_CMD = ap.ActuatorCommand(delta_s=0.0, delta_r=0.0, n=0.0)
 NEUTRAL = PilotAxes()
+
+
+def _checked_state(s: np.ndarray) -> np.ndarray:
+    """A copy of a 15-entry plant state; ValueError naming what is wrong with it."""
+    x = np.array(s, dtype=np.float64)
+    if x.shape != (N_STATE,) or not np.all(np.isfinite(x)):
+        raise ValueError(f"initial_state: want {N_STATE} finite entries, got {s!r}")
+    if not abs(x[I_THETA]) < PITCH_LIMIT_RAD:
+        raise ValueError(f"initial_state: pitch {x[I_THETA]:.3f} rad beyond the 80 deg guard")
+    return x
 
 
 class Engine:
@@ -78,6 +92,7 @@ class Engine:
         recorder: Recorder | None = None, settings: Settings | None = None,
         battery: BatteryParams | None = None, inversion_model: VehicleModel | None = None,
         environment: Environment | None = None, seed: int = 0,
+        initial_state: np.ndarray | None = None,
     ) -> None:  # fmt: skip
         self.config, self.dt, self.k = config, config.dt, 0
         #: The water, seafloor and sensors (``sitl.ocean``); the default changes nothing.
@@ -88,15 +103,14 @@ class Engine:
         #: inverts): the same unless a study disperses the truth (model error) or the water is
         #: not the vehicle file's (the plant then floats in the real water, the model does not).
         self.inversion_model = inversion_model if inversion_model is not None else model
-        if not self.ocean.is_identity and self.environment.water is not None:
-            model = VehicleModel(self.ocean.vehicle_in_water)
-        self.model = model
+        self.model = model = plant_in(self.ocean, model)
         self.gains = gains.replace(fin_max=model.params.fin_max)
         self.origin = config.home
         self.home = config.home
         self.settings = settings if settings is not None else Settings()
         self.recorder: Recorder = recorder if recorder is not None else NullRecorder()
-        self.s = model.initial_state(heading_rad=config.home.heading)
+        self.s = (model.initial_state(heading_rad=config.home.heading) if initial_state is None
+                  else _checked_state(initial_state))  # fmt: skip
         #: The controller state, packed (``autopilot.layout``): the compiled step advances it.
         self._st = pack_state(ap.initial_state(self.s)).copy()
         self._ap_state: ap.AutopilotState | None = None
@@ -119,6 +133,12 @@ class Engine:
         #: then the vehicle knows its true state and the water is still.
         self.ocean_run = None if self.ocean.is_identity else OceanRun(self.ocean, self.s,
                                                                        seed=seed)  # fmt: skip
+        # The run writes its estimate and current in place: views made once, read every step.
+        run = self.ocean_run
+        self._x_view = None if run is None else run.measurement
+        self._vc_view = self._still if run is None else run.current_ned
+        #: Whether the recorder keeps the navigation (not the null recorder): skip it if not.
+        self._record_nav = run is not None and not isinstance(self.recorder, NullRecorder)
         moving = self.environment.current is not None and not self.environment.current.is_still
         self._current_divisor = round(CURRENT_DRAW_PERIOD_S / config.dt) if moving else 0  # i20
         self.recorder.environment(seafloor=seafloor_arrays(self.environment.seafloor))  # i20
@@ -129,11 +149,11 @@ class Engine:
 
     def _boot(self) -> None:
         """The vehicle's computer starting: modes, autopilot, pilot input, targets afresh."""
-        self.ap_state = ap.initial_state(self.s)
+        self.ap_state = ap.initial_state(self.measurement)
         self.command = ZERO_CMD
         self.logic = ModeLogic(self.limits())
         self._apply_pilot_rates()
-        self.setpoint = self.logic.setpoint(self.s, self.dt)
+        self.setpoint = self.logic.setpoint(self.measurement, self.dt)
         self.auto = AutoRunner(self.mission, self.logic, dt=self.dt, emit=self._emit)
         self.auto.cruise_speed_m_s = self.settings.cruise_speed_m_s
         self.guided = GuidedGoto(self.logic, dt=self.dt, emit=self._emit)
@@ -142,6 +162,9 @@ class Engine:
         self._axes: PilotAxes | None = NEUTRAL
         #: The motor test running: (propeller command rpm, time of its last command s).
         self.motor_testing: tuple[float, float] | None = None
+        #: SURFTRAK's wanted altitude and seafloor filter; the pilot moving its depth target.
+        self.surftrak = SurfaceTracker(self.dt)
+        self._pilot_moved_depth = False
 
     def _apply_pilot_rates(self) -> None:
         pilot = self.settings.pilot
@@ -156,14 +179,13 @@ class Engine:
         The navigation estimate in the state layout (velocities through the water), or the
         true state in the default ocean (perfect sensors, still water).
         """
-        run = self.ocean_run
-        return self.s if run is None else run.measurement
+        x = self._x_view
+        return self.s if x is None else x
 
     @property
     def current_ned(self) -> np.ndarray:
         """The water velocity over the next step (NED, m/s). Do not keep it."""
-        run = self.ocean_run
-        return self._still if run is None else run.current_ned
+        return self._vc_view
 
     def estimate(self) -> NavEstimate:
         """The navigation estimate as a value (the truth, perfect, in the default ocean)."""
@@ -245,7 +267,10 @@ class Engine:
 
     def imu(self) -> ImuSample | None:
         """What the inertial sensors read now (body FRD; ``sitl.core.imu``)."""
-        return imu_sample(self.model, self.s)
+        ideal = imu_sample(self.model, self.s)
+        if ideal is None or self.ocean_run is None:
+            return ideal
+        return sensed_imu(ideal, self.ocean_run.measurement)
 
     def home_ned(self) -> tuple[float, float]:
         """Home north/east of the NED origin (m)."""
@@ -294,11 +319,25 @@ class Engine:
             self._step()
         return self.take_events()
 
+    def step_until_event(self, n: int) -> list[Event]:
+        """Up to ``n`` steps, ending early after a step that reported an event; returns them.
+
+        A client of the core that reacts to events at the step they happen (the MAVLink
+        vehicle sends them, and the state of that step) runs blocks of steps with this.
+        """
+        for _ in range(n):
+            self._step()
+            if self._events:
+                break
+        return self.take_events()
+
     def _step(self) -> None:
         k, logic, s = self.k, self.logic, self.s
         x = self.measurement  # the vehicle steers by what it knows, not by the truth
         self.guided.update(k, x, self.t)
         self.auto.update(k, x, self.t)
+        if logic.mode is Mode.SURFTRAK:
+            self._surftrak_step(x)
         sp = self.setpoint = logic.setpoint(x, self.dt)
         if logic.armed and self.motor_testing is None:
             self._armed_step(k, s, x, sp)
@@ -310,8 +349,13 @@ class Engine:
                 self.s = self.model.step(s, (0.0, 0.0, n), self.dt, self.current_ned)
             except PlantFault as exc:
                 self._fault(exc)
-        if self.ocean_run is not None:
-            self._ocean_step()
+        run = self.ocean_run
+        if run is not None:  # the ocean at t + dt: contact, current, sensors, navigation
+            run.step(self.s)  # stops the hull at the seafloor, in place
+            if self._current_divisor and k % self._current_divisor == 0:  # i20: the arrows
+                self.recorder.environment((k + 1) * self.dt, current=run.current_ned.copy())
+            if int(run.estimate[E_EVENTS]) & V_CONTACT_ONSET:  # raw bits: no enum per step
+                self._bottom_contact()
         if k % self._slow_divisor == 0:
             self._battery_tick()
             self._pilot_tick()
@@ -319,11 +363,42 @@ class Engine:
         self.k = k + 1
         self._record()
 
+    def altitude_m(self) -> float | None:
+        """The DVL altitude above the seafloor (m), None without bottom lock or an ocean."""
+        return None if self.ocean_run is None else self.ocean_run.nav().altitude_m
+
+    def _surftrak_step(self, x: np.ndarray) -> None:
+        """SURFTRAK: the depth target follows the seafloor (``sitl.vehicle.surftrak``)."""
+        logic, tracker = self.logic, self.surftrak
+        if logic.pilot_moves_depth:  # the pilot has the depth target (as in ALT_HOLD)
+            self._pilot_moved_depth = True
+            return
+        if self._pilot_moved_depth:
+            self._pilot_moved_depth = False
+            tracker.retarget(logic.depth_target)
+        had_lock = tracker.has_lock
+        depth = tracker.depth_target(
+            depth_m=float(x[I_Z]), altitude_m=self.altitude_m(),
+            ceiling_m=self.settings.surftrak_ceiling_m, depth_max_m=logic.limits.depth_max,
+        )  # fmt: skip
+        if depth is not None:
+            logic.track_depth(depth)
+        elif had_lock:
+            self.notify("SURFTRAK: bottom lock lost, holding depth", Severity.WARNING,
+                        key="surftrak-lock")  # fmt: skip
+
     def _record(self) -> None:
         logic = self.logic
         self.recorder.record(self.k * self.dt, state=self.s, command=self.command,
                              setpoint=self.setpoint, ap_state=self._view, mode=logic.mode.name,
                              armed=logic.armed)  # fmt: skip
+        run = self.ocean_run  # issue 15 hook: the estimate beside the truth, 10 Hz
+        if self._record_nav and run is not None and self.k % self._slow_divisor == 0:
+            e = run.estimate
+            self.recorder.navigation(
+                self.k * self.dt, truth=(float(self.s[I_X]), float(self.s[I_Y])),
+                estimate=(float(e[I_X]), float(e[I_Y])), pos_sd_m=float(e[E_POS_SD]),
+            )  # fmt: skip
 
     def _armed_step(self, k: int, s: np.ndarray, x: np.ndarray, sp: ap.Setpoint) -> None:
         """Autopilot (when due) and plant in one compiled call (``sitl.core.compiled``).
@@ -377,16 +452,6 @@ class Engine:
             return exc
         return PlantFault(FAULT_TEXT[code])
 
-    def _ocean_step(self) -> None:
-        """The ocean after the plant step: contact, current, sensors, navigation at t + dt."""
-        run = self.ocean_run
-        assert run is not None
-        run.step(self.s)  # stops the hull at the seafloor, in place
-        if self._current_divisor and self.k % self._current_divisor == 0:  # i20: the arrows
-            self.recorder.environment((self.k + 1) * self.dt, current=run.current_ned.copy())
-        if run.events & Events.CONTACT_ONSET:
-            self._bottom_contact()
-
     def _bottom_contact(self) -> None:
         """The hull reached the seafloor: an event, and the reaction the settings name."""
         t, depth = (self.k + 1) * self.dt, float(self.s[I_Z])
@@ -422,9 +487,9 @@ class Engine:
         if self.energy.level.value or self.energy.is_empty:
             self.set_failsafe("battery", active=True)
         if action is BattAction.SURFACE:
-            self.logic.set_mode(Mode.SURFACE, self.s)
+            self.logic.set_mode(Mode.SURFACE, self.measurement)
         elif action is BattAction.DISARM:
-            self.logic.arm(False, self.s)
+            self.logic.arm(False, self.measurement)
 
     def _pilot_tick(self) -> None:
         """Expired overrides reach the modes; the pilot-input failsafe (FS_PILOT_INPUT)."""
@@ -435,7 +500,7 @@ class Engine:
             self.notify("Lost manual control", Severity.CRITICAL)
             self.logic.stop_propeller()
             if settings.failsafe.action is PilotAction.DISARM:
-                self.logic.arm(False, self.s)
+                self.logic.arm(False, self.measurement)
         elif change is not None:
             self.set_failsafe("pilot", active=False)
         self.pilot_changed()
@@ -448,7 +513,7 @@ class Engine:
         if axes == self._axes:
             return []
         self._axes = axes
-        notes = self.logic.manual(axes, self.s)
+        notes = self.logic.manual(axes, self.measurement)
         for note in notes:
             self.notify(note, Severity.WARNING, key=note)
         return notes
@@ -458,7 +523,7 @@ class Engine:
         if test is not None and self.t - test[1] > MOTOR_TEST_TIMEOUT_S:
             self.motor_testing = None
             self.notify("Motor test timed out!")
-            self.logic.arm(False, self.s)
+            self.logic.arm(False, self.measurement)
 
     def _fault(self, exc: PlantFault) -> None:
         """Plant fault: reset floating at the surface where it was, disarmed, SURFACE mode."""

@@ -152,6 +152,13 @@ class Recorder(Protocol):
         """The seafloor and/or current (plain arrays) from simulated time t (s; None: static)."""
         ...
 
+    def navigation(
+        self, t: float, *, truth: tuple[float, float], estimate: tuple[float, float],
+        pos_sd_m: float,
+    ) -> None:  # fmt: skip
+        """The navigation estimate beside the truth at simulated time t (s; m, NED)."""
+        ...
+
     def close(self) -> None:
         """Finish the recording."""
         ...

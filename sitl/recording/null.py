@@ -32,5 +32,8 @@ class NullRecorder:
     ) -> None:
         """Do nothing."""
 
+    def navigation(self, t: float, *, truth: Any, estimate: Any, pos_sd_m: float) -> None:
+        """Do nothing."""
+
     def close(self) -> None:
         """Do nothing."""

@@ -298,6 +298,16 @@ class Recorder:
         check_environment(seafloor=seafloor, current=current)
         self._send(lambda st: st.environment(t, seafloor=seafloor, current=current))
 
+    # issue 15 (ocean) hook: the navigation beside the truth, ``sitl.recording.navigation``.
+    def navigation(
+        self, t: float, *, truth: tuple[float, float], estimate: tuple[float, float],
+        pos_sd_m: float,
+    ) -> None:  # fmt: skip
+        """Record the navigation estimate beside the truth at simulated time t (s, m)."""
+        if not self._closed:
+            self._send(lambda st: st.navigation(t, truth=truth, estimate=estimate,
+                                                pos_sd_m=pos_sd_m))  # fmt: skip
+
     def _send(self, send: Callable[[Any], None]) -> None:
         """Send now, or once the stream is open (in the order asked)."""
         with self._lock:

@@ -23,6 +23,7 @@ from sitl.recording.blueprint import blueprint, log_static
 from sitl.recording.columns import ns
 from sitl.recording.files import RecordingError
 from sitl.recording.live import LiveStream
+from sitl.recording.navigation import log_navigation
 from sitl.recording.options import APPLICATION_ID, RecorderConfig
 from sitl.recording.outlet import Both, FileSink, LiveSink
 
@@ -109,6 +110,13 @@ class Stream:
             world.send_seafloor(self.both, t, seafloor)
         if current is not None:
             world.send_current(self.both, t, current)
+
+    def navigation(
+        self, t: float, *, truth: tuple[float, float], estimate: tuple[float, float],
+        pos_sd_m: float,
+    ) -> None:  # fmt: skip
+        """The navigation beside the truth (``navigation.log_navigation``; the file only)."""
+        log_navigation(self.file.rec, t, truth=truth, estimate=estimate, pos_sd_m=pos_sd_m)
 
     def close(self) -> None:
         """Write every chunk and the footer (the file is complete), then end the live view."""
