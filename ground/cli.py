@@ -119,6 +119,7 @@ def build_parser() -> argparse.ArgumentParser:
     rec.add_argument("--record", type=Path, metavar="PATH",
                      help="with --spawn: recording (default runs/<name>-<time>.rrd)")  # fmt: skip
     rec.add_argument("--no-record", action="store_true", help="with --spawn: do not record")
+    _live_flags(run)  # i20: passed to the spawned SITL as they are
     mission = sub.add_parser("mission", help="mission transfer (QGC WPL 110 files)")
     msub = mission.add_subparsers(dest="mission_command", required=True, metavar="ACTION")
     msub.add_parser("upload", help="upload FILE").add_argument("file", type=Path)
@@ -137,6 +138,28 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_campaign(sub)
     return ap
+
+
+def _live_flags(run: argparse.ArgumentParser) -> None:
+    """``--view [PORT]``, ``--connect URL``, ``--record-hz N`` for the spawned SITL (i20)."""
+    live = run.add_mutually_exclusive_group()
+    live.add_argument(
+        "--view", nargs="?", const="", metavar="PORT",
+        help="with --spawn: also stream to a local rerun viewer (127.0.0.1, default port 9876)",
+    )  # fmt: skip
+    live.add_argument(
+        "--connect", metavar="URL", help="with --spawn: also stream to a running rerun viewer"
+    )
+    run.add_argument(
+        "--record-hz", metavar="N", help="with --spawn: record the time series at N Hz"
+    )
+
+
+def _live_args(args: argparse.Namespace) -> list[str]:
+    """The SITL arguments of the live-view flags (the SITL checks their values)."""
+    out = [] if args.view is None else ["--view", *([args.view] if args.view else [])]
+    out += ["--connect", args.connect] if args.connect else []
+    return out + (["--record-hz", args.record_hz] if args.record_hz else [])
 
 
 def render(tel: Telemetry, url: str) -> str:
@@ -252,6 +275,8 @@ def _run(args: argparse.Namespace) -> int:
         return _run_spawned(args, plan)
     if args.speedup != "max" or args.record or args.no_record:
         raise ValueError("--speedup, --record and --no-record go with --spawn")
+    if _live_args(args):  # i20
+        raise ValueError("--view, --connect and --record-hz go with --spawn")
     with _connect(args) as vehicle:
         if args.lockstep:
             vehicle.pause()
@@ -288,7 +313,8 @@ def _run_spawned(
     def say(text: str) -> None:
         print(text, file=sys.stderr, flush=True)
 
-    sim = spawn.spawn_sitl(record=record, extra_args=[*plan.sitl_args, *extra],
+    sim = spawn.spawn_sitl(record=record,
+                           extra_args=[*plan.sitl_args, *extra, *_live_args(args)],  # i20
                            speedup=args.speedup, lockstep=True, progress=say,
                            module=module)  # fmt: skip
     print(f"SITL pid {sim.process.pid}: {' '.join(sim.command[1:])}", flush=True)

@@ -64,7 +64,7 @@ def build(args: argparse.Namespace, *, command_line: str = "") -> App:
             endpoints.append(UdpEndpoint(spec))
         links = LinkSet(endpoints, ids=ids, dt=config.dt, available=set(ENCODERS),
                         signing_key=args.signing_key)  # fmt: skip
-        recorder = _recorder(args, model=model, command_line=command_line)
+        recorder = _recorder(args, model=model, command_line=command_line, dt=config.dt)
     except BaseException:
         for ep in endpoints:
             ep.close()
@@ -113,7 +113,7 @@ def _store(args: argparse.Namespace) -> ParamStore:
     return store
 
 
-def _recorder(args: argparse.Namespace, *, model: Any, command_line: str) -> Any:
+def _recorder(args: argparse.Namespace, *, model: Any, command_line: str, dt: float) -> Any:
     from sitl import recording  # Recorder (and with it rerun) loads only when recording
 
     if args.no_record:
@@ -127,4 +127,5 @@ def _recorder(args: argparse.Namespace, *, model: Any, command_line: str) -> Any
     }
     if getattr(args, "environment", None):  # the default run's metadata stays as it was
         meta |= {"environment": args.environment, "seed": str(args.seed)}
-    return recording.Recorder.open(path, metadata=meta)
+    config = recording.config_from_args(args, model=model, dt=dt)  # i20: rate, live view, hull
+    return recording.Recorder.open(path, metadata=meta, config=config)

@@ -21,6 +21,7 @@ from typing import Any
 from sitl import __version__
 from sitl.geo import DEFAULT_HOME, Home
 from sitl.mavlink.endpoints import EndpointError, EndpointSpec, parse_url
+from sitl.recording import options as recording_options  # i20 (no rerun import)
 
 log = logging.getLogger("remus-sitl")
 
@@ -166,6 +167,7 @@ def build_parser() -> argparse.ArgumentParser:
     rec = p.add_mutually_exclusive_group()
     rec.add_argument("--record", metavar="PATH.rrd", help="recording file (default timestamped)")
     rec.add_argument("--no-record", action="store_true", help="do not record")
+    recording_options.add_arguments(p)  # i20: --view, --connect, --record-hz
     p.add_argument(
         "--signing-key",
         type=signing_key,
@@ -204,6 +206,7 @@ def main(argv: list[str] | None = None) -> int:
                         format="%(asctime)s %(name)s %(levelname)s: %(message)s")  # fmt: skip
     if not 0 <= args.instance <= 100 or not 1 <= args.sysid + args.instance <= 255:
         parser.error("instance 0..100 and sysid + instance within 1..255")
+    recording_options.check_arguments(parser, args)  # i20
     stop = StopFlag()
     signal.signal(signal.SIGINT, stop)
     signal.signal(signal.SIGTERM, stop)

@@ -45,6 +45,7 @@ from sitl.mavlink.link import LinkSet
 from sitl.mavlink.vehicle import MavlinkVehicle
 from sitl.pacing import Pacing
 from sitl.plant import VehicleModel
+from sitl.recording import options as recording_options
 from sitl.vehicle.failsafe import GcsAction, GcsFailsafe
 
 log = logging.getLogger("remus-sitl")
@@ -160,13 +161,16 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _recorder(args: argparse.Namespace, *, label: str) -> Recorder | None:
+def _recorder(args: argparse.Namespace, *, run: RunSetup, label: str) -> Recorder | None:
     if args.no_record or args.record is None:
         return None
-    from sitl import recording  # rerun loads only when recording
+    from sitl import recording  # the recorder; rerun itself loads after the first steps
 
     meta = {"version": __version__, "campaign run": label, "command line": " ".join(sys.argv)}
-    rec: Recorder = recording.Recorder.open(Path(args.record), metadata=meta)
+    # the run's own hull and the SITL's rate, live view and decimation flags, as remus-sitl
+    config = recording.config_from_args(args, model=VehicleModel(run.plant),
+                                        dt=SimConfig(home=run.home).dt)  # fmt: skip
+    rec: Recorder = recording.Recorder.open(Path(args.record), metadata=meta, config=config)
     return rec
 
 
@@ -185,7 +189,7 @@ def _serve(args: argparse.Namespace) -> int:
     stop = StopFlag()
     signal.signal(signal.SIGINT, stop)
     signal.signal(signal.SIGTERM, stop)
-    recorder = _recorder(args, label=f"{campaign.path} run {args.run}")
+    recorder = _recorder(args, run=run, label=f"{campaign.path} run {args.run}")
     vehicle = build_vehicle(run, endpoints, paused=args.paused, speedup=args.speedup,
                             recorder=recorder, signing_key=args.signing_key)  # fmt: skip
     log.info("campaign %s run %d: seed %d", campaign.name, args.run, run.seed)
@@ -200,7 +204,9 @@ def _serve(args: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run one campaign run's vehicle until SIGINT; 0 on a clean stop, 1 on a bad start."""
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    recording_options.check_arguments(parser, args)  # --view, --connect, --record-hz
     logging.basicConfig(level=args.log_level, stream=sys.stderr,
                         format="%(asctime)s %(name)s %(levelname)s: %(message)s")  # fmt: skip
     from sitl.errors import is_startup_error

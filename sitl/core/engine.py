@@ -45,6 +45,7 @@ from sitl.ocean.layout import E_EVENTS, E_POS_SD, V_CONTACT_ONSET
 from sitl.plant import PlantFault, VehicleModel
 from sitl.plant.model import PITCH_LIMIT_RAD
 from sitl.recording.null import NullRecorder
+from sitl.recording.plan import seafloor_arrays  # i20: the seafloor drawn in the recording
 from sitl.vehicle.auto import AutoRunner, MissionState
 from sitl.vehicle.battery import BatteryParams
 from sitl.vehicle.channels import ModeLogic
@@ -66,6 +67,8 @@ NOTICE_REPEAT_S = 2.0
 SLOW_PERIOD_S = BATTERY_PERIOD_S
 #: A motor test ends this long after its last DO_MOTOR_TEST (s): ArduSub's 2 Hz rule.
 MOTOR_TEST_TIMEOUT_S = 0.5
+#: Period of the current arrows in the recording (s of simulated time; i20).
+CURRENT_DRAW_PERIOD_S = 1.0
 PILOT_MODES = frozenset({Mode.MANUAL, Mode.STABILIZE, Mode.ALT_HOLD, Mode.SURFTRAK})
 ZERO_CMD = ap.ActuatorCommand(delta_s=0.0, delta_r=0.0, n=0.0)
 NEUTRAL = PilotAxes()
@@ -136,6 +139,9 @@ class Engine:
         self._vc_view = self._still if run is None else run.current_ned
         #: Whether the recorder keeps the navigation (not the null recorder): skip it if not.
         self._record_nav = run is not None and not isinstance(self.recorder, NullRecorder)
+        moving = self.environment.current is not None and not self.environment.current.is_still
+        self._current_divisor = round(CURRENT_DRAW_PERIOD_S / config.dt) if moving else 0  # i20
+        self.recorder.environment(seafloor=seafloor_arrays(self.environment.seafloor))  # i20
         self._boot()
         # The state before the first step (every other row is recorded after its step), so a
         # command at t = 0 (lock-step) is measured from where the vehicle was.
@@ -346,6 +352,8 @@ class Engine:
         run = self.ocean_run
         if run is not None:  # the ocean at t + dt: contact, current, sensors, navigation
             run.step(self.s)  # stops the hull at the seafloor, in place
+            if self._current_divisor and k % self._current_divisor == 0:  # i20: the arrows
+                self.recorder.environment((k + 1) * self.dt, current=run.current_ned.copy())
             if int(run.estimate[E_EVENTS]) & V_CONTACT_ONSET:  # raw bits: no enum per step
                 self._bottom_contact()
         if k % self._slow_divisor == 0:

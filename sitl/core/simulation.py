@@ -20,6 +20,7 @@ from autopilot import mission_executor as mx
 from autopilot.state import I_Z
 from sitl.core.engine import Engine
 from sitl.geo import ned_of
+from sitl.recording.plan import mission_path  # i20 (no rerun)
 from sitl.vehicle.events import HomeMoved, MissionCurrent, Severity
 from sitl.vehicle.guided import GotoTarget
 from sitl.vehicle.inputs import ManualInput, Outcome, SetpointInput, TurnRequest
@@ -267,6 +268,8 @@ class Simulation(Engine):
     def set_mission(self, items: Sequence[mx.MissionItem]) -> None:
         """A new mission (SI items, seq 1..n; home is item 0); an empty one clears it."""
         self.mission.replace_items(items)
+        path = mission_path(self.mission.items)  # i20: the planned path in the recording
+        self.recorder.mission(self.t, path.points_ned, path.labels)
 
     def start_mission(self) -> Outcome:
         """MISSION_START: needs arming; switches to AUTO (a completed mission restarts)."""

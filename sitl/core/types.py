@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -140,6 +140,16 @@ class Recorder(Protocol):
 
     def event(self, t: float, text: str, *, level: str = "INFO") -> None:
         """One event at simulated time t (s)."""
+        ...
+
+    def mission(self, t: float, points_ned: np.ndarray, labels: Sequence[str] = ()) -> None:
+        """The planned mission (n x 3 NED points, m) from simulated time t (s) on."""
+        ...
+
+    def environment(
+        self, t: float | None = None, *, seafloor: Any = None, current: Any = None
+    ) -> None:
+        """The seafloor and/or current (plain arrays) from simulated time t (s; None: static)."""
         ...
 
     def navigation(

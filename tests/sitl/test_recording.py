@@ -13,6 +13,7 @@ import time
 from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -23,12 +24,13 @@ import autopilot as ap
 from autopilot import ActuatorCommand, AutopilotState, PitchMode, Setpoint, YawMode
 from sitl.plant import I_DS, load_vehicle
 from sitl.recording import (
+    POSE_RATE_HZ,
     NullRecorder,
     Recorder,
     RecordingError,
     default_recording_path,
 )
-from tests.sitl.rrd_read import read_column, read_scalar
+from tests.sitl.rrd_read import read_column, read_rows, read_scalar, read_static
 
 DT_S = 0.01
 DURATION_S = 12.0
@@ -40,6 +42,7 @@ TIME_TOL_S = 1e-6
 VALUE_TOL = 1e-9
 SERVO_RESPONSE_S = 0.5  # applied fin reaches 90 % of a 5 deg step within this (lag 0.05 s)
 SUBPROCESS_TIMEOUT_S = 60.0
+POSITION_TOL_M = 1e-5  # the 3D scene stores float32 positions
 
 
 def ap_state(**fields: float) -> AutopilotState:
@@ -174,9 +177,14 @@ def test_events_and_mode_changes_are_present(run: Run) -> None:
 
 
 def test_pose_is_logged_at_10_hz_with_unit_quaternions(run: Run) -> None:
-    t, q = read_column(run.path, "/world/vehicle", "Transform3D:quaternion")
+    t, q = read_column(run.path, "/world/vehicle/body", "Transform3D:quaternion")
     want_rows = round(DURATION_S * 10)
     assert abs(len(t) - want_rows) <= 1, f"want {want_rows} (± 1) pose rows got {len(t)}"
+    tp, pos = read_column(run.path, "/world/vehicle", "Transform3D:translation")
+    np.testing.assert_array_equal(tp, t, err_msg="position and attitude rows differ in time")
+    i = int(np.argmin(np.abs(run.t - tp[-1])))
+    err = np.abs(np.array(pos[-1]) - run.states[i, 6:9]).max()
+    assert err < POSITION_TOL_M, f"want position {run.states[i, 6:9]} got {pos[-1]} at t={tp[-1]}"
     quats = np.array(q)
     assert np.allclose(np.linalg.norm(quats, axis=1), 1.0), "want unit quaternions"
     i = int(np.argmin(np.abs(run.t - t[-1])))
@@ -278,6 +286,7 @@ CHILD = textwrap.dedent("""
     rec = Recorder.open(Path(sys.argv[1]), metadata={"test": "sigterm"})
     def finish(signum, frame):
         rec.close()
+        print(k, flush=True)  # steps recorded (the one being recorded may be in or out)
         sys.exit(128 + signum)
     signal.signal(signal.SIGTERM, finish)
     cmd, ap = NS(delta_s=0.0, delta_r=0.0, n=0.0), NS(z_d=0.0, theta_d=0.0, psi_d=0.0, r_d=0.0)
@@ -305,17 +314,76 @@ def test_sigterm_with_close_handler_leaves_a_verified_file(tmp_path: Path) -> No
     try:
         assert proc.stdout is not None
         assert proc.stdout.readline().strip() == "ready", "child did not start"
-        time.sleep(0.3)
+        time.sleep(0.3)  # several capacity flushes at this rate: SIGTERM may land in one
         proc.send_signal(signal.SIGTERM)
         rc = proc.wait(timeout=SUBPROCESS_TIMEOUT_S)
+        recorded = int(proc.stdout.readline())
     finally:
         proc.kill()
     assert rc == 128 + signal.SIGTERM, f"want rc {128 + signal.SIGTERM} got {rc}"
     res = verify(path)
     assert res.returncode == 0, f"want verify rc 0 got {res.returncode}: {res.stderr[-500:]}"
     t, depth = read_scalar(path, "/control/depth_m/actual")
-    assert len(t) >= 500, f"want >= 500 rows got {len(t)}"
+    steps = np.unique(np.round(t / DT_S)).astype(int)
+    assert steps[0] == 0, f"want the rows from step 0 got {steps[0]}"
+    assert recorded - 1 <= len(steps) <= recorded + 1, (
+        f"want every recorded step ({recorded}) got {len(steps)} up to step {steps[-1]}"
+    )
+    assert steps[-1] == len(steps) - 1, f"want no gap: {len(steps)} steps up to {steps[-1]}"
     assert np.allclose(depth, 0.1 * t), "depth rows do not match what the child recorded"
+
+
+#: The first and the last scene entity a flush sends.
+SCENE_FIRST_LAST = (
+    ("/world/vehicle", "Transform3D:translation"),
+    ("/world/trajectory", "Points3D:positions"),
+)
+
+
+class _CloseInSend:
+    """The file sink, with ``close`` called after its n-th column batch: as a SIGTERM handler
+    that closes the recording would run when the signal lands in the middle of a flush."""
+
+    def __init__(self, file: Any, recorder: Any, after: int) -> None:
+        self.file, self.recorder, self.after, self.sent = file, recorder, after, 0
+        self.rec = file.rec
+
+    def send(self, entity: str, indexes: Any, columns: Any) -> None:
+        self.file.send(entity, indexes, columns)
+        self.sent += 1
+        if self.sent == self.after:
+            self.recorder.close()
+
+    def send_row(self, entity: str, indexes: Any, archetype: Any) -> None:
+        self.file.send_row(entity, indexes, archetype)
+
+
+@pytest.mark.parametrize("after", [1, 12, 14])  # in a series, in the scene, the last
+def test_a_close_inside_a_flush_finishes_it(tmp_path: Path, after: int) -> None:
+    path = tmp_path / "reentrant.rrd"
+    rec = Recorder.open(path, metadata={})
+    stream = rec._ready(wait=True)  # open the rerun side now, to wrap its file sink
+    stream.file = _CloseInSend(stream.file, rec, after)
+    cmd, refs, s = ActuatorCommand(delta_s=0.0, delta_r=0.0, n=0.0), ap_state(), np.zeros(15)
+    k = 0
+    while not rec._closed:  # the capacity flush closes it
+        s[8] = 0.001 * k
+        rec.record(k * DT_S, state=s, command=cmd, setpoint=None, ap_state=refs, mode="MANUAL")
+        k += 1
+    t, _ = read_scalar(path, "/control/depth_m/actual")
+    steps = np.unique(np.round(t / DT_S)).astype(int)
+    np.testing.assert_array_equal(steps, np.arange(k), err_msg="want every recorded step")
+    roll_t, _ = read_scalar(path, "/control/roll_deg/actual")  # sent before the interruption
+    assert len(roll_t) == k, (
+        f"want the {k} roll rows once (a finished flush not redone) got {len(roll_t)}"
+    )
+    want_pose = math.floor((k - 1) * DT_S * POSE_RATE_HZ + 1e-6) + 1
+    for entity, component in SCENE_FIRST_LAST:
+        pose_t, _ = read_rows(path, entity, component)
+        got = len(np.unique(pose_t))
+        assert got == want_pose, f"{entity}: want {want_pose} scene rows got {got}"
+    mode_t, _ = read_rows(path, "/status/mode", "TextLog:text")
+    assert len(mode_t) >= 1, "want the mode text of the interrupted flush"
 
 
 def test_fin_rotations_follow_the_plant_sign_convention() -> None:
@@ -334,3 +402,41 @@ def test_fin_rotations_follow_the_plant_sign_convention() -> None:
         assert rotate(q[i], trailing)[2] > 0.1, f"want stern plane {i} trailing edge down"
     for i in (2, 3):
         assert rotate(q[i], trailing)[1] < -0.1, f"want rudder {i} trailing edge to port"
+
+
+LAZY_CHILD = textwrap.dedent("""
+    import sys, numpy as np
+    from pathlib import Path
+    from types import SimpleNamespace as NS
+    from sitl.recording import Recorder
+    rec = Recorder.open(Path(sys.argv[1]), metadata={"test": "lazy"})
+    cmd, ap = NS(delta_s=0.0, delta_r=0.0, n=0.0), NS(z_d=0.0, theta_d=0.0, psi_d=0.0, r_d=0.0)
+    rec.environment(seafloor=30.0)
+    rec.event(0.0, "before rerun")
+    rec.record(0.0, state=np.zeros(15), command=cmd, setpoint=None, ap_state=ap, mode="MANUAL")
+    print("rerun" in sys.modules, flush=True)
+    for k in range(1, 5):
+        rec.record(k * 0.01, state=np.full(15, k * 0.1), command=cmd, setpoint=None,
+                   ap_state=ap, mode="MANUAL")
+    rec.close()
+    print("rerun" in sys.modules, flush=True)
+""")
+
+
+def test_rerun_loads_after_the_first_step_and_nothing_before_it_is_lost(tmp_path: Path) -> None:
+    path = tmp_path / "lazy.rrd"
+    root = Path(__file__).resolve().parents[2]
+    out = subprocess.run([sys.executable, "-c", LAZY_CHILD, str(path)], cwd=root,
+                         env={"PYTHONPATH": str(root), "PATH": "/usr/bin:/bin"},
+                         capture_output=True, text=True, timeout=SUBPROCESS_TIMEOUT_S)  # fmt: skip
+    assert out.returncode == 0, f"want exit 0 got {out.returncode}: {out.stderr[-800:]}"
+    before, after = out.stdout.split()
+    assert before == "False", "want rerun not imported by open and the step at t = 0"
+    assert after == "True", "want rerun imported once the recording went on"
+    t, depth = read_scalar(path, "/control/depth_m/actual")
+    np.testing.assert_allclose(t, np.arange(5) * DT_S, atol=TIME_TOL_S, err_msg="want t = 0 on")
+    np.testing.assert_allclose(depth, np.arange(5) * 0.1, atol=VALUE_TOL)
+    _, texts = read_column(path, "/events", "TextLog:text")
+    assert "before rerun" in str(texts), f"want the event queued before rerun got {texts}"
+    centers = read_static(path, "/world/follow/seafloor", "Boxes3D:centers")
+    assert centers[0][2] == 30.0, f"want the seafloor queued before rerun at 30 m got {centers}"
