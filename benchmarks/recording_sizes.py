@@ -25,7 +25,6 @@ from sitl.geo import GeoPoint, geo_of
 HOME = GeoPoint(lat_deg=41.524, lon_deg=-70.671)
 LEG_M, SPACING_M, DEPTH_M, SPEED_M_S = 1000.0, 20.0, 10.0, 1.5
 PROGRESS_WALL_S = 15.0
-SERVO_RAW_WRAP_S = 2**32 / 1e6  # s: where a uint32 of microseconds overflows
 
 
 def survey_file(path: Path, hours: float) -> Path:
@@ -59,10 +58,6 @@ def fly(record: Path, *, hours: float, rate_hz: float | None, mission: Path) -> 
     sim = spawn_sitl(record=record, extra_args=args)
     v = sim.vehicle
     try:
-        if hours * 3600.0 > SERVO_RAW_WRAP_S:
-            # SERVO_OUTPUT_RAW.time_usec is a uint32 of microseconds: the SITL's encoder fails
-            # after 71.6 simulated minutes (not a recording matter), so that stream goes off.
-            v.command(511, 36, -1, what="SERVO_OUTPUT_RAW off")
         v.upload_mission(mission)
         v.arm()
         v.start_mission()
