@@ -31,7 +31,6 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from autopilot.state import I_X, I_Y
 from ground.campaign.plan import draw_run, run_setup
 from ground.campaign.spec import load_campaign
 from ground.campaign.targets import RunSetup
@@ -75,8 +74,7 @@ class NavProbe:
         """Take a sample if this step is due."""
         if sim.k % NAV_PROBE_STEPS:
             return
-        s, m = sim.s, sim.measurement
-        err = math.hypot(float(s[I_X] - m[I_X]), float(s[I_Y] - m[I_Y]))
+        err = sim.nav_error_m()
         self._max = max(self._max, err)
         self._sum2 += err * err
         self._count += 1

@@ -363,6 +363,11 @@ class Engine:
         self.k = k + 1
         self._record()
 
+    def nav_error_m(self) -> float:
+        """The horizontal navigation error |estimate - truth| (m; 0 without an ocean)."""
+        x, s = self.measurement, self.s
+        return math.hypot(float(x[I_X]) - float(s[I_X]), float(x[I_Y]) - float(s[I_Y]))
+
     def altitude_m(self) -> float | None:
         """The DVL altitude above the seafloor (m), None without bottom lock or an ocean."""
         return None if self.ocean_run is None else self.ocean_run.nav().altitude_m

@@ -26,12 +26,10 @@ and a ``NavView``, and:
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from autopilot.state import I_X, I_Y
 from sitl.core import Simulation
 from sitl.geo import lat_lon_e7
 from sitl.mavlink.snapshot import NavView, Snapshot
@@ -72,14 +70,13 @@ def nav_view(sim: Simulation) -> NavView | None:
     else:
         window = IDEAL_ALTIMETER_RANGE_M if sensors is None else None
     fix = run.gps_position()
-    s = sim.s
     return NavView(
         health=int(nav.health), has_sensors=sensors is not None, pos_sd_m=nav.pos_sd_m,
         altitude_m=nav.altitude_m, altitude_range_m=window,
         altitude_sd_m=0.0 if dvl is None else dvl.altitude_sd, pressure_pa=run.pressure_pa,
         gps_fitted=sensors is not None and sensors.gps is not None,
         gps_lat_lon_e7=None if fix is None else lat_lon_e7(*fix, origin=sim.origin),
-        nav_error_m=math.hypot(nav.north - float(s[I_X]), nav.east - float(s[I_Y])),
+        nav_error_m=sim.nav_error_m(),
         rf_target_m=sim.surftrak.target_m if sim.mode is Mode.SURFTRAK else None,
     )  # fmt: skip
 
