@@ -21,6 +21,7 @@ import argparse
 import os
 import re
 import resource
+import statistics
 import subprocess
 import sys
 import time
@@ -35,6 +36,8 @@ TARGET_CORE_RATIO = 0.60
 TARGET_CPU_PCT = 10.0
 TARGET_STARTUP_S = 2.0
 SETTLE_S = 3.0  # start-up excluded from the CPU window
+#: One-second RTF windows left out of the steady figure (rerun imports on a thread then).
+STEADY_SKIP = 2
 
 
 def max_rtf(*, sim_s: float, fly: bool, record: bool, repeats: int) -> float:
@@ -78,13 +81,16 @@ def bare_loop(sim_s: float) -> tuple[float, float]:
     return float(wall), float(cpu)
 
 
-def sitl_run(*, sim_s: float, directory: str) -> tuple[float, float]:
-    """(wall RTF as the SITL logs it, CPU RTF) flying with recording, at --speedup max.
+def sitl_run(*, sim_s: float, directory: str) -> tuple[float, float, float]:
+    """(wall RTF as the SITL logs it, CPU RTF, steady wall RTF) flying with recording, at max.
 
     CPU RTF is simulated s per CPU s of the process, every thread counted (the recorder's
-    too), from the first HEARTBEAT (start-up and compile excluded) to its exit.
+    too), from the first HEARTBEAT (start-up and compile excluded) to its exit. The steady
+    RTF is the median of the SITL's own one-second windows (NAMED_VALUE_FLOAT "RTF") after
+    the first ``STEADY_SKIP`` (rerun's import on its thread shares the interpreter then).
     """
     first: list[float] = []
+    windows: list[float] = []
     client = Client()
     args = ["--out", client.url, "--speedup", "max", "--duration", str(sim_s),
             "--record", f"{directory}/ratio.rrd", "--script", fly_script(directory)]  # fmt: skip
@@ -94,6 +100,12 @@ def sitl_run(*, sim_s: float, directory: str) -> tuple[float, float]:
     def on_message(m: Any, t: float) -> None:
         if not first and m.get_msgId() == 0:
             first.append(cpu_seconds(proc.pid))
+        elif (
+            m.get_type() == "NAMED_VALUE_FLOAT"
+            and m.name.rstrip("\0") == "RTF"
+            and (not windows or m.value != windows[-1])  # a window's value is sent many times
+        ):
+            windows.append(m.value)
 
     client.on_message = on_message
     _, err = proc.communicate(timeout=600)
@@ -102,18 +114,20 @@ def sitl_run(*, sim_s: float, directory: str) -> tuple[float, float]:
     m = re.search(r"real-time factor ([0-9.]+)\)", err)
     total = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
     running = total - (first[0] if first else 0.0)
-    return (float(m.group(1)) if m else 0.0), sim_s / max(running, 1e-9)
+    steady = statistics.median(windows[STEADY_SKIP:]) if len(windows) > STEADY_SKIP else 0.0
+    return (float(m.group(1)) if m else 0.0), sim_s / max(running, 1e-9), steady
 
 
-def core_ratio(*, sim_s: float, repeats: int) -> tuple[float, float, float, float]:
-    """Best (SITL wall RTF, bare wall RTF, SITL CPU RTF, bare CPU RTF), runs interleaved."""
-    best = [0.0, 0.0, 0.0, 0.0]
+def core_ratio(*, sim_s: float, repeats: int) -> tuple[float, ...]:
+    """Best (SITL wall RTF, bare wall RTF, SITL CPU RTF, bare CPU RTF, SITL steady wall RTF),
+    runs interleaved."""
+    best = [0.0] * 5
     with temp_dir() as d:
         for _ in range(repeats):
             bw, bc = bare_loop(sim_s)
-            sw, sc = sitl_run(sim_s=sim_s, directory=d)
-            best = [max(a, b) for a, b in zip(best, (sw, bw, sc, bc), strict=True)]
-    return best[0], best[1], best[2], best[3]
+            sw, sc, ss = sitl_run(sim_s=sim_s, directory=d)
+            best = [max(a, b) for a, b in zip(best, (sw, bw, sc, bc, ss), strict=True)]
+    return tuple(best)
 
 
 def cpu_pct(*, fly: bool, record: bool, window_s: float, repeats: int) -> float:
@@ -194,11 +208,13 @@ def main() -> int:
 
 def ratio_rows(*, sim_s: float, repeats: int) -> list[tuple[str, str, str]]:
     """Issue 17 item 2: the SITL flying + recording against the bare core loop."""
-    sw, bw, sc, bc = core_ratio(sim_s=sim_s, repeats=repeats)
+    sw, bw, sc, bc, ss = core_ratio(sim_s=sim_s, repeats=repeats)
+    steady = f"{ss / bw:.0%} ({ss:.0f}x)" if ss else f"(under {STEADY_SKIP + 1} s of wall)"
     return [
         ("bare core loop (Simulation.step), flying", f"{bw:.0f}x real time", ""),
         ("  SITL flying + recording / bare, wall", f"{sw / bw:.0%} ({sw:.0f}x)",
          f">= {TARGET_CORE_RATIO:.0%}"),
+        ("  the same, steady (1 s windows)", steady, ""),
         ("  the same per CPU s (every thread)", f"{sc / bc:.0%} ({sc:.0f}x / {bc:.0f}x)", ""),
     ]  # fmt: skip
 

@@ -47,6 +47,9 @@ MAX_LAG_S = 0.25
 #: is read at least this often, in steps (the telemetry and the mission poll end blocks
 #: sooner: every 10 steps with the default streams).
 MAX_BLOCK_STEPS = 50
+#: At --speedup max, telemetry leaves in full datagrams, and what is left at least this
+#: often (wall s): a client sees it at most this late (``MavlinkVehicle.hold_telemetry``).
+TELEMETRY_FLUSH_S = 0.005
 
 
 class StopFlag(Protocol):
@@ -85,9 +88,11 @@ def run(sim: MavlinkVehicle, *, stop: StopFlag, duration_steps: int | None = Non
     start_k = sim.k
     pacing = sim.pacing
     anchor, anchor_k, speed = start, sim.k, pacing.speedup
-    rtf_wall, rtf_k, log_wall, fs_wall = start, sim.k, start, start
+    rtf_wall, rtf_k, log_wall, fs_wall, flush_wall = start, sim.k, start, start, start
+    held = False
     while not stop.is_set() and (duration_steps is None or sim.k < duration_steps):
         if not pacing.runnable:  # paused (lock-step): time resumes from here, unhurried
+            sim.hold_telemetry(held := False)
             _idle_paused(sim, stop)
             anchor = rtf_wall = clock()
             anchor_k = rtf_k = sim.k
@@ -96,9 +101,16 @@ def run(sim: MavlinkVehicle, *, stop: StopFlag, duration_steps: int | None = Non
         if pacing.speedup != speed:
             anchor, anchor_k, speed = now, sim.k, pacing.speedup
         if math.isinf(speed):  # as fast as possible: blocks of steps between instants that matter
+            if not held:
+                sim.hold_telemetry(held := True)
             left = MAX_BLOCK_STEPS if duration_steps is None else duration_steps - sim.k
             sim.step(min(MAX_BLOCK_STEPS, left))
+            if now - flush_wall >= TELEMETRY_FLUSH_S:
+                sim.flush_telemetry()
+                flush_wall = now
         else:
+            if held:
+                sim.hold_telemetry(held := False)
             sim.step()
         if now - sim.last_heartbeat_wall >= HEARTBEAT_FLOOR_S:
             sim.send_heartbeat()
@@ -118,6 +130,7 @@ def run(sim: MavlinkVehicle, *, stop: StopFlag, duration_steps: int | None = Non
                 _sleep(sim, delay, stop)
             elif delay < -MAX_LAG_S:
                 anchor, anchor_k = clock(), sim.k
+    sim.hold_telemetry(False)
     return RunResult(sim.k - start_k, clock() - start)
 
 

@@ -25,7 +25,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from sitl.mavlink.addressing import Ids
 from sitl.mavlink.endpoints import Address, UdpEndpoint
-from sitl.mavlink.framing import batches, pack
+from sitl.mavlink.framing import MAX_BATCH_BYTES, batches, pack
 from sitl.mavlink.streams import StreamTable
 
 log = logging.getLogger(__name__)
@@ -82,6 +82,10 @@ class Link:
         self.badsig = 0  # unsigned or wrongly signed frames (signing on)
         self.dropped = 0  # datagrams not parsed (over the per-step budget)
         self.received = 0
+        #: Hold telemetry back until a datagram is full or ``flush`` (``LinkSet.holding``).
+        self.holding = False
+        self._held: list[bytes] = []
+        self._held_bytes = 0
         self.signed = signing_key is not None
         if signing_key is not None:
             self._setup_signing(signing_key, link_id)
@@ -95,22 +99,45 @@ class Link:
         inp.allow_unsigned_callback = _allow_unsigned
 
     def send(self, msg: Any) -> None:
-        """Pack (own sequence number, signed when signing is on) and send one message."""
-        if self.endpoint is None or self.peer is None:
-            return
-        self.endpoint.send(self._frame(msg), self.peer)
+        """Pack (own sequence number, signed when signing is on) and send one message.
 
-    def send_all(self, msgs: list[Any]) -> None:
+        Telemetry held back (``holding``) leaves first, in the same datagram where it fits:
+        a reply never overtakes what was encoded before it.
+        """
+        self.send_all([msg], now=True)
+
+    def send_all(self, msgs: list[Any], *, now: bool = False) -> None:
         """Send messages in this order, several to a datagram (one step's telemetry).
 
         The frames and their sequence numbers are those ``send`` would give one by one; only
-        the number of ``sendto`` calls changes (``framing.batches``).
+        the number of ``sendto`` calls changes (``framing.batches``). While ``holding``
+        (``now`` False), frames wait until they fill a datagram or ``flush`` is called.
         """
         if self.endpoint is None or self.peer is None:
             return
-        frames = [self._frame(m) for m in msgs]
-        for data in batches(frames) if len(frames) > 1 else frames:
+        held = self._held
+        for m in msgs:
+            frame = self._frame(m)
+            held.append(frame)
+            self._held_bytes += len(frame)
+        if now or not self.holding:
+            self.flush()
+        elif self._held_bytes >= MAX_BATCH_BYTES:
+            self.flush(full_only=True)
+
+    def flush(self, *, full_only: bool = False) -> None:
+        """Send the frames held back; ``full_only`` keeps a last datagram that is not full."""
+        held = self._held
+        if not held or self.endpoint is None or self.peer is None:
+            return
+        out = batches(held) if len(held) > 1 else [held[0]]
+        keep = out.pop() if full_only and len(out) > 1 else None
+        if full_only and keep is None:  # one datagram, not full yet
+            return
+        for data in out:
             self.endpoint.send(data, self.peer)
+        self._held = [keep] if keep is not None else []
+        self._held_bytes = len(keep) if keep is not None else 0
 
     def _frame(self, msg: Any) -> bytes:
         mav = self.mav
@@ -155,6 +182,7 @@ class LinkSet:
         self._by_peer: dict[tuple[int, Address], Link] = {}
         self._gone = {"rejected": 0, "badsig": 0, "dropped": 0}  # counts of dropped links
         self._next_link_id = 0
+        self._holding = False
         #: Per endpoint: group stream rates (Hz) new links start with (SRn_* parameters).
         self.rates: list[dict[int, float]] = [{} for _ in self.endpoints]
         for i, ep in enumerate(self.endpoints):
@@ -190,11 +218,13 @@ class LinkSet:
         mine = [k for k in self._by_peer if k[0] == index]
         if len(mine) >= MAX_PEERS:
             oldest = self._by_peer.pop(mine[0])
+            oldest.flush()
             self.links.remove(oldest)
             for name in self._gone:
                 self._gone[name] += getattr(oldest, name)
             log.info("dropping link %s (more than %d peers)", oldest.name, MAX_PEERS)
         link = self.new_link(ep, peer, index)
+        link.holding = self._holding
         self._by_peer[(index, peer)] = link
         self.links.append(link)
         if ep.default_peer != peer:
@@ -220,6 +250,24 @@ class LinkSet:
         """Send one message on every link."""
         for link in self.links:
             link.send(msg)
+
+    def hold(self, on: bool) -> None:
+        """Telemetry waits for a full datagram (or ``flush``) on every link, new ones too.
+
+        For ``--speedup max``: a step's telemetry is a few hundred bytes, and one ``sendto``
+        (and one wake-up of each client) per step would cost more than the step. Turning
+        it off sends what is held.
+        """
+        self._holding = on
+        for link in self.links:
+            link.holding = on
+        if not on:
+            self.flush()
+
+    def flush(self) -> None:
+        """Send what every link holds back."""
+        for link in self.links:
+            link.flush()
 
     def _total(self, name: str) -> int:
         return self._gone[name] + sum(getattr(link, name) for link in self.links)

@@ -237,6 +237,14 @@ class MavlinkVehicle:
         enc = ENCODERS.get(msgid)
         return enc(LiveSnapshot(self)) if enc is not None else None
 
+    def hold_telemetry(self, on: bool) -> None:
+        """Send telemetry in full datagrams (``LinkSet.hold``): for ``--speedup max``."""
+        self.links.hold(on)
+
+    def flush_telemetry(self) -> None:
+        """Send the telemetry held back (``hold_telemetry``)."""
+        self.links.flush()
+
     def send_heartbeat(self) -> None:
         """HEARTBEAT on every link now (the loop's wall-clock floor)."""
         self.links.broadcast(self.message_now(mavlink.MAVLINK_MSG_ID_HEARTBEAT))

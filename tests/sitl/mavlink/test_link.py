@@ -77,3 +77,81 @@ def test_signing_refuses_unsigned_and_counts_it_and_signs_what_it_sends():
     assert msgs, "want our HEARTBEAT accepted by a strict receiver"
     assert msgs[0].get_signed(), "want our HEARTBEAT signed with the key"
     links.close()
+
+
+class _Capture:
+    """An endpoint that keeps the datagrams it is asked to send."""
+
+    class spec:  # noqa: N801 - stands in for EndpointSpec
+        url = "udpout:127.0.0.1:9"
+
+    def __init__(self) -> None:
+        self.sent: list[bytes] = []
+
+    def send(self, data: bytes, addr: object) -> None:
+        self.sent.append(data)
+
+
+def _held_link() -> tuple[object, _Capture]:
+    from sitl.mavlink.link import Link
+    from sitl.mavlink.streams import StreamTable
+
+    cap = _Capture()
+    link = Link(cap, ("127.0.0.1", 9), ids=Ids(1, 1), streams=StreamTable(0.01, available={0}))
+    return link, cap
+
+
+def _attitudes(n: int) -> list:
+    return [mavlink.MAVLink_attitude_message(i, 0.1, 0.2, 0.3, 0.0, 0.0, 0.0) for i in range(n)]
+
+
+def test_held_telemetry_leaves_in_full_datagrams_with_the_same_bytes_in_the_same_order():
+    from sitl.mavlink.framing import MAX_BATCH_BYTES
+
+    plain, plain_cap = _held_link()
+    held, held_cap = _held_link()
+    held.holding = True
+    for _ in range(40):  # 40 steps of 3 messages
+        plain.send_all(_attitudes(3))
+        held.send_all(_attitudes(3))
+    assert len(plain_cap.sent) == 40, f"want one datagram a step got {len(plain_cap.sent)}"
+    full = len(held_cap.sent)
+    assert all(len(d) > MAX_BATCH_BYTES - 40 for d in held_cap.sent), (
+        f"want only full datagrams before the flush got sizes {[len(d) for d in held_cap.sent]}"
+    )
+    held.flush()
+    sizes = [len(d) for d in held_cap.sent]
+    assert max(sizes) <= MAX_BATCH_BYTES, f"want <= {MAX_BATCH_BYTES} bytes got {max(sizes)}"
+    assert len(held_cap.sent) == full + 1, f"want the rest in one datagram got {sizes[full:]}"
+    assert b"".join(held_cap.sent) == b"".join(plain_cap.sent), "bytes or order differ"
+    held.flush()
+    assert len(held_cap.sent) == full + 1, "a second flush sent something"
+
+
+def test_a_reply_takes_the_held_telemetry_with_it_and_never_overtakes_it():
+    link, cap = _held_link()
+    link.holding = True
+    link.send_all(_attitudes(2))
+    assert cap.sent == [], f"want nothing sent while held got {len(cap.sent)} datagrams"
+    link.send(mavlink.MAVLink_command_ack_message(400, 0))
+    parser = mavlink.MAVLink(None)
+    got = [m.get_type() for d in cap.sent for m in parser.parse_buffer(d) or []]
+    assert got == ["ATTITUDE", "ATTITUDE", "COMMAND_ACK"], f"want telemetry then ACK got {got}"
+
+
+def test_hold_applies_to_links_made_later_and_releasing_it_sends_what_waits():
+    links, addr = _linkset()
+    links.hold(True)
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        s.settimeout(5.0)
+        s.sendto(frame(mavlink.MAVLink_heartbeat_message(6, 8, 0, 0, 4, 3), encoder()), addr)
+        _poll_all(links)
+        (link,) = links.links
+        assert link.holding, "a link made while held does not hold"
+        link.send_all(_attitudes(2))
+        links.hold(False)
+        data, _ = s.recvfrom(65535)
+    got = [m.get_type() for m in mavlink.MAVLink(None).parse_buffer(data) or []]
+    assert got == ["ATTITUDE", "ATTITUDE"], f"want both held messages got {got}"
+    links.close()

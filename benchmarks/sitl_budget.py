@@ -1,0 +1,173 @@
+"""The SITL's per-step budget at --speedup max, part by part, in one process (issue 17 item 2).
+
+    python benchmarks/sitl_budget.py [--steps 30000] [--rounds 3]
+
+Issue 17 asks the SITL, flying with the default streams to a client and recording on at
+``--speedup max``, for at least 60 % of the bare core loop's real-time factor: at most
+1 / 0.6 = 1.67 bare core steps per step in all. This script takes the process apart, with
+the vehicle built as ``remus-sitl`` builds it (``sitl.app.build``) and flown as
+``sitl_process.py`` flies it (armed GUIDED, 5 m, heading 90 deg, 1500 rpm), stepping it as
+the run loop does at ``--speedup max`` (blocks, telemetry held for full datagrams), its
+telemetry sent to a loopback socket nobody reads (the kernel drops it), rerun imported
+before timing. Rows, interleaved round by round, best of N, wall microseconds per step:
+
+* the bare core loop, ``Simulation.step`` (what ``sitl_process.py`` compares against);
+* the MAVLink vehicle with every encoder replaced by one that sends nothing: blocks, socket
+  polls, stream scheduling, events (the vehicle's own cost);
+* the MAVLink vehicle with its real encoders, no recording (adds the telemetry);
+* the same with recording on (adds the recorder's per-step row and rerun's threads).
+
+Then the budget 60 % leaves besides the core, the messages sent per simulated second, and the
+least one message costs in CPython: one precompiled ``struct`` payload from six state
+entries, the header and the CRC (``fastcrc``), no message object.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import socket
+import struct
+import sys
+import tempfile
+import time
+import timeit
+from collections.abc import Callable
+from typing import Any
+
+import _harness  # noqa: F401 (puts this checkout first on sys.path)
+from _timing import machine_figure
+
+from sitl.app import build
+from sitl.cli import build_parser
+from sitl.core import Simulation, simulation
+from sitl.mavlink import vehicle as vehicle_module
+from sitl.mavlink.vehicle import MavlinkVehicle
+from sitl.recording import stream  # noqa: F401 (rerun imported before timing)
+
+TARGET_CORE_RATIO = 0.60
+BLOCK = 50  # the run loop's MAX_BLOCK_STEPS
+
+
+def _fly(sim: Simulation) -> None:
+    sim.warm_up()
+    sim.step(10)
+    sim.arm()
+    sim.set_mode("GUIDED")
+    sim.set_rpm(1500)
+    sim.set_depth(5.0)
+    sim.set_heading(math.radians(90))
+
+
+def _vehicle(record_dir: str | None, port: int) -> MavlinkVehicle:
+    args = ["--no-params", "--speedup", "max", "--out", f"udpout:127.0.0.1:{port}"]
+    args += ["--record", f"{record_dir}/budget.rrd"] if record_dir else ["--no-record"]
+    v = build(build_parser().parse_args(args)).vehicle
+    _fly(v.sim)
+    v.hold_telemetry(True)
+    return v
+
+
+def _run_vehicle(v: MavlinkVehicle, steps: int, *, silent: bool) -> tuple[float, int]:
+    """(wall us per step, messages sent) of ``steps`` steps in blocks, as the loop runs them."""
+    encoders = vehicle_module.ENCODERS
+    real = dict(encoders)
+    sent = 0
+
+    def counting(fn: Callable[[Any], Any]) -> Callable[[Any], Any]:
+        def enc(sn: Any) -> Any:
+            nonlocal sent
+            msg = fn(sn)
+            sent += len(msg) if isinstance(msg, tuple) else msg is not None
+            return msg
+
+        return enc
+
+    for m, fn in real.items():
+        encoders[m] = (lambda sn: None) if silent else counting(fn)
+    try:
+        k0 = v.sim.k
+        t0 = time.perf_counter()
+        while v.sim.k - k0 < steps:
+            v.wall_now = time.monotonic()
+            v.step(BLOCK)
+        took = time.perf_counter() - t0
+        v.flush_telemetry()
+    finally:
+        encoders.update(real)
+    return took / (v.sim.k - k0) * 1e6, sent
+
+
+def _floor_us() -> float:
+    """The least one message costs in CPython: ATTITUDE's payload, header and CRC."""
+    import fastcrc
+    import numpy as np
+
+    crc = fastcrc.crc16.mcrf4xx
+    payload_s, head_s, crc_s = struct.Struct("<Iffffff"), struct.Struct("<BBBBBBBHB"), \
+        struct.Struct("<H")  # fmt: skip
+    s = np.random.default_rng(0).random(15)
+
+    def one() -> bytes:
+        payload = payload_s.pack(1234, s[3], s[4], s[5], s[9], s[10], s[11])
+        framed = head_s.pack(0xFD, len(payload), 0, 0, 7, 1, 1, 30, 0) + payload
+        return framed + crc_s.pack(crc(framed[1:] + b"\x27", 0xFFFF))
+
+    n = 100_000
+    return min(timeit.repeat(one, number=n, repeat=5)) / n * 1e6
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=30_000, help="steps per row and round")
+    ap.add_argument("--rounds", type=int, default=3)
+    a = ap.parse_args()
+    rx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    rx.bind(("127.0.0.1", 0))
+    port = rx.getsockname()[1]
+    bare = simulation()
+    _fly(bare)
+    with tempfile.TemporaryDirectory() as d:
+        plain, recorded = _vehicle(None, port), _vehicle(d, port)
+        best = dict.fromkeys(("bare", "vehicle", "telemetry", "recording"), math.inf)
+        per_sim_s = 0.0
+        for _ in range(a.rounds):
+            t0 = time.perf_counter()
+            bare.step(a.steps)
+            best["bare"] = min(best["bare"], (time.perf_counter() - t0) / a.steps * 1e6)
+            best["vehicle"] = min(best["vehicle"], _run_vehicle(plain, a.steps, silent=True)[0])
+            us, sent = _run_vehicle(plain, a.steps, silent=False)
+            best["telemetry"] = min(best["telemetry"], us)
+            per_sim_s = sent / (a.steps * plain.sim.dt)
+            best["recording"] = min(best["recording"],
+                                    _run_vehicle(recorded, a.steps, silent=False)[0])  # fmt: skip
+        plain.close()
+        recorded.close()
+    rx.close()
+    b = best["bare"]
+    rows = [
+        ("bare core loop (Simulation.step)", b, ""),
+        ("+ MAVLink vehicle, no message encoded", best["vehicle"], best["vehicle"] - b),
+        ("+ telemetry (default streams)", best["telemetry"], best["telemetry"] - best["vehicle"]),
+        ("+ recording", best["recording"], best["recording"] - best["telemetry"]),
+    ]
+    print(f"the SITL at --speedup max, one process, best of {a.rounds} x {a.steps} steps")
+    print(f"{'row':<42} {'us/step':>8} {'the part':>9} {'x core':>7}")
+    for name, us, part in rows:
+        extra = f"{part:9.1f}" if part != "" else f"{'':9}"
+        print(f"{name:<42} {us:8.1f} {extra} {us / b:7.2f}")
+    budget = b / TARGET_CORE_RATIO - b
+    floor = _floor_us()
+    print(f"ratio to the core: {b / best['recording']:.0%} (target >= {TARGET_CORE_RATIO:.0%})")
+    print(f"budget besides the core at {TARGET_CORE_RATIO:.0%}: {budget:.1f} us/step; "
+          f"spent: {best['recording'] - b:.1f} us/step")  # fmt: skip
+    per_step = per_sim_s * plain.sim.dt
+    each = (best["telemetry"] - best["vehicle"]) / per_step
+    print(f"messages per simulated s: {per_sim_s:.1f} ({per_step:.2f} a step); telemetry "
+          f"costs {each:.1f} us a message; CPython's floor for one: {floor:.2f} us")  # fmt: skip
+    print(f'machine: python -m timeit "sum(range(1000))": {machine_figure()}')
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
