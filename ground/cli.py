@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import hashlib
 import logging
 import math
 import sys
@@ -19,6 +18,7 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
+from ground.connection import signing_key
 from ground.errors import GroundError
 from ground.telemetry import Telemetry
 from ground.vehicle import Vehicle
@@ -57,15 +57,6 @@ def _speedup(text: str) -> str:
     return text
 
 
-def _signing_key(text: str) -> bytes:
-    """64 hex digits are the key itself; anything else is a passphrase (SHA-256, as MAVProxy)."""
-    try:
-        key = bytes.fromhex(text)
-    except ValueError:
-        key = b""
-    return key if len(key) == 32 else hashlib.sha256(text.encode()).digest()
-
-
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (subcommand in ``args.command``)."""
     ap = argparse.ArgumentParser(
@@ -74,7 +65,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--url", default=DEFAULT_URL, help=f"pymavlink URL (default {DEFAULT_URL})")
     ap.add_argument("--timeout", type=_number, default=10.0, metavar="S",
                     help="seconds to wait for the vehicle (default 10)")  # fmt: skip
-    ap.add_argument("--signing-key", type=_signing_key, metavar="KEY",
+    ap.add_argument("--signing-key", type=signing_key, metavar="KEY",
                     help="MAVLink 2 signing key: 64 hex digits or a passphrase")  # fmt: skip
     ap.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
     sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")

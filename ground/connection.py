@@ -6,6 +6,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import math
 import time
 from typing import Self
@@ -22,6 +23,27 @@ REMUS_MAX_RPM = 6000.0
 #: Wall seconds to wait for ``RPM_MAX`` from a vehicle that is not remus-sitl (which may well
 #: not have it; remus-sitl gets the full ACK timeout, as it must answer).
 RPM_MAX_READ_S = 1.0
+
+
+def signing_key(text: str) -> bytes:
+    """A MAVLink 2 signing key from text (``--signing-key``, the pytest fixture's option).
+
+    64 hex digits are the 32-byte key itself; anything else is a passphrase, hashed with
+    SHA-256 (as MAVProxy's ``signing setup`` and ``remus-sitl --signing-key`` do), so every
+    side accepts the same text.
+
+    Raises:
+        ValueError: ``text`` is empty.
+    """
+    try:
+        key = bytes.fromhex(text)
+    except ValueError:
+        key = b""
+    if len(key) == 32:
+        return key
+    if not text:
+        raise ValueError("want 64 hex digits or a non-empty passphrase")
+    return hashlib.sha256(text.encode()).digest()
 
 
 class Connection:

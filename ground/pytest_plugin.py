@@ -27,13 +27,13 @@ runs (default 1 s).
 
 from __future__ import annotations
 
-import hashlib
 import re
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 
+from ground.connection import signing_key
 from ground.spawn import SpawnedSitl, spawn_sitl
 from ground.vehicle import Vehicle
 
@@ -59,15 +59,6 @@ def pytest_addoption(parser: pytest.Parser) -> None:
         default=None,
         help="MAVLink 2 signing for every sitl fixture: 64 hex digits or a passphrase",
     )
-
-
-def signing_key(text: str) -> bytes:
-    """64 hex digits are the key itself; anything else is a passphrase (SHA-256, as MAVProxy)."""
-    try:
-        key = bytes.fromhex(text)
-    except ValueError:
-        key = b""
-    return key if len(key) == 32 else hashlib.sha256(text.encode()).digest()
 
 
 def pytest_configure(config: pytest.Config) -> None:
