@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
 from ground.campaign.bundle import bundle_of
@@ -17,6 +18,7 @@ from ground.campaign.execute import execute
 from ground.campaign.results import read_rows
 from ground.campaign.spec import load_campaign
 from tests.ground.campaign.helpers import assert_same_rows
+from tests.sitl.rrd_read import read_scalars
 
 ROOT = Path(__file__).resolve().parents[3]
 DATA = Path(__file__).with_name("data")
@@ -143,11 +145,14 @@ def test_a_replay_flies_the_run_alone_with_a_recording(
     row = reference[2]
     rec = tmp_path / "run2.rrd"
     res = _cli("run", str(tmp_path / "short.toml"), "--replay", str(camp), "2", "--record",
-               str(rec), cwd=tmp_path)  # fmt: skip
+               str(rec), "--record-hz", "10", cwd=tmp_path)  # fmt: skip
     assert res.returncode == (0 if row["passed"] else 1), res.stdout + res.stderr
     assert f"campaign small run 2: seed {row['seed']}" in res.stdout
     assert f"recording: {rec}" in res.stdout
     assert rec.stat().st_size > 10_000
+    t, _ = read_scalars(rec, "/control/depth_m")  # the replay's SITL got --record-hz 10
+    spacing = float(np.median(np.diff(t)))
+    assert abs(spacing - 0.1) < 1e-6, f"want rows 0.1 s apart (± 1e-6) got {spacing:.6f} s"
     for k in (1, 2):
         line = next(s for s in res.stdout.splitlines() if s.startswith(f"{k} "))
         value = row[f"check.{k}.value"]
