@@ -108,11 +108,12 @@ def test_live_samples_fold_every_message_of_the_link(fake):
     vehicle, fv = fake
     fv.depth_ref = 3.0
     with LiveSamples(vehicle._link) as samples:
-        start = samples.current().time_boot_s
-        times = []
-        while (tel := samples.next(ms(samples.current()) + 2000)) is not None:
+        # From the first sample on: the reader may start with no time yet (t=0), and on a
+        # busy machine the fake is seconds on by the first timed message.
+        times: list[float] = []
+        while (tel := samples.next(ms(samples.current()) + 2000 if times else 2**31)) is not None:
             times.append(tel.time_boot_s)
-            if tel.time_boot_s - start >= 1.0:
+            if tel.time_boot_s - times[0] >= 1.0:
                 break
     gaps = [b - a for a, b in itertools.pairwise(times)]
     assert times, "want samples from the live link"
