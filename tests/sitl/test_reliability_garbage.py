@@ -1,7 +1,8 @@
 """Garbage on the port: the SITL keeps flying, keeps its rate, counts and refuses what is bad.
 
 One SITL at --speedup 1; everything is sent from the test client's own socket (so ACKs come
-back to it), paced below the per-step parse budget so no datagram is dropped unparsed.
+back to it), paced below the per-step parse budget so no datagram is dropped unparsed, and
+each burst answered before the next so none is lost in a full socket buffer on a busy machine.
 """
 
 from __future__ import annotations
@@ -34,6 +35,8 @@ BURST, SLICE_S = 10, 0.005
 #: Simulated time must keep pace with wall time within this fraction at --speedup 1.
 RTF_MIN = 0.98
 DENIED = mavlink.MAV_RESULT_DENIED
+#: The ping after each burst: a parameter no garbage or fuzz frame asks for, and its wall bound.
+PING_PARAM, PING_WALL_S = b"SYSID_THISMAV", 10.0
 
 
 def _valid_frames(mav) -> list[bytes]:
@@ -46,12 +49,32 @@ def _valid_frames(mav) -> list[bytes]:
     return [frame(m, mav) for m in msgs]
 
 
-def _paced(v, datagrams: list[bytes]) -> None:
-    for i in range(0, len(datagrams), BURST):
+def _paced(v, datagrams: list[bytes], mav) -> list:
+    """Send in bursts, each followed by a ping whose answer says the SITL has read the burst;
+    returns every message received meanwhile.
+
+    A SITL starved of CPU (a loaded machine) reads nothing for a while; without the ping,
+    datagrams would pile up in its socket's receive buffer and the kernel would drop the
+    overflow unseen (neither STAT_BADPKT nor STAT_DROPPKT could count them).
+    """
+    seen = []
+    for n, i in enumerate(range(0, len(datagrams), BURST)):
         for d in datagrams[i : i + BURST]:
             send_raw(v, d)
+        ping = mavlink.MAVLink_param_request_read_message(1, 1, PING_PARAM, -1)
+        send_raw(v, frame(ping, mav))
+        end = time.monotonic() + PING_WALL_S
+        while (msg := v.recv(0.05)) is None or not _is_ping_answer(msg):
+            seen.extend([] if msg is None else [msg])
+            assert time.monotonic() < end, (
+                f"want the SITL to answer the ping after burst {n} within {PING_WALL_S:g} s"
+            )
         time.sleep(SLICE_S)
-        v.recv(0.0)  # keep our own receive buffer drained
+    return seen
+
+
+def _is_ping_answer(msg) -> bool:
+    return msg.get_type() == "PARAM_VALUE" and msg.param_id == PING_PARAM.decode()
 
 
 def _bad_field_commands() -> list[tuple[int, tuple[float, ...]]]:
@@ -90,8 +113,8 @@ def test_garbage_is_counted_and_refused_and_the_physics_keeps_its_rate():
                        mav, v1=i % 2 == 0) for i in range(20)]  # fmt: skip
         datagrams = junk + mixed
         rng.shuffle(datagrams)
-        _paced(v, datagrams)
-        answers = [m for m in drain(v, 0.5)
+        seen = _paced(v, datagrams, mav)
+        answers = [m for m in seen + drain(v, 0.5)
                    if m.get_type() == "PARAM_VALUE" and m.param_id == "FS_GCS_ENABLE"]  # fmt: skip
         assert len(answers) >= 18, (
             f"want ~20 answers to v1/v2 PARAM_REQUEST_READ got {len(answers)}"
@@ -142,8 +165,7 @@ def test_garbage_is_counted_and_refused_and_the_physics_keeps_its_rate():
             msg = cls.__new__(cls)
             msg = mav.decode(bytearray(_wrap(cls, payload, mav)))
             fuzz.append(frame(msg, mav))
-        _paced(v, fuzz)
-        tail = drain(v, 1.0)
+        tail = _paced(v, fuzz, mav) + drain(v, 1.0)
         t_sim1, t_wall1 = clock_pair(v)
 
         # 4. still flying, at its rate, in the state it was in
