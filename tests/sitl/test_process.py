@@ -13,6 +13,7 @@ import time
 
 import pytest
 
+from tests.sitl.reliability import set_param
 from tests.sitl.sitl_client import REPO, ang_err_deg, vehicle
 
 pytestmark = pytest.mark.integration
@@ -195,9 +196,13 @@ SCRIPT = [
 
 
 def _trajectory(script_path, speedup, duration):
-    with vehicle("--script", str(script_path), "--duration", str(duration), speedup=speedup) as v:
+    # Paused until the stream rate is set: otherwise where the 20 Hz LOCAL_POSITION_NED
+    # starts (and so which samples exist) depends on when the request lands, a clock race.
+    with vehicle("--script", str(script_path), "--duration", str(duration), "--paused",
+                 speedup=speedup) as v:  # fmt: skip
         v.heartbeat()
-        v.mav.command_long_send(1, 1, 511, 0, 32, 50000, 0, 0, 0, 0, 0)  # LOCAL_POSITION 20 Hz
+        assert v.command(511, 32, 50000) == 0, "want LOCAL_POSITION_NED at 20 Hz accepted"
+        assert set_param(v, "SIM_PAUSE", 0) == 0.0, "want the vehicle running free"
         out = {}
         wall_end = time.monotonic() + 30
         while v.proc.poll() is None and time.monotonic() < wall_end:
