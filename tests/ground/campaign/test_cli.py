@@ -15,7 +15,7 @@ import pytest
 
 from ground.campaign.bundle import bundle_of
 from ground.campaign.execute import execute
-from ground.campaign.results import read_rows
+from ground.campaign.results import FLUSH_S, read_rows
 from ground.campaign.spec import load_campaign
 from tests.ground.campaign.helpers import assert_same_rows
 from tests.sitl.rrd_read import read_scalars
@@ -103,12 +103,25 @@ def test_an_interrupted_campaign_loses_and_repeats_nothing(
            "--workers", "2", "--no-report"]  # fmt: skip
     proc = subprocess.Popen(cmd, cwd=tmp_path, env=_env(), stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, start_new_session=True)  # fmt: skip
-    deadline = time.monotonic() + PART_S
-    while not list((out / "rows").glob("part-*.parquet")) and time.monotonic() < deadline:
-        assert proc.poll() is None, f"the campaign ended early: {proc.communicate()}"
-        time.sleep(0.05)
+    # Interrupt once the first run is reported done, with runs still to do. (Waiting for the
+    # first part instead raced the clock: a part is written when a row arrives 2 s after the
+    # start, by when a fast machine has done every run.)
+    early = ""
+    while not (line := proc.stderr.readline()).startswith("runs ") and line:
+        early += line
+    assert line, f"the campaign ended without a progress line: {early}"
+    early += line
+    if how == signal.SIGKILL:  # kill -9 saves nothing more, so a part must be on disk first:
+        os.killpg(proc.pid, signal.SIGSTOP)  # hold every process of it past the flush time,
+        time.sleep(FLUSH_S)
+        os.killpg(proc.pid, signal.SIGCONT)  # so the next row writes a part at once
+        deadline = time.monotonic() + PART_S
+        while not list((out / "rows").glob("part-*.parquet")) and time.monotonic() < deadline:
+            assert proc.poll() is None, f"the campaign ended early: {proc.communicate()}"
+            time.sleep(0.01)
     os.killpg(proc.pid, how)  # the whole process group, as Ctrl-C in a terminal does
     _, err = proc.communicate(timeout=RUN_S)
+    err = early + err
     saved = _runs_in_parts(out)
     assert len(saved) == len(set(saved)), f"want no run saved twice got {saved}"
     assert 0 < len(saved) < runs, f"want an interrupted campaign got {len(saved)} runs"
