@@ -20,7 +20,10 @@ SURVEY = ROOT / "ground" / "data" / "survey.waypoints"
 STOP_BOUND_S = 10.0  # wall
 FIRST_FRAME_S = 120.0  # wall: start-up of a CLI process on a slow, loaded machine
 SITL_UP_S = 600.0  # wall: the SITL's first HEARTBEAT (a cold compile on a slow machine)
-RUN_BOUND_S = 600.0  # wall: the paper's 150 s lock-step run on a slow, loaded machine
+RUN_BOUND_S = 600.0  # wall: a spawned lock-step scenario run on a slow, loaded machine
+# `remus-ground run scenarios/paper.toml --spawn --record` (exit 0, "paper: all 10 passed",
+# lock-step, the recording named and written) is checked once, with the review of its
+# recording: tests/sitl/test_recording_e2e.py.
 
 
 @pytest.fixture(scope="module")
@@ -124,21 +127,6 @@ def test_watch_ends_cleanly_on_ctrl_c(url):
     assert "depth" in seen + out, f"want a telemetry frame within {FIRST_FRAME_S:g} s: {err}"
     assert proc.returncode == 0, err
     assert "Traceback" not in err
-
-
-def test_paper_scenario_spawned_end_to_end(tmp_path):
-    record = tmp_path / "paper.rrd"
-    proc = subprocess.run(
-        [sys.executable, "-m", "ground", "run", str(ROOT / "scenarios" / "paper.toml"),
-         "--spawn", "--record", str(record)],
-        capture_output=True, text=True, timeout=RUN_BOUND_S, cwd=tmp_path,
-        env={"PYTHONPATH": str(ROOT)},
-    )  # fmt: skip
-    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr
-    assert "paper: all 10 passed" in proc.stdout
-    assert "note: running free" not in proc.stderr, "want lock-step with --spawn"
-    assert f"recording: {record}" in proc.stdout
-    assert record.stat().st_size > 0
 
 
 @pytest.mark.slow

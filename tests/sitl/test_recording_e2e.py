@@ -338,15 +338,25 @@ SETTLE_LIMIT_S = {"depth": 15.0, "pitch": 4.0, "heading": 18.0, "yaw_rate": 5.0,
 FROM_TOL = {"rpm": 1.0, "depth": 0.1, "heading": 0.5}
 
 
+#: Wall bound on the spawned paper run (150 s simulated, lock-step) on a slow, loaded machine.
+PAPER_RUN_S = 600.0
+
+
 def test_review_of_a_paper_run_has_a_sensible_row_per_setpoint_change(tmp_path: Path) -> None:
+    """``remus-ground run scenarios/paper.toml --spawn --record``: passes, in lock-step, and
+    its recording reviews to a sensible row per setpoint change."""
     path = tmp_path / "paper.rrd"
     res = subprocess.run(
         [sys.executable, "-m", "ground", "run", str(REPO / "scenarios/paper.toml"), "--spawn",
          "--record", str(path)],
         cwd=tmp_path, env=dict(os.environ, PYTHONPATH=str(REPO)), capture_output=True,
-        text=True, timeout=120,
+        text=True, timeout=PAPER_RUN_S,
     )  # fmt: skip
-    assert res.returncode == 0, f"want the paper scenario to pass: {res.stdout[-2000:]}"
+    assert res.returncode == 0, f"want the paper scenario to pass: {res.stdout[-3000:]}{res.stderr}"
+    assert "paper: all 10 passed" in res.stdout, res.stdout[-3000:]
+    assert "note: running free" not in res.stderr, "want lock-step with --spawn"
+    assert f"recording: {path}" in res.stdout, res.stdout[-3000:]
+    assert path.stat().st_size > 0
     assert_verifies(path)
     steps = rv.review(path)
     got = [(s.channel, s.to_value) for s in steps]
