@@ -128,8 +128,8 @@ def run_sitl(tmp_path: Path, *args: str, env: dict[str, str] | None = None) -> t
     script = tmp_path / "fly.json"
     script.write_text(json.dumps(SCRIPT))
     proc = subprocess.run(
-        [sys.executable, "-m", "sitl", "--script", str(script), "--out", "udpout:127.0.0.1:9",
-         *args], cwd=REPO, capture_output=True, text=True, timeout=WALL_S * 2,
+        [sys.executable, "-m", "sitl", "--no-params", "--script", str(script), "--out",
+         "udpout:127.0.0.1:9", *args], cwd=REPO, capture_output=True, text=True, timeout=WALL_S * 2,
         env=env or dict(os.environ, PYTHONPATH=str(REPO)),
     )  # fmt: skip
     return proc.returncode, proc.stderr
@@ -164,9 +164,9 @@ def test_a_viewer_going_away_neither_stalls_the_sitl_nor_truncates_the_file(
 
     script.write_text(json.dumps(SCRIPT))
     proc = subprocess.Popen(
-        [sys.executable, "-m", "sitl", "--script", str(script), "--out", "udpout:127.0.0.1:9",
-         "--speedup", "10", "--duration", "40", "--record", str(path), "--connect",
-         str(server.port)], cwd=REPO, stderr=subprocess.PIPE, text=True,
+        [sys.executable, "-m", "sitl", "--no-params", "--script", str(script), "--out",
+         "udpout:127.0.0.1:9", "--speedup", "10", "--duration", "40", "--record", str(path),
+         "--connect", str(server.port)], cwd=REPO, stderr=subprocess.PIPE, text=True,
         env=dict(os.environ, PYTHONPATH=str(REPO)),
     )  # fmt: skip
     try:
