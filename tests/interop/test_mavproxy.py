@@ -59,10 +59,12 @@ def mavproxy(sitl_factory, module_tmp: Path) -> Iterator[Proc]:  # type: ignore[
     state.mkdir()
     argv = [sys.executable, "-m", "MAVProxy.mavproxy", f"--master=udpin:127.0.0.1:{port}",
             f"--state-basedir={state}"]  # fmt: skip
+    # The SITL first: MAVProxy reports "link 1 down" at its first link check if nothing has
+    # arrived by then, which a SITL started after it (slowly, on a loaded machine) can miss.
+    sitl_factory(port, speedup=1.0)
     mp = Proc.start(
         "mavproxy", argv, env=client_env(home=state), cwd=state, prompt=r"^(?:[A-Z0-9_]+> )+"
     )
-    sitl_factory(port, speedup=1.0)
     try:
         mp.expect(r"Detected vehicle 1:1", timeout=CONNECT_S)
         yield mp
