@@ -22,11 +22,10 @@ from typing import TypeAlias
 
 import numpy as np
 import numpy.typing as npt
-from numba import njit
 
 from autopilot.flight import flight_from
 from autopilot.inversion import thrust_probe
-from autopilot.jit import jitable
+from autopilot.jit import jitable, kernel
 from autopilot.layout import (
     A_DELTA_R_CMD,
     A_DELTA_S_CMD,
@@ -68,7 +67,7 @@ Vec: TypeAlias = npt.NDArray[np.float64]
 __all__ = ["control_law", "initial_state_into", "thrust_probe", "wants_thrust"]
 
 
-@njit(cache=True)
+@kernel
 def control_law(x, probes, sp, g, st, dt, out):  # type: ignore[no-untyped-def]
     """One control step: the next controller state, whose A_*_CMD entries are the command.
 

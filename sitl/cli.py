@@ -5,6 +5,7 @@ remus-sitl --speedup max --duration 600 --no-record
 remus-sitl --out udpin:127.0.0.1:14551 -I 1  # second vehicle: ports +10, sysid 2
 remus-sitl --wipe                            # forget the parameters kept in remus-sitl-I0.parm
 remus-sitl --environment coastal_survey --seed 7   # currents, seafloor, sensors, navigation
+remus-sitl --build-kernels                   # once: compile the kernels for a faster start
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import sys
 import threading
 from typing import Any
 
-from sitl import __version__
+from sitl import __version__, aot
 from sitl.geo import DEFAULT_HOME, Home
 from sitl.mavlink.endpoints import EndpointError, EndpointSpec, parse_url
 from sitl.recording import options as recording_options  # i20 (no rerun import)
@@ -175,6 +176,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="MAVLink 2 signing: 64 hex digits or a passphrase (SHA-256); telemetry is signed, "
         "unsigned or wrongly signed input is refused (STAT_BADSIG)",
     )
+    p.add_argument(
+        "--build-kernels",
+        action="store_true",
+        help="compile the kernels ahead of time into the user cache (REMUS_KERNEL_DIR) for a "
+        "start without numba, and exit (needs a C compiler; docs/performance.md)",
+    )
     p.add_argument("--log-level", default="INFO", choices=["DEBUG", "INFO", "WARNING", "ERROR"])
     p.add_argument("--version", action="version", version=f"remus-sitl {__version__}")
     return p
@@ -204,6 +211,12 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     logging.basicConfig(level=args.log_level, stream=sys.stderr,
                         format="%(asctime)s %(name)s %(levelname)s: %(message)s")  # fmt: skip
+    if args.build_kernels:
+        from sitl import aot_build
+
+        return aot_build.main([])
+    if aot.status:
+        log.info("%s", aot.status)
     if not 0 <= args.instance <= 100 or not 1 <= args.sysid + args.instance <= 255:
         parser.error("instance 0..100 and sysid + instance within 1..255")
     recording_options.check_arguments(parser, args)  # i20

@@ -11,7 +11,8 @@ ROOT = Path(__file__).resolve().parents[1]
 #: style.md: strict typing of the pure core from day one (the simulation without MAVLink).
 STRICT = [
     "autopilot", "sitl/plant", "sitl/ocean", "sitl/core", "sitl/vehicle", "sitl/geo.py",
-    "sitl/pacing.py", "sitl/dispersions.py", "sitl/gym", "ground",
+    "sitl/pacing.py", "sitl/dispersions.py", "sitl/gym", "ground", "sitl/aot.py",
+    "sitl/aot_build.py", "sitl/launch.py",
 ]  # fmt: skip
 
 

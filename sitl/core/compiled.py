@@ -30,9 +30,9 @@ from typing import TypeAlias
 
 import numpy as np
 import numpy.typing as npt
-from numba import njit, prange
 
 from autopilot.inversion import thrust_probe
+from autopilot.jit import kernel, prange
 from autopilot.law import control_law, wants_thrust
 from autopilot.layout import A_DELTA_R_CMD, A_DELTA_S_CMD, A_N_CMD, N_AP, N_PROBES
 from autopilot.state import I_N, I_THETA, N_RIGID, N_STATE
@@ -51,7 +51,7 @@ FAULT_TEXT = (
 )
 
 
-@njit(cache=True)
+@kernel
 def _guard(theta: float) -> int:
     """The fault code of a pitch angle (rad): the checks of ``VehicleModel.step``."""
     if not math.isfinite(theta):
@@ -61,7 +61,7 @@ def _guard(theta: float) -> int:
     return FAULT_NONE
 
 
-@njit(cache=True)
+@kernel
 def control_step(x, sp, g, st, c, dt, probes, out):  # type: ignore[no-untyped-def]
     """One autopilot step inverting the model of coefficient vector ``c``.
 
@@ -99,13 +99,13 @@ def new_work() -> Work:
     return np.empty((N_PROBES, N_RIGID)), np.empty(N_STATE), np.empty(N_AP), np.empty((5, N_STATE))
 
 
-@njit(cache=True)
+@kernel
 def vehicle_step(s, sp, g, st, ci, cp, vc, dt, dt_ctl, work):  # type: ignore[no-untyped-def]
     """``measured_vehicle_step`` with the autopilot measuring the true state (perfect sensors)."""
     return measured_vehicle_step(s, s, sp, g, st, ci, cp, vc, dt, dt_ctl, work)
 
 
-@njit(cache=True)
+@kernel
 def measured_vehicle_step(s, x, sp, g, st, ci, cp, vc, dt, dt_ctl, work):  # type: ignore[no-untyped-def]
     """One vehicle step in place: the autopilot (when ``dt_ctl`` > 0), then one RK4 step.
 
@@ -150,7 +150,7 @@ def measured_vehicle_step(s, x, sp, g, st, ci, cp, vc, dt, dt_ctl, work):  # typ
     return FAULT_NONE
 
 
-@njit(cache=True)
+@kernel
 def _copy(src, dst):  # type: ignore[no-untyped-def]
     """dst[:] = src for 1-D arrays of one length, as a plain loop.
 
@@ -162,10 +162,10 @@ def _copy(src, dst):  # type: ignore[no-untyped-def]
 
 
 #: ``new_work`` compiled, for scratch made inside compiled loops (one per thread).
-_new_batch_work = njit(cache=True)(new_work)
+_new_batch_work = kernel(new_work)
 
 
-@njit(cache=True)
+@kernel
 def _run_vehicle(i, arrays, coeffs, dt, every, steps, work):  # type: ignore[no-untyped-def]
     """``steps`` vehicle steps of vehicle (row) ``i`` of a batch; see ``batch_step``."""
     S, SP, ST, VC, K_, FAULT = arrays
@@ -183,7 +183,7 @@ def _run_vehicle(i, arrays, coeffs, dt, every, steps, work):  # type: ignore[no-
         K_[i] += 1
 
 
-@njit(cache=True)
+@kernel
 def batch_step(arrays, coeffs, dt, every, steps):  # type: ignore[no-untyped-def]
     """``steps`` vehicle steps of each of K vehicles (rows), skipping faulted ones.
 
@@ -203,7 +203,7 @@ def batch_step(arrays, coeffs, dt, every, steps):  # type: ignore[no-untyped-def
         _run_vehicle(i, arrays, coeffs, dt, every, steps, work)
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def batch_step_threads(arrays, coeffs, dt, every, steps):  # type: ignore[no-untyped-def]
     """``batch_step`` with the vehicles spread over numba's threads (``numba.set_num_threads``).
 

@@ -30,9 +30,9 @@ from typing import TypeAlias
 
 import numpy as np
 import numpy.typing as npt
-from numba import njit
 
 from autopilot.gains import Gains
+from autopilot.jit import kernel
 from autopilot.layout import N_AP, N_PROBES
 from autopilot.state import I_Z, N_RIGID, N_STATE
 from sitl.core.batch import VehicleBatch
@@ -209,7 +209,7 @@ class Fleet:
                 run.noise.refill_row(int(row), self._world[i])
 
 
-@njit(cache=True)
+@kernel
 def fleet_step(arrays, coeffs, sea, dt, every, steps):  # type: ignore[no-untyped-def]
     """``steps`` steps of every vehicle that has neither a fault nor a stop code.
 
@@ -261,7 +261,7 @@ def fleet_step(arrays, coeffs, sea, dt, every, steps):  # type: ignore[no-untype
                 break
 
 
-@njit(cache=True)
+@kernel
 def _copy_n(src, dst, n):  # type: ignore[no-untyped-def]
     """dst[:n] = src[:n] as a plain loop (numba's slice assignment is slower)."""
     for j in range(n):

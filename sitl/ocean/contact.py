@@ -27,8 +27,8 @@ from typing import TypeAlias
 
 import numpy as np
 import numpy.typing as npt
-from numba import njit
 
+from autopilot.jit import kernel
 from autopilot.state import I_THETA, I_U, I_V, I_W, I_Z
 from sitl.ocean.frames import body_to_ned, ned_to_body
 from sitl.plant.params import VehicleParams
@@ -109,14 +109,14 @@ def response(settings: AbortSettings, contact: Contact) -> ContactAction | None:
     return settings.on_bottom_contact if contact.is_contact else None
 
 
-@njit(cache=True)
+@kernel
 def lowest_hull_depth(s, radius, half_length):  # type: ignore[no-untyped-def]
     """Depth (m, down) of the lowest point of the hull cylinder."""
     theta = s[I_THETA]
     return s[I_Z] + radius * math.cos(theta) + half_length * abs(math.sin(theta))
 
 
-@njit(cache=True)
+@kernel
 def project_on_floor(s, floor, dn, de, radius, half_length):  # type: ignore[no-untyped-def]
     """Project a state onto the floor in place; returns the penetration (m, <= 0 if none).
 

@@ -28,8 +28,8 @@ from typing import Any, TypeAlias
 
 import numpy as np
 import numpy.typing as npt
-from numba import njit
 
+from autopilot.jit import kernel
 from sitl.ocean.fields import (
     EnvironmentFileError,
     Field,
@@ -204,7 +204,7 @@ def initial_variation(spec: CurrentSpec, z: Vec) -> Vec:
     return np.array([var.speed_sd * z[0], var.toward_sd * z[1]])
 
 
-@njit(cache=True)
+@kernel
 def _mean_flow(p, z):  # type: ignore[no-untyped-def]
     n = int(p[P_ROWS])
     if n == 0:
@@ -222,7 +222,7 @@ def _mean_flow(p, z):  # type: ignore[no-untyped-def]
     return p[i + 1] + f * (p[i + 4] - p[i + 1]), p[i + 2] + f * (p[i + 5] - p[i + 2])
 
 
-@njit(cache=True)
+@kernel
 def current_ned(p, gm, z, t, floor, out):  # type: ignore[no-untyped-def]
     """Water velocity (NED, m/s) at depth z and time t into ``out[0:3]``.
 
@@ -254,7 +254,7 @@ def current_ned(p, gm, z, t, floor, out):  # type: ignore[no-untyped-def]
     out[0], out[1], out[2] = vn, ve, 0.0
 
 
-@njit(cache=True)
+@kernel
 def step_variation(p, gm, n0, n1):  # type: ignore[no-untyped-def]
     """Advance the Gauss-Markov state by one step in place (n0, n1 standard normals)."""
     gm[0] = p[P_GMS_PHI] * gm[0] + p[P_GMS_Q] * n0

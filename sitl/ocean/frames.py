@@ -7,12 +7,11 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
+from autopilot.jit import kernel
 from autopilot.state import I_PHI, I_PSI, I_THETA, I_U, I_V, I_W
 
 
-@njit(cache=True)
+@kernel
 def rotation(phi, theta, psi):  # type: ignore[no-untyped-def]
     """The nine entries of R (row-major) for zyx Euler angles (rad)."""
     cf, sf = math.cos(phi), math.sin(phi)
@@ -25,7 +24,7 @@ def rotation(phi, theta, psi):  # type: ignore[no-untyped-def]
     )  # fmt: skip
 
 
-@njit(cache=True)
+@kernel
 def body_to_ned(s, x, y, z):  # type: ignore[no-untyped-def]
     """R v for a body vector v = (x, y, z) at the attitude of state s; returns (N, E, D)."""
     r = rotation(s[I_PHI], s[I_THETA], s[I_PSI])
@@ -36,7 +35,7 @@ def body_to_ned(s, x, y, z):  # type: ignore[no-untyped-def]
     )
 
 
-@njit(cache=True)
+@kernel
 def ned_to_body(s, n, e, d):  # type: ignore[no-untyped-def]
     """R^T v for a NED vector v = (n, e, d) at the attitude of state s; returns body (x, y, z)."""
     r = rotation(s[I_PHI], s[I_THETA], s[I_PSI])

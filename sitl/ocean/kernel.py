@@ -22,8 +22,7 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
+from autopilot.jit import kernel
 from autopilot.state import I_DR, I_DS, I_N, I_P, I_PHI, I_PSI, I_THETA, I_U, I_X, I_Y, I_Z, N_STATE
 from sitl.ocean.contact import project_on_floor
 from sitl.ocean.current import P_GM_ON, current_ned, step_variation
@@ -119,20 +118,20 @@ ALL_HEALTHY = H_DEPTH | H_AHRS | H_COMPASS | H_DVL_BOTTOM | H_DVL_WATER | H_GPS 
 _MAX_WIDTH = max(WIDTHS)
 
 
-@njit(cache=True)
+@kernel
 def _due(ps, key, k):  # type: ignore[no-untyped-def]
     period = int(ps[key])
     return period > 0 and k % period == 0
 
 
-@njit(cache=True)
+@kernel
 def _fresh(ps, world, age_key, period_key):  # type: ignore[no-untyped-def]
     """A reading is valid while younger than Q_STALE of its sensor's periods."""
     period = ps[period_key]
     return period > 0.0 and world[age_key] <= ps[Q_STALE] * period * ps[Q_DT] + 1e-9
 
 
-@njit(cache=True)
+@kernel
 def _contact(ps, pf, world, s):  # type: ignore[no-untyped-def]
     floor = seafloor_depth(pf, s[I_X], s[I_Y])
     world[W_FLOOR] = floor
@@ -147,7 +146,7 @@ def _contact(ps, pf, world, s):  # type: ignore[no-untyped-def]
     return events
 
 
-@njit(cache=True)
+@kernel
 def _current(pc, world, s, k, t, noise):  # type: ignore[no-untyped-def]
     gm = world[W_GM : W_GM + 2]
     if k > 0 and pc[P_GM_ON] != 0.0:
@@ -156,7 +155,7 @@ def _current(pc, world, s, k, t, noise):  # type: ignore[no-untyped-def]
     current_ned(pc, gm, s[I_Z], t, world[W_FLOOR], world[W_CURRENT : W_CURRENT + 3])
 
 
-@njit(cache=True)
+@kernel
 def _sense(ps, world, s, k, t, noise):  # type: ignore[no-untyped-def]
     """Sample the sensors that are due; returns the event bits (DVL ping, GPS, USBL fix)."""
     events = 0
@@ -180,7 +179,7 @@ def _sense(ps, world, s, k, t, noise):  # type: ignore[no-untyped-def]
     return events
 
 
-@njit(cache=True)
+@kernel
 def _dead_reckon(ps, world, s, k):  # type: ignore[no-untyped-def]
     """Propagate the filter with the best velocity; returns the DVL mode used."""
     phi, theta, psi = world[W_ATT], world[W_ATT + 1], world[W_HDG]
@@ -200,7 +199,7 @@ def _dead_reckon(ps, world, s, k):  # type: ignore[no-untyped-def]
     return mode
 
 
-@njit(cache=True)
+@kernel
 def _fixes(ps, world, events):  # type: ignore[no-untyped-def]
     """The filter's updates of this step: current, GPS, a USBL fix that has arrived.
 
@@ -228,7 +227,7 @@ def _fixes(ps, world, events):  # type: ignore[no-untyped-def]
         nav_fix(ps, world, y0, y1, world[W_USBL_SD] ** 2)
 
 
-@njit(cache=True)
+@kernel
 def _health(ps, world, mode):  # type: ignore[no-untyped-def]
     h = 0
     h |= H_DEPTH if _fresh(ps, world, W_DEPTH_AGE, Q_DEPTH_PERIOD) else 0
@@ -243,7 +242,7 @@ def _health(ps, world, mode):  # type: ignore[no-untyped-def]
     return h
 
 
-@njit(cache=True)
+@kernel
 def _estimate(ps, world, s, mode, est):  # type: ignore[no-untyped-def]
     """Write the navigation estimate in the plant's state layout plus its extras.
 
@@ -273,7 +272,7 @@ def _estimate(ps, world, s, mode, est):  # type: ignore[no-untyped-def]
     est[E_ALTITUDE] = world[W_ALT] if mode == DVL_BOTTOM else math.nan
 
 
-@njit(cache=True)
+@kernel
 def _perfect(world, s, est):  # type: ignore[no-untyped-def]
     """The truth, with the body velocity through the water (exactly s in still water)."""
     for i in range(N_STATE):
@@ -289,7 +288,7 @@ def _perfect(world, s, est):  # type: ignore[no-untyped-def]
     est[E_HEALTH] = ALL_HEALTHY
 
 
-@njit(cache=True)
+@kernel
 def ocean_step(ps, world, s, k, noise, est):  # type: ignore[no-untyped-def]
     """Advance the ocean to t = k dt around a true plant state (see the module docstring).
 

@@ -35,8 +35,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from numba import njit
-
+from autopilot.jit import kernel
 from sitl.ocean.fields import Field, read_numbers
 from sitl.ocean.frames import rotation
 from sitl.ocean.layout import (
@@ -82,7 +81,7 @@ def parse_navigation(table: Mapping[str, Any], *, path: str = "navigation") -> N
     )  # fmt: skip
 
 
-@njit(cache=True)
+@kernel
 def nav_reset(ps, world, north, east):  # type: ignore[no-untyped-def]
     """Start the filter at a position (m) with the prior covariance."""
     for i in range(16):
@@ -99,7 +98,7 @@ def nav_reset(ps, world, north, east):  # type: ignore[no-untyped-def]
     world[W_NAV_DIST] = 0.0
 
 
-@njit(cache=True)
+@kernel
 def nav_predict(ps, world, v_ned, q_pos, uses_current):  # type: ignore[no-untyped-def]
     """Dead-reckon one step: x += v dt (+ c dt), P = F P F^T + Q.
 
@@ -133,14 +132,14 @@ def nav_predict(ps, world, v_ned, q_pos, uses_current):  # type: ignore[no-untyp
     world[W_NAV_DIST] += math.sqrt(vn * vn + ve * ve) * dt
 
 
-@njit(cache=True)
+@kernel
 def systematic_var(ps, world):  # type: ignore[no-untyped-def]
     """Per-axis variance of the distance-proportional errors since the last fix (m^2)."""
     d = world[W_NAV_DIST]
     return 0.5 * ps[Q_NAV_SYS2] * d * d
 
 
-@njit(cache=True)
+@kernel
 def nav_update(world, i0, y0, y1, r):  # type: ignore[no-untyped-def]
     """Kalman update with H selecting states i0, i0 + 1, innovation (y0, y1), R = r I.
 
@@ -173,7 +172,7 @@ def nav_update(world, i0, y0, y1, r):  # type: ignore[no-untyped-def]
             world[b + 4 * i + j] -= k0[i] * rows0[j] + k1[i] * rows1[j]
 
 
-@njit(cache=True)
+@kernel
 def nav_fix(ps, world, y0, y1, r):  # type: ignore[no-untyped-def]
     """A position fix: fold the systematic errors into P, update, restart the distance."""
     extra = systematic_var(ps, world)
@@ -183,7 +182,7 @@ def nav_fix(ps, world, y0, y1, r):  # type: ignore[no-untyped-def]
     world[W_NAV_DIST] = 0.0
 
 
-@njit(cache=True)
+@kernel
 def ned_velocity(phi, theta, psi, v):  # type: ignore[no-untyped-def]
     """Horizontal NED velocity (north, east) of a body velocity v (3 floats) at an attitude."""
     r = rotation(phi, theta, psi)

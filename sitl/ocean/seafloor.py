@@ -25,8 +25,8 @@ from typing import Any, TypeAlias
 
 import numpy as np
 import numpy.typing as npt
-from numba import njit
 
+from autopilot.jit import kernel
 from sitl.ocean.fields import EnvironmentFileError, Field, read_numbers, read_string
 
 Vec: TypeAlias = npt.NDArray[np.float64]
@@ -141,7 +141,7 @@ def pack_seafloor(spec: SeafloorSpec | None) -> Vec:
     return p
 
 
-@njit(cache=True)
+@kernel
 def _cell(x, n):  # type: ignore[no-untyped-def]
     """Cell index and fraction of grid coordinate x on n nodes (edge value held outside)."""
     if x <= 0.0:
@@ -152,7 +152,7 @@ def _cell(x, n):  # type: ignore[no-untyped-def]
     return i, x - i
 
 
-@njit(cache=True)
+@kernel
 def seafloor_depth(p, north, east):  # type: ignore[no-untyped-def]
     """Seafloor depth (m, down) under a NED position: flat, bilinear on the grid, or inf."""
     kind = int(p[P_KIND])
@@ -167,7 +167,7 @@ def seafloor_depth(p, north, east):  # type: ignore[no-untyped-def]
     return (1.0 - fi) * ((1.0 - fj) * d00 + fj * d01) + fi * ((1.0 - fj) * d10 + fj * d11)
 
 
-@njit(cache=True)
+@kernel
 def seafloor_slope(p, north, east):  # type: ignore[no-untyped-def]
     """Gradient (d depth / d north, d depth / d east) of the floor under a NED position."""
     if int(p[P_KIND]) != KIND_GRID:

@@ -41,8 +41,8 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
+from autopilot.jit import kernel
 from autopilot.state import (
     I_DR,
     I_DS,
@@ -90,12 +90,12 @@ __all__ = [
 ]
 
 
-@njit(cache=True)
+@kernel
 def _clip(a: float, lo: float, hi: float) -> float:
     return lo if a < lo else (hi if a > hi else a)
 
 
-@njit(cache=True)
+@kernel
 def submerged_fraction(z: float, radius: float) -> float:
     """Fraction of the hull cross-section below the water surface.
 
@@ -152,7 +152,7 @@ class Hull(NamedTuple):
     has_current: bool
 
 
-@njit(cache=True)
+@kernel
 def derivatives_kernel(x, delta_s, delta_r, n_rpm, c, vc, out):  # type: ignore[no-untyped-def]
     """Rigid-body derivatives: Prestero's ``xdot = remus(x, ui)``, in a current.
 
@@ -168,7 +168,7 @@ def derivatives_kernel(x, delta_s, delta_r, n_rpm, c, vc, out):  # type: ignore[
     apply_inputs(x, hull_terms(x, c, vc), (delta_s, delta_r, n_rpm), c, out)
 
 
-@njit(cache=True)
+@kernel
 def hull_terms(x, c, vc):  # type: ignore[no-untyped-def]
     """The input-free part of the derivatives at state x (``Hull``); see derivatives_kernel."""
     u_g, v_g, w_g, p, q, r = x[I_U], x[I_V], x[I_W], x[I_P], x[I_Q], x[I_R]
@@ -227,7 +227,7 @@ def hull_terms(x, c, vc):  # type: ignore[no-untyped-def]
                 has_current)  # fmt: skip
 
 
-@njit(cache=True)
+@kernel
 def apply_inputs(x, h, inputs, c, out):  # type: ignore[no-untyped-def]
     """Complete one derivatives evaluation: the input terms, M^-1 tau and the kinematics.
 
@@ -277,7 +277,7 @@ def apply_inputs(x, h, inputs, c, out):  # type: ignore[no-untyped-def]
     out[I_PSI] = (sphi * q + cphi * r) / cth
 
 
-@njit(cache=True)
+@kernel
 def full_derivatives(s, cmd_s, cmd_r, cmd_n, c, vc, out):  # type: ignore[no-untyped-def]
     """Derivatives of the 15-entry state: rigid body plus fin and engine actuators.
 
@@ -306,7 +306,7 @@ def full_derivatives(s, cmd_s, cmd_r, cmd_n, c, vc, out):  # type: ignore[no-unt
     out[I_N] = (_clip(cmd_n, -nmax, nmax) - s[I_N]) / c[C_ENGINE_TAU]
 
 
-@njit(cache=True)
+@kernel
 def rk4_kernel(s, cmd_s, cmd_r, cmd_n, c, vc, dt, out):  # type: ignore[no-untyped-def]
     """One classical fixed-step RK4 step of the full state (commands and current held).
 
@@ -327,7 +327,7 @@ def rk4_kernel(s, cmd_s, cmd_r, cmd_n, c, vc, dt, out):  # type: ignore[no-untyp
     return rk4_work(s, (cmd_s, cmd_r, cmd_n), c, vc, dt, out, np.empty((5, s.shape[0])))
 
 
-@njit(cache=True)
+@kernel
 def rk4_work(s, cmd, c, vc, dt, out, work):  # type: ignore[no-untyped-def]
     """``rk4_kernel`` with the caller's scratch: no allocation (a batch reuses one).
 
@@ -374,7 +374,7 @@ ROW_F, ROW_DS, ROW_DR, ROW_DN = range(4)
 _NO_CURRENT = np.zeros(3)
 
 
-@njit(cache=True)
+@kernel
 def affine_kernel(x, n_probe, with_thrust, c, out):  # type: ignore[no-untyped-def]
     """Drift and input columns of the rigid-body derivatives in one compiled call.
 

@@ -30,7 +30,12 @@ def test_cold_compile_cache_first_command_acked_in_ordinary_timeout(tmp_path):
                                       source_component=190)  # fmt: skip
     port = conn.port.getsockname()[1]
     cache = tmp_path / "numba-cache"  # empty: every kernel compiles in this run
-    env = dict(os.environ, PYTHONPATH=str(REPO), NUMBA_CACHE_DIR=str(cache))
+    env = dict(
+        os.environ,
+        PYTHONPATH=str(REPO),
+        NUMBA_CACHE_DIR=str(cache),
+        REMUS_KERNEL_DIR=str(tmp_path / "no-kernels"),
+    )  # nothing ahead of time
     proc = subprocess.Popen(
         [sys.executable, "-m", "sitl", "--no-record", "--no-params", "--speedup", "max",
          "--out", f"udpout:127.0.0.1:{port}"],

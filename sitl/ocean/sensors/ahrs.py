@@ -21,8 +21,8 @@ from typing import Any, TypeAlias
 
 import numpy as np
 import numpy.typing as npt
-from numba import njit
 
+from autopilot.jit import kernel
 from autopilot.state import I_P, I_PHI, I_THETA
 from sitl.ocean.fields import Field
 from sitl.ocean.layout import (
@@ -88,7 +88,7 @@ def initial_ahrs(spec: AhrsSpec, world: Vec, z: Vec) -> None:
     world[W_ATT_BIAS : W_ATT_BIAS + 2] = spec.attitude_bias_sd * z[3:5]
 
 
-@njit(cache=True)
+@kernel
 def sample_ahrs(ps, world, s, noise):  # type: ignore[no-untyped-def]
     """One AHRS sample into ``world`` (attitude, rates); returns True when valid."""
     c = draw(world, R_AHRS, 9)

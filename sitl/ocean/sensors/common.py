@@ -7,8 +7,7 @@ import statistics
 from collections.abc import Mapping
 from typing import Any
 
-from numba import njit
-
+from autopilot.jit import kernel
 from sitl.ocean.fields import Field, read_numbers
 from sitl.ocean.layout import W_CURSOR
 from sitl.plant.kinematics import ssa
@@ -46,7 +45,7 @@ def dropout_threshold(fraction: float) -> float:
     return statistics.NormalDist().inv_cdf(fraction)
 
 
-@njit(cache=True)
+@kernel
 def draw(world, row, width):  # type: ignore[no-untyped-def]
     """Column of the first of ``width`` fresh normals of stream ``row``; advances its cursor."""
     c = int(world[W_CURSOR + row])
@@ -55,4 +54,4 @@ def draw(world, row, width):  # type: ignore[no-untyped-def]
 
 
 #: The plant's angle wrap (``sitl.plant.kinematics.ssa``, to [-pi, pi)), compiled for kernels.
-wrap = njit(cache=True)(ssa)
+wrap = kernel(ssa)

@@ -18,8 +18,8 @@ from typing import Any, TypeAlias
 
 import numpy as np
 import numpy.typing as npt
-from numba import njit
 
+from autopilot.jit import kernel
 from autopilot.state import I_PSI
 from sitl.ocean.fields import Field
 from sitl.ocean.layout import (
@@ -83,7 +83,7 @@ def initial_compass(spec: CompassSpec, world: Vec, z: Vec) -> None:
     world[W_HDG_BIAS] = spec.bias_sd * z[0]
 
 
-@njit(cache=True)
+@kernel
 def sample_compass(ps, world, s, noise):  # type: ignore[no-untyped-def]
     """One heading sample into ``world``; returns True when valid."""
     c = draw(world, R_COMPASS, 2)

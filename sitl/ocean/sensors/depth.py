@@ -19,8 +19,8 @@ from typing import Any, TypeAlias
 
 import numpy as np
 import numpy.typing as npt
-from numba import njit
 
+from autopilot.jit import kernel
 from autopilot.state import I_Z
 from sitl.ocean.fields import Field
 from sitl.ocean.layout import (
@@ -90,7 +90,7 @@ def initial_depth(spec: DepthSpec, world: Vec, z: Vec) -> None:
     world[W_DEPTH_BIAS] = spec.bias_sd * z[0]
 
 
-@njit(cache=True)
+@kernel
 def sample_depth(ps, world, s, noise):  # type: ignore[no-untyped-def]
     """One depth sample: writes the reading into ``world``; returns True when valid.
 

@@ -28,8 +28,8 @@ from typing import Any, TypeAlias
 
 import numpy as np
 import numpy.typing as npt
-from numba import njit
 
+from autopilot.jit import kernel
 from autopilot.state import I_U, I_Z
 from sitl.ocean.fields import EnvironmentFileError, Field
 from sitl.ocean.frames import ned_to_body
@@ -117,7 +117,7 @@ def initial_dvl(spec: DvlSpec, world: Vec, z: Vec) -> None:
     world[W_DVL_SCALE] = spec.scale_sd * z[0]
 
 
-@njit(cache=True)
+@kernel
 def sample_dvl(ps, world, s, vc, floor, noise):  # type: ignore[no-untyped-def]
     """One DVL ping into ``world``; returns the mode (``DVL_NONE/WATER/BOTTOM``), -1 if dropped.
 

@@ -20,8 +20,8 @@ from typing import Any, TypeAlias
 
 import numpy as np
 import numpy.typing as npt
-from numba import njit
 
+from autopilot.jit import kernel
 from autopilot.state import I_PHI, I_THETA, I_X, I_Y, I_Z
 from sitl.ocean.fields import Field
 from sitl.ocean.layout import (
@@ -92,13 +92,13 @@ def initial_gps(spec: GpsSpec, world: Vec, z: Vec, s0: Vec) -> None:
     world[W_GPS_ABOVE] = spec.time_to_fix if is_above else 0.0
 
 
-@njit(cache=True)
+@kernel
 def antenna_depth(s, height):  # type: ignore[no-untyped-def]
     """Depth (m, down) of the antenna tip ``height`` m above the CB along the body -z axis."""
     return s[I_Z] - height * math.cos(s[I_PHI]) * math.cos(s[I_THETA])
 
 
-@njit(cache=True)
+@kernel
 def sample_gps(ps, world, s, noise):  # type: ignore[no-untyped-def]
     """One GPS epoch into ``world``; returns True when it is a fix."""
     c = draw(world, R_GPS, 3)

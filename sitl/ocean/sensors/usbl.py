@@ -21,8 +21,8 @@ from typing import Any, TypeAlias
 
 import numpy as np
 import numpy.typing as npt
-from numba import njit
 
+from autopilot.jit import kernel
 from autopilot.state import I_X, I_Y, I_Z
 from sitl.ocean.fields import Field
 from sitl.ocean.layout import (
@@ -96,7 +96,7 @@ def pack_usbl(spec: UsblSpec, ps: Vec, *, dt: float) -> None:
     ps[Q_USBL_RANGE], ps[Q_USBL_DROP] = spec.max_range, dropout_threshold(spec.dropout)
 
 
-@njit(cache=True)
+@kernel
 def sample_usbl(ps, world, s, t, noise):  # type: ignore[no-untyped-def]
     """One interrogation at time t (s): puts a fix in flight; returns True if one was made."""
     c = draw(world, R_USBL, 4)
