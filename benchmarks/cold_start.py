@@ -40,7 +40,9 @@ def once(source: Path, cache: Path) -> tuple[float, float]:
     conn = mavutil.mavlink_connection("udpin:127.0.0.1:0", source_system=255,
                                       source_component=190)  # fmt: skip
     port = conn.port.getsockname()[1]
-    env = dict(os.environ, PYTHONPATH=str(source), NUMBA_CACHE_DIR=str(cache))
+    # cold: an empty numba cache and no kernels compiled ahead of time
+    env = dict(os.environ, PYTHONPATH=str(source), NUMBA_CACHE_DIR=str(cache),
+               REMUS_KERNEL_DIR=str(cache / "no-kernels"))  # fmt: skip
     start = time.monotonic()
     proc = subprocess.Popen(
         [sys.executable, "-m", "sitl", "--no-record", "--speedup", "max", "--paused",

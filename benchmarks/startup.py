@@ -96,7 +96,7 @@ app = build(args)
 t2 = time.monotonic()
 app.vehicle.sim.warm_up()
 t3 = time.monotonic()
-gc.collect(); gc.freeze()
+gc.freeze()
 t4 = time.monotonic()
 app.vehicle.wall_now = time.monotonic()
 app.vehicle.send_heartbeat()
@@ -106,7 +106,7 @@ print(t0, ta, t1, t2, t3, t4, t5, int("numba" in sys.modules))
 """
 PHASE_NAMES = ("compiled kernels (sitl.aot.activate)", "imports (sitl.cli, sitl.app, sitl.loop)",
                "build (files, sockets, recorder, simulation)", "kernel load (first dispatch)",
-               "gc.collect + gc.freeze", "first HEARTBEAT sent")  # fmt: skip
+               "gc.freeze", "first HEARTBEAT sent")  # fmt: skip
 
 
 def _env(source: Path, extra: dict[str, str] | None) -> dict[str, str]:

@@ -27,9 +27,12 @@ from pathlib import Path
 from types import ModuleType
 
 #: The kernels the SITL calls from Python (``autopilot.jit.name_of``), found by wrapping
-#: every dispatcher of a flying SITL with and without an ocean: the armed step, the ocean
-#: step, the disarmed plant step, and what the start-up calls once.
+#: every dispatcher of a flying SITL with and without an ocean, and by the warning of any
+#: other kernel called from Python in the test suite's SITL processes: the armed step, the
+#: ocean step, the disarmed plant step, the IMU's derivatives (RAW_IMU), and what the
+#: start-up calls once.
 EXPORTS = (
+    "sitl.plant.kernel.derivatives_kernel",
     "sitl.core.compiled.measured_vehicle_step",
     "sitl.ocean.kernel.ocean_step",
     "sitl.ocean.navigation.nav_reset",

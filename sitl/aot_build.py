@@ -43,6 +43,7 @@ def _dispatchers() -> dict[str, Any]:
     sim.set_rpm(1500)
     sim.set_depth(5.0)
     sim.step(20)
+    sim.imu()  # RAW_IMU: the plant's derivatives from Python
     found = jit.jit_all()
     missing = [n for n in aot.EXPORTS if n not in found]
     if missing:

@@ -146,8 +146,7 @@ def _warm_up(sim: MavlinkVehicle) -> None:
     took = time.monotonic() - start
     if took > COMPILE_NOTE_S:
         log.info("compiled kernels ready in %.1f s (compiled once, cached for later runs)", took)
-    gc.collect()
-    gc.freeze()
+    gc.freeze()  # no gc.collect() first: 0-7 objects of garbage here, for 20-100 ms of work
 
 
 def _idle_paused(sim: MavlinkVehicle, stop: StopFlag) -> None:

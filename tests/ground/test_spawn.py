@@ -45,6 +45,7 @@ def test_a_late_first_heartbeat_is_announced_and_the_wait_ends(monkeypatch):
 def test_a_cold_compile_connects_and_the_first_command_is_acked(monkeypatch, tmp_path: Path):
     cache = tmp_path / "numba-cache"  # empty: the SITL compiles every kernel first
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(cache))
+    monkeypatch.setenv("REMUS_KERNEL_DIR", str(tmp_path / "no-kernels"))  # none ahead of time
     said: list[str] = []
     start = time.monotonic()
     sim = spawn_sitl(progress=said.append)  # default timeouts, as the CLI uses them

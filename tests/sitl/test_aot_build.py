@@ -10,8 +10,10 @@ navigation estimate and direct kernel calls on random states must agree to the b
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
+import shutil
 import subprocess
 import sys
 import textwrap
@@ -22,7 +24,16 @@ import pytest
 from sitl import aot
 from tests.sitl.sitl_client import REPO
 
-pytestmark = pytest.mark.slow
+#: What building needs besides numba (docs/performance.md): a C compiler and setuptools.
+_CC = any(shutil.which(c) for c in (os.environ.get("CC", "cc"), "gcc", "clang"))
+_SETUPTOOLS = importlib.util.find_spec("setuptools") is not None
+
+pytestmark = [
+    pytest.mark.slow,
+    pytest.mark.skipif(
+        not (_CC and _SETUPTOOLS), reason="building needs a C compiler and setuptools"
+    ),
+]
 
 #: Flights with random states and setpoints (seeded), hashed step by step, in each ocean.
 FLIGHTS = textwrap.dedent("""
@@ -48,6 +59,7 @@ FLIGHTS = textwrap.dedent("""
             for _ in range(150):
                 sim.step(2)
                 h.update(np.asarray(sim.state).tobytes())
+            h.update(repr(sim.imu()).encode())
             if env:
                 e = sim.estimate()
                 h.update(repr((e.north, e.east, e.pos_sd_m)).encode())
@@ -107,23 +119,38 @@ def test_compiled_kernels_same_bits_as_numba_s(kernel_dir):
     assert not differ, f"want the same bits compiled and numba got different {differ}"
 
 
-def test_sitl_ready_before_its_first_heartbeat_without_numba(kernel_dir):
-    code = textwrap.dedent("""
+def test_sitl_ready_before_its_first_heartbeat_and_flies_without_numba(kernel_dir, tmp_path):
+    script = tmp_path / "fly.json"  # arm, GUIDED (4): the autopilot runs every step
+    script.write_text(json.dumps([
+        {"t": 0.2, "type": "COMMAND_LONG", "command": 400, "param1": 1},
+        {"t": 0.3, "type": "COMMAND_LONG", "command": 176, "param1": 1, "param2": 4},
+    ]))  # fmt: skip
+    code = textwrap.dedent(f"""
         import json, sys
         from sitl import aot
         ok = aot.activate()
         from sitl.app import build
-        from sitl.cli import build_parser
-        app = build(build_parser().parse_args(["--no-record", "--no-params", "--out",
-                                                "udpout:127.0.0.1:9"]))
+        from sitl.cli import StopFlag, build_parser
+        from sitl.loop import run
+        app = build(build_parser().parse_args([
+            "--no-record", "--no-params", "--speedup", "max", "--duration", "20", "--script",
+            {str(script)!r}, "--out", "udpout:127.0.0.1:9"]))
         app.vehicle.sim.warm_up()
+        ready = "numba" in sys.modules
+        run(app.vehicle, stop=StopFlag(), duration_steps=app.duration_steps)
+        out = {{"ok": ok, "status": aot.status, "ready": ready, "numba": "numba" in sys.modules,
+               "armed": app.vehicle.sim.logic.armed, "t": app.vehicle.t}}
         app.vehicle.close()
-        print(json.dumps({"ok": ok, "status": aot.status, "numba": "numba" in sys.modules}))
+        print(json.dumps(out))
     """)
     got = _run(code, REMUS_KERNEL_DIR=str(kernel_dir))
     assert got["ok"], f"want the compiled kernels loaded got {got}"
     assert "compiled ahead of time" in str(got["status"]), f"got {got}"
-    assert got["numba"] is False, "want the vehicle built and warm without numba"
+    assert got["ready"] is False, "want the vehicle built and warm without numba"
+    assert got["armed"] is True, f"want the script to have armed it got {got}"
+    assert got["numba"] is False, (
+        f"want 20 s of default telemetry, armed in GUIDED, without numba got {got}"
+    )
 
 
 def test_remus_sitl_build_kernels_replaces_the_module_in_place(kernel_dir):
