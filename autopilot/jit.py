@@ -184,8 +184,3 @@ def jit_all(*, reason: str = "") -> dict[str, Any]:
             log.warning("kernel %s is not compiled ahead of time: numba compiles from here on",
                         reason)  # fmt: skip
     return {name_of(fn): made for fn, _, made in _STATE.kernels}
-
-
-def kernels() -> dict[str, Callable[..., Any]]:
-    """Every kernel defined so far, by name: its Python function."""
-    return {name_of(fn): fn for fn, _, _ in _STATE.kernels}
