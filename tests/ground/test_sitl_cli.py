@@ -113,8 +113,8 @@ def test_mission_upload_download_start(url, capsys, tmp_path):
 
 
 def test_watch_ends_cleanly_on_ctrl_c(url):
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "ground", "--url", url, "watch"],
+    proc = subprocess.Popen(  # -X faulthandler: a hang shows every thread's stack (SIGABRT)
+        [sys.executable, "-X", "faulthandler", "-m", "ground", "--url", url, "watch"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
         env={"PYTHONPATH": str(ROOT)},
     )  # fmt: skip
@@ -123,7 +123,13 @@ def test_watch_ends_cleanly_on_ctrl_c(url):
     while "depth" not in seen and time.monotonic() < deadline and proc.poll() is None:
         seen += proc.stdout.readline()  # Ctrl-C only once it is watching, however slow
     proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=STOP_BOUND_S)
+    try:
+        out, err = proc.communicate(timeout=STOP_BOUND_S)
+    except subprocess.TimeoutExpired:
+        proc.send_signal(signal.SIGABRT)
+        _, err = proc.communicate(timeout=STOP_BOUND_S)
+        pytest.fail(f"want an exit within {STOP_BOUND_S:g} s of Ctrl-C got none; "
+                    f"where each thread was:\n{err[-4000:]}")  # fmt: skip
     assert "depth" in seen + out, f"want a telemetry frame within {FIRST_FRAME_S:g} s: {err}"
     assert proc.returncode == 0, err
     assert "Traceback" not in err

@@ -23,6 +23,7 @@ import pytest
 
 from ground.campaign.backends import DaskBackend, LocalPool
 from ground.campaign.bundle import Bundle, bundle_of
+from ground.campaign.execute import execute
 from ground.campaign.spec import load_campaign
 from tests.ground.campaign.helpers import assert_same_rows
 
@@ -142,6 +143,9 @@ def test_a_dask_cluster_gives_the_local_rows_and_survives_a_killed_worker(
     try:
         _wait_for_workers(backend, 2)
         assert backend.workers == 2
+        # Every worker imports and loads the kernels first (one run each), so that a worker
+        # slow to start on a loaded machine does not leave the other one every run.
+        backend.client.run(execute, bundle, 0, sitl=False)
         rows = list(backend.rows(bundle, range(4), sitl=False))
         assert_same_rows(rows, reference, "Dask against the local pool")
         assert len({r["worker"] for r in rows}) == 2, "want both Dask workers used"
