@@ -13,6 +13,7 @@ import pytest
 from ground.cli import main
 from ground.spawn import sitl_command
 from ground.vehicle import Vehicle
+from tests.ground.signals import default_sigint
 from tests.ground.test_cli import ROOT, _free_udp_port
 
 pytestmark = pytest.mark.integration
@@ -116,7 +117,7 @@ def test_watch_ends_cleanly_on_ctrl_c(url):
     proc = subprocess.Popen(  # -X faulthandler: a hang shows every thread's stack (SIGABRT)
         [sys.executable, "-X", "faulthandler", "-m", "ground", "--url", url, "watch"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
-        env={"PYTHONPATH": str(ROOT)},
+        env={"PYTHONPATH": str(ROOT)}, preexec_fn=default_sigint,
     )  # fmt: skip
     assert proc.stdout is not None
     seen, deadline = "", time.monotonic() + FIRST_FRAME_S

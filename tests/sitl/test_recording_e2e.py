@@ -266,10 +266,19 @@ def test_disarmed_has_no_setpoints(run: Run) -> None:
     t, v = read_scalars(run.path, "/control/rpm")
     tm, modes = read_column(run.path, "/status/mode", "TextLog:text")
     t_disarm = tm[modes.index("mode GUIDED (disarmed)")]
-    after, armed = t >= t_disarm, (t < t_disarm) & (t > tm[modes.index("mode GUIDED")] + 1.0)
+    # From the rpm command's own time: at --speedup max a round trip of the client (the
+    # GUIDED ACK, then the rpm command) can be seconds of simulated time on a loaded machine.
+    te, events = read_column(run.path, "/events", "TextLog:text")
+    t_rpm = te[next(i for i, e in enumerate(events) if "MAV_CMD_DO_CHANGE_SPEED" in e)]
+    after, armed = t >= t_disarm, (t < t_disarm) & (t > t_rpm + DT_S)
     assert np.all(np.isnan(v[after, 0])), "want no rpm setpoint while disarmed"
     assert np.all(v[after, 1] == 0.0), "want the rpm command 0 while disarmed"
-    assert np.allclose(v[armed, 0], RPM, atol=0.01), "want the 5000 rpm setpoint while armed"
+    off = np.flatnonzero(armed & ~np.isclose(v[:, 0], RPM, atol=0.01))
+    assert not len(off), (
+        f"want the {RPM:g} rpm setpoint (± 0.01) while armed, from t={t_rpm + DT_S:.2f}, got "
+        f"{v[off[0], 0]} at t={t[off[0]]:.2f} ({len(off)} rows, the last at t={t[off[-1]]:.2f}); "
+        f"events {list(zip(np.round(te, 2).tolist(), events, strict=True))}"
+    )
 
 
 def test_review_shows_the_depth_step(run: Run) -> None:

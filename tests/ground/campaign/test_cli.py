@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import contextlib
 import os
 import signal
 import subprocess
@@ -19,6 +18,7 @@ from ground.campaign.execute import execute
 from ground.campaign.results import FLUSH_S, read_rows
 from ground.campaign.spec import load_campaign
 from tests.ground.campaign.helpers import assert_same_rows
+from tests.ground.signals import default_sigint
 from tests.sitl.rrd_read import read_scalars
 
 ROOT = Path(__file__).resolve().parents[3]
@@ -47,8 +47,6 @@ def _campaign(tmp_path: Path, runs: int) -> Path:
 
 #: Runs of the interrupted campaign (enough that some are left when the first part is saved).
 INTERRUPTED_RUNS = 8
-#: Campaigns started before giving up on landing the signal with runs still to do.
-INTERRUPT_ATTEMPTS = 3
 
 
 @pytest.fixture(scope="module")
@@ -101,34 +99,12 @@ def test_an_interrupted_campaign_loses_and_repeats_nothing(
     tmp_path: Path, how: int, reference: list[dict[str, Any]]
 ) -> None:
     runs = INTERRUPTED_RUNS
-    camp = _campaign(tmp_path, runs)
-    for attempt in range(INTERRUPT_ATTEMPTS):
-        out = tmp_path / f"out{attempt}"
-        proc, err, saved = _interrupt(camp, out, how)
-        if len(saved) < runs:
-            break  # else every run was done before the signal landed (a starved test process)
-    assert len(saved) == len(set(saved)), f"want no run saved twice got {saved}"
-    assert 0 < len(saved) < runs, (
-        f"want an interrupted campaign got {len(saved)} of {runs} runs in each of "
-        f"{INTERRUPT_ATTEMPTS} attempts"
-    )
-    if how == signal.SIGINT:
-        assert proc.returncode == 130, f"want exit 130 got {proc.returncode}: {err}"
-        assert "continue with --resume" in err
-    done = _cli("campaign", str(camp), "--out", str(out), "--resume", "--workers", "2",
-                "--no-report", cwd=tmp_path)  # fmt: skip
-    assert done.returncode == 0, done.stderr
-    assert _runs_in_parts(out) == list(range(runs)), "want every run exactly once"
-    assert_same_rows(_rows(out), reference, "interrupted, then resumed")
-
-
-def _interrupt(camp: Path, out: Path, how: int) -> tuple[subprocess.Popen[str], str, list[int]]:
-    """Start the campaign, signal it after its first run; (process, stderr, runs saved)."""
+    camp, out = _campaign(tmp_path, runs), tmp_path / "out"
     cmd = [sys.executable, "-m", "ground", "campaign", str(camp), "--out", str(out),
            "--workers", "2", "--no-report"]  # fmt: skip
-    proc = subprocess.Popen(cmd, cwd=camp.parent, env=_env(), stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True)  # fmt: skip
-    assert proc.stderr is not None
+    proc = subprocess.Popen(cmd, cwd=tmp_path, env=_env(), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            preexec_fn=default_sigint)  # fmt: skip
     # Interrupt once the first run is reported done, with runs still to do. (Waiting for the
     # first part instead raced the clock: a part is written when a row arrives 2 s after the
     # start, by when a fast machine has done every run.)
@@ -143,13 +119,22 @@ def _interrupt(camp: Path, out: Path, how: int) -> tuple[subprocess.Popen[str], 
         os.killpg(proc.pid, signal.SIGCONT)  # so the next row writes a part at once
         deadline = time.monotonic() + PART_S
         while not list((out / "rows").glob("part-*.parquet")) and time.monotonic() < deadline:
-            if proc.poll() is not None:
-                break  # it ended: every run was done (the caller tries again)
+            assert proc.poll() is None, f"the campaign ended early: {proc.communicate()}"
             time.sleep(0.01)
-    with contextlib.suppress(ProcessLookupError):  # already ended: every run was done
-        os.killpg(proc.pid, how)  # the whole process group, as Ctrl-C in a terminal does
+    os.killpg(proc.pid, how)  # the whole process group, as Ctrl-C in a terminal does
     _, err = proc.communicate(timeout=RUN_S)
-    return proc, early + err, _runs_in_parts(out)
+    err = early + err
+    saved = _runs_in_parts(out)
+    assert len(saved) == len(set(saved)), f"want no run saved twice got {saved}"
+    assert 0 < len(saved) < runs, f"want an interrupted campaign got {len(saved)} runs"
+    if how == signal.SIGINT:
+        assert proc.returncode == 130, f"want exit 130 got {proc.returncode}: {err}"
+        assert "continue with --resume" in err
+    done = _cli("campaign", str(camp), "--out", str(out), "--resume", "--workers", "2",
+                "--no-report", cwd=tmp_path)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert _runs_in_parts(out) == list(range(runs)), "want every run exactly once"
+    assert_same_rows(_rows(out), reference, "interrupted, then resumed")
 
 
 def test_errors_are_one_line(tmp_path: Path) -> None:
