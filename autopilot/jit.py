@@ -170,16 +170,18 @@ def jit_all(*, reason: str = "") -> dict[str, Any]:
         for fn in _STATE.pending_jitables:
             register_jitable(fn)
         _STATE.pending_jitables.clear()
-        swap: dict[int, Any] = {}
+        # id -> (what callers held, its dispatcher): the old object stays referenced here,
+        # so no dispatcher made in this loop can take over its id
+        swap: dict[int, tuple[Any, Any]] = {}
         for i, (fn, options, made) in enumerate(_STATE.kernels):
             dispatcher = _njit(fn, options)
-            swap[id(made)] = dispatcher
+            swap[id(made)] = (made, dispatcher)
             _STATE.kernels[i] = (fn, options, dispatcher)
         for module in list(sys.modules.values()):
             g = getattr(module, "__dict__", None)
             if isinstance(g, dict):
-                for key in [k for k, v in g.items() if id(v) in swap]:
-                    g[key] = swap[id(g[key])]
+                for key in [k for k, v in g.items() if id(v) in swap and swap[id(v)][0] is v]:
+                    g[key] = swap[id(g[key])][1]
         if reason:
             log.warning("kernel %s is not compiled ahead of time: numba compiles from here on",
                         reason)  # fmt: skip

@@ -126,18 +126,19 @@ class Link:
             self.flush(full_only=True)
 
     def flush(self, *, full_only: bool = False) -> None:
-        """Send the frames held back; ``full_only`` keeps a last datagram that is not full."""
-        held = self._held
-        if not held or self.endpoint is None or self.peer is None:
+        """Send the frames held back; ``full_only`` keeps the last datagram (it may not be full).
+
+        What is kept is one joined frame group, which ``batches`` fills up further exactly
+        as it would have filled the frames it joins.
+        """
+        if not self._held or self.endpoint is None or self.peer is None:
             return
-        out = batches(held) if len(held) > 1 else [held[0]]
-        keep = out.pop() if full_only and len(out) > 1 else None
-        if full_only and keep is None:  # one datagram, not full yet
-            return
+        out = batches(self._held)
+        keep = out.pop() if full_only else b""
         for data in out:
             self.endpoint.send(data, self.peer)
-        self._held = [keep] if keep is not None else []
-        self._held_bytes = len(keep) if keep is not None else 0
+        self._held = [keep] if keep else []
+        self._held_bytes = len(keep)
 
     def _frame(self, msg: Any) -> bytes:
         mav = self.mav
