@@ -22,6 +22,7 @@ import importlib.machinery
 import importlib.util
 import os
 import platform
+import shutil
 import sys
 from pathlib import Path
 from types import ModuleType
@@ -43,10 +44,15 @@ EXPORTS = (
 #: The extension module's name (its ``PyInit_`` symbol), ``autopilot.jit.COMPILED_MODULE``
 #: (not imported from there: importing ``autopilot`` defines kernels; a test checks both).
 MODULE = "remus_kernels"
+#: Hex digits of ``key()``.
+KEY_LENGTH = 24
 #: The packages whose sources are hashed into the key (what a kernel can read).
 SOURCE_PACKAGES = ("autopilot", "sitl/core", "sitl/plant", "sitl/ocean", "sitl/ocean/sensors")
 #: Single files hashed as well: what is exported and how it is built.
 SOURCE_FILES = ("sitl/aot.py", "sitl/aot_build.py")
+
+#: Builds ``prune`` keeps in the cache root (the newest; one is this checkout's).
+KEEP_BUILDS = 3
 
 #: What ``activate`` found, one line for the log ("" before it ran).
 status = ""
@@ -93,13 +99,39 @@ def key() -> str:
     for path in files + [root / f for f in SOURCE_FILES]:
         h.update(path.relative_to(root).as_posix().encode())
         h.update(path.read_bytes())
-    return h.hexdigest()[:24]
+    return h.hexdigest()[:KEY_LENGTH]
 
 
 def module_path(root: Path | None = None) -> Path:
     """Where this checkout's compiled module is (or would be) for this interpreter."""
     suffix = importlib.machinery.EXTENSION_SUFFIXES[0]
     return (root or cache_root()) / key() / f"{MODULE}{suffix}"
+
+
+def prune(root: Path, *, keep: str, count: int = KEEP_BUILDS) -> list[Path]:
+    """Delete older builds in ``root``: all but the ``count`` newest, never ``keep``'s.
+
+    A build is a folder named like ``key()`` holding a ``MODULE`` file; anything else in
+    ``root`` is left alone. Other checkouts or versions on the machine share the root, so a
+    few builds stay (a pruned one only costs its SITL the numba start until it is rebuilt).
+
+    Returns:
+        The folders deleted.
+    """
+    builds = [d for d in root.iterdir() if d.is_dir() and _is_build(d)] if root.is_dir() else []
+    builds.sort(key=lambda d: (d.name == keep, d.stat().st_mtime), reverse=True)
+    gone = []
+    for d in builds[max(count, 1) :]:
+        if d.name != keep:
+            shutil.rmtree(d, ignore_errors=True)
+            gone.append(d)
+    return gone
+
+
+def _is_build(d: Path) -> bool:
+    name = d.name
+    return (len(name) == KEY_LENGTH and all(c in "0123456789abcdef" for c in name)
+            and any(p.name.startswith(MODULE + ".") for p in d.iterdir()))  # fmt: skip
 
 
 def load(path: Path) -> ModuleType:

@@ -4,7 +4,8 @@
 
 ``numba.pycc`` compiles the kernels of ``sitl.aot.EXPORTS`` (the same Python functions numba
 compiles on the fly, never a copy) for this CPU into one CPython extension module, written
-atomically to ``sitl.aot.module_path(DIR)`` (DIR: ``sitl.aot.cache_root()``). The argument
+atomically to ``sitl.aot.module_path(DIR)`` (DIR: ``sitl.aot.cache_root()``); older builds
+there are pruned to the newest ``sitl.aot.KEEP_BUILDS``. The argument
 types come from the kernels themselves: a short flight in the ``coastal_survey`` ocean runs
 every one of them through numba first, and each must have been compiled for exactly one (so
 build in a process of its own, as the command does).
@@ -86,6 +87,7 @@ def build(root: Path | None = None) -> Path:
         if not built.is_file():
             raise BuildError(f"the compiler wrote no {target.name}")
         os.replace(built, target)  # atomic: a starting SITL sees the old file or the new one
+    aot.prune(target.parent.parent, keep=target.parent.name)
     return target
 
 

@@ -74,3 +74,24 @@ def test_key_names_sources_and_cache_root_follows_env(tmp_path, monkeypatch):
     assert aot.cache_root() == tmp_path / "xdg" / "remus-sitl" / "kernels"
     assert len(aot.key()) == 24, f"want 24 hex digits got {aot.key()!r}"
     assert aot.key() == aot.key(), "want a stable key"
+
+
+def _fake_build(root, name, mtime):
+    d = root / name
+    d.mkdir()
+    (d / f"{aot.MODULE}.cpython-311-x86_64-linux-gnu.so").write_bytes(b"\0")
+    os.utime(d, (mtime, mtime))
+    return d
+
+
+def test_prune_keeps_the_newest_builds_and_this_one(tmp_path):
+    builds = [_fake_build(tmp_path, f"{i:024x}", 1000.0 + i) for i in range(6)]
+    other = tmp_path / "notes"  # not a build: left alone
+    other.mkdir()
+    short = _fake_build(tmp_path, "abc", 1.0)  # a name that is no key: left alone
+    gone = aot.prune(tmp_path, keep=builds[0].name, count=3)
+    left = sorted(p.name for p in tmp_path.iterdir())
+    want = sorted([builds[0].name, builds[5].name, builds[4].name, "notes", short.name])
+    assert left == want, f"want {want} left got {left}"
+    assert sorted(gone) == sorted(builds[1:4]), f"want the 3 oldest others deleted got {gone}"
+    assert aot.prune(tmp_path / "absent", keep="x") == [], "want nothing done without a root"
