@@ -86,6 +86,7 @@ class MavlinkVehicle:
         self._script_i = 0
         self._script_link = links.new_link(None, None)
         self._mission_poll = max(1, round(MISSION_POLL_S / sim.dt))
+        self._read_k = -(1 << 62)  # the step the network was last read at (blocks)
 
     @property
     def dt(self) -> float:
@@ -122,10 +123,12 @@ class MavlinkVehicle:
 
         Up to ``max_steps`` steps run as one block when nothing happens in between that a
         client could see or that could change them: the block ends before the next scripted
-        message, at the next step with telemetry due or a mission-protocol poll, after a step
-        with events and at the end of a lock-step budget. So every message goes out at the
-        same simulated instant, with the same content, as with single steps; only the network
-        is read once a block (``sitl.loop`` runs blocks only at ``--speedup max``).
+        message, at the next step with telemetry due or a mission-protocol poll (while an
+        upload is in progress), after a step with events and at the end of a lock-step
+        budget. So every message goes out at the same simulated instant, with the same
+        content, as with single steps; only the network is read less often: at the first
+        block boundary ``max_steps`` steps or more after the last read (``sitl.loop`` runs
+        blocks only at ``--speedup max``, where a read costs more than a block of steps).
 
         Returns:
             Steps run (at least one).
@@ -134,13 +137,15 @@ class MavlinkVehicle:
         while self._script_i < len(script) and script[self._script_i][0] <= k:
             self._handle(self._script_link, script[self._script_i][1])
             self._script_i += 1
-        for link, msg in self.links.poll():
-            self._handle(link, msg)
+        if max_steps <= 1 or k - self._read_k >= max_steps:
+            self._read_k = k
+            for link, msg in self.links.poll():
+                self._handle(link, msg)
         n = self._block(k, max_steps)
         self._send_events(self.sim.step() if n == 1 else self.sim.step_until_event(n))
         ran = self.sim.k - k
         self.pacing.stepped(ran)
-        if self.sim.k % self._mission_poll == 0:
+        if self.sim.k % self._mission_poll == 0 and self.missions.is_busy:
             # Transfer retries and timeouts wait for a remote peer: wall time, not sim time
             # (at --speedup max one simulated second is a few ms and would flood the client).
             self.dispatch.poll_missions(self.wall_now)
@@ -152,8 +157,10 @@ class MavlinkVehicle:
         """Steps from k that may run as one block (see ``step``)."""
         if max_steps <= 1:
             return 1
-        poll = self._mission_poll
-        n = min(max_steps, poll - k % poll, self.pacing.steps_allowed(max_steps))
+        n = min(max_steps, self.pacing.steps_allowed(max_steps))
+        if self.missions.is_busy:
+            poll = self._mission_poll
+            n = min(n, poll - k % poll)
         if self._script_i < len(self._script):
             n = min(n, self._script[self._script_i][0] - k)
         for link in self.links.links:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import pytest
@@ -115,3 +116,26 @@ def test_blocks_of_steps_send_what_single_steps_send_at_the_same_instants():
     assert len(got) == len(want), f"want {len(want)} messages got {len(got)}"
     assert got == want, "want the same messages, bytes and order, as single steps"
     assert (block.core.state == single.core.state).all(), "want the same trajectory"
+
+
+def test_blocks_read_the_network_every_max_steps_steps_or_a_block_later():
+    h = Harness()
+    reads: list[int] = []
+    poll = h.sim.links.poll
+
+    def counted():  # the step each read happens at
+        reads.append(h.core.k)
+        return poll()
+
+    h.sim.links.poll = counted
+    while h.core.k < 2000:
+        h.sim.step(50)
+    gaps = [b - a for a, b in itertools.pairwise(reads)]
+    assert reads[0] == 0, f"want the first read at step 0 got {reads[0]}"
+    assert len(gaps) >= 19, f"want a read every 50-99 steps of 2000 got reads at {reads}"
+    assert min(gaps) >= 50, f"want reads 50 steps apart or more got gaps {gaps}"
+    assert max(gaps) <= 99, f"want reads within 99 steps (a block after 50) got gaps {gaps}"
+    reads.clear()
+    for _ in range(20):
+        h.sim.step()  # single steps (finite speed-ups): every step reads
+    assert len(reads) == 20, f"want 20 reads for 20 single steps got {len(reads)}"
