@@ -78,7 +78,7 @@ def _run_vehicle(v: MavlinkVehicle, steps: int, *, silent: bool) -> tuple[float,
         def enc(sn: Any) -> Any:
             nonlocal sent
             msg = fn(sn)
-            sent += len(msg) if isinstance(msg, tuple) else msg is not None
+            sent += len(msg) if isinstance(msg, list) else msg is not None
             return msg
 
         return enc

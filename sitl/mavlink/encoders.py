@@ -1,7 +1,8 @@
 """Typed state -> wire telemetry (the outbound MAVLink boundary).
 
 A ``Snapshot`` is built at most once per physics step in which something is due; encoders
-turn it into unpacked pymavlink messages that each link packs with its own sequence number.
+turn it into wire values (``sitl.mavlink.framing``: the fields in the order of the dialect's
+message class, no message object) that each link frames with its own sequence number.
 Conventions (ArduSub): home is at the water surface, ``relative_alt = -depth``; AMSL altitude
 is the surface datum minus depth; SCALED_PRESSURE2 is the water-pressure (depth) sensor,
 ``press_abs = 1013.25 hPa + rho g depth``; SERVO_OUTPUT_RAW, RC_CHANNELS and the named values
@@ -40,6 +41,7 @@ from autopilot.state import (
     I_Z,
 )  # fmt: skip
 from sitl.mavlink import nav_telemetry as nav_tm
+from sitl.mavlink.framing import Values
 from sitl.mavlink.imu import ahrs2, raw_imu, scaled_imu2
 from sitl.mavlink.pilot_telemetry import named_values, rc_channels, servo_output_raw
 from sitl.mavlink.power import battery_status, sys_status_battery
@@ -122,15 +124,15 @@ def _cdeg360(a: float) -> int:
     return round(math.degrees(a) * 100.0) % 36000
 
 
-def heartbeat(sn: Snapshot) -> Any:
+def heartbeat(sn: Snapshot) -> Values:
     """HEARTBEAT from a snapshot: a SUBMARINE with an ArduPilot autopilot, as ArduSub."""
-    return mavlink.MAVLink_heartbeat_message(
+    return (
         mavlink.MAV_TYPE_SUBMARINE, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA,
         base_mode(sn.mode, armed=sn.armed), sn.mode, system_status(sn), 3,
     )  # fmt: skip
 
 
-def sys_status(sn: Snapshot) -> Any:
+def sys_status(sn: Snapshot) -> Values:
     """SYS_STATUS from a snapshot: the battery bit is unhealthy in a battery failsafe."""
     b, health = SENSOR_BITS, SENSOR_BITS
     if sn.nav is not None:  # in an ocean the sensors' health (sitl.mavlink.nav_telemetry)
@@ -142,84 +144,76 @@ def sys_status(sn: Snapshot) -> Any:
     elif sn.battery.level or sn.battery.is_empty:
         health &= ~SENSOR_BATTERY
     volts, current, remaining = sys_status_battery(sn.battery)
-    return mavlink.MAVLink_sys_status_message(
-        b, b, health, 0, volts, current, remaining, 0, 0, 0, 0, 0, 0
-    )
+    return (b, b, health, 0, volts, current, remaining, 0, 0, 0, 0, 0, 0)
 
 
-def system_time(sn: Snapshot) -> Any:
+def system_time(sn: Snapshot) -> Values:
     """SYSTEM_TIME from a snapshot."""
-    return mavlink.MAVLink_system_time_message(sn.unix_usec, sn.time_boot_ms)
+    return (sn.unix_usec, sn.time_boot_ms)
 
 
-def attitude(sn: Snapshot) -> Any:
+def attitude(sn: Snapshot) -> Values:
     """ATTITUDE from a snapshot."""
     s = sn.state
-    return mavlink.MAVLink_attitude_message(
-        sn.time_boot_ms, s[I_PHI], s[I_THETA], ssa(s[I_PSI]), s[I_P], s[I_Q], s[I_R]
-    )
+    return (sn.time_boot_ms, s[I_PHI], s[I_THETA], ssa(s[I_PSI]), s[I_P], s[I_Q], s[I_R])
 
 
-def global_position_int(sn: Snapshot) -> Any:
+def global_position_int(sn: Snapshot) -> Values:
     """GLOBAL_POSITION_INT from a snapshot."""
     s, (vn, ve, vd) = sn.state, sn.v_ned
     depth = float(s[I_Z])
-    return mavlink.MAVLink_global_position_int_message(
+    return (
         sn.time_boot_ms, sn.lat_e7, sn.lon_e7, round((sn.home.alt_m - depth) * 1000.0),
         round(-depth * 1000.0), round(vn * 100.0), round(ve * 100.0), round(vd * 100.0),
         _cdeg360(s[I_PSI]),
     )  # fmt: skip
 
 
-def local_position_ned(sn: Snapshot) -> Any:
+def local_position_ned(sn: Snapshot) -> Values:
     """LOCAL_POSITION_NED from a snapshot."""
     s, (vn, ve, vd) = sn.state, sn.v_ned
-    return mavlink.MAVLink_local_position_ned_message(
-        sn.time_boot_ms, s[I_X], s[I_Y], s[I_Z], vn, ve, vd
-    )
+    return (sn.time_boot_ms, s[I_X], s[I_Y], s[I_Z], vn, ve, vd)
 
 
-def vfr_hud(sn: Snapshot) -> Any:
+def vfr_hud(sn: Snapshot) -> Values:
     """VFR_HUD from a snapshot."""
     s, (vn, ve, vd) = sn.state, sn.v_ned
     throttle = round(100.0 * abs(float(s[I_N])) / sn.rpm_max)
-    return mavlink.MAVLink_vfr_hud_message(
+    return (
         s[I_U], math.hypot(vn, ve), _cdeg360(s[I_PSI]) // 100, throttle, sn.home.alt_m - s[I_Z],
         -vd,
     )  # fmt: skip
 
 
-def scaled_pressure2(sn: Snapshot) -> Any:
+def scaled_pressure2(sn: Snapshot) -> Values:
     """SCALED_PRESSURE2 from a snapshot (in an ocean: the depth sensor's reading)."""
     reading = None if sn.nav is None else nav_tm.scaled_pressure2(sn, sn.nav)
     if reading is not None:
         return reading
     press = SURFACE_PRESSURE_HPA + sn.rho_g * max(float(sn.state[I_Z]), 0.0) / 100.0
-    return mavlink.MAVLink_scaled_pressure2_message(
-        sn.time_boot_ms, press, 0.0, WATER_TEMPERATURE_CDEG
-    )
+    return (sn.time_boot_ms, press, 0.0, WATER_TEMPERATURE_CDEG)
 
 
-def scaled_pressure(sn: Snapshot) -> Any:
+def scaled_pressure(sn: Snapshot) -> Values:
     """SCALED_PRESSURE from a snapshot."""
-    return mavlink.MAVLink_scaled_pressure_message(sn.time_boot_ms, SURFACE_PRESSURE_HPA, 0.0, 2000)
+    return (sn.time_boot_ms, SURFACE_PRESSURE_HPA, 0.0, 2000)
 
 
-def ekf_status_report(sn: Snapshot) -> Any:
+def ekf_status_report(sn: Snapshot) -> Values:
     """EKF_STATUS_REPORT from a snapshot (all good, or the navigation's in an ocean)."""
     if sn.nav is not None:
         return nav_tm.ekf_status_report(sn.nav)
-    return mavlink.MAVLink_ekf_status_report_message(EKF_FLAGS_OK, 0.0, 0.0, 0.0, 0.0, 0.0)
+    return (EKF_FLAGS_OK, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
-def gps_raw_int(sn: Snapshot) -> Any:
+def gps_raw_int(sn: Snapshot) -> Values:
     """GPS_RAW_INT from a snapshot (in an ocean with sensors: the receiver's)."""
     if sn.nav is not None and sn.nav.has_sensors:
         return nav_tm.gps_raw_int(sn, sn.nav)
     depth = float(sn.state[I_Z])
     at_surface = depth < sn.surface_depth_m  # no GNSS under water (SURFACE_DEPTH)
     fix = mavlink.GPS_FIX_TYPE_3D_FIX if at_surface else mavlink.GPS_FIX_TYPE_NO_FIX
-    return mavlink.MAVLink_gps_raw_int_message(
+    return (
         sn.time_boot_ms * 1000, fix, sn.lat_e7, sn.lon_e7,
         round((sn.home.alt_m - depth) * 1000.0), 100, 100,
         round(math.hypot(*sn.v_ned[:2]) * 100.0), _cdeg360(float(sn.state[I_PSI])),
@@ -227,29 +221,29 @@ def gps_raw_int(sn: Snapshot) -> Any:
     )  # fmt: skip
 
 
-def home_position(sn: Snapshot) -> Any:
+def home_position(sn: Snapshot) -> Values:
     """HOME_POSITION from a snapshot (x, y: home in the local NED frame)."""
     h = sn.home
-    return mavlink.MAVLink_home_position_message(
+    return (
         round(h.lat_deg * 1e7), round(h.lon_deg * 1e7), round(h.alt_m * 1000.0),
         sn.home_ned[0], sn.home_ned[1], 0.0, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0,
         sn.time_boot_ms * 1000,
     )  # fmt: skip
 
 
-def rpm(sn: Snapshot) -> Any:
+def rpm(sn: Snapshot) -> Values:
     """RPM (ardupilotmega): rpm1 = propeller speed, rpm2 = propeller command (rpm, signed)."""
-    return mavlink.MAVLink_rpm_message(float(sn.state[I_N]), float(sn.cmd[2]))
+    return (float(sn.state[I_N]), float(sn.cmd[2]))
 
 
-def extended_sys_state(sn: Snapshot) -> Any:
+def extended_sys_state(sn: Snapshot) -> Values:
     """EXTENDED_SYS_STATE: ON_GROUND floating at the surface disarmed, else IN_AIR (under way)."""
     floating = float(sn.state[I_Z]) < sn.surface_depth_m and not sn.armed
     landed = MAV_LANDED_STATE_ON_GROUND if floating else MAV_LANDED_STATE_IN_AIR
-    return mavlink.MAVLink_extended_sys_state_message(MAV_VTOL_STATE_UNDEFINED, landed)
+    return (MAV_VTOL_STATE_UNDEFINED, landed)
 
 
-def mission_current(sn: Snapshot) -> Any:
+def mission_current(sn: Snapshot) -> Values:
     """MISSION_CURRENT (``total`` excludes home, as MAVLink asks)."""
     m = sn.mission
     if m.total == 0:
@@ -260,13 +254,15 @@ def mission_current(sn: Snapshot) -> Any:
         state = mavlink.MISSION_STATE_ACTIVE
     else:
         state = mavlink.MISSION_STATE_NOT_STARTED
-    return mavlink.MAVLink_mission_current_message(m.seq, m.total, state, 1 if m.is_active else 2)
+    return (m.seq, m.total, state, 1 if m.is_active else 2)
 
 
+#: What an encoder gives: one message's wire values (``sitl.mavlink.framing``), None (nothing
+#: to send in this mode) or a list of them (NAMED_VALUE_FLOAT: one per name).
+Encoded = Values | list[Values] | None
 _ID = mavlink
-#: Message id -> encoder; an encoder may return None (nothing to send in this mode) or a
-#: tuple of messages (NAMED_VALUE_FLOAT: one per name).
-ENCODERS: dict[int, Callable[[Snapshot], Any]] = {
+#: Message id -> encoder (``Encoded``).
+ENCODERS: dict[int, Callable[[Snapshot], Encoded]] = {
     _ID.MAVLINK_MSG_ID_HEARTBEAT: heartbeat,
     _ID.MAVLINK_MSG_ID_SYS_STATUS: sys_status,
     _ID.MAVLINK_MSG_ID_SYSTEM_TIME: system_time,

@@ -10,12 +10,9 @@ position (m AMSL = surface datum - depth): in an environment, its estimate.
 
 from __future__ import annotations
 
-from typing import Any
-
-from pymavlink.dialects.v20 import ardupilotmega as mavlink
-
 from autopilot.angles import ssa
 from autopilot.state import I_PHI, I_PSI, I_THETA, I_Z
+from sitl.mavlink.framing import Values
 from sitl.mavlink.snapshot import Snapshot
 
 #: IMU temperature reported (cdegC): the water's.
@@ -33,27 +30,24 @@ def _scaled(sn: Snapshot) -> tuple[int, ...] | None:
     return (*acc, *gyro, *mag)
 
 
-def raw_imu(sn: Snapshot) -> Any:
+def raw_imu(sn: Snapshot) -> Values | None:
     """RAW_IMU (first IMU), or None while the plant cannot give a reading."""
     values = _scaled(sn)
     if values is None:
         return None
-    return mavlink.MAVLink_raw_imu_message(sn.time_boot_ms * 1000, *values, 0,
-                                           IMU_TEMPERATURE_CDEG)  # fmt: skip
+    return (sn.time_boot_ms * 1000, *values, 0, IMU_TEMPERATURE_CDEG)
 
 
-def scaled_imu2(sn: Snapshot) -> Any:
+def scaled_imu2(sn: Snapshot) -> Values | None:
     """SCALED_IMU2 (second IMU: the same simulated sensor)."""
     values = _scaled(sn)
     if values is None:
         return None
-    return mavlink.MAVLink_scaled_imu2_message(sn.time_boot_ms, *values, IMU_TEMPERATURE_CDEG)
+    return (sn.time_boot_ms, *values, IMU_TEMPERATURE_CDEG)
 
 
-def ahrs2(sn: Snapshot) -> Any:
+def ahrs2(sn: Snapshot) -> Values:
     """AHRS2: attitude (rad) and position (m AMSL, degE7)."""
     s = sn.state
     alt = sn.home.alt_m - float(s[I_Z])
-    return mavlink.MAVLink_ahrs2_message(float(s[I_PHI]), float(s[I_THETA]),
-                                         ssa(float(s[I_PSI])), alt, sn.lat_e7,
-                                         sn.lon_e7)  # fmt: skip
+    return (float(s[I_PHI]), float(s[I_THETA]), ssa(float(s[I_PSI])), alt, sn.lat_e7, sn.lon_e7)

@@ -25,7 +25,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from sitl.mavlink.addressing import Ids
 from sitl.mavlink.endpoints import Address, UdpEndpoint
-from sitl.mavlink.framing import MAX_BATCH_BYTES, batches, pack
+from sitl.mavlink.framing import MAX_BATCH_BYTES, Values, batches, message, pack, wire_framer
 from sitl.mavlink.streams import StreamTable
 
 log = logging.getLogger(__name__)
@@ -123,6 +123,32 @@ class Link:
         if now or not self.holding:
             self.flush()
         elif self._held_bytes >= MAX_BATCH_BYTES:
+            self.flush(full_only=True)
+
+    def send_values(self, items: list[tuple[int, Values]]) -> None:
+        """Send telemetry given as (message id, wire values), in this order (``send_all``).
+
+        Framed from the values (``framing.wire_framer``) with no message object, the same
+        bytes and sequence numbers as ``send_all`` of their messages; a signed link builds
+        the objects and signs them as pymavlink does.
+        """
+        if self.endpoint is None or self.peer is None:
+            return
+        if self.signed:
+            self.send_all([message(m, v) for m, v in items])
+            return
+        mav, held = self.mav, self._held
+        seq, sysid, compid = mav.seq, self.ids.sysid, self.ids.compid  # SYSID_THISMAV live
+        size = self._held_bytes
+        for m, v in items:
+            frame = wire_framer(m)(v, seq, sysid, compid)
+            held.append(frame)
+            size += len(frame)
+            seq = (seq + 1) & 0xFF
+        mav.seq, self._held_bytes = seq, size
+        if not self.holding:
+            self.flush()
+        elif size >= MAX_BATCH_BYTES:
             self.flush(full_only=True)
 
     def flush(self, *, full_only: bool = False) -> None:

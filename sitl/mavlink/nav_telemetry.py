@@ -26,12 +26,11 @@ and a ``NavView``, and:
 
 from __future__ import annotations
 
-from typing import Any
-
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from sitl.core import Simulation
 from sitl.geo import lat_lon_e7
+from sitl.mavlink.framing import Values
 from sitl.mavlink.snapshot import NavView, Snapshot
 from sitl.ocean import Health
 from sitl.ocean.layout import E_CURRENT
@@ -129,20 +128,20 @@ def dvl_present(nav: NavView) -> int:
     return _DVL_SENSOR if nav.altitude_range_m is not None else 0
 
 
-def ekf_status_report(nav: NavView) -> Any:
+def ekf_status_report(nav: NavView) -> Values:
     """EKF_STATUS_REPORT from the navigation (flags and test ratios)."""
     h = Health(nav.health)
 
     def ratio(ok: int) -> float:
         return 0.0 if h & ok else 1.0
 
-    return mavlink.MAVLink_ekf_status_report_message(
+    return (
         ekf_flags(nav), ratio(_DVL_HEALTH), nav.pos_sd_m / POS_SD_UNIT_M, ratio(Health.DEPTH),
         ratio(Health.COMPASS), ratio(Health.DVL_BOTTOM),
     )  # fmt: skip
 
 
-def gps_raw_int(sn: Snapshot, nav: NavView) -> Any:
+def gps_raw_int(sn: Snapshot, nav: NavView) -> Values:
     """GPS_RAW_INT of the receiver: a 3D fix only while it has one."""
     fixed = bool(nav.health & Health.GPS)
     if not nav.gps_fitted:
@@ -153,41 +152,40 @@ def gps_raw_int(sn: Snapshot, nav: NavView) -> Any:
     alt = round(sn.home.alt_m * 1000.0) if fixed else 0  # the antenna is at the surface
     dop = DOP_FIX if fixed else DOP_UNKNOWN
     vel, cog = 65535, 65535  # this receiver model reports position only
-    return mavlink.MAVLink_gps_raw_int_message(
+    return (
         sn.time_boot_ms * 1000, fix_type, lat, lon, alt, dop, dop, vel, cog,
         GPS_SATELLITES if fixed else 0,
     )  # fmt: skip
 
 
-def distance_sensor(sn: Snapshot) -> Any:
+def distance_sensor(sn: Snapshot) -> Values | None:
     """DISTANCE_SENSOR: the DVL altitude (downward), or None without bottom lock."""
     nav = sn.nav
     if nav is None or nav.altitude_m is None or nav.altitude_range_m is None:
         return None
     lo, hi = nav.altitude_range_m
     cov = min(254, round((nav.altitude_sd_m * 100.0) ** 2))
-    return mavlink.MAVLink_distance_sensor_message(
+    return (
         sn.time_boot_ms, round(lo * 100.0), round(hi * 100.0),
         min(65535, max(0, round(nav.altitude_m * 100.0))), mavlink.MAV_DISTANCE_SENSOR_ULTRASOUND,
         0, mavlink.MAV_SENSOR_ROTATION_PITCH_270, cov,
     )  # fmt: skip
 
 
-def scaled_pressure2(sn: Snapshot, nav: NavView) -> Any:
+def scaled_pressure2(sn: Snapshot, nav: NavView) -> Values | None:
     """SCALED_PRESSURE2 from the depth sensor's reading (hPa), or None with perfect sensors."""
     if nav.pressure_pa is None:
         return None
-    return mavlink.MAVLink_scaled_pressure2_message(sn.time_boot_ms, nav.pressure_pa / 100.0,
-                                                    0.0, 1500)  # fmt: skip
+    return (sn.time_boot_ms, nav.pressure_pa / 100.0, 0.0, 1500)
 
 
-def nav_named_values(sn: Snapshot) -> tuple[Any, ...]:
+def nav_named_values(sn: Snapshot) -> list[Values]:
     """NAMED_VALUE_FLOAT NavErr (and RFTarget in SURFTRAK, m) in an ocean, else nothing."""
     nav = sn.nav
     if nav is None:
-        return ()
+        return []
     values = [(b"NavErr", nav.nav_error_m)]
     if nav.rf_target_m is not None:
         values.append((b"RFTarget", nav.rf_target_m))
     t = sn.time_boot_ms
-    return tuple(mavlink.MAVLink_named_value_float_message(t, name, v) for name, v in values)
+    return [(t, name, v) for name, v in values]

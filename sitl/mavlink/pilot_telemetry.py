@@ -12,10 +12,7 @@ camera, lights or tether), and RTF, the achieved real-time factor.
 
 from __future__ import annotations
 
-from typing import Any
-
-from pymavlink.dialects.v20 import ardupilotmega as mavlink
-
+from sitl.mavlink.framing import Values
 from sitl.mavlink.snapshot import Snapshot
 
 PWM_CENTRE, PWM_HALF_RANGE = 1500, 400
@@ -39,7 +36,7 @@ def _pwm(value: float, limit: float) -> int:
     return round(PWM_CENTRE + PWM_HALF_RANGE * max(-1.0, min(1.0, value / limit)))
 
 
-def servo_output_raw(sn: Snapshot) -> Any:
+def servo_output_raw(sn: Snapshot) -> Values:
     """SERVO_OUTPUT_RAW: the commanded stern plane, rudder and propeller on their outputs."""
     ds, dr, n = sn.cmd
     by_function = {
@@ -48,20 +45,20 @@ def servo_output_raw(sn: Snapshot) -> Any:
     }  # fmt: skip
     pwm = [by_function.get(f, 0) for f in sn.servo_functions[:8]]
     pwm += [0] * (8 - len(pwm))
-    return mavlink.MAVLink_servo_output_raw_message(sn.time_boot_ms * 1000 % UINT32_WRAP, 0, *pwm)
+    return (sn.time_boot_ms * 1000 % UINT32_WRAP, 0, *pwm)
 
 
-def rc_channels(sn: Snapshot) -> Any:
+def rc_channels(sn: Snapshot) -> Values:
     """RC_CHANNELS: the 18 channels the vehicle reads now (us)."""
     ch = list(sn.rc[:18]) + [0] * (18 - len(sn.rc))
-    return mavlink.MAVLink_rc_channels_message(sn.time_boot_ms, len(sn.rc), *ch, RSSI_UNKNOWN)
+    return (sn.time_boot_ms, len(sn.rc), *ch, RSSI_UNKNOWN)
 
 
-def named_values(sn: Snapshot) -> tuple[Any, ...]:
+def named_values(sn: Snapshot) -> list[Values]:
     """ArduSub's NAMED_VALUE_FLOATs that exist here, and RTF."""
     t, p = sn.time_boot_ms, sn.pilot
     values = ((b"RTF", sn.rtf),) + (
         ((b"PilotGain", p.gain), (b"InputHold", float(p.input_hold)),
          (b"RollPitch", float(p.roll_pitch))) if p is not None else ()
     )  # fmt: skip
-    return tuple(mavlink.MAVLink_named_value_float_message(t, name, v) for name, v in values)
+    return [(t, name, v) for name, v in values]

@@ -11,10 +11,9 @@ BATT_MONITOR = 0.
 
 from __future__ import annotations
 
-from typing import Any
-
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from sitl.mavlink.framing import Values
 from sitl.mavlink.snapshot import BatteryView
 
 UINT16_MAX, INT16_MAX = 65535, 32767
@@ -37,14 +36,14 @@ def sys_status_battery(b: BatteryView | None) -> tuple[int, int, int]:
             remaining_pct(b))  # fmt: skip
 
 
-def battery_status(b: BatteryView | None) -> Any:
+def battery_status(b: BatteryView | None) -> Values | None:
     """BATTERY_STATUS of the pack, or None without a battery model."""
     if b is None:
         return None
     volts = [min(round(b.voltage_v * 1000.0), UINT16_MAX - 1)] + [UINT16_MAX] * 9
     state = mavlink.MAV_BATTERY_CHARGE_STATE_EMERGENCY if b.is_empty else _CHARGE_STATE[b.level]
     left = 0 if b.time_remaining_s is None else max(1, round(b.time_remaining_s))
-    return mavlink.MAVLink_battery_status_message(
+    return (
         0, mavlink.MAV_BATTERY_FUNCTION_ALL, mavlink.MAV_BATTERY_TYPE_LION, INT16_MAX, volts,
         round(b.current_a * 100.0), round(b.used_mah), round(b.used_wh * HJ_PER_WH),
         remaining_pct(b), left, state,

@@ -10,13 +10,11 @@ these is sent in MANUAL. Inputs are SI and radians; the encodings are MAVLink's.
 from __future__ import annotations
 
 import math
-from typing import Any
-
-from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from autopilot.angles import ssa
 from autopilot.state import I_PSI, I_U, I_X, I_Y, I_Z
 from sitl.core import Targets
+from sitl.mavlink.framing import Values
 from sitl.mavlink.snapshot import Snapshot
 from sitl.vehicle.modes import Mode
 
@@ -33,7 +31,7 @@ def _target_mask(t: Targets) -> int:
     return mask | (0 if t.yaw_rate is not None else 2048)
 
 
-def position_target_global_int(sn: Snapshot) -> Any:
+def position_target_global_int(sn: Snapshot) -> Values | None:
     """POSITION_TARGET_GLOBAL_INT from a snapshot; in AUTO lat/lon are the current target's."""
     t = sn.targets
     if sn.mode == MODE_MANUAL:
@@ -42,26 +40,26 @@ def position_target_global_int(sn: Snapshot) -> Any:
     a = sn.auto
     if a is not None and a.lat_e7 is not None and a.lon_e7 is not None:
         mask, lat, lon = mask & ~3, a.lat_e7, a.lon_e7  # x/y valid: the waypoint
-    return mavlink.MAVLink_position_target_global_int_message(
+    return (
         sn.time_boot_ms, 6, mask, lat, lon,
         -(t.depth if t.depth is not None else 0.0), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
         ssa(t.heading or 0.0), t.yaw_rate or 0.0,
     )  # fmt: skip
 
 
-def position_target_local_ned(sn: Snapshot) -> Any:
+def position_target_local_ned(sn: Snapshot) -> Values | None:
     """POSITION_TARGET_LOCAL_NED from a snapshot."""
     t, s = sn.targets, sn.state
     if sn.mode == MODE_MANUAL:
         return None
-    return mavlink.MAVLink_position_target_local_ned_message(
+    return (
         sn.time_boot_ms, 1, _target_mask(t), s[I_X], s[I_Y],
         t.depth if t.depth is not None else 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
         ssa(t.heading or 0.0), t.yaw_rate or 0.0,
     )  # fmt: skip
 
 
-def attitude_target(sn: Snapshot) -> Any:
+def attitude_target(sn: Snapshot) -> Values | None:
     """ATTITUDE_TARGET from a snapshot: the accepted pitch setpoint and heading target.
 
     The pitch is the accepted pitch setpoint while the vertical channel holds a pitch
@@ -80,12 +78,10 @@ def attitude_target(sn: Snapshot) -> Any:
     mask = ATT_ROLL_RATE_IGNORE | ATT_PITCH_RATE_IGNORE
     mask |= 0 if pitch is not None else ATT_ATTITUDE_IGNORE
     mask |= 0 if t.yaw_rate is not None else ATT_YAW_RATE_IGNORE
-    return mavlink.MAVLink_attitude_target_message(
-        sn.time_boot_ms, mask, q, 0.0, 0.0, t.yaw_rate or 0.0, abs(t.rpm) / sn.rpm_max
-    )
+    return (sn.time_boot_ms, mask, q, 0.0, 0.0, t.yaw_rate or 0.0, abs(t.rpm) / sn.rpm_max)
 
 
-def nav_controller_output(sn: Snapshot) -> Any:
+def nav_controller_output(sn: Snapshot) -> Values | None:
     """NAV_CONTROLLER_OUTPUT from a snapshot (bearings in deg 0..359).
 
     nav_pitch = the smoothed pitch reference (deg); alt_error = depth - target depth (= target
@@ -103,6 +99,4 @@ def nav_controller_output(sn: Snapshot) -> Any:
     if a is not None:
         target = round(math.degrees(a.target_bearing)) % 360
         wp_dist, xtrack = min(round(a.wp_dist), 65535), a.cross_track
-    return mavlink.MAVLink_nav_controller_output_message(
-        0.0, math.degrees(t.pitch or 0.0), nav, target, wp_dist, alt_error, aspd_error, xtrack
-    )
+    return (0.0, math.degrees(t.pitch or 0.0), nav, target, wp_dist, alt_error, aspd_error, xtrack)

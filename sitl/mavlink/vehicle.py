@@ -22,7 +22,8 @@ from sitl.core import Simulation
 from sitl.geo import lat_lon_e7
 from sitl.mavlink.addressing import Ids
 from sitl.mavlink.dispatch import Dispatcher
-from sitl.mavlink.encoders import ENCODERS
+from sitl.mavlink.encoders import ENCODERS, Encoded
+from sitl.mavlink.framing import Values, message
 from sitl.mavlink.link import LinkSet
 from sitl.mavlink.live_snapshot import LiveSnapshot
 from sitl.mavlink.mission_protocol import MissionProtocol
@@ -191,16 +192,16 @@ class MavlinkVehicle:
         if not work:
             return
         sn = LiveSnapshot(self)  # fields computed as the due encoders read them
-        cache: dict[int, Any] = {}
+        cache: dict[int, Encoded] = {}
         for link, ids in work:
-            out: list[Any] = []
+            out: list[tuple[int, Values]] = []
             for m in ids:
-                msg = cache[m] if m in cache else cache.setdefault(m, ENCODERS[m](sn))
-                if isinstance(msg, tuple):
-                    out.extend(msg)
-                elif msg is not None:
-                    out.append(msg)
-            link.send_all(out)
+                values = cache[m] if m in cache else cache.setdefault(m, ENCODERS[m](sn))
+                if type(values) is tuple:
+                    out.append((m, values))
+                elif values is not None:  # several of one message (NAMED_VALUE_FLOAT)
+                    out.extend((m, v) for v in values)
+            link.send_values(out)
         if mavlink.MAVLINK_MSG_ID_HEARTBEAT in cache:
             self.last_heartbeat_wall = self.wall_now
 
@@ -240,9 +241,18 @@ class MavlinkVehicle:
         )  # fmt: skip
 
     def message_now(self, msgid: int) -> Any:
-        """One message as it would be streamed now (REQUEST_MESSAGE); None if there is none."""
+        """One message as it would be streamed now (REQUEST_MESSAGE), a pymavlink object.
+
+        None if there is none now; a tuple of them where the encoder gives several
+        (NAMED_VALUE_FLOAT).
+        """
         enc = ENCODERS.get(msgid)
-        return enc(LiveSnapshot(self)) if enc is not None else None
+        values = enc(LiveSnapshot(self)) if enc is not None else None
+        if values is None:
+            return None
+        if isinstance(values, list):
+            return tuple(message(msgid, v) for v in values)
+        return message(msgid, values)
 
     def hold_telemetry(self, on: bool) -> None:
         """Send telemetry in full datagrams (``LinkSet.hold``): for ``--speedup max``."""

@@ -8,6 +8,7 @@ from dataclasses import replace
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from sitl.mavlink.encoders import ENCODERS
+from sitl.mavlink.framing import frame, message
 from sitl.mavlink.streams import GROUPS
 from tests.sitl.sim_harness import Harness
 
@@ -90,16 +91,15 @@ def test_every_message_packs_after_a_month_of_simulated_time():
     sn = h.sim.snapshot()
     ms = round(LONG_MISSION_S * 1000)
     sn = replace(sn, time_boot_ms=ms, unix_usec=sn.unix_usec + ms * 1000)
-    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
     for msg_id, encode in ENCODERS.items():
         out = encode(sn)
-        for m in out if isinstance(out, tuple) else () if out is None else (out,):
+        for values in out if isinstance(out, list) else () if out is None else (out,):
             try:
-                m.pack(mav)
+                frame(msg_id, values, 0, 1, 1)
             except struct.error as exc:
                 raise AssertionError(f"want message {msg_id} packed at t={LONG_MISSION_S:.0f} s "
                                      f"got {exc}") from None  # fmt: skip
-    servo = ENCODERS[mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW](sn)
+    servo = message(36, ENCODERS[mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW](sn))
     assert servo.time_usec == ms * 1000 % (1 << 32), (
         f"want time_usec {ms * 1000 % (1 << 32)} (wrapped) got {servo.time_usec}"
     )

@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
+import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from sitl.mavlink.encoders import ENCODERS
-from sitl.mavlink.framing import MAX_BATCH_BYTES, batches, pack
-from tests.sitl.sim_harness import flying
+from sitl.mavlink.framing import MAX_BATCH_BYTES, Values, batches, frame, message, pack
+from sitl.mavlink.live_snapshot import LiveSnapshot
+from tests.sitl.sim_harness import Harness, flying
 
 KEY = bytes(range(32))
 
@@ -34,6 +37,60 @@ def test_frames_equal_pymavlink_pack_for_every_streamed_message_and_sequence():
             for m in msgs:
                 want, got = m.pack(theirs), pack(m, ours)
                 assert got == want, f"{m.get_type()} seq {seq}: want {want.hex()} got {got.hex()}"
+
+
+def _wire_values() -> list[tuple[int, Values]]:
+    """Every encoder's wire values: flying in the default environment and in an ocean (with
+    the DVL's bottom lock for DISTANCE_SENSOR)."""
+    ocean = Harness(environment="coastal_survey", seed=3)
+    ocean.core.arm()
+    ocean.core.set_mode("GUIDED")
+    ocean.core.set_rpm(1500)
+    ocean.core.set_depth(5.0)
+    ocean.run(2.0)
+    full = ocean.sim.snapshot()
+    assert full.nav is not None
+    locked = replace(full, nav=replace(full.nav, altitude_m=15.08, altitude_range_m=(0.5, 30.0)))
+    out: list[tuple[int, Values]] = []
+    for sn in (LiveSnapshot(flying(2.0).sim), LiveSnapshot(ocean.sim), locked):
+        for msgid, enc in sorted(ENCODERS.items()):
+            got = enc(sn)
+            out.extend(
+                (msgid, v) for v in (got if isinstance(got, list) else [got]) if v is not None
+            )
+    return out
+
+
+def test_wire_frames_equal_pymavlink_pack_for_every_encoder_and_sequence():
+    items = _wire_values()
+    kinds = {m for m, _ in items}
+    assert kinds == set(ENCODERS), (
+        f"want every encoder to give values, none from {set(ENCODERS) - kinds}"
+    )
+    for seq in (0, 1, 200, 255):
+        for sysid, compid in ((1, 1), (42, 191)):
+            theirs = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=compid)
+            theirs.seq = seq
+            for msgid, values in items:
+                want = message(msgid, values).pack(theirs)
+                got = frame(msgid, values, seq, sysid, compid)
+                assert got == want, f"{msgid} seq {seq}: want {want.hex()} got {got.hex()}"
+
+
+def test_wire_order_arrays_and_extension_defaults_come_from_the_dialect():
+    # BATTERY_STATUS: reordered on the wire (int32 first), a uint16[10] array, and the
+    # extensions (voltages_ext, mode, fault_bitmask) left to their defaults.
+    volts = [29612] + [65535] * 9
+    values = (0, 0, 3, 32767, volts, 150, 12346, 13320, 63, 3600, 2)
+    (back,) = mavlink.MAVLink(None).parse_buffer(frame(147, values, 9, 1, 1))
+    assert back.voltages == volts, f"want {volts} got {back.voltages}"
+    assert (back.current_consumed, back.energy_consumed) == (12346, 13320), f"got {back}"
+    assert (back.time_remaining, back.charge_state, back.mode) == (3600, 2, 0)
+    assert list(back.voltages_ext) == [0, 0, 0, 0]
+    with pytest.raises(TypeError, match="BATTERY_STATUS: want 14 values got 8"):
+        frame(147, values[:8], 0, 1, 1)  # battery_remaining has no default
+    with pytest.raises(TypeError, match="ATTITUDE: want 7 values got 8"):
+        frame(30, (0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0), 0, 1, 1)
 
 
 def test_a_signed_link_keeps_pymavlink_framing():

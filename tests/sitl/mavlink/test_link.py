@@ -155,3 +155,38 @@ def test_hold_applies_to_links_made_later_and_releasing_it_sends_what_waits():
     got = [m.get_type() for m in mavlink.MAVLink(None).parse_buffer(data) or []]
     assert got == ["ATTITUDE", "ATTITUDE"], f"want both held messages got {got}"
     links.close()
+
+
+def _attitude_values(n: int) -> list:
+    return [(mavlink.MAVLINK_MSG_ID_ATTITUDE, (i, 0.1, 0.2, 0.3, 0.0, 0.0, 0.0)) for i in range(n)]
+
+
+def test_wire_values_leave_as_their_messages_would_held_or_not_sequence_numbers_shared():
+    for holding in (False, True):
+        objects, objects_cap = _held_link()
+        values, values_cap = _held_link()
+        objects.holding = values.holding = holding
+        for _ in range(100):  # past a sequence-number wrap, several full datagrams
+            objects.send_all(_attitudes(3))
+            values.send_values(_attitude_values(3))
+            objects.send(mavlink.MAVLink_command_ack_message(400, 0))
+            values.send(mavlink.MAVLink_command_ack_message(400, 0))
+        objects.flush()
+        values.flush()
+        assert values_cap.sent == objects_cap.sent, f"holding {holding}: datagrams differ"
+
+
+def test_a_signed_link_signs_wire_values():
+    from sitl.mavlink.link import Link
+    from sitl.mavlink.streams import StreamTable
+
+    cap = _Capture()
+    link = Link(cap, ("127.0.0.1", 9), ids=Ids(1, 1), streams=StreamTable(0.01, available={0}),
+                signing_key=KEY)  # fmt: skip
+    link.send_values(_attitude_values(2))
+    strict = mavlink.MAVLink(None)
+    strict.signing.secret_key = KEY
+    got = [m for d in cap.sent for m in strict.parse_buffer(d) or []]
+    assert [m.get_type() for m in got] == ["ATTITUDE", "ATTITUDE"], f"got {got}"
+    assert all(m.get_signed() for m in got), "want every frame signed with the key"
+    assert [m.time_boot_ms for m in got] == [0, 1]

@@ -6,6 +6,7 @@ import pickle
 from dataclasses import fields
 
 from sitl.mavlink.encoders import ENCODERS
+from sitl.mavlink.framing import frame
 from sitl.mavlink.live_snapshot import FIELDS, LiveSnapshot
 from sitl.mavlink.snapshot import Snapshot
 from tests.sitl.sim_harness import flying
@@ -32,7 +33,7 @@ def test_every_encoder_packs_the_same_from_a_live_snapshot():
     full = h.sim.snapshot()
     for msgid, enc in ENCODERS.items():
         a, b = enc(LiveSnapshot(h.sim)), enc(full)
-        a, b = (a if isinstance(a, tuple) else (a,)), (b if isinstance(b, tuple) else (b,))
-        got = [m.pack(h.link.mav) if m is not None else None for m in a]
-        want = [m.pack(h.link.mav) if m is not None else None for m in b]
+        a, b = (a if isinstance(a, list) else [a]), (b if isinstance(b, list) else [b])
+        got = [frame(msgid, v, 0, 1, 1) if v is not None else None for v in a]
+        want = [frame(msgid, v, 0, 1, 1) if v is not None else None for v in b]
         assert got == want, f"message {msgid}: want {want} got {got}"

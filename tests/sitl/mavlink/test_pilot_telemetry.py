@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 
+from sitl.mavlink.framing import message
 from sitl.mavlink.pilot_telemetry import servo_output_raw
 from tests.sitl.sim_harness import Harness
 
@@ -15,7 +16,7 @@ def test_servo_outputs_follow_their_functions_and_signs():
     h = Harness()
     sn = h.sim.snapshot()
     sn = replace(sn, cmd=(FIN_MAX, -FIN_MAX / 2, 3000.0), servo_functions=(33, 19, 0, 21, 70))
-    m = servo_output_raw(sn)
+    m = message(36, servo_output_raw(sn))
     got = (m.servo1_raw, m.servo2_raw, m.servo3_raw, m.servo4_raw, m.servo5_raw, m.servo6_raw)
     assert got == (1700, 1900, 0, 1300, 1700, 0), "motor, +stern plane, none, -rudder, throttle"
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from sitl.mavlink.framing import message
 from sitl.mavlink.power import battery_status, sys_status_battery
 from sitl.mavlink.snapshot import BatteryView
 
@@ -12,7 +13,7 @@ PACK = BatteryView(voltage_v=29.612, current_a=1.5, used_mah=12345.6, used_wh=37
 
 
 def test_battery_status_units():
-    m = battery_status(PACK)
+    m = message(147, battery_status(PACK))
     assert m.voltages[0] == 29612
     assert set(m.voltages[1:]) == {65535}
     assert m.current_battery == 150, "cA"
@@ -21,8 +22,8 @@ def test_battery_status_units():
     assert (m.battery_remaining, m.time_remaining) == (63, 3600)
     assert m.charge_state == mavlink.MAV_BATTERY_CHARGE_STATE_LOW
     assert m.type == mavlink.MAV_BATTERY_TYPE_LION
-    empty = battery_status(BatteryView(**{**{f: getattr(PACK, f) for f in PACK.__slots__},
-                                          "is_empty": True}))  # fmt: skip
+    drained = BatteryView(**{**{f: getattr(PACK, f) for f in PACK.__slots__}, "is_empty": True})
+    empty = message(147, battery_status(drained))
     assert empty.charge_state == mavlink.MAV_BATTERY_CHARGE_STATE_EMERGENCY
 
 
