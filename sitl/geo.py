@@ -54,17 +54,25 @@ def ned_of(lat_deg: float, lon_deg: float, *, origin: Home | GeoPoint) -> Point:
     return Point(north=north, east=east)
 
 
+def _lat_lon(north_m: float, east_m: float, origin: Home | GeoPoint) -> tuple[float, float]:
+    lat = origin.lat_deg + north_m / M_PER_DEG_LAT
+    lon = origin.lon_deg + east_m / (M_PER_DEG_LAT * math.cos(math.radians(origin.lat_deg)))
+    return (lat, lon)
+
+
 def geo_of(point: Point, *, origin: Home | GeoPoint) -> GeoPoint:
     """Inverse of ``ned_of``: the lat/lon (deg) of a NED point; altitude = the origin's."""
-    lat = origin.lat_deg + point.north / M_PER_DEG_LAT
-    lon = origin.lon_deg + point.east / (M_PER_DEG_LAT * math.cos(math.radians(origin.lat_deg)))
+    lat, lon = _lat_lon(point.north, point.east, origin)
     return GeoPoint(lat_deg=lat, lon_deg=lon, alt_m=origin.alt_m)
 
 
 def lat_lon_e7(north_m: float, east_m: float, *, origin: Home | GeoPoint) -> tuple[int, int]:
-    """The MAVLink encoding (degE7 integers) of a NED point's lat/lon."""
-    g = geo_of(Point(north=north_m, east=east_m), origin=origin)
-    return (round(g.lat_deg * 1e7), round(g.lon_deg * 1e7))
+    """The MAVLink encoding (degE7 integers) of a NED point's lat/lon.
+
+    ``geo_of``'s projection with no point objects: the telemetry projects at 10 Hz.
+    """
+    lat, lon = _lat_lon(north_m, east_m, origin)
+    return (round(lat * 1e7), round(lon * 1e7))
 
 
 #: The ArduSub autotest start (Tools/autotest/ardusub.py): lat, lon (deg), 0 m, heading 185 deg.

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import inspect
 import struct
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from operator import itemgetter
 from typing import Any
 
@@ -40,7 +40,8 @@ Framer = Callable[..., bytes]
 #: Frames a message's wire values: (values, seq, sysid, compid) -> the frame.
 WireFramer = Callable[[Values, int, int, int], bytes]
 _FRAMERS: dict[int, Framer] = {}
-_WIRE_FRAMERS: dict[int, WireFramer] = {}
+#: The wire framers built so far, by message id (``wire_framer`` builds the others).
+WIRE_FRAMERS: dict[int, WireFramer] = {}
 _NO_DEFAULT = inspect.Parameter.empty
 
 
@@ -49,43 +50,50 @@ def message_class(msgid: int) -> Any:
     return mavlink.mavlink_map[msgid]
 
 
-def _wire_order(cls: Any) -> tuple[Callable[[Values], Sequence[Any]] | None, Values]:
-    """(constructor-order values -> payload struct arguments, None if the same; defaults).
+def _wire_plan(cls: Any) -> tuple[int, Callable[[Values], Values], bool, Any]:
+    """How constructor-order values become the payload struct's arguments, from the class.
 
-    The defaults hold one entry per field (``inspect.Parameter.empty`` where there is none);
-    the reorder flattens arrays (all but ``char`` ones) as pymavlink's ``pack`` does.
+    Returns ``(n, complete, arrays, pick)``: a message with ``n`` fields; ``complete`` gives
+    trailing fields left out the constructor's defaults and flattens arrays (all but
+    ``char`` ones) to their length, as pymavlink's ``pack`` does (needed when the length is
+    not ``n`` or when the message has ``arrays``); ``pick`` (an ``itemgetter``, None when
+    the order is the same) puts the fields in their wire order.
     """
     names = list(cls.fieldnames)
     params = list(inspect.signature(cls.__init__).parameters.values())[1:]
     if [p.name for p in params] != names:
         raise TypeError(f"{cls.msgname}: constructor arguments are not its fields")
+    n = len(names)
     defaults = tuple(p.default for p in params)
+    tails = {i: defaults[i:] for i in range(n + 1) if _NO_DEFAULT not in defaults[i:]}
     types = dict(zip(names, cls.fieldtypes, strict=True))
-    wire = zip(cls.ordered_fieldnames, cls.array_lengths, strict=True)
-    plan = [(names.index(n), 0 if types[n] == "char" else length) for n, length in wire]
-    if any(length for _, length in plan):
+    lengths = dict(zip(cls.ordered_fieldnames, cls.array_lengths, strict=True))
+    arrays = [(i, lengths[f]) for i, f in enumerate(names) if lengths[f] and types[f] != "char"]
+    start: dict[str, int] = {}  # a field's first index once its arrays are flattened
+    flat_n = 0
+    for i, f in enumerate(names):
+        start[f] = flat_n
+        flat_n += lengths[f] if (i, lengths[f]) in arrays else 1
+    order = [start[f] + j for f in cls.ordered_fieldnames
+             for j in range(lengths[f] if types[f] != "char" and lengths[f] else 1)]  # fmt: skip
 
-        def flat(v: Values) -> list[Any]:
-            out: list[Any] = []
-            for i, length in plan:
-                if length:
-                    out.extend(v[i][j] for j in range(length))
-                else:
-                    out.append(v[i])
-            return out
+    def complete(v: Values) -> Values:
+        if len(v) != n:
+            tail = tails.get(len(v))
+            if tail is None:
+                raise TypeError(f"{cls.msgname}: want {n} values got {len(v)}")
+            v = v + tail
+        if arrays:
+            flat: Values = ()
+            j = 0
+            for i, length in arrays:
+                flat += v[j:i] + tuple(v[i][:length])
+                j = i + 1
+            v = flat + v[j:]
+        return v
 
-        return flat, defaults
-    perm = [i for i, _ in plan]
-    if perm == list(range(len(names))):
-        return None, defaults
-    return itemgetter(*perm), defaults
-
-
-def _framed(payload: bytes, seq: int, sysid: int, compid: int, msgid: int, extra: bytes) -> bytes:
-    """The unsigned MAVLink 2 frame of a payload (``extra``: the message's crc_extra byte)."""
-    body = payload.rstrip(b"\0") or payload[:1]  # MAVLink 2 trims trailing zeros
-    head = _HEADER.pack(len(body), 0, 0, seq, sysid, compid, msgid & 0xFFFF, msgid >> 16) + body
-    return MAGIC_V2 + head + _CRC.pack(mcrf4xx(head + extra))
+    pick = None if order == list(range(flat_n)) else itemgetter(*order)
+    return n, complete, bool(arrays), pick
 
 
 def wire_framer(msgid: int) -> WireFramer:
@@ -96,26 +104,34 @@ def wire_framer(msgid: int) -> WireFramer:
     Raises:
         KeyError: The dialect has no such message.
     """
-    framer = _WIRE_FRAMERS.get(msgid)
+    framer = WIRE_FRAMERS.get(msgid)
     if framer is not None:
         return framer
     cls = message_class(msgid)
-    order, defaults = _wire_order(cls)
-    n = len(defaults)
-    payload_pack, extra = cls.unpacker.pack, bytes((cls.crc_extra,))
-
-    def complete(v: Values) -> Values:
-        if len(v) > n or any(d is _NO_DEFAULT for d in defaults[len(v) :]):
-            raise TypeError(f"{cls.msgname}: want {n} values got {len(v)}")
-        return v + defaults[len(v) :]
+    n, complete, arrays, pick = _wire_plan(cls)
+    payload_pack = cls.unpacker.pack
+    frame_payload = _payload_framer(msgid, cls.crc_extra)
 
     def framed(v: Values, seq: int, sysid: int, compid: int) -> bytes:
-        if len(v) != n:
+        if arrays or len(v) != n:
             v = complete(v)
-        payload = payload_pack(*v) if order is None else payload_pack(*order(v))
-        return _framed(payload, seq, sysid, compid, msgid, extra)
+        payload = payload_pack(*v) if pick is None else payload_pack(*pick(v))
+        return frame_payload(payload, seq, sysid, compid)
 
-    _WIRE_FRAMERS[msgid] = framed
+    WIRE_FRAMERS[msgid] = framed
+    return framed
+
+
+def _payload_framer(msgid: int, crc_extra: int) -> Callable[[bytes, int, int, int], bytes]:
+    """(payload, seq, sysid, compid) -> the unsigned MAVLink 2 frame of one message id."""
+    head_pack, crc_pack = _HEADER.pack, _CRC.pack
+    lo, hi, extra = msgid & 0xFFFF, msgid >> 16, bytes((crc_extra,))
+
+    def framed(payload: bytes, seq: int, sysid: int, compid: int) -> bytes:
+        body = payload.rstrip(b"\0") or payload[:1]  # MAVLink 2 trims trailing zeros
+        head = head_pack(len(body), 0, 0, seq, sysid, compid, lo, hi) + body
+        return MAGIC_V2 + head + crc_pack(mcrf4xx(head + extra))
+
     return framed
 
 
@@ -139,10 +155,10 @@ def message(msgid: int, values: Values) -> Any:
 
 def _framer(msgid: int) -> Framer:
     """The framing of one message id: called by the message's ``pack`` with its payload."""
+    frame_payload = _payload_framer(msgid, message_class(msgid).crc_extra)
 
     def framing(mav: Any, crc_extra: int, payload: bytes, force_mavlink1: bool = False) -> bytes:
-        return _framed(payload, mav.seq, mav.srcSystem, mav.srcComponent, msgid,
-                       bytes((crc_extra,)))  # fmt: skip
+        return frame_payload(payload, mav.seq, mav.srcSystem, mav.srcComponent)
 
     return framing
 

@@ -25,7 +25,15 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from sitl.mavlink.addressing import Ids
 from sitl.mavlink.endpoints import Address, UdpEndpoint
-from sitl.mavlink.framing import MAX_BATCH_BYTES, Values, batches, message, pack, wire_framer
+from sitl.mavlink.framing import (
+    MAX_BATCH_BYTES,
+    WIRE_FRAMERS,
+    Values,
+    batches,
+    message,
+    pack,
+    wire_framer,
+)
 from sitl.mavlink.streams import StreamTable
 
 log = logging.getLogger(__name__)
@@ -140,8 +148,9 @@ class Link:
         mav, held = self.mav, self._held
         seq, sysid, compid = mav.seq, self.ids.sysid, self.ids.compid  # SYSID_THISMAV live
         size = self._held_bytes
+        framers = WIRE_FRAMERS
         for m, v in items:
-            frame = wire_framer(m)(v, seq, sysid, compid)
+            frame = (framers.get(m) or wire_framer(m))(v, seq, sysid, compid)
             held.append(frame)
             size += len(frame)
             seq = (seq + 1) & 0xFF

@@ -22,71 +22,77 @@ from sitl.mavlink.nav_telemetry import ground_velocity, nav_view
 from sitl.mavlink.snapshot import MissionStatus, Snapshot
 
 
-def _time_boot_ms(v: Any) -> int:
-    sim = v.sim
+def _time_boot_ms(sn: Any) -> int:
+    sim = sn._vehicle.sim
     return round(sim.k * sim.dt * 1000.0)
 
 
-def _state(v: Any) -> Any:
-    """What the vehicle knows of its state: the truth, or in an ocean its estimate."""
-    sim = v.sim
-    return sim.s if sim.ocean_run is None else sim.measurement.copy()
+def _state(sn: Any) -> list[float]:
+    """What the vehicle knows of its state: the truth, or in an ocean its estimate.
+
+    As Python floats: the encoders' arithmetic on them is several times cheaper than on
+    numpy scalars, and gives the same bits.
+    """
+    sim = sn._vehicle.sim
+    s: list[float] = (sim.s if sim.ocean_run is None else sim.measurement).tolist()
+    return s
 
 
-def _lat_lon(v: Any) -> tuple[int, int]:
-    s = _state(v)
-    return lat_lon_e7(float(s[I_X]), float(s[I_Y]), origin=v.sim.origin)
+def _lat_lon(sn: Any) -> tuple[int, int]:
+    s = sn.state
+    return lat_lon_e7(s[I_X], s[I_Y], origin=sn._vehicle.sim.origin)
 
 
-def _mission(v: Any) -> MissionStatus:
-    m = v.sim.mission
+def _mission(sn: Any) -> MissionStatus:
+    m = sn._vehicle.sim.mission
     return MissionStatus(seq=m.current_seq, total=len(m.items) - 1, is_active=m.is_active,
                          is_complete=m.is_complete)  # fmt: skip
 
 
-def _cmd(v: Any) -> tuple[float, float, float]:
-    c = v.sim.command
+def _cmd(sn: Any) -> tuple[float, float, float]:
+    c = sn._vehicle.sim.command
     return (c.delta_s, c.delta_r, c.n)
 
 
-def _rc(v: Any) -> tuple[int, ...]:
-    sim = v.sim
+def _rc(sn: Any) -> tuple[int, ...]:
+    sim = sn._vehicle.sim
     return sim.pilot.channels(t=sim.t, settings=sim.settings.pilot)
 
 
-def _params(v: Any) -> Any:
-    return v.sim.model.params
+def _rho_g(sn: Any) -> float:
+    p = sn._vehicle.sim.model.params
+    return p.rho * p.g
 
 
-#: Snapshot field -> its value from a ``MavlinkVehicle`` now.
+#: Snapshot field -> its value from a ``LiveSnapshot``'s vehicle now (and its fields so far).
 FIELDS: dict[str, Callable[[Any], Any]] = {
     "time_boot_ms": _time_boot_ms,
-    "unix_usec": lambda v: round(v.boot_unix_s * 1e6) + _time_boot_ms(v) * 1000,
+    "unix_usec": lambda sn: round(sn._vehicle.boot_unix_s * 1e6) + sn.time_boot_ms * 1000,
     "state": _state,
-    "v_ned": lambda v: ground_velocity(ned_velocity(_state(v)), v.sim),
-    "lat_e7": lambda v: _lat_lon(v)[0],
-    "lon_e7": lambda v: _lat_lon(v)[1],
-    "home": lambda v: v.sim.home,
+    "v_ned": lambda sn: ground_velocity(ned_velocity(sn.state), sn._vehicle.sim),
+    "lat_e7": lambda sn: _lat_lon(sn)[0],
+    "lon_e7": lambda sn: _lat_lon(sn)[1],
+    "home": lambda sn: sn._vehicle.sim.home,
     "cmd": _cmd,
-    "fin_max": lambda v: _params(v).fin_max,
-    "rpm_max": lambda v: _params(v).max_rpm,
-    "rho_g": lambda v: _params(v).rho * _params(v).g,
-    "mode": lambda v: int(v.sim.mode),
-    "armed": lambda v: v.sim.armed,
-    "failsafe": lambda v: bool(v.sim.failsafes),
-    "targets": lambda v: v.sim.targets(),
-    "rtf": lambda v: v.rtf,
+    "fin_max": lambda sn: sn._vehicle.sim.model.params.fin_max,
+    "rpm_max": lambda sn: sn._vehicle.sim.model.params.max_rpm,
+    "rho_g": _rho_g,
+    "mode": lambda sn: int(sn._vehicle.sim.mode),
+    "armed": lambda sn: sn._vehicle.sim.armed,
+    "failsafe": lambda sn: bool(sn._vehicle.sim.failsafes),
+    "targets": lambda sn: sn._vehicle.sim.targets(),
+    "rtf": lambda sn: sn._vehicle.rtf,
     "mission": _mission,
-    "auto": lambda v: v.auto_target(),
-    "home_ned": lambda v: v.sim.home_ned(),
-    "sysid": lambda v: v.ids.sysid,
-    "battery": lambda v: v.battery_view(),
+    "auto": lambda sn: sn._vehicle.auto_target(),
+    "home_ned": lambda sn: sn._vehicle.sim.home_ned(),
+    "sysid": lambda sn: sn._vehicle.ids.sysid,
+    "battery": lambda sn: sn._vehicle.battery_view(),
     "rc": _rc,
-    "servo_functions": lambda v: tuple(v.servo_functions),
-    "pilot": lambda v: v.pilot_view(),
-    "imu": lambda v: v.sim.imu(),
-    "surface_depth_m": lambda v: v.sim.settings.surface_depth_m,
-    "nav": lambda v: nav_view(v.sim),
+    "servo_functions": lambda sn: tuple(sn._vehicle.servo_functions),
+    "pilot": lambda sn: sn._vehicle.pilot_view(),
+    "imu": lambda sn: sn._vehicle.sim.imu(),
+    "surface_depth_m": lambda sn: sn._vehicle.sim.settings.surface_depth_m,
+    "nav": lambda sn: nav_view(sn._vehicle.sim),
 }
 
 
@@ -101,8 +107,7 @@ class _Lazy:
     def __get__(self, sn: Any, owner: Any = None) -> Any:
         if sn is None:
             return self
-        value = self.get(sn._vehicle)
-        sn.__dict__[self.name] = value  # later reads find it before this descriptor
+        value = sn.__dict__[self.name] = self.get(sn)  # later reads find it first
         return value
 
 
@@ -114,7 +119,7 @@ class _LazyLatLon(_Lazy):
     def __get__(self, sn: Any, owner: Any = None) -> Any:
         if sn is None:
             return self
-        lat, lon = _lat_lon(sn._vehicle)
+        lat, lon = _lat_lon(sn)
         sn.__dict__.update(lat_e7=lat, lon_e7=lon)
         return lat if self.name == "lat_e7" else lon
 
