@@ -9,10 +9,10 @@ precompiled payload ``struct`` (``unpacker``), one cached header ``struct`` and 
 every wire format: the field order on the wire, the array lengths, the defaults and
 ``crc_extra`` are read from its message classes when a message id is first framed.
 ``message`` builds the pymavlink object from the same values where something needs one
-(REQUEST_MESSAGE replies, signed links, tests). Objects (replies) are framed by ``pack``: the
-message's own ``pack`` builds the payload and this module frames it. Signed links keep
-pymavlink's framing. ``tests/sitl/mavlink/test_framing.py`` checks the bytes equal pymavlink's
-for every message the vehicle streams.
+(REQUEST_MESSAGE replies, signed links, tests); ``pack`` frames an object (a reply) the same
+way, from the values its constructor was given (``values_of``). Signed links keep pymavlink's
+framing. ``tests/sitl/mavlink/test_framing.py`` checks the bytes equal pymavlink's for every
+message the vehicle streams and for its replies.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from __future__ import annotations
 import inspect
 import struct
 from collections.abc import Callable
-from operator import itemgetter
+from operator import attrgetter, itemgetter
 from typing import Any
 
 from fastcrc.crc16 import mcrf4xx
@@ -36,12 +36,11 @@ MAGIC_V2 = b"\xfd"
 #: (1500 MTU - 20 IP - 8 UDP header).
 MAX_BATCH_BYTES = 1472
 
-Framer = Callable[..., bytes]
 #: Frames a message's wire values: (values, seq, sysid, compid) -> the frame.
 WireFramer = Callable[[Values, int, int, int], bytes]
-_FRAMERS: dict[int, Framer] = {}
 #: The wire framers built so far, by message id (``wire_framer`` builds the others).
 WIRE_FRAMERS: dict[int, WireFramer] = {}
+_READERS: dict[int, Callable[[Any], Values]] = {}  # message id -> its values (``values_of``)
 _NO_DEFAULT = inspect.Parameter.empty
 
 
@@ -109,29 +108,18 @@ def wire_framer(msgid: int) -> WireFramer:
         return framer
     cls = message_class(msgid)
     n, complete, arrays, pick = _wire_plan(cls)
-    payload_pack = cls.unpacker.pack
-    frame_payload = _payload_framer(msgid, cls.crc_extra)
+    payload_pack, head_pack, crc_pack = cls.unpacker.pack, _HEADER.pack, _CRC.pack
+    lo, hi, extra = msgid & 0xFFFF, msgid >> 16, bytes((cls.crc_extra,))
 
     def framed(v: Values, seq: int, sysid: int, compid: int) -> bytes:
         if arrays or len(v) != n:
             v = complete(v)
-        payload = payload_pack(*v) if pick is None else payload_pack(*pick(v))
-        return frame_payload(payload, seq, sysid, compid)
-
-    WIRE_FRAMERS[msgid] = framed
-    return framed
-
-
-def _payload_framer(msgid: int, crc_extra: int) -> Callable[[bytes, int, int, int], bytes]:
-    """(payload, seq, sysid, compid) -> the unsigned MAVLink 2 frame of one message id."""
-    head_pack, crc_pack = _HEADER.pack, _CRC.pack
-    lo, hi, extra = msgid & 0xFFFF, msgid >> 16, bytes((crc_extra,))
-
-    def framed(payload: bytes, seq: int, sysid: int, compid: int) -> bytes:
+        payload: bytes = payload_pack(*v) if pick is None else payload_pack(*pick(v))
         body = payload.rstrip(b"\0") or payload[:1]  # MAVLink 2 trims trailing zeros
         head = head_pack(len(body), 0, 0, seq, sysid, compid, lo, hi) + body
         return MAGIC_V2 + head + crc_pack(mcrf4xx(head + extra))
 
+    WIRE_FRAMERS[msgid] = framed
     return framed
 
 
@@ -153,21 +141,30 @@ def message(msgid: int, values: Values) -> Any:
     return message_class(msgid)(*values)
 
 
-def _framer(msgid: int) -> Framer:
-    """The framing of one message id: called by the message's ``pack`` with its payload."""
-    frame_payload = _payload_framer(msgid, message_class(msgid).crc_extra)
+def values_of(msg: Any) -> Values:
+    """A pymavlink message's wire values: what its constructor was given.
 
-    def framing(mav: Any, crc_extra: int, payload: bytes, force_mavlink1: bool = False) -> bytes:
-        return frame_payload(payload, mav.seq, mav.srcSystem, mav.srcComponent)
-
-    return framing
+    ``char`` fields as the bytes pymavlink keeps for its own ``pack`` (``_<name>_raw``).
+    """
+    msgid = msg.get_msgId()  # not msg.id: a field of that name shadows it (BATTERY_STATUS)
+    read = _READERS.get(msgid)
+    if read is None:
+        cls = message_class(msgid)
+        names = [
+            f"_{f}_raw" if t == "char" else f
+            for f, t in zip(cls.fieldnames, cls.fieldtypes, strict=True)
+        ]
+        get = attrgetter(*names)
+        read = _READERS[msgid] = get if len(names) > 1 else lambda m: (get(m),)
+    values: Values = read(msg)
+    return values
 
 
 def pack(msg: Any, mav: Any) -> bytes:
-    """``msg.pack(mav)``: the same bytes, framed cheaply when the link does not sign.
+    """``msg.pack(mav)``: the same bytes, framed from its values when the link does not sign.
 
     Args:
-        msg: A pymavlink message (its ``pack`` builds the payload).
+        msg: A pymavlink message.
         mav: The link's ``MAVLink`` object (sequence number, ids, signing state).
 
     Returns:
@@ -175,16 +172,8 @@ def pack(msg: Any, mav: Any) -> bytes:
     """
     if mav.signing.sign_outgoing:
         return bytes(msg.pack(mav))
-    msgid = msg.get_msgId()  # not msg.id: a field of that name shadows it (BATTERY_STATUS)
-    framer = _FRAMERS.get(msgid)
-    if framer is None:
-        framer = _FRAMERS[msgid] = _framer(msgid)
-    slot = msg.__dict__
-    slot["_pack"] = framer  # shadows the generic framing for this one call
-    try:
-        return bytes(msg.pack(mav))
-    finally:
-        del slot["_pack"]
+    framer = wire_framer(msg.get_msgId())
+    return framer(values_of(msg), mav.seq, mav.srcSystem, mav.srcComponent)
 
 
 def batches(frames: list[bytes]) -> list[bytes]:

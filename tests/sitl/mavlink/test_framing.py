@@ -9,7 +9,7 @@ import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from sitl.mavlink.encoders import ENCODERS
-from sitl.mavlink.framing import MAX_BATCH_BYTES, Values, batches, frame, message, pack
+from sitl.mavlink.framing import MAX_BATCH_BYTES, Values, batches, frame, message, pack, values_of
 from sitl.mavlink.live_snapshot import LiveSnapshot
 from tests.sitl.sim_harness import Harness, flying
 
@@ -91,6 +91,34 @@ def test_wire_order_arrays_and_extension_defaults_come_from_the_dialect():
         frame(147, values[:8], 0, 1, 1)  # battery_remaining has no default
     with pytest.raises(TypeError, match="ATTITUDE: want 7 values got 8"):
         frame(30, (0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0), 0, 1, 1)
+
+
+REPLIES = [
+    mavlink.MAVLink_statustext_message(4, b"Frame: REMUS 100 torpedo", 0, 0),
+    mavlink.MAVLink_statustext_message(6, b"x" * 50, 7, 2),  # a full chunk: no NUL at all
+    mavlink.MAVLink_param_value_message(b"NDI_DEP_K1", 0.25, 9, 310, 12),
+    mavlink.MAVLink_command_ack_message(400, 0, 0, 0, 255, 190),
+    mavlink.MAVLink_mission_item_int_message(
+        1, 1, 3, 3, 16, 0, 1, 0.0, 2.0, 0.0, 0.0, 338100000, -1183900000, 5.0, 0
+    ),
+    mavlink.MAVLink_mission_ack_message(255, 190, 0, 0),
+    mavlink.MAVLink_timesync_message(123456789, -5),
+    mavlink.MAVLink_mission_item_reached_message(4),
+    mavlink.MAVLink_autopilot_version_message(
+        0xFFFF, 0x04050000, 0, 0, 0, b"abcdefgh", b"\0" * 8, b"12345678", 0, 0, 42, b"u" * 18
+    ),
+]
+
+
+def test_replies_frame_as_pymavlink_packs_them_and_their_values_rebuild_them():
+    for msg in REPLIES:
+        for seq in (0, 77):
+            theirs, ours = (mavlink.MAVLink(None, srcSystem=3, srcComponent=1) for _ in "ab")
+            theirs.seq = ours.seq = seq
+            want, got = msg.pack(theirs), pack(msg, ours)
+            assert got == want, f"{msg.get_type()} seq {seq}: want {want.hex()} got {got.hex()}"
+        again = message(msg.get_msgId(), values_of(msg))
+        assert again.to_dict() == msg.to_dict(), f"want {msg} rebuilt got {again}"
 
 
 def test_a_signed_link_keeps_pymavlink_framing():
