@@ -17,6 +17,8 @@ from pymavlink import mavutil
 REPO = Path(__file__).resolve().parents[2]
 #: Wall-time bound on any single wait (s).
 WALL_TIMEOUT_S = 30.0
+#: Most messages one ``Vehicle.drain`` reads (a default 208 kB socket buffer holds ~4000).
+DRAIN_MAX = 4000
 
 
 def startup_error(*args: str, cwd: Path) -> str:
@@ -117,8 +119,16 @@ class Vehicle:
 
     def drain(self) -> None:
         """Read what is already queued (the client falls behind a fast SITL), so that a reply
-        to what is sent next is not read only after seconds of old telemetry."""
-        while (msg := self.conn.recv_match(blocking=False)) is not None:
+        to what is sent next is not read only after seconds of old telemetry.
+
+        At most ``DRAIN_MAX`` messages (about a full socket buffer): a SITL that sends faster
+        than pymavlink parses (``--speedup max`` with the default streams) never leaves the
+        queue empty, and a test then fails in its next wait rather than hanging here.
+        """
+        for _ in range(DRAIN_MAX):
+            msg = self.conn.recv_match(blocking=False)
+            if msg is None:
+                return
             self._note(msg)
 
     def command(self, command: int, *params: float, component: int = 0) -> int | None:

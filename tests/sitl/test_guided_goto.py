@@ -1,8 +1,9 @@
 """GUIDED goto over UDP: MISSION_ITEM_INT current = 2 (MAVProxy's guided) and DO_REPOSITION (QGC).
 
-A real process at --speedup max; every wait is in simulated time. The vehicle flies to the
-point at the requested depth, says so, and circles it; the target is echoed in
-POSITION_TARGET_GLOBAL_INT with x/y valid and in NAV_CONTROLLER_OUTPUT (wp_dist).
+A real process at --speedup 50 (at max it sends its default streams faster than pymavlink
+parses them, and replies wait behind a full socket buffer); every wait is in simulated time.
+The vehicle flies to the point at the requested depth, says so, and circles it; the target is
+echoed in POSITION_TARGET_GLOBAL_INT with x/y valid and in NAV_CONTROLLER_OUTPUT (wp_dist).
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ LOITER_RADIUS_M = 15.0
 RADIUS_TOL_M = 5.0
 DEPTH_TOL_M = 0.6
 REACH_SIM_S = 90.0
+SPEEDUP = "50"  # ~2.5 s of wall time per test where the machine keeps up
 E7_PER_M = 1e7 / 111_319.5  # ArduPilot's degE7 per metre of latitude
 
 
@@ -36,7 +38,7 @@ def _distance_m(a_lat, a_lon, b_lat, b_lon):
 
 @pytest.mark.slow
 def test_guided_request_flies_there_and_circles():
-    with vehicle(speedup="max") as v:
+    with vehicle(speedup=SPEEDUP) as v:
         v.heartbeat()
         start = v.wait("GLOBAL_POSITION_INT", sim_s=2.0)
         lat, lon = start.lat + round(NORTH_M * E7_PER_M), start.lon
@@ -65,7 +67,7 @@ def test_guided_request_flies_there_and_circles():
 
 
 def test_reposition_switches_to_guided_with_the_change_mode_flag():
-    with vehicle(speedup="max") as v:
+    with vehicle(speedup=SPEEDUP) as v:
         v.heartbeat()
         here = v.wait("GLOBAL_POSITION_INT", sim_s=2.0)
         lat, lon = here.lat, here.lon + round(30.0 * E7_PER_M)
