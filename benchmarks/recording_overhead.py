@@ -1,11 +1,13 @@
 """Wall-time overhead of the rerun recording at the fastest speedup (issue 5: target <= 15 %).
 
 Runs the real plant plus an autopilot stand-in (a PD law that builds new command/state objects
-every step, like the real step function; the cheapest loop, so the worst case) and then, if
-``autopilot`` is importable, the real NDI autopilot, each as fast as possible, alternately with
-``NullRecorder``, ``Recorder`` at every step (100 Hz) and ``Recorder`` at ``--record-hz 10``
-(close included), and prints the best of each and the ratios (issue 20: decimating must make
-``record`` cheaper, not dearer).
+and a new packed controller state every step, like the real step function; the cheapest loop,
+so the worst case) and then, if ``autopilot`` is importable, the real NDI autopilot, each as
+fast as possible, alternately with ``NullRecorder``, ``Recorder`` at every step (100 Hz) and
+``Recorder`` at ``--record-hz 10`` (close included), and prints the best of each and the ratios
+(issue 20: decimating must make ``record`` cheaper, not dearer). Each step is recorded as the
+SITL's engine records it: ``Recorder.record_packed`` with the step's own state and packed
+controller-state arrays.
 
     python benchmarks/recording_overhead.py
 """
@@ -21,8 +23,13 @@ from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
 
+import _harness  # noqa: F401 (puts this checkout first on sys.path)
+from _timing import machine_figure
+
+from autopilot.layout import pack_state
 from sitl.plant import load_vehicle
 from sitl.recording import NullRecorder, Recorder, RecorderConfig
+from sitl.recording.columns import packed_row
 
 DT_S = 0.01
 TARGET_OVERHEAD = 0.15
@@ -61,7 +68,8 @@ class StandIn:
             speed=0.0,
         )
 
-    def __call__(self, s: Any) -> tuple[Command, ApState]:
+    def __call__(self, s: Any) -> tuple[Command, Any]:
+        """The command and the packed controller state (``autopilot.layout``)."""
         sp = self.setpoint
         theta_d = max(-0.3, min(0.3, -0.2 * (sp.depth - s[8])))
         r_d = max(-0.2, min(0.2, 0.5 * (sp.heading - s[11])))
@@ -70,7 +78,8 @@ class StandIn:
             delta_r=max(-0.2, min(0.2, -1.0 * (r_d - s[5]))),
             n=1500.0,
         )
-        return cmd, ApState(z_d=sp.depth, theta_d=theta_d, psi_d=sp.heading, r_d=r_d, n_cmd=1500.0)
+        refs = ApState(z_d=sp.depth, theta_d=theta_d, psi_d=sp.heading, r_d=r_d, n_cmd=1500.0)
+        return cmd, packed_row(cmd, refs)
 
 
 class RealAutopilot:
@@ -101,7 +110,7 @@ class RealAutopilot:
             model=self.model,
             dt=DT_S,
         )
-        return cmd, self.state
+        return cmd, pack_state(self.state)  # the vector ``step`` made (no copy)
 
 
 def run(model: Any, recorder: Any, *, steps: int, controller: Any) -> float:
@@ -110,11 +119,9 @@ def run(model: Any, recorder: Any, *, steps: int, controller: Any) -> float:
     sp = controller.setpoint
     t0 = time.perf_counter()
     for k in range(steps):
-        cmd, ap_state = controller(s)
-        s = model.step(s, (cmd.delta_s, cmd.delta_r, cmd.n), DT_S)
-        recorder.record(
-            k * DT_S, state=s, command=cmd, setpoint=sp, ap_state=ap_state, mode="ALT_HOLD"
-        )
+        cmd, ctl = controller(s)
+        s = model.step(s, (cmd.delta_s, cmd.delta_r, cmd.n), DT_S)  # a new array every step
+        recorder.record_packed(k * DT_S, s, ctl, None, sp, "ALT_HOLD", True)
     recorder.close()
     return time.perf_counter() - t0
 
@@ -164,6 +171,7 @@ def main() -> None:
     args = ap.parse_args()
     model = load_vehicle()
     steps = round(args.sim_seconds / DT_S)
+    print(f'machine: python -m timeit "sum(range(1000))": {machine_figure()}')
     compare(model, StandIn, steps=steps, repeats=args.repeats, label="plant + autopilot stand-in")
     try:
         RealAutopilot(model)

@@ -38,7 +38,7 @@ from autopilot.types import PitchMode, SpeedMode, YawMode
 from sitl.core.compiled import FAULT_NONE, FAULT_TEXT, measured_vehicle_step, new_work
 from sitl.core.fleet import plant_in
 from sitl.core.imu import ImuSample, imu_sample, sensed_imu
-from sitl.core.types import ControllerView, Recorder, SimConfig, Targets
+from sitl.core.types import Recorder, SimConfig, Targets
 from sitl.geo import ned_of
 from sitl.ocean import ContactAction, Environment, Events, Health, NavEstimate, Ocean, OceanRun
 from sitl.ocean.layout import E_EVENTS, E_POS_SD, V_CONTACT_ONSET
@@ -112,9 +112,11 @@ class Engine:
         self.s = (model.initial_state(heading_rad=config.home.heading) if initial_state is None
                   else _checked_state(initial_state))  # fmt: skip
         #: The controller state, packed (``autopilot.layout``): the compiled step advances it.
+        #: ``s`` and ``_st`` are replaced by new arrays, never written once a step is over: the
+        #: recorder keeps each step's own arrays (``Recorder.record_packed``).
         self._st = pack_state(ap.initial_state(self.s)).copy()
         self._ap_state: ap.AutopilotState | None = None
-        self._view = ControllerView(lambda: self._st)
+        self._packed_cmd: ap.ActuatorCommand | None = None  # the command ``_st`` holds
         self._sp_packed = np.zeros(N_SETPOINT)
         self._sp_of: ap.Setpoint | None = None  # the setpoint _sp_packed holds
         self._work = new_work()
@@ -393,10 +395,10 @@ class Engine:
                         key="surftrak-lock")  # fmt: skip
 
     def _record(self) -> None:
-        logic = self.logic
-        self.recorder.record(self.k * self.dt, state=self.s, command=self.command,
-                             setpoint=self.setpoint, ap_state=self._view, mode=logic.mode.name,
-                             armed=logic.armed)  # fmt: skip
+        logic, cmd = self.logic, self.command
+        self.recorder.record_packed(self.k * self.dt, self.s, self._st,
+                                    None if cmd is self._packed_cmd else cmd, self.setpoint,
+                                    logic.mode, logic.armed)  # fmt: skip
         run = self.ocean_run  # issue 15 hook: the estimate beside the truth, 10 Hz
         if self._record_nav and run is not None and self.k % self._slow_divisor == 0:
             e = run.estimate
@@ -426,7 +428,7 @@ class Engine:
             self._fault(self._fault_of(s, code))
             return
         self.s, self._st, self._ap_state = s_new, st, None
-        self.command = command_of(st)
+        self.command = self._packed_cmd = command_of(st)
 
     def warm_up(self) -> None:
         """Load (or, on the first run after an install, compile) every kernel a step runs.

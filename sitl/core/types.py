@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
 
 import numpy as np
 
 import autopilot as ap
-from autopilot import layout as al
 from sitl.geo import Home
 
 
@@ -77,57 +76,6 @@ class ControllerFields(Protocol):
         ...
 
 
-class ControllerView:
-    """The controller state's float fields read from its packed vector, as attributes.
-
-    What the recorder gets every step: unpacking a whole ``AutopilotState`` each step would
-    cost more than the compiled step it records. Every float field of ``AutopilotState`` reads
-    by name; the four the recorder plots are properties.
-    """
-
-    __slots__ = ("_vector",)
-
-    def __init__(self, vector: Callable[[], np.ndarray]) -> None:
-        self._vector = vector
-
-    @property
-    def z_d(self) -> float:
-        """Smoothed depth reference (m)."""
-        return float(self._vector()[al.A_Z_D])
-
-    @property
-    def theta_d(self) -> float:
-        """Pitch reference (rad)."""
-        return float(self._vector()[al.A_THETA_D])
-
-    @property
-    def psi_d(self) -> float:
-        """Heading reference (rad)."""
-        return float(self._vector()[al.A_PSI_D])
-
-    @property
-    def r_d(self) -> float:
-        """Yaw-rate reference (rad/s)."""
-        return float(self._vector()[al.A_R_D])
-
-    def __getattr__(self, name: str) -> float:
-        try:
-            return float(self._vector()[_FIELD_INDEX[name]])
-        except KeyError:
-            raise AttributeError(name) from None
-
-
-#: AutopilotState's float fields -> their index in the packed controller state.
-_FIELD_INDEX = {
-    "z_d": al.A_Z_D, "z_dot_d": al.A_Z_DOT_D, "theta_d": al.A_THETA_D, "q_d": al.A_Q_D,
-    "psi_d": al.A_PSI_D, "r_d": al.A_R_D, "n_cmd": al.A_N_CMD, "psi_dot_d": al.A_PSI_DOT_D,
-    "r_dot_d": al.A_R_DOT_D, "u_d": al.A_U_D, "z_int": al.A_Z_INT,
-    "theta_int": al.A_THETA_INT, "psi_int": al.A_PSI_INT, "r_int": al.A_R_INT,
-    "u_int": al.A_U_INT, "delta_s_cmd": al.A_DELTA_S_CMD, "delta_r_cmd": al.A_DELTA_R_CMD,
-    "ds_bump": al.A_DS_BUMP, "dr_bump": al.A_DR_BUMP,
-}  # fmt: skip
-
-
 class Recorder(Protocol):
     """Where a run is recorded (``sitl.recording.Recorder``, or ``NullRecorder``)."""
 
@@ -136,6 +84,13 @@ class Recorder(Protocol):
         setpoint: ap.Setpoint, ap_state: ControllerFields, mode: str, armed: bool = True,
     ) -> None:  # fmt: skip
         """One row per physics step at simulated time t (s)."""
+        ...
+
+    def record_packed(
+        self, t: float, state: np.ndarray, ctl: np.ndarray, command: ap.ActuatorCommand | None,
+        setpoint: ap.Setpoint, mode: Any, armed: bool,
+    ) -> None:  # fmt: skip
+        """``record`` from the engine's own arrays (kept, never written again; packed ``ctl``)."""
         ...
 
     def event(self, t: float, text: str, *, level: str = "INFO") -> None:

@@ -1,7 +1,8 @@
 """Buffered rows to plot columns: setpoint table, scalar series and exact-ns time columns.
 
 Pure numpy (no rerun). A buffered row holds ``ROW`` scalars besides the 15-entry state: t (s),
-wall offset (ns), delta_s, delta_r (rad), n (rpm), z_d (m), theta_d, psi_d (rad), r_d (rad/s).
+wall offset (ns), delta_s, delta_r (rad), n (rpm), z_d (m), theta_d, psi_d (rad), r_d (rad/s),
+decoded at a send from the packed controller states the recorder kept (``buffered_rows``).
 """
 
 from __future__ import annotations
@@ -12,10 +13,26 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from autopilot.layout import (
+    A_DELTA_R_CMD,
+    A_DELTA_S_CMD,
+    A_N_CMD,
+    A_PSI_D,
+    A_R_D,
+    A_THETA_D,
+    A_Z_D,
+    N_AP,
+)
+from autopilot.state import N_STATE
+
 #: Per-row scalars besides the state: t, wall offset ns, delta_s, delta_r, n, z_d, theta_d,
 #: psi_d, r_d.
 ROW = 9
 _NAN = math.nan
+#: Where a row's command (delta_s, delta_r, n; as ``layout.command_of`` reads them) and
+#: references (z_d, theta_d, psi_d, r_d) are in the packed controller state.
+_CMD = (A_DELTA_S_CMD, A_DELTA_R_CMD, A_N_CMD)
+_REFS = (A_Z_D, A_THETA_D, A_PSI_D, A_R_D)
 
 #: Plot entities and their series (one vector ``Scalars`` entity per plot: fewer sends).
 SERIES: dict[str, tuple[str, ...]] = {
@@ -34,6 +51,65 @@ SERIES: dict[str, tuple[str, ...]] = {
 def ns(t_s: npt.NDArray[np.float64]) -> npt.NDArray[np.timedelta64]:
     """Seconds to exact integer-ns durations (a float TimeColumn converts 50x slower)."""
     return np.round(t_s * 1e9).astype(np.int64).astype("timedelta64[ns]")
+
+
+def packed_row(command: Any, refs: Any) -> npt.NDArray[np.float64]:
+    """A packed controller state holding what a row records: the command and the references.
+
+    Args:
+        command: ``ActuatorCommand`` (delta_s, delta_r rad, n rpm).
+        refs: Anything with ``z_d`` (m), ``theta_d``, ``psi_d`` (rad), ``r_d`` (rad/s), e.g.
+            an ``AutopilotState``.
+
+    Returns:
+        ``N_AP`` floats, NaN in the fields a row does not record.
+    """
+    v = [_NAN] * N_AP
+    for i, x in zip(_CMD, (command.delta_s, command.delta_r, command.n), strict=True):
+        v[i] = x
+    for i, x in zip(_REFS, (refs.z_d, refs.theta_d, refs.psi_d, refs.r_d), strict=True):
+        v[i] = x
+    return np.array(v, dtype=np.float64)
+
+
+def buffered_rows(
+    t: list[float],
+    wall_ns: list[int],
+    states: list[npt.NDArray[np.float64]],
+    ctls: list[npt.NDArray[np.float64]],
+    first_cmd: Any,
+    cmds: list[tuple[int, Any]],
+    *,
+    w0_ns: int,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """The row table (n x ``ROW``) and the states (n x 15) of n buffered steps.
+
+    Args:
+        t: Simulated time of each row (s).
+        wall_ns: Wall clock of each row (ns).
+        states: Each row's 15-entry float64 plant state.
+        ctls: Each row's packed controller state (``N_AP`` float64).
+        first_cmd: Command in force at row 0: an ``ActuatorCommand``, or None for the one
+            its controller state holds.
+        cmds: (row, command or None) where that changed.
+        w0_ns: Wall clock (ns) the wall offsets count from.
+
+    Returns:
+        (rows, states): the rows as ``ROW`` scalars, the states as a read-only n x 15 array.
+    """
+    n = len(t)
+    state = np.frombuffer(b"".join(states), dtype=np.float64).reshape(n, N_STATE)
+    ctl = np.frombuffer(b"".join(ctls), dtype=np.float64).reshape(n, N_AP)
+    rows = np.empty((n, ROW))
+    rows[:, 0] = t
+    rows[:, 1] = np.array(wall_ns, dtype=np.int64) - w0_ns
+    rows[:, 2:5] = ctl[:, _CMD]
+    rows[:, 5:9] = ctl[:, _REFS]
+    starts, given = [0, *(row for row, _ in cmds)], [first_cmd, *(c for _, c in cmds)]
+    for lo, hi, cmd in zip(starts, [*starts[1:], n], given, strict=True):
+        if cmd is not None and hi > lo:
+            rows[lo:hi, 2:5] = (cmd.delta_s, cmd.delta_r, cmd.n)
+    return rows, state
 
 
 def setpoint_row(sp: Any) -> npt.NDArray[np.float64]:

@@ -21,6 +21,12 @@ class NullRecorder:
     ) -> None:
         """Do nothing."""
 
+    def record_packed(
+        self, t: float, state: Any, ctl: Any, command: Any, setpoint: Any, mode: Any,
+        armed: bool,
+    ) -> None:  # fmt: skip
+        """Do nothing."""
+
     def event(self, t: float, text: str, *, level: str = "INFO") -> None:
         """Do nothing."""
 

@@ -1,6 +1,8 @@
 """The recorder: buffers the kept physics steps and sends them to the ``.rrd`` file in columns.
 
-``record`` only appends to buffers (about 1 us; issue 5: logging must not slow the loop). The
+``record_packed``, the engine's entry point, only appends references to the step's own arrays
+to lists (about 0.4 us; issues 5 and 17: logging must not slow the loop); the columns are
+decoded from them, vectorised, when they are sent (``columns.buffered_rows``). The
 file gets the rows in chunks of ``FILE_CHUNK_SIM_S`` of simulation, or after ``FILE_WALL_S`` of
 wall time if that comes first: every chunk costs about 2.4 kB per entity in the file (its Arrow
 schema), so few large chunks keep the file small and its size per simulated hour nearly
@@ -24,13 +26,13 @@ import time
 import uuid
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
 from autopilot.state import N_STATE
-from sitl.recording.columns import ROW, setpoint_columns
+from sitl.recording.columns import buffered_rows, packed_row, setpoint_columns
 from sitl.recording.decimate import is_step, stride
 from sitl.recording.files import MIN_FREE_BYTES, RecordingError, check_writable
 from sitl.recording.options import RecorderConfig
@@ -69,8 +71,13 @@ class Recorder:
         "_capacity",
         "_changes",
         "_closed",
+        "_cmd",
+        "_cmds",
         "_config",
+        "_ctl",
+        "_every_step",
         "_file_due_ns",
+        "_full_n",
         "_hz",
         "_lock",
         "_meta",
@@ -83,15 +90,17 @@ class Recorder:
         "_prev",
         "_queued",
         "_rec_id",
+        "_row_cmd",
         "_row_sp",
-        "_rows",
         "_slot",
         "_sp",
         "_state",
         "_step",
         "_stream",
         "_stride",
+        "_t",
         "_w0",
+        "_wall",
     )
 
     def __init__(
@@ -107,18 +116,29 @@ class Recorder:
         self._hz = 1.0 / (self._stride * config.dt)
         # + 2: the pair of rows kept at a jump may overrun a full grid chunk
         self._capacity = round(FILE_CHUNK_SIM_S * self._hz) + 2
+        self._full_n = self._capacity - 2  # rows that make the buffer full (a file chunk)
         self._pose_hz = (
             POSE_RATE_HZ if self._stride == 1 else min(POSE_RATE_HZ, self._hz * SCENE_FRACTION)
         )
-        self._state = np.empty((self._capacity, N_STATE))
-        self._rows: list[float] = []
+        #: Every step goes to the buffer (full rate, not closed): ``record_packed``'s fast path.
+        self._every_step = self._stride == 1
+        # The buffer: per row its time, wall clock (ns) and the step's own state and packed
+        # controller-state arrays (kept, not copied: see ``record_packed``).
+        self._t: list[float] = []
+        self._wall: list[int] = []
+        self._state: list[npt.NDArray[np.float64]] = []
+        self._ctl: list[npt.NDArray[np.float64]] = []
         self._n = 0
+        self._cmd: Any = None  # command of the latest buffered row, None: the one its ctl holds
+        self._row_cmd: Any = None  # that at row 0 of the buffer
+        #: (row, command or None) at each change of ``_cmd``
+        self._cmds: list[tuple[int, Any]] = []
         self._sp: Any = None  # setpoint of the latest buffered row
         self._row_sp: Any = None  # setpoint in force at row 0 of the buffer
-        self._mode: Any = None
+        self._mode: Any = None  # mode (as given) of the latest buffered row
         self._armed = True
-        #: (row, setpoint in force or None when disarmed, mode, armed) at each change
-        self._changes: list[tuple[int, Any, Any, bool]] = []
+        #: (row, setpoint in force or None when disarmed, mode name, armed) at each change
+        self._changes: list[tuple[int, Any, str, bool]] = []
         self._step: tuple[Any, Any, bool] = (None, None, True)  # setpoint, mode, armed last step
         self._prev: tuple[Any, ...] | None = None  # the last step, if it was not buffered
         self._slot = -1
@@ -182,14 +202,14 @@ class Recorder:
         self,
         t: float,
         *,
-        state: npt.NDArray[np.float64],
+        state: npt.ArrayLike,
         command: Any,
         setpoint: Any,
         ap_state: Any,
         mode: str,
         armed: bool = True,
     ) -> None:
-        """Record one physics step (about 1 us; a send happens about once per wall second).
+        """Record one physics step from its values (``record_packed`` from the engine's vectors).
 
         Args:
             t: Simulated time k*dt (s).
@@ -202,13 +222,47 @@ class Recorder:
                 engine stops, so no channel is in force: the setpoint and desired series are
                 NaN (a review segment ends there) and the mode text says "(disarmed)".
         """
-        if self._closed:
-            return
-        if not armed:
-            setpoint = None
-        if self._stride == 1:
-            self._append(t, state, command, setpoint, ap_state, mode, armed)
-            return
+        s = np.array(state, dtype=np.float64).reshape(N_STATE)
+        self.record_packed(t, s, packed_row(command, ap_state), None, setpoint, mode, bool(armed))
+
+    def record_packed(
+        self,
+        t: float,
+        state: npt.NDArray[np.float64],
+        ctl: npt.NDArray[np.float64],
+        command: Any,
+        setpoint: Any,
+        mode: Any,
+        armed: bool,
+    ) -> None:
+        """Record one physics step from the engine's own vectors (about 0.4 us).
+
+        The arrays are kept, not copied: the caller hands over arrays it never writes again
+        (the engine makes a new state and controller state every step).
+
+        Args:
+            t: Simulated time k*dt (s).
+            state: Full 15-entry float64 plant state (SI, NED, rad).
+            ctl: Packed controller state (``autopilot.layout``, ``N_AP`` float64): the
+                desired series, and the command unless one is given.
+            command: The ``ActuatorCommand`` sent to the plant when it is not the one ``ctl``
+                holds (disarmed, a motor test), else None.
+            setpoint: ``Setpoint`` in force (see ``record``).
+            mode: The active vehicle mode: its name (``str``), or an enum member (its
+                ``name`` is logged).
+            armed: Whether the vehicle is armed (see ``record``).
+        """
+        if self._every_step:
+            self._put(t, _now_ns(), state, ctl, command, setpoint if armed else None, mode,
+                      armed)  # fmt: skip
+        elif not self._closed:
+            self._sample(t, state, ctl, command, setpoint if armed else None, mode, armed)
+
+    def _sample(
+        self, t: float, state: Any, ctl: Any, command: Any, setpoint: Any, mode: Any,
+        armed: bool,
+    ) -> None:  # fmt: skip
+        """A decimated step: buffered on the grid and at a jump (with the step before it)."""
         sp0, mode0, armed0 = self._step
         jumped = (
             mode != mode0 or armed != armed0 or (setpoint is not sp0 and is_step(sp0, setpoint))
@@ -216,41 +270,33 @@ class Recorder:
         self._step = (setpoint, mode, armed)
         slot = int(t * self._hz + 1e-6)
         if jumped and self._prev is not None:
-            self._append(*self._prev)  # the step before the jump: a vertical edge in the plots
+            self._put(*self._prev)  # the step before the jump: a vertical edge in the plots
         if jumped or slot != self._slot:
             self._slot, self._prev = slot, None
-            self._append(t, state, command, setpoint, ap_state, mode, armed)
+            self._put(t, _now_ns(), state, ctl, command, setpoint, mode, armed)
         else:  # kept aside, with its own wall time, in case the next step jumps
-            refs = _Refs(ap_state.z_d, ap_state.theta_d, ap_state.psi_d, ap_state.r_d)  # a copy:
-            # the controller state is a live view of the engine's packed vector
-            self._prev = (t, state.copy(), command, setpoint, refs, mode, armed, time.time_ns())
+            self._prev = (t, _now_ns(), state, ctl, command, setpoint, mode, armed)
 
-    def _append(self, *row: Any) -> None:
-        """Buffer one step: (t, state, command, setpoint, ap_state, mode, armed[, wall ns])."""
-        t, state, command, setpoint, ap_state, mode, armed = row[:7]
+    def _put(
+        self, t: float, wall_ns: int, state: Any, ctl: Any, command: Any, setpoint: Any,
+        mode: Any, armed: bool,
+    ) -> None:  # fmt: skip
+        """Buffer one step (setpoint None when disarmed); send when due."""
         n = self._n
-        self._state[n] = state
-        w = row[7] if len(row) > 7 else time.time_ns()
-        self._rows.extend(
-            (
-                t,
-                w - self._w0,
-                command.delta_s,
-                command.delta_r,
-                command.n,
-                ap_state.z_d,
-                ap_state.theta_d,
-                ap_state.psi_d,
-                ap_state.r_d,
-            )
-        )
-        if setpoint is not self._sp or mode is not self._mode or armed != self._armed:
-            self._changes.append((n, setpoint, mode, armed))
+        self._t.append(t)
+        self._wall.append(wall_ns)
+        self._state.append(state)
+        self._ctl.append(ctl)
+        if command is not self._cmd:
+            self._cmds.append((n, command))
+            self._cmd = command
+        if setpoint is not self._sp or mode is not self._mode or armed is not self._armed:
+            self._changes.append((n, setpoint, mode if isinstance(mode, str) else mode.name,
+                                  armed))  # fmt: skip
             self._sp, self._mode, self._armed = setpoint, mode, armed
-        self._n = n + 1
-        full = n + 1 >= self._capacity - 2
-        if full or w >= self._next_flush_ns:
-            self._flush(to_file=full or w >= self._file_due_ns)
+        self._n = n = n + 1
+        if n >= self._full_n or wall_ns >= self._next_flush_ns:
+            self._flush(to_file=n >= self._full_n or wall_ns >= self._file_due_ns)
 
     def event(self, t: float, text: str, *, level: str = "INFO") -> None:
         """Log a text event (mode change, command and ACK, STATUSTEXT, failsafe) at sim time t.
@@ -334,12 +380,12 @@ class Recorder:
                 if st is not None:
                     st.finish_interrupted()  # a flush this close interrupted: finish it first
                 if self._prev is not None:
-                    self._append(*self._prev)  # the last step, so the series end where the run did
+                    self._put(*self._prev)  # the last step, so the series end where the run did
                     self._prev = None
                 self._flush(to_file=True)
             except Exception:
                 logger.exception("recording: final send failed; closing %s anyway", self._path)
-            self._closed = True
+            self._closed, self._every_step = True, False
             if st is not None:
                 st.close()
         atexit.unregister(self.close)
@@ -351,7 +397,7 @@ class Recorder:
             self._stream = self._new_stream()
         except Exception as e:
             logger.error("recording off: %s", e)  # one line: the run goes on
-            self._closed = True
+            self._closed, self._every_step = True, False
 
     def _new_stream(self) -> Any:
         """The open rerun side (``stream.Stream``); raises ``RecordingError``."""
@@ -396,28 +442,25 @@ class Recorder:
             self._next_flush_ns = min(self._file_due_ns, live_due)
             if self._closed or n == 0 or not (live or to_file):
                 return
-            rows = np.array(self._rows[: n * ROW]).reshape(n, ROW)
+            rows, state = buffered_rows(self._t[:n], self._wall[:n], self._state[:n],
+                                        self._ctl[:n], self._row_cmd, self._cmds,
+                                        w0_ns=self._w0)  # fmt: skip
             sp = setpoint_columns(self._row_sp, self._changes, n)
-            st.send_buffer(rows=rows, state=self._state[:n], changes=self._changes, sp=sp,
+            st.send_buffer(rows=rows, state=state, changes=self._changes, sp=sp,
                            w0_ns=self._w0, to_file=to_file, pose_hz=self._pose_hz,
-                           emptied=self._emptied(self._sp))  # fmt: skip
+                           emptied=self._emptied(self._sp, self._cmd))  # fmt: skip
 
-    def _emptied(self, sp_end: Any) -> Callable[[], None]:
+    def _emptied(self, sp_end: Any, cmd_end: Any) -> Callable[[], None]:
         """What starts an empty buffer once the file has had this one (idempotent)."""
 
         def empty() -> None:
-            self._n, self._rows, self._changes, self._row_sp = 0, [], [], sp_end
+            self._n, self._t, self._wall, self._state, self._ctl = 0, [], [], [], []
+            self._changes, self._row_sp, self._cmds, self._row_cmd = [], sp_end, [], cmd_end
 
         return empty
 
 
-class _Refs(NamedTuple):
-    """The four controller references a row records, as they were at its step."""
-
-    z_d: float
-    theta_d: float
-    psi_d: float
-    r_d: float
+_now_ns = time.time_ns
 
 
 def _rate_text(config: RecorderConfig) -> str:
