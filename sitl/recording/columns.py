@@ -75,8 +75,8 @@ def packed_row(command: Any, refs: Any) -> npt.NDArray[np.float64]:
 def buffered_rows(
     t: list[float],
     wall_ns: list[int],
-    states: list[npt.NDArray[np.float64]],
-    ctls: list[npt.NDArray[np.float64]],
+    states: bytearray,
+    ctls: bytearray,
     first_cmd: Any,
     cmds: list[tuple[int, Any]],
     *,
@@ -87,19 +87,21 @@ def buffered_rows(
     Args:
         t: Simulated time of each row (s).
         wall_ns: Wall clock of each row (ns).
-        states: Each row's 15-entry float64 plant state.
-        ctls: Each row's packed controller state (``N_AP`` float64).
+        states: The rows' 15-entry float64 plant states, one after the other (bytes; more
+            may follow, a row being added).
+        ctls: The rows' packed controller states (``N_AP`` float64) likewise.
         first_cmd: Command in force at row 0: an ``ActuatorCommand``, or None for the one
             its controller state holds.
         cmds: (row, command or None) where that changed.
         w0_ns: Wall clock (ns) the wall offsets count from.
 
     Returns:
-        (rows, states): the rows as ``ROW`` scalars, the states as a read-only n x 15 array.
+        (rows, states): the rows as ``ROW`` scalars, the states as n x 15; both copies (the
+        buffers can grow again at once).
     """
     n = len(t)
-    state = np.frombuffer(b"".join(states), dtype=np.float64).reshape(n, N_STATE)
-    ctl = np.frombuffer(b"".join(ctls), dtype=np.float64).reshape(n, N_AP)
+    state = np.frombuffer(states, dtype=np.float64, count=n * N_STATE).reshape(n, N_STATE).copy()
+    ctl = np.frombuffer(ctls, dtype=np.float64, count=n * N_AP).reshape(n, N_AP)
     rows = np.empty((n, ROW))
     rows[:, 0] = t
     rows[:, 1] = np.array(wall_ns, dtype=np.int64) - w0_ns

@@ -55,6 +55,9 @@ POSE_RATE_HZ = 10.0
 SCENE_FRACTION = 0.5
 #: While the rerun side opens, the buffer is looked at this often (wall s).
 OPEN_POLL_S = 0.05
+#: Rows kept as the step's own arrays before their bytes join the buffer's (while they are
+#: still in the CPU's cache, and so that their memory is reused for the next steps' arrays).
+PACK_ROWS = 256
 
 
 class Recorder:
@@ -75,6 +78,8 @@ class Recorder:
         "_cmds",
         "_config",
         "_ctl",
+        "_ctl_bytes",
+        "_due_n",
         "_every_step",
         "_file_due_ns",
         "_full_n",
@@ -95,6 +100,7 @@ class Recorder:
         "_slot",
         "_sp",
         "_state",
+        "_state_bytes",
         "_step",
         "_stream",
         "_stride",
@@ -122,13 +128,16 @@ class Recorder:
         )
         #: Every step goes to the buffer (full rate, not closed): ``record_packed``'s fast path.
         self._every_step = self._stride == 1
-        # The buffer: per row its time, wall clock (ns) and the step's own state and packed
-        # controller-state arrays (kept, not copied: see ``record_packed``).
+        # The buffer: per row its time, wall clock (ns), state and packed controller state;
+        # the latest rows as the step's own arrays (kept, not copied: see ``record_packed``),
+        # the earlier ones as their bytes, joined every ``PACK_ROWS`` rows (``_pack``).
         self._t: list[float] = []
         self._wall: list[int] = []
         self._state: list[npt.NDArray[np.float64]] = []
         self._ctl: list[npt.NDArray[np.float64]] = []
+        self._state_bytes, self._ctl_bytes = bytearray(), bytearray()
         self._n = 0
+        self._due_n = min(PACK_ROWS, self._full_n)  # the row count that calls ``_due``
         self._cmd: Any = None  # command of the latest buffered row, None: the one its ctl holds
         self._row_cmd: Any = None  # that at row 0 of the buffer
         #: (row, command or None) at each change of ``_cmd``
@@ -295,8 +304,22 @@ class Recorder:
                                   armed))  # fmt: skip
             self._sp, self._mode, self._armed = setpoint, mode, armed
         self._n = n = n + 1
+        if n >= self._due_n or wall_ns >= self._next_flush_ns:
+            self._due(n, wall_ns)
+
+    def _due(self, n: int, wall_ns: int) -> None:
+        """Join the latest rows' bytes to the buffer's; send if full or due."""
+        self._pack()
+        self._due_n = min(n + PACK_ROWS, self._full_n)
         if n >= self._full_n or wall_ns >= self._next_flush_ns:
             self._flush(to_file=n >= self._full_n or wall_ns >= self._file_due_ns)
+
+    def _pack(self) -> None:
+        """The rows still held as arrays to bytes (``columns.buffered_rows`` reads those)."""
+        states, ctls = self._state, self._ctl
+        self._state, self._ctl = [], []
+        self._state_bytes += b"".join(states)
+        self._ctl_bytes += b"".join(ctls)
 
     def event(self, t: float, text: str, *, level: str = "INFO") -> None:
         """Log a text event (mode change, command and ACK, STATUSTEXT, failsafe) at sim time t.
@@ -442,8 +465,9 @@ class Recorder:
             self._next_flush_ns = min(self._file_due_ns, live_due)
             if self._closed or n == 0 or not (live or to_file):
                 return
-            rows, state = buffered_rows(self._t[:n], self._wall[:n], self._state[:n],
-                                        self._ctl[:n], self._row_cmd, self._cmds,
+            self._pack()
+            rows, state = buffered_rows(self._t[:n], self._wall[:n], self._state_bytes,
+                                        self._ctl_bytes, self._row_cmd, self._cmds,
                                         w0_ns=self._w0)  # fmt: skip
             sp = setpoint_columns(self._row_sp, self._changes, n)
             st.send_buffer(rows=rows, state=state, changes=self._changes, sp=sp,
@@ -455,6 +479,8 @@ class Recorder:
 
         def empty() -> None:
             self._n, self._t, self._wall, self._state, self._ctl = 0, [], [], [], []
+            self._state_bytes, self._ctl_bytes = bytearray(), bytearray()
+            self._due_n = min(PACK_ROWS, self._full_n)
             self._changes, self._row_sp, self._cmds, self._row_cmd = [], sp_end, [], cmd_end
 
         return empty
