@@ -1,4 +1,11 @@
-"""Every remus-ground command against one real SITL process (speedup max, loopback)."""
+"""Every remus-ground command against one real SITL process (speedup 50, loopback).
+
+Not ``max``: flying with its default streams, the SITL there sends tens of thousands of
+messages per wall second, about what a pymavlink client parses on an idle machine. Beside
+a parallel test run the client fell behind, a mission upload's requests waited behind (or
+were dropped with) a full socket buffer, and the vehicle cancelled the upload. At 50x the
+client has several times the headroom, and no test here waits long in simulated time.
+"""
 
 from __future__ import annotations
 
@@ -18,6 +25,7 @@ from tests.ground.test_cli import ROOT, _free_udp_port
 
 pytestmark = pytest.mark.integration
 SURVEY = ROOT / "ground" / "data" / "survey.waypoints"
+SPEEDUP = "50"
 STOP_BOUND_S = 10.0  # wall
 FIRST_FRAME_S = 120.0  # wall: start-up of a CLI process on a slow, loaded machine
 SITL_UP_S = 600.0  # wall: the SITL's first HEARTBEAT (a cold compile on a slow machine)
@@ -31,7 +39,7 @@ RUN_BOUND_S = 600.0  # wall: a spawned lock-step scenario run on a slow, loaded 
 def url() -> Iterator[str]:
     port = _free_udp_port()
     proc = subprocess.Popen(
-        sitl_command(port), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        sitl_command(port, speedup=SPEEDUP), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
         env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"},
     )  # fmt: skip
     try:
