@@ -148,7 +148,14 @@ def test_a_dask_cluster_gives_the_local_rows_and_survives_a_killed_worker(
         backend.client.run(execute, bundle, 0, sitl=False)
         rows = list(backend.rows(bundle, range(4), sitl=False))
         assert_same_rows(rows, reference, "Dask against the local pool")
-        assert len({r["worker"] for r in rows}) == 2, "want both Dask workers used"
+        # Dask places four short runs as it likes (a loaded CI machine once saw all four on
+        # one worker); a backend that only ever used one would stay at one in three batches.
+        batches = [sorted({r["worker"] for r in rows})]
+        while len(set().union(*batches)) < 2 and len(batches) < 3:
+            more = list(backend.rows(bundle, range(4), sitl=False))
+            assert_same_rows(more, reference, "Dask against the local pool, again")
+            batches.append(sorted({r["worker"] for r in more}))
+        assert len(set().union(*batches)) == 2, f"want both Dask workers used got {batches}"
         again: list[dict[str, Any]] = []
         for row in backend.rows(bundle, range(4), sitl=False):
             if not again:
