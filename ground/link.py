@@ -185,17 +185,41 @@ class Link:
         self.conn.close()
 
     def _rx_loop(self) -> None:
+        read = self._read_datagram if isinstance(self.conn, mavutil.mavudp) else self._read_one
         while not self._stop.is_set():
             try:
-                msg = self.conn.recv_match(blocking=True, timeout=_RX_POLL_S)
+                msgs = read()
             except (OSError, ValueError) as exc:  # closed socket or garbage
                 if self._stop.is_set():
                     return
                 _log.debug("receive error: %s", exc)
                 continue
-            if msg is None or msg.get_type() == "BAD_DATA":
-                continue
-            self._dispatch(msg)
+            for msg in msgs:
+                if msg.get_type() != "BAD_DATA":
+                    self._dispatch(msg)
+
+    def _read_one(self) -> list[Any]:
+        """The next message, through pymavlink's ``recv_match`` (any connection)."""
+        msg = self.conn.recv_match(blocking=True, timeout=_RX_POLL_S)
+        return [] if msg is None else [msg]
+
+    def _read_datagram(self) -> list[Any]:
+        """Every message of the next datagram (UDP), about 3x cheaper than ``recv_match``.
+
+        mavutil's own ``recv`` reads it (and keeps the peer's address, where replies go) and
+        its parser decodes it (signatures checked, as ``recv_match`` does); what is skipped is
+        mavutil's per-message bookkeeping (its message table, flight mode, sequence counts),
+        which nothing here reads. A client of a SITL at ``--speedup max`` keeps up longer.
+        """
+        conn = self.conn
+        data = conn.recv()
+        if not data:
+            conn.select(_RX_POLL_S)
+            return []
+        if conn.first_byte:
+            conn.auto_mavlink_version(data)
+        msgs: list[Any] = conn.mav.parse_buffer(data) or []
+        return msgs
 
     def _dispatch(self, msg: Any) -> None:
         with self.cond:
