@@ -128,26 +128,11 @@ class Recorder:
         )
         #: Every step goes to the buffer (full rate, not closed): ``record_packed``'s fast path.
         self._every_step = self._stride == 1
-        # The buffer: per row its time, wall clock (ns), state and packed controller state;
-        # the latest rows as the step's own arrays (kept, not copied: see ``record_packed``),
-        # the earlier ones as their bytes, joined every ``PACK_ROWS`` rows (``_pack``).
-        self._t: list[float] = []
-        self._wall: list[int] = []
-        self._state: list[npt.NDArray[np.float64]] = []
-        self._ctl: list[npt.NDArray[np.float64]] = []
-        self._state_bytes, self._ctl_bytes = bytearray(), bytearray()
-        self._n = 0
-        self._due_n = min(PACK_ROWS, self._full_n)  # the row count that calls ``_due``
+        self._start_buffer(sp=None, cmd=None)
         self._cmd: Any = None  # command of the latest buffered row, None: the one its ctl holds
-        self._row_cmd: Any = None  # that at row 0 of the buffer
-        #: (row, command or None) at each change of ``_cmd``
-        self._cmds: list[tuple[int, Any]] = []
         self._sp: Any = None  # setpoint of the latest buffered row
-        self._row_sp: Any = None  # setpoint in force at row 0 of the buffer
         self._mode: Any = None  # mode (as given) of the latest buffered row
         self._armed = True
-        #: (row, setpoint in force or None when disarmed, mode name, armed) at each change
-        self._changes: list[tuple[int, Any, str, bool]] = []
         self._step: tuple[Any, Any, bool] = (None, None, True)  # setpoint, mode, armed last step
         self._prev: tuple[Any, ...] | None = None  # the last step, if it was not buffered
         self._slot = -1
@@ -478,12 +463,30 @@ class Recorder:
         """What starts an empty buffer once the file has had this one (idempotent)."""
 
         def empty() -> None:
-            self._n, self._t, self._wall, self._state, self._ctl = 0, [], [], [], []
-            self._state_bytes, self._ctl_bytes = bytearray(), bytearray()
-            self._due_n = min(PACK_ROWS, self._full_n)
-            self._changes, self._row_sp, self._cmds, self._row_cmd = [], sp_end, [], cmd_end
+            self._start_buffer(sp=sp_end, cmd=cmd_end)
 
         return empty
+
+    def _start_buffer(self, *, sp: Any, cmd: Any) -> None:
+        """An empty buffer whose row 0 has setpoint ``sp`` and command ``cmd`` in force.
+
+        Per row: its time, wall clock (ns), state and packed controller state; the latest
+        rows as the step's own arrays (kept, not copied: see ``record_packed``), the earlier
+        ones as their bytes, joined every ``PACK_ROWS`` rows (``_pack``).
+        """
+        self._t: list[float] = []
+        self._wall: list[int] = []
+        self._state: list[npt.NDArray[np.float64]] = []
+        self._ctl: list[npt.NDArray[np.float64]] = []
+        self._state_bytes, self._ctl_bytes = bytearray(), bytearray()
+        self._n = 0
+        self._due_n = min(PACK_ROWS, self._full_n)  # the row count that calls ``_due``
+        self._row_sp: Any = sp  # setpoint in force at row 0 of the buffer
+        self._row_cmd: Any = cmd  # command at row 0 (None: the one its ctl holds)
+        #: (row, setpoint in force or None when disarmed, mode name, armed) at each change
+        self._changes: list[tuple[int, Any, str, bool]] = []
+        #: (row, command or None) at each change of ``_cmd``
+        self._cmds: list[tuple[int, Any]] = []
 
 
 _now_ns = time.time_ns
