@@ -128,10 +128,7 @@ class Link:
             frame = self._frame(m)
             held.append(frame)
             self._held_bytes += len(frame)
-        if now or not self.holding:
-            self.flush()
-        elif self._held_bytes >= MAX_BATCH_BYTES:
-            self.flush(full_only=True)
+        self._after_held(now=now)
 
     def send_values(self, items: list[tuple[int, Values]]) -> None:
         """Send telemetry given as (message id, wire values), in this order (``send_all``).
@@ -155,9 +152,13 @@ class Link:
             size += len(frame)
             seq = (seq + 1) & 0xFF
         mav.seq, self._held_bytes = seq, size
-        if not self.holding:
+        self._after_held(now=False)
+
+    def _after_held(self, *, now: bool) -> None:
+        """Frames were added: send them (``now`` or not ``holding``), else full datagrams."""
+        if now or not self.holding:
             self.flush()
-        elif size >= MAX_BATCH_BYTES:
+        elif self._held_bytes >= MAX_BATCH_BYTES:
             self.flush(full_only=True)
 
     def flush(self, *, full_only: bool = False) -> None:
