@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass
 
 from autopilot.guidance import Point
+from autopilot.jit import jitable
 
 #: Metres per degree of latitude (ArduPilot's LOCATION_SCALING_FACTOR * 1e7).
 M_PER_DEG_LAT = 0.011131884502145034 * 1e7
@@ -54,10 +55,28 @@ def ned_of(lat_deg: float, lon_deg: float, *, origin: Home | GeoPoint) -> Point:
     return Point(north=north, east=east)
 
 
-def _lat_lon(north_m: float, east_m: float, origin: Home | GeoPoint) -> tuple[float, float]:
-    lat = origin.lat_deg + north_m / M_PER_DEG_LAT
-    lon = origin.lon_deg + east_m / (M_PER_DEG_LAT * math.cos(math.radians(origin.lat_deg)))
+@jitable
+def lat_lon_deg(
+    north_m: float, east_m: float, lat0_deg: float, lon0_deg: float
+) -> tuple[float, float]:
+    """The projection of ``geo_of`` on numbers: lat/lon (deg) of a NED point about lat0/lon0.
+
+    Plain Python from Python, compiled inside the telemetry's framer
+    (``sitl.mavlink.state_frames``).
+    """
+    lat = lat0_deg + north_m / M_PER_DEG_LAT
+    lon = lon0_deg + east_m / (M_PER_DEG_LAT * math.cos(math.radians(lat0_deg)))
     return (lat, lon)
+
+
+@jitable
+def deg_e7(deg: float) -> int:
+    """A latitude or longitude (deg) in MAVLink's degE7 integers."""
+    return round(deg * 1e7)
+
+
+def _lat_lon(north_m: float, east_m: float, origin: Home | GeoPoint) -> tuple[float, float]:
+    return lat_lon_deg(north_m, east_m, origin.lat_deg, origin.lon_deg)
 
 
 def geo_of(point: Point, *, origin: Home | GeoPoint) -> GeoPoint:
@@ -72,7 +91,7 @@ def lat_lon_e7(north_m: float, east_m: float, *, origin: Home | GeoPoint) -> tup
     ``geo_of``'s projection with no point objects: the telemetry projects at 10 Hz.
     """
     lat, lon = _lat_lon(north_m, east_m, origin)
-    return (round(lat * 1e7), round(lon * 1e7))
+    return (deg_e7(lat), deg_e7(lon))
 
 
 #: The ArduSub autotest start (Tools/autotest/ardusub.py): lat, lon (deg), 0 m, heading 185 deg.

@@ -18,26 +18,13 @@ times are simulated.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
-from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from autopilot.angles import ssa
 from autopilot.state import (
     I_N,
-    I_P,
-    I_PHI,
     I_PSI,
-    I_Q,
-    I_R,
-    I_THETA,
-    I_U,
-    I_V,
-    I_W,
-    I_X,
-    I_Y,
     I_Z,
 )  # fmt: skip
 from sitl.mavlink import nav_telemetry as nav_tm
@@ -46,6 +33,14 @@ from sitl.mavlink.imu import ahrs2, raw_imu, scaled_imu2
 from sitl.mavlink.pilot_telemetry import named_values, rc_channels, servo_output_raw
 from sitl.mavlink.power import battery_status, sys_status_battery
 from sitl.mavlink.snapshot import Snapshot
+from sitl.mavlink.state_values import (
+    attitude_values,
+    cdeg360,
+    global_position_int_values,
+    ground_speed,
+    local_position_ned_values,
+    vfr_hud_values,
+)
 from sitl.mavlink.targets import (
     attitude_target,
     nav_controller_output,
@@ -108,22 +103,6 @@ def system_status(sn: Snapshot) -> int:
     return MAV_STATE_ACTIVE if sn.armed else MAV_STATE_STANDBY
 
 
-def ned_velocity(s: Any) -> tuple[float, float, float]:
-    """Body velocity (u, v, w) rotated to NED with the zyx Euler angles (m/s)."""
-    u, v, w = s[I_U], s[I_V], s[I_W]
-    phi, th, psi = s[I_PHI], s[I_THETA], s[I_PSI]
-    cf, sf, ct, st, cp, sp = (math.cos(phi), math.sin(phi), math.cos(th), math.sin(th),
-                              math.cos(psi), math.sin(psi))  # fmt: skip
-    vn = cp * ct * u + (cp * st * sf - sp * cf) * v + (cp * st * cf + sp * sf) * w
-    ve = sp * ct * u + (sp * st * sf + cp * cf) * v + (sp * st * cf - cp * sf) * w
-    vd = -st * u + ct * sf * v + ct * cf * w
-    return (vn, ve, vd)
-
-
-def _cdeg360(a: float) -> int:
-    return round(math.degrees(a) * 100.0) % 36000
-
-
 def heartbeat(sn: Snapshot) -> Values:
     """HEARTBEAT from a snapshot: a SUBMARINE with an ArduPilot autopilot, as ArduSub."""
     return (
@@ -154,35 +133,26 @@ def system_time(sn: Snapshot) -> Values:
 
 def attitude(sn: Snapshot) -> Values:
     """ATTITUDE from a snapshot."""
-    s = sn.state
-    return (sn.time_boot_ms, s[I_PHI], s[I_THETA], ssa(s[I_PSI]), s[I_P], s[I_Q], s[I_R])
+    return attitude_values(sn.time_boot_ms, sn.state)
 
 
 def global_position_int(sn: Snapshot) -> Values:
     """GLOBAL_POSITION_INT from a snapshot."""
-    s, (vn, ve, vd) = sn.state, sn.v_ned
-    depth = float(s[I_Z])
-    return (
-        sn.time_boot_ms, sn.lat_e7, sn.lon_e7, round((sn.home.alt_m - depth) * 1000.0),
-        round(-depth * 1000.0), round(vn * 100.0), round(ve * 100.0), round(vd * 100.0),
-        _cdeg360(s[I_PSI]),
-    )  # fmt: skip
+    vn, ve, vd = sn.v_ned
+    return global_position_int_values(sn.time_boot_ms, sn.state, vn, ve, vd, sn.home.alt_m,
+                                      sn.lat_e7, sn.lon_e7)  # fmt: skip
 
 
 def local_position_ned(sn: Snapshot) -> Values:
     """LOCAL_POSITION_NED from a snapshot."""
-    s, (vn, ve, vd) = sn.state, sn.v_ned
-    return (sn.time_boot_ms, s[I_X], s[I_Y], s[I_Z], vn, ve, vd)
+    vn, ve, vd = sn.v_ned
+    return local_position_ned_values(sn.time_boot_ms, sn.state, vn, ve, vd)
 
 
 def vfr_hud(sn: Snapshot) -> Values:
     """VFR_HUD from a snapshot."""
-    s, (vn, ve, vd) = sn.state, sn.v_ned
-    throttle = round(100.0 * abs(float(s[I_N])) / sn.rpm_max)
-    return (
-        s[I_U], math.hypot(vn, ve), _cdeg360(s[I_PSI]) // 100, throttle, sn.home.alt_m - s[I_Z],
-        -vd,
-    )  # fmt: skip
+    vn, ve, vd = sn.v_ned
+    return vfr_hud_values(sn.state, vn, ve, vd, sn.home.alt_m, sn.rpm_max)
 
 
 def scaled_pressure2(sn: Snapshot) -> Values:
@@ -216,7 +186,7 @@ def gps_raw_int(sn: Snapshot) -> Values:
     return (
         sn.time_boot_ms * 1000, fix, sn.lat_e7, sn.lon_e7,
         round((sn.home.alt_m - depth) * 1000.0), 100, 100,
-        round(math.hypot(*sn.v_ned[:2]) * 100.0), _cdeg360(float(sn.state[I_PSI])),
+        round(ground_speed(*sn.v_ned[:2]) * 100.0), cdeg360(float(sn.state[I_PSI])),
         10 if at_surface else 0,
     )  # fmt: skip
 

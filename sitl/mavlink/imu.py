@@ -10,10 +10,9 @@ position (m AMSL = surface datum - depth): in an environment, its estimate.
 
 from __future__ import annotations
 
-from autopilot.angles import ssa
-from autopilot.state import I_PHI, I_PSI, I_THETA, I_Z
 from sitl.mavlink.framing import Values
 from sitl.mavlink.snapshot import Snapshot
+from sitl.mavlink.state_values import ahrs2_values
 
 #: IMU temperature reported (cdegC): the water's.
 IMU_TEMPERATURE_CDEG = 1500
@@ -48,6 +47,4 @@ def scaled_imu2(sn: Snapshot) -> Values | None:
 
 def ahrs2(sn: Snapshot) -> Values:
     """AHRS2: attitude (rad) and position (m AMSL, degE7)."""
-    s = sn.state
-    alt = sn.home.alt_m - float(s[I_Z])
-    return (float(s[I_PHI]), float(s[I_THETA]), ssa(float(s[I_PSI])), alt, sn.lat_e7, sn.lon_e7)
+    return ahrs2_values(sn.state, sn.home.alt_m, sn.lat_e7, sn.lon_e7)

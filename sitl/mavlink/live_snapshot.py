@@ -17,9 +17,9 @@ from typing import Any
 
 from autopilot.state import I_X, I_Y
 from sitl.geo import lat_lon_e7
-from sitl.mavlink.encoders import ned_velocity
 from sitl.mavlink.nav_telemetry import ground_velocity, nav_view
 from sitl.mavlink.snapshot import MissionStatus, Snapshot
+from sitl.mavlink.state_values import ned_velocity
 
 
 def _time_boot_ms(sn: Any) -> int:

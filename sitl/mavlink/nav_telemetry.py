@@ -32,6 +32,7 @@ from sitl.core import Simulation
 from sitl.geo import lat_lon_e7
 from sitl.mavlink.framing import Values
 from sitl.mavlink.snapshot import NavView, Snapshot
+from sitl.mavlink.state_values import with_current
 from sitl.ocean import Health
 from sitl.ocean.layout import E_CURRENT
 from sitl.vehicle.modes import Mode
@@ -86,7 +87,7 @@ def ground_velocity(v_water: tuple[float, float, float], sim: Simulation) -> tup
     if run is None:
         return v_water
     e = run.estimate  # the estimated current, read in place (no NavEstimate per snapshot)
-    return (v_water[0] + float(e[E_CURRENT]), v_water[1] + float(e[E_CURRENT + 1]), v_water[2])
+    return with_current(v_water, float(e[E_CURRENT]), float(e[E_CURRENT + 1]))
 
 
 def ekf_flags(nav: NavView) -> int:
