@@ -85,6 +85,18 @@ def _run_vehicle(v: MavlinkVehicle, steps: int, *, silent: bool) -> tuple[float,
 
     for m, fn in real.items():
         encoders[m] = (lambda sn: None) if silent else counting(fn)
+    real_bits, framer = vehicle_module.STATE_BITS, v._state_framer
+    real_frames = framer.frames
+
+    def counted_frames(mask: int, *args: Any) -> bytes:
+        nonlocal sent
+        sent += mask.bit_count()
+        return real_frames(mask, *args)
+
+    if silent:
+        vehicle_module.STATE_BITS = {}  # the compiled state messages off as well
+    else:
+        framer.frames = counted_frames  # type: ignore[method-assign]
     try:
         k0 = v.sim.k
         t0 = time.perf_counter()
@@ -95,6 +107,8 @@ def _run_vehicle(v: MavlinkVehicle, steps: int, *, silent: bool) -> tuple[float,
         v.flush_telemetry()
     finally:
         encoders.update(real)
+        vehicle_module.STATE_BITS = real_bits
+        framer.frames = real_frames  # type: ignore[method-assign]
     return took / (v.sim.k - k0) * 1e6, sent
 
 

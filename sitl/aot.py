@@ -11,8 +11,8 @@ from its cache) as it always did.
 The module lives in ``$REMUS_KERNEL_DIR`` (default ``$XDG_CACHE_HOME/remus-sitl/kernels``,
 else ``~/.cache/remus-sitl/kernels``), in a folder named by ``key()``: a hash of every source
 file that can reach a kernel (the ``autopilot`` package and ``sitl.core``, ``sitl.plant``,
-``sitl.ocean``), numba's and numpy's versions, the Python and the CPU. ``REMUS_KERNELS=jit``
-makes the process use numba even when the module is there.
+``sitl.ocean``, the telemetry framer's files), numba's and numpy's versions, the Python and
+the CPU. ``REMUS_KERNELS=jit`` makes the process use numba even when the module is there.
 """
 
 from __future__ import annotations
@@ -30,12 +30,13 @@ from types import ModuleType
 #: The kernels the SITL calls from Python (``autopilot.jit.name_of``), found by wrapping
 #: every dispatcher of a flying SITL with and without an ocean, and by the warning of any
 #: other kernel called from Python in the test suite's SITL processes: the armed step, the
-#: ocean step, the disarmed plant step, the IMU's derivatives (RAW_IMU), and what the
-#: start-up calls once.
+#: ocean step, the disarmed plant step, the IMU's derivatives (RAW_IMU), the framer of the
+#: state-derived telemetry, and what the start-up calls once.
 EXPORTS = (
     "sitl.plant.kernel.derivatives_kernel",
     "sitl.core.compiled.measured_vehicle_step",
     "sitl.ocean.kernel.ocean_step",
+    "sitl.mavlink.state_frames.state_frames",
     "sitl.ocean.navigation.nav_reset",
     "sitl.ocean.sensors.gps.antenna_depth",
     "sitl.plant.kernel.rk4_kernel",
@@ -48,8 +49,10 @@ MODULE = "remus_kernels"
 KEY_LENGTH = 24
 #: The packages whose sources are hashed into the key (what a kernel can read).
 SOURCE_PACKAGES = ("autopilot", "sitl/core", "sitl/plant", "sitl/ocean", "sitl/ocean/sensors")
-#: Single files hashed as well: what is exported and how it is built.
-SOURCE_FILES = ("sitl/aot.py", "sitl/aot_build.py")
+#: Single files hashed as well: what is exported and how it is built, and the telemetry
+#: framer with what it inlines.
+SOURCE_FILES = ("sitl/aot.py", "sitl/aot_build.py", "sitl/geo.py", "sitl/mavlink/state_frames.py",
+                "sitl/mavlink/state_values.py")  # fmt: skip
 
 #: Builds ``prune`` keeps in the cache root (the newest; one is this checkout's).
 KEEP_BUILDS = 3

@@ -137,12 +137,12 @@ def run(sim: MavlinkVehicle, *, stop: StopFlag, duration_steps: int | None = Non
 def _warm_up(sim: MavlinkVehicle) -> None:
     """One-time costs before the first HEARTBEAT and the clock start.
 
-    The simulation loads (or compiles) its kernels (``Simulation.warm_up``); then the objects
+    The vehicle loads (or compiles) its kernels (``MavlinkVehicle.warm_up``); then the objects
     alive after start-up are frozen out of the cyclic garbage collector (see the module
     docstring).
     """
     start = time.monotonic()
-    sim.sim.warm_up()
+    sim.warm_up()
     took = time.monotonic() - start
     if took > COMPILE_NOTE_S:
         log.info("compiled kernels ready in %.1f s (compiled once, cached for later runs)", took)

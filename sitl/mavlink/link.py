@@ -34,6 +34,7 @@ from sitl.mavlink.framing import (
     pack,
     wire_framer,
 )
+from sitl.mavlink.state_telemetry import StateFramer
 from sitl.mavlink.streams import StreamTable
 
 log = logging.getLogger(__name__)
@@ -152,6 +153,24 @@ class Link:
             size += len(frame)
             seq = (seq + 1) & 0xFF
         mav.seq, self._held_bytes = seq, size
+        self._after_held(now=False)
+
+    @property
+    def sends_raw_frames(self) -> bool:
+        """Whether telemetry may be framed outside pymavlink: connected and not signing."""
+        return not self.signed and self.endpoint is not None and self.peer is not None
+
+    def send_state(self, framer: StateFramer, mask: int, step_inputs: tuple[Any, ...]) -> None:
+        """Send the state-derived messages of ``mask``, framed compiled (``StateFramer``).
+
+        Only where ``sends_raw_frames``; they take this link's next sequence numbers, as
+        ``send_values`` of the same messages' values would.
+        """
+        ids = self.ids
+        data = framer.frames(mask, step_inputs, self.mav.seq, ids.sysid, ids.compid)
+        self._held.append(data)
+        self._held_bytes += len(data)
+        self.mav.seq = (self.mav.seq + mask.bit_count()) & 0xFF
         self._after_held(now=False)
 
     def _after_held(self, *, now: bool) -> None:

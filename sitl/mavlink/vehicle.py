@@ -31,6 +31,10 @@ from sitl.mavlink.param_store import ParamStore
 from sitl.mavlink.paramdefs import build_params
 from sitl.mavlink.pilot_telemetry import DEFAULT_SERVO_FUNCTIONS
 from sitl.mavlink.snapshot import AutoTarget, BatteryView, PilotView, Snapshot
+from sitl.mavlink.state_telemetry import ALL as ALL_STATE_MESSAGES
+from sitl.mavlink.state_telemetry import BITS as STATE_BITS
+from sitl.mavlink.state_telemetry import StateFramer
+from sitl.mavlink.state_telemetry import inputs as state_inputs
 from sitl.mavlink.statustext import StatusTexts
 from sitl.pacing import Pacing
 from sitl.vehicle import (
@@ -88,6 +92,16 @@ class MavlinkVehicle:
         self._script_link = links.new_link(None, None)
         self._mission_poll = max(1, round(MISSION_POLL_S / sim.dt))
         self._read_k = -(1 << 62)  # the step the network was last read at (blocks)
+        self._state_framer = StateFramer()
+
+    def warm_up(self) -> None:
+        """Load (or compile) every kernel a step and its telemetry run, before the first HEARTBEAT.
+
+        ``Simulation.warm_up``, then the compiled framer of the state-derived telemetry once
+        (its output dropped; no sequence number is used).
+        """
+        self.sim.warm_up()
+        self._state_framer.frames(ALL_STATE_MESSAGES, state_inputs(self.sim, 0), 0, 0, 0)
 
     @property
     def dt(self) -> float:
@@ -186,21 +200,35 @@ class MavlinkVehicle:
                 pass  # its notices follow
 
     def _telemetry(self) -> None:
-        """What is due at this step on each link, encoded once, one batch of datagrams a link."""
+        """What is due at this step on each link, encoded once, one batch of datagrams a link.
+
+        On a link that ``sends_raw_frames``, the state-derived messages (``state_telemetry``)
+        are framed in one compiled call and go first; the others follow in due order, from
+        the Python encoders (every message of a signed link too).
+        """
         k = self.sim.k
         work = [(link, ids) for link in self.links.links if (ids := link.streams.due(k))]
         if not work:
             return
         sn = LiveSnapshot(self)  # fields computed as the due encoders read them
         cache: dict[int, Encoded] = {}
+        bits, step_inputs = STATE_BITS, None
         for link, ids in work:
             out: list[tuple[int, Values]] = []
+            mask, raw = 0, link.sends_raw_frames
             for m in ids:
+                if raw and m in bits:
+                    mask |= bits[m]
+                    continue
                 values = cache[m] if m in cache else cache.setdefault(m, ENCODERS[m](sn))
                 if type(values) is tuple:
                     out.append((m, values))
                 elif values is not None:  # several of one message (NAMED_VALUE_FLOAT)
                     out.extend((m, v) for v in values)
+            if mask:
+                if step_inputs is None:
+                    step_inputs = state_inputs(self.sim, sn.time_boot_ms)
+                link.send_state(self._state_framer, mask, step_inputs)
             link.send_values(out)
         if mavlink.MAVLINK_MSG_ID_HEARTBEAT in cache:
             self.last_heartbeat_wall = self.wall_now

@@ -75,6 +75,16 @@ FLIGHTS = textwrap.dedent("""
                               m.coeffs, rng.normal(0, 0.5, 3), 0.01, new)
         h.update(np.float64(r).tobytes()); h.update(new.tobytes())
         h.update(np.float64(kernel.submerged_fraction(float(rng.uniform(-1, 1)), 0.1)).tobytes())
+    from sitl.mavlink import state_telemetry as tm
+    framer = tm.StateFramer()
+    for i in range(200):
+        s = m.initial_state(depth_m=float(rng.uniform(-1, 300)), u_m_s=float(rng.uniform(-2, 3)))
+        s[:12] += rng.normal(0, 2.0, 12)
+        s[14] = rng.uniform(-1600, 1600)
+        args = (s, int(rng.integers(0, 2**32)), float(rng.uniform(-50, 50)),
+                float(rng.uniform(1000, 2000)), float(rng.uniform(-80, 80)),
+                float(rng.uniform(-180, 180)), *rng.normal(0, 1, 2))
+        h.update(framer.frames(int(rng.integers(0, 32)), args, i % 256, 1, 1))
     out["kernels"] = h.hexdigest()
     out["numba"] = "numba" in sys.modules
     print(json.dumps(out))
@@ -135,7 +145,7 @@ def test_sitl_ready_before_its_first_heartbeat_and_flies_without_numba(kernel_di
         app = build(build_parser().parse_args([
             "--no-record", "--no-params", "--speedup", "max", "--duration", "20", "--script",
             {str(script)!r}, "--out", "udpout:127.0.0.1:9"]))
-        app.vehicle.sim.warm_up()
+        app.vehicle.warm_up()
         ready = "numba" in sys.modules
         run(app.vehicle, stop=StopFlag(), duration_steps=app.duration_steps)
         out = {{"ok": ok, "status": aot.status, "ready": ready, "numba": "numba" in sys.modules,

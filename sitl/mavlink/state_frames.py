@@ -1,0 +1,170 @@
+"""The state-derived telemetry framed in compiled code: values, payload, header and CRC.
+
+At ``--speedup max`` most of the SITL's time outside its core went into Python encoding
+telemetry; the five messages computed from the state alone (``sitl.mavlink.state_values``)
+are a third of the default streams. ``state_frames`` frames any of them in one compiled call,
+byte for byte what ``sitl.mavlink.framing`` frames from the Python encoders' values (unsigned
+MAVLink 2, trailing zeros of the payload trimmed, X.25 CRC with the message's CRC extra).
+
+The wire formats still come from pymavlink only: ``plan`` rows (built by
+``sitl.mavlink.state_telemetry`` from the dialect's message classes) give each message's id,
+CRC extra and, in wire order, each field's type code and its index among the values. The
+values come from the same ``jitable`` functions the Python encoders call. Nothing here knows
+a message's layout.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from autopilot.jit import jitable, kernel
+from autopilot.state import I_X, I_Y
+from sitl.geo import deg_e7, lat_lon_deg
+from sitl.mavlink.state_values import (
+    ahrs2_values,
+    attitude_values,
+    global_position_int_values,
+    local_position_ned_values,
+    ned_velocity,
+    vfr_hud_values,
+    with_current,
+)
+
+#: Wire type codes of a plan row, and their sizes (bytes).
+T_U8, T_I8, T_U16, T_I16, T_U32, T_I32, T_U64, T_I64, T_F32, T_F64 = range(10)
+TYPE_SIZES = (1, 1, 2, 2, 4, 4, 8, 8, 4, 8)
+#: Most fields a framed message may have.
+MAX_FIELDS = 12
+#: Plan row columns: message id, CRC extra, field count, the type codes (wire order), then the
+#: index of each wire field among the message's values.
+P_MSGID, P_CRC_EXTRA, P_N, P_TYPE = 0, 1, 2, 3
+P_INDEX = P_TYPE + MAX_FIELDS
+PLAN_WIDTH = P_INDEX + MAX_FIELDS
+#: Plan rows (``mask`` bits) of the messages ``state_frames`` computes.
+S_ATTITUDE, S_AHRS2, S_VFR_HUD, S_GLOBAL_POSITION_INT, S_LOCAL_POSITION_NED = range(5)
+N_SLOTS = 5
+#: MAVLink 2: magic, len, incompat, compat, seq, sysid, compid, msgid (3 bytes); then the CRC.
+HEADER_BYTES, CRC_BYTES = 10, 2
+#: Largest output of one call (bytes): every slot at the largest payload MAVLink 2 allows.
+MAX_OUTPUT_BYTES = N_SLOTS * (HEADER_BYTES + 255 + CRC_BYTES)
+
+
+@jitable
+def x25_crc(buf: Any, start: int, end: int, extra: int) -> int:
+    """MAVLink's CRC-16/MCRF4XX of buf[start:end] and the CRC extra byte."""
+    crc = 0xFFFF
+    for i in range(start, end + 1):
+        b = int(buf[i]) if i < end else extra
+        tmp = (b ^ (crc & 0xFF)) & 0xFF
+        tmp = (tmp ^ (tmp << 4)) & 0xFF
+        crc = ((crc >> 8) ^ (tmp << 8) ^ (tmp << 3) ^ (tmp >> 4)) & 0xFFFF
+    return crc
+
+
+@jitable
+def _put6(row: Any, v: tuple[Any, ...]) -> None:
+    """A message's first six values into row (float64 holds every int of them exactly)."""
+    row[0], row[1], row[2], row[3], row[4], row[5] = v[0], v[1], v[2], v[3], v[4], v[5]
+
+
+@jitable
+def _put7(row: Any, v: tuple[Any, ...]) -> None:
+    """A message's first seven values into row."""
+    _put6(row, v)
+    row[6] = v[6]
+
+
+@jitable
+def _frame(
+    out: Any, pos: int, plan: Any, slot: int, row: Any, seq: int, sysid: int, compid: int,
+    f4: Any, b4: Any, f8: Any, b8: Any,
+) -> int:  # fmt: skip
+    """Frame plan row ``slot``'s message of values ``row`` at out[pos:]; returns the end."""
+    p = pos + HEADER_BYTES
+    for j in range(plan[slot, P_N]):
+        t = plan[slot, P_TYPE + j]
+        v = row[plan[slot, P_INDEX + j]]
+        if t == T_F32:
+            f4[0] = v
+            for b in range(4):
+                out[p + b] = b4[b]
+        elif t == T_F64:
+            f8[0] = v
+            for b in range(8):
+                out[p + b] = b8[b]
+        else:
+            iv = np.int64(v)
+            for b in range(TYPE_SIZES[t]):
+                out[p + b] = (iv >> (8 * b)) & 0xFF
+        p += TYPE_SIZES[t]
+    end = p
+    while end > pos + HEADER_BYTES + 1 and out[end - 1] == 0:  # MAVLink 2 trims trailing zeros
+        end -= 1
+    msgid = plan[slot, P_MSGID]
+    out[pos] = 0xFD
+    out[pos + 1] = end - pos - HEADER_BYTES
+    out[pos + 2] = 0
+    out[pos + 3] = 0
+    out[pos + 4] = seq
+    out[pos + 5] = sysid
+    out[pos + 6] = compid
+    out[pos + 7] = msgid & 0xFF
+    out[pos + 8] = (msgid >> 8) & 0xFF
+    out[pos + 9] = (msgid >> 16) & 0xFF
+    crc = x25_crc(out, pos + 1, end, plan[slot, P_CRC_EXTRA])
+    out[end] = crc & 0xFF
+    out[end + 1] = crc >> 8
+    return end + CRC_BYTES
+
+
+@kernel
+def state_frames(  # type: ignore[no-untyped-def]
+    out, mask, x, time_boot_ms, home_alt_m, rpm_max, lat0_deg, lon0_deg, cur_n, cur_e, seq,
+    sysid, compid, plan,
+):  # fmt: skip
+    """Frame the messages of ``mask`` (bit i: plan row i) into out; returns the bytes written.
+
+    Args:
+        out: uint8 buffer of at least ``MAX_OUTPUT_BYTES``.
+        mask: Which plan rows (``S_*`` bits) to frame, in row order.
+        x: The 15-entry state the vehicle knows (``autopilot.state``).
+        time_boot_ms: Boot time (ms).
+        home_alt_m: Home's altitude AMSL (m), the surface datum.
+        rpm_max: The propeller's rated speed (rpm), VFR_HUD's 100 % throttle.
+        lat0_deg: Latitude of the NED origin (deg).
+        lon0_deg: Longitude of the NED origin (deg).
+        cur_n: North current added to the velocity through the water (m/s).
+        cur_e: East current (m/s).
+        seq: The first frame's sequence number; each next frame's is one more (mod 256).
+        sysid: Source system id.
+        compid: Source component id.
+        plan: int64 rows of ``PLAN_WIDTH`` (module docstring), ``N_SLOTS`` of them.
+    """
+    f4 = np.empty(1, np.float32)
+    f8 = np.empty(1, np.float64)
+    b4, b8 = f4.view(np.uint8), f8.view(np.uint8)
+    row = np.empty(MAX_FIELDS)
+    vn, ve, vd = with_current(ned_velocity(x), cur_n, cur_e)
+    lat_deg, lon_deg = lat_lon_deg(x[I_X], x[I_Y], lat0_deg, lon0_deg)
+    lat, lon = deg_e7(lat_deg), deg_e7(lon_deg)
+    pos = 0
+    for slot in range(N_SLOTS):
+        if (mask >> slot) & 1 == 0:
+            continue
+        if slot == S_ATTITUDE:
+            _put7(row, attitude_values(time_boot_ms, x))
+        elif slot == S_AHRS2:
+            _put6(row, ahrs2_values(x, home_alt_m, lat, lon))
+        elif slot == S_VFR_HUD:
+            _put6(row, vfr_hud_values(x, vn, ve, vd, home_alt_m, rpm_max))
+        elif slot == S_GLOBAL_POSITION_INT:
+            v = global_position_int_values(time_boot_ms, x, vn, ve, vd, home_alt_m, lat, lon)
+            _put7(row, v)
+            row[7], row[8] = v[7], v[8]
+        else:
+            _put7(row, local_position_ned_values(time_boot_ms, x, vn, ve, vd))
+        pos = _frame(out, pos, plan, slot, row, seq, sysid, compid, f4, b4, f8, b8)
+        seq = (seq + 1) & 0xFF
+    return pos

@@ -1,0 +1,89 @@
+"""The compiled framer of the state-derived messages (``sitl.mavlink.state_frames``), for links.
+
+``SLOT_IDS`` are the messages it frames (plan row i = ``mask`` bit i); ``BITS`` maps their ids
+to bits. ``PLAN`` is built once from pymavlink's message classes, the one definition of the
+wire formats. ``StateFramer`` holds the output buffer and turns one step's inputs
+(``inputs``) and a link's mask, sequence number and ids into the frames, joined.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from sitl.mavlink import state_frames as sf
+from sitl.mavlink.framing import message_class
+from sitl.ocean.layout import E_CURRENT
+
+#: The messages the compiled framer gives, in plan-row order (``state_frames.S_*``).
+SLOT_IDS = (
+    mavlink.MAVLINK_MSG_ID_ATTITUDE,
+    mavlink.MAVLINK_MSG_ID_AHRS2,
+    mavlink.MAVLINK_MSG_ID_VFR_HUD,
+    mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,
+    mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED,
+)
+#: Message id -> its ``mask`` bit.
+BITS = {m: 1 << i for i, m in enumerate(SLOT_IDS)}
+#: The ``mask`` of every slot.
+ALL = (1 << len(SLOT_IDS)) - 1
+_TYPE_CODES = {
+    "uint8_t": sf.T_U8, "int8_t": sf.T_I8, "uint16_t": sf.T_U16, "int16_t": sf.T_I16,
+    "uint32_t": sf.T_U32, "int32_t": sf.T_I32, "uint64_t": sf.T_U64, "int64_t": sf.T_I64,
+    "float": sf.T_F32, "double": sf.T_F64,
+}  # fmt: skip
+
+
+def plan_row(msgid: int) -> np.ndarray:
+    """One message's plan row (``state_frames`` docstring) from its pymavlink class.
+
+    Raises:
+        ValueError: The message has array or char fields, or too many for a row.
+    """
+    cls = message_class(msgid)
+    names = list(cls.fieldnames)
+    types = dict(zip(names, cls.fieldtypes, strict=True))
+    if any(cls.array_lengths) or len(names) > sf.MAX_FIELDS or "char" in types.values():
+        raise ValueError(f"{cls.msgname}: only scalar numeric fields can be framed compiled")
+    row = np.zeros(sf.PLAN_WIDTH, dtype=np.int64)
+    row[sf.P_MSGID], row[sf.P_CRC_EXTRA], row[sf.P_N] = msgid, cls.crc_extra, len(names)
+    for j, f in enumerate(cls.ordered_fieldnames):
+        row[sf.P_TYPE + j] = _TYPE_CODES[types[f]]
+        row[sf.P_INDEX + j] = names.index(f)
+    return row
+
+
+#: Every slot's plan row (read-only: the same array every call).
+PLAN = np.stack([plan_row(m) for m in SLOT_IDS])
+PLAN.flags.writeable = False
+
+
+def inputs(sim: Any, time_boot_ms: int) -> tuple[Any, ...]:
+    """``state_frames``'s inputs of a simulation now, between ``mask`` and ``seq``.
+
+    The state the vehicle knows and, in an ocean, its estimated current (as
+    ``sitl.mavlink.nav_telemetry.ground_velocity``); home's altitude; the NED origin.
+    """
+    run = sim.ocean_run
+    cur_n = cur_e = 0.0
+    if run is not None:
+        cur_n, cur_e = float(run.estimate[E_CURRENT]), float(run.estimate[E_CURRENT + 1])
+    o = sim.origin
+    return (sim.measurement, time_boot_ms, float(sim.home.alt_m),
+            float(sim.model.params.max_rpm), float(o.lat_deg), float(o.lon_deg), cur_n,
+            cur_e)  # fmt: skip
+
+
+class StateFramer:
+    """Frames the state-derived messages of one step for each link (one buffer, reused)."""
+
+    def __init__(self) -> None:
+        self._out = np.zeros(sf.MAX_OUTPUT_BYTES, dtype=np.uint8)
+
+    def frames(self, mask: int, step_inputs: tuple[Any, ...], seq: int, sysid: int,
+               compid: int) -> bytes:  # fmt: skip
+        """The frames of ``mask``'s messages, joined, the first with sequence number seq."""
+        n = sf.state_frames(self._out, mask, *step_inputs, seq, sysid, compid, PLAN)
+        return self._out[:n].tobytes()

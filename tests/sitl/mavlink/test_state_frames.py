@@ -1,0 +1,99 @@
+"""sitl/mavlink/state_frames.py: compiled frames are the Python encoders' frames, byte for byte."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from fastcrc.crc16 import mcrf4xx
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from autopilot.state import I_N, I_PHI, I_PSI, I_X, I_Y, I_Z
+from sitl.geo import Home, lat_lon_e7
+from sitl.mavlink import state_frames as sf
+from sitl.mavlink import state_values as sv
+from sitl.mavlink.framing import frame
+from sitl.mavlink.state_telemetry import ALL, PLAN, SLOT_IDS, StateFramer
+
+
+def _python_values(slot: int, x: list[float], args: tuple) -> tuple:
+    """A message's values the way the Python encoders get them (lists, sitl.geo, no kernel)."""
+    tb, alt, rpm_max, lat0, lon0, cn, ce = args
+    vn, ve, vd = sv.with_current(sv.ned_velocity(x), cn, ce)
+    lat, lon = lat_lon_e7(x[I_X], x[I_Y], origin=Home(lat_deg=lat0, lon_deg=lon0))
+    return (
+        sv.attitude_values(tb, x),
+        sv.ahrs2_values(x, alt, lat, lon),
+        sv.vfr_hud_values(x, vn, ve, vd, alt, rpm_max),
+        sv.global_position_int_values(tb, x, vn, ve, vd, alt, lat, lon),
+        sv.local_position_ned_values(tb, x, vn, ve, vd),
+    )[slot]
+
+
+def _case(rng: np.random.Generator) -> tuple[np.ndarray, tuple]:
+    x = rng.normal(0.0, 1.0, 15)
+    x[I_PHI : I_PSI + 1] = rng.uniform(-1.4, 1.4, 3)
+    x[I_PSI] *= 5.0  # yaw well past +-pi
+    x[I_X : I_Y + 1] = rng.uniform(-5000.0, 5000.0, 2)
+    x[I_Z] = rng.uniform(-2.0, 100.0)  # depth, above the surface too
+    x[I_N] = rng.uniform(-1600.0, 1600.0)  # propeller rpm, astern too
+    cur = (float(c) for c in rng.normal(0.0, 0.5, 2))
+    args = (int(rng.integers(0, 2**32)), float(rng.uniform(-10.0, 10.0)),
+            float(rng.uniform(500.0, 2000.0)), float(rng.uniform(-80.0, 80.0)),
+            float(rng.uniform(-179.0, 179.0)), *cur)  # fmt: skip
+    return x, args
+
+
+def test_frames_equal_the_python_encoders_framed_on_random_states():
+    rng = np.random.default_rng(np.random.SeedSequence(2026))
+    framer = StateFramer()
+    for case in range(400):
+        x, args = _case(rng)
+        mask = int(rng.integers(1, ALL + 1))
+        seq, sysid, compid = int(rng.integers(0, 256)), int(rng.integers(1, 256)), 1
+        got = framer.frames(mask, (x, *args), seq, sysid, compid)
+        want, i = b"", 0
+        for slot, msgid in enumerate(SLOT_IDS):
+            if mask >> slot & 1:
+                values = _python_values(slot, x.tolist(), args)
+                want += frame(msgid, values, (seq + i) % 256, sysid, compid)
+                i += 1
+        assert got == want, f"want {want.hex()} got {got.hex()} at case {case} (mask {mask})"
+
+
+def test_frames_parse_with_valid_crcs_in_order_with_consecutive_sequence_numbers():
+    x, args = _case(np.random.default_rng(np.random.SeedSequence(7)))
+    data = StateFramer().frames(ALL, (x, *args), 254, 3, 1)
+    msgs = mavlink.MAVLink(None).parse_buffer(data) or []
+    got = [(m.get_msgId(), m.get_seq(), m.get_srcSystem()) for m in msgs]
+    want = [(m, (254 + i) % 256, 3) for i, m in enumerate(SLOT_IDS)]
+    assert got == want, f"want {want} got {got}"
+    att = msgs[0]
+    assert math.isclose(att.yaw, math.remainder(x[I_PSI], 2 * math.pi), abs_tol=1e-6), (
+        f"want yaw wrapped to +-pi ({math.remainder(x[I_PSI], 2 * math.pi):.6f}) got {att.yaw:.6f}"
+    )
+
+
+def test_an_all_zero_payload_is_trimmed_to_one_byte_as_mavlink_2_does():
+    x = np.zeros(15)
+    args = (0, 0.0, 1500.0, 0.0, 0.0, 0.0, 0.0)
+    got = StateFramer().frames(1 << sf.S_ATTITUDE, (x, *args), 0, 1, 1)
+    want = frame(mavlink.MAVLINK_MSG_ID_ATTITUDE, (0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0), 0, 1, 1)
+    assert got == want, f"want {want.hex()} got {got.hex()}"
+    assert got[1] == 1, f"want a payload of 1 byte got {got[1]}"
+
+
+def test_x25_crc_is_mavlinks_crc_with_the_extra_byte():
+    rng = np.random.default_rng(np.random.SeedSequence(3))
+    for n in (0, 1, 17, 255):
+        buf = rng.integers(0, 256, n + 4).astype(np.uint8)
+        extra = int(rng.integers(0, 256))
+        want = mcrf4xx(bytes(buf[2 : 2 + n]) + bytes((extra,)))
+        got = sf.x25_crc(buf, 2, 2 + n, extra)
+        assert got == want, f"want crc {want:#06x} got {got:#06x} for {n} bytes"
+
+
+def test_the_plan_has_a_row_per_slot_and_is_read_only():
+    assert PLAN.shape == (sf.N_SLOTS, sf.PLAN_WIDTH), f"got {PLAN.shape}"
+    assert list(PLAN[:, sf.P_MSGID]) == list(SLOT_IDS), f"got {PLAN[:, sf.P_MSGID]}"
+    assert not PLAN.flags.writeable, "want the plan read-only (one array for every call)"

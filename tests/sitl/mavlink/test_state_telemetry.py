@@ -1,0 +1,77 @@
+"""sitl/mavlink/state_telemetry.py: plan rows from the dialect, a step's inputs, the vehicle."""
+
+from __future__ import annotations
+
+import itertools
+from collections import defaultdict
+
+import numpy as np
+import pytest
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from sitl.mavlink import state_frames as sf
+from sitl.mavlink import vehicle as vehicle_module
+from sitl.mavlink.state_telemetry import SLOT_IDS, inputs, plan_row
+from tests.sitl.sim_harness import Harness
+
+
+def test_a_plan_row_is_the_dialects_wire_order_types_and_crc_extra():
+    row = plan_row(mavlink.MAVLINK_MSG_ID_VFR_HUD)  # wire order: the floats first
+    cls = mavlink.MAVLink_vfr_hud_message
+    assert row[sf.P_CRC_EXTRA] == cls.crc_extra, f"want {cls.crc_extra} got {row[sf.P_CRC_EXTRA]}"
+    n = row[sf.P_N]
+    wire = [cls.fieldnames[i] for i in row[sf.P_INDEX : sf.P_INDEX + n]]
+    assert wire == list(cls.ordered_fieldnames), f"want {cls.ordered_fieldnames} got {wire}"
+    types = list(row[sf.P_TYPE : sf.P_TYPE + n])
+    want = [sf.T_F32] * 4 + [sf.T_I16, sf.T_U16]  # airspeed..climb, heading, throttle
+    assert types == want, f"want {want} got {types}"
+
+
+def test_messages_with_arrays_are_refused():
+    with pytest.raises(ValueError, match="only scalar numeric fields"):
+        plan_row(mavlink.MAVLINK_MSG_ID_HOME_POSITION)  # q[4]
+
+
+def test_inputs_add_the_estimated_current_in_an_ocean():
+    calm = Harness().core
+    ocean = Harness(environment="coastal_survey", seed=1).core
+    ocean.step(200)
+    c = inputs(calm, 5)
+    o = inputs(ocean, 5)
+    assert c[-2:] == (0.0, 0.0), f"want no current in still water got {c[-2:]}"
+    assert o[0] is ocean.measurement, "want the state the vehicle knows (its estimate)"
+    assert np.hypot(*o[-2:]) > 0.0, f"want the estimated current in an ocean got {o[-2:]}"
+
+
+def _fly(h: Harness) -> None:
+    h.command(400, 1)
+    h.command(176, 1, 4)
+    h.core.set_rpm(1400)
+    h.core.set_depth(4.0)
+    h.run(6.0)
+
+
+def _by_id(msgs: list) -> dict[int, list[bytes]]:
+    out: dict[int, list[bytes]] = defaultdict(list)
+    for m in msgs:
+        out[m.get_msgId()].append(bytes(m.get_payload()))
+    return out
+
+
+@pytest.mark.parametrize("environment", [None, "coastal_survey"])
+def test_the_vehicle_sends_what_the_python_encoders_send(monkeypatch, environment):
+    fast = Harness(environment=environment, seed=3)
+    _fly(fast)
+    monkeypatch.setattr(vehicle_module, "STATE_BITS", {})
+    slow = Harness(environment=environment, seed=3)
+    _fly(slow)
+    got, want = fast.take(), slow.take()
+    assert len(got) == len(want), f"want {len(want)} messages got {len(got)}"
+    g, w = _by_id(got), _by_id(want)
+    for msgid in SLOT_IDS:
+        assert len(w[msgid]) >= 18, f"want the message {msgid} streamed got {len(w[msgid])}"
+    differ = [m for m in w if g[m] != w[m]]
+    assert not differ, f"want the same payloads of every message got different {differ}"
+    seqs = [m.get_seq() for m in got]
+    gaps = [(a, b) for a, b in itertools.pairwise(seqs) if b != (a + 1) % 256]
+    assert not gaps, f"want consecutive sequence numbers got jumps {gaps[:5]}"
