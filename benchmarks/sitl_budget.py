@@ -14,7 +14,10 @@ before timing. Rows, interleaved round by round, best of N, wall microseconds pe
 * the bare core loop, ``Simulation.step`` (what ``sitl_process.py`` compares against);
 * the MAVLink vehicle with every encoder replaced by one that sends nothing: blocks, socket
   polls, stream scheduling, events (the vehicle's own cost);
-* the MAVLink vehicle with its real encoders, no recording (adds the telemetry);
+* the MAVLink vehicle with every message from the Python encoders, no recording (the
+  telemetry as it was before the compiled framer, ``sitl.mavlink.state_frames``);
+* the MAVLink vehicle as it runs: the state-derived messages framed compiled, the others
+  from the Python encoders, no recording (adds the telemetry);
 * the same with recording on (adds the recorder's per-step row and rerun's threads).
 
 Then the budget 60 % leaves besides the core, the messages sent per simulated second, and the
@@ -68,8 +71,13 @@ def _vehicle(record_dir: str | None, port: int) -> MavlinkVehicle:
     return v
 
 
-def _run_vehicle(v: MavlinkVehicle, steps: int, *, silent: bool) -> tuple[float, int]:
-    """(wall us per step, messages sent) of ``steps`` steps in blocks, as the loop runs them."""
+def _run_vehicle(
+    v: MavlinkVehicle, steps: int, *, silent: bool, compiled: bool = True
+) -> tuple[float, int]:
+    """(wall us per step, messages sent) of ``steps`` steps in blocks, as the loop runs them.
+
+    ``compiled`` False sends the state-derived messages from the Python encoders too.
+    """
     encoders = vehicle_module.ENCODERS
     real = dict(encoders)
     sent = 0
@@ -93,8 +101,8 @@ def _run_vehicle(v: MavlinkVehicle, steps: int, *, silent: bool) -> tuple[float,
         sent += mask.bit_count()
         return real_frames(mask, *args)
 
-    if silent:
-        vehicle_module.STATE_BITS = {}  # the compiled state messages off as well
+    if silent or not compiled:
+        vehicle_module.STATE_BITS = {}  # the compiled state messages off (silent: as well)
     else:
         framer.frames = counted_frames  # type: ignore[method-assign]
     try:
@@ -143,13 +151,15 @@ def main() -> int:
     _fly(bare)
     with tempfile.TemporaryDirectory() as d:
         plain, recorded = _vehicle(None, port), _vehicle(d, port)
-        best = dict.fromkeys(("bare", "vehicle", "telemetry", "recording"), math.inf)
+        best = dict.fromkeys(("bare", "vehicle", "python", "telemetry", "recording"), math.inf)
         per_sim_s = 0.0
         for _ in range(a.rounds):
             t0 = time.perf_counter()
             bare.step(a.steps)
             best["bare"] = min(best["bare"], (time.perf_counter() - t0) / a.steps * 1e6)
             best["vehicle"] = min(best["vehicle"], _run_vehicle(plain, a.steps, silent=True)[0])
+            python = _run_vehicle(plain, a.steps, silent=False, compiled=False)[0]
+            best["python"] = min(best["python"], python)
             us, sent = _run_vehicle(plain, a.steps, silent=False)
             best["telemetry"] = min(best["telemetry"], us)
             per_sim_s = sent / (a.steps * plain.sim.dt)
@@ -162,7 +172,16 @@ def main() -> int:
     rows = [
         ("bare core loop (Simulation.step)", b, ""),
         ("+ MAVLink vehicle, no message encoded", best["vehicle"], best["vehicle"] - b),
-        ("+ telemetry (default streams)", best["telemetry"], best["telemetry"] - best["vehicle"]),
+        (
+            "+ telemetry, every message from Python",
+            best["python"],
+            best["python"] - best["vehicle"],
+        ),
+        (
+            "+ telemetry (default streams, as run)",
+            best["telemetry"],
+            best["telemetry"] - best["vehicle"],
+        ),
         ("+ recording", best["recording"], best["recording"] - best["telemetry"]),
     ]
     print(f"the SITL at --speedup max, one process, best of {a.rounds} x {a.steps} steps")
