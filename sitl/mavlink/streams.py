@@ -11,6 +11,7 @@ SET_MESSAGE_INTERVAL (0 = back to the group rate).
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
+from typing import Any
 
 #: MAV_DATA_STREAM id -> (ArduSub default rate Hz, message ids in the group).
 GROUPS: Mapping[int, tuple[float, tuple[int, ...]]] = {
@@ -54,7 +55,8 @@ class StreamTable:
         self._group_hz.update(rates or {})
         self._override: dict[int, int] = {}  # msgid -> interval steps, or OFF
         self._interval: dict[int, int] = {}
-        self._next: dict[int, int] = {}
+        #: Cohorts: [next due step, interval, message ids] of messages due together (``due``).
+        self._cohorts: list[list[Any]] = []
         self._next_any = 0
         self._now = 0
         self._rebuild()
@@ -67,13 +69,26 @@ class StreamTable:
             return _steps(self._group_hz[group], self.dt)
         return _steps(UNGROUPED_DEFAULTS.get(msgid, 0.0), self.dt)
 
-    def _rebuild(self) -> None:
+    def _next_steps(self) -> dict[int, int]:
+        """Each scheduled message's next due step."""
+        return {m: c[0] for c in self._cohorts for m in c[2]}
+
+    def _rebuild(self, old: dict[int, int] | None = None) -> None:
+        """Intervals from the rates, and the cohorts of messages due together.
+
+        A message keeps its next due step (``old``); a new one starts at the next multiple of
+        its interval. Messages of one interval due at the same step form one cohort, so
+        ``due`` looks at a handful of cohorts, not at every message.
+        """
         ids = (set(self._group_of) | set(UNGROUPED_DEFAULTS) | set(self._override)) & self.available
         self._interval = {m: i for m in ids if (i := self._base_interval(m)) > 0}
         now = self._now
-        old = self._next
-        self._next = {m: old.get(m, -(-now // i) * i) for m, i in self._interval.items()}
-        self._next_any = min(self._next.values(), default=1 << 62)
+        old = self._next_steps() if old is None else old
+        cohorts: dict[tuple[int, int], list[int]] = {}
+        for m, i in self._interval.items():
+            cohorts.setdefault((old.get(m, -(-now // i) * i), i), []).append(m)
+        self._cohorts = [[when, i, ids] for (when, i), ids in cohorts.items()]
+        self._next_any = min((c[0] for c in self._cohorts), default=1 << 62)
 
     def request_data_stream(self, stream_id: int, rate_hz: float, *, start: bool) -> None:
         """REQUEST_DATA_STREAM: set one group's (or all groups') rate; sticky overrides stay."""
@@ -97,8 +112,9 @@ class StreamTable:
             self._override[msgid] = OFF
         else:
             self._override[msgid] = max(1, round(interval_us * 1e-6 / self.dt))
-        self._next.pop(msgid, None)
-        self._rebuild()
+        old = self._next_steps()
+        old.pop(msgid, None)
+        self._rebuild(old)
         return True
 
     def interval_us(self, msgid: int) -> int:
@@ -116,12 +132,11 @@ class StreamTable:
         self._now = step
         if step < self._next_any:
             return []
-        out = []
-        nxt = self._next
-        for m, when in nxt.items():
-            if when <= step:
-                out.append(m)
-                iv = self._interval[m]
-                nxt[m] = (step // iv + 1) * iv  # phase-locked to k = 0: same steps every run
-        self._next_any = min(nxt.values(), default=1 << 62)
+        out: list[int] = []
+        for c in self._cohorts:
+            if c[0] <= step:
+                out += c[2]
+                iv = c[1]
+                c[0] = (step // iv + 1) * iv  # phase-locked to k = 0: same steps every run
+        self._next_any = min(c[0] for c in self._cohorts)
         return out

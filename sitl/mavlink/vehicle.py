@@ -229,7 +229,8 @@ class MavlinkVehicle:
                 if step_inputs is None:
                     step_inputs = state_inputs(self.sim, sn.time_boot_ms)
                 link.send_state(self._state_framer, mask, step_inputs)
-            link.send_values(out)
+            if out:
+                link.send_values(out)
         if mavlink.MAVLINK_MSG_ID_HEARTBEAT in cache:
             self.last_heartbeat_wall = self.wall_now
 
