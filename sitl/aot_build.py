@@ -47,7 +47,7 @@ def _dispatchers() -> dict[str, Any]:
     sim.imu()  # RAW_IMU: the plant's derivatives from Python
     from sitl.mavlink import state_telemetry as tm  # the telemetry framer, on the same flight
 
-    tm.StateFramer().frames(tm.ALL, tm.inputs(sim, 0), 0, 1, 1)
+    tm.StateFramer().frames(tm.ALL, tm.inputs(sim, 0, 0), 0, 1, 1)
     found = jit.jit_all()
     missing = [n for n in aot.EXPORTS if n not in found]
     if missing:

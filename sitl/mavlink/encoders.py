@@ -23,7 +23,6 @@ from collections.abc import Callable
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from autopilot.state import (
-    I_N,
     I_PSI,
     I_Z,
 )  # fmt: skip
@@ -34,11 +33,15 @@ from sitl.mavlink.pilot_telemetry import named_values, rc_channels, servo_output
 from sitl.mavlink.power import battery_status, sys_status_battery
 from sitl.mavlink.snapshot import Snapshot
 from sitl.mavlink.state_values import (
+    SURFACE_PRESSURE_HPA,
     attitude_values,
     cdeg360,
     global_position_int_values,
     ground_speed,
     local_position_ned_values,
+    rpm_values,
+    scaled_pressure_values,
+    system_time_values,
     vfr_hud_values,
 )
 from sitl.mavlink.targets import (
@@ -49,8 +52,6 @@ from sitl.mavlink.targets import (
 )
 from sitl.vehicle.modes import Mode
 
-#: Surface pressure of the depth sensor (hPa), as ArduSub's BARO2_GND_PRESS default.
-SURFACE_PRESSURE_HPA = 1013.25
 WATER_TEMPERATURE_CDEG = 1500
 #: SYS_STATUS sensor bits (present = enabled = healthy): gyro, accel, mag, abs pressure, GPS
 #: (position source: simulated navigation), rate/attitude/yaw/depth/xy control, motors,
@@ -128,7 +129,7 @@ def sys_status(sn: Snapshot) -> Values:
 
 def system_time(sn: Snapshot) -> Values:
     """SYSTEM_TIME from a snapshot."""
-    return (sn.unix_usec, sn.time_boot_ms)
+    return system_time_values(sn.unix_usec, sn.time_boot_ms)
 
 
 def attitude(sn: Snapshot) -> Values:
@@ -166,7 +167,7 @@ def scaled_pressure2(sn: Snapshot) -> Values:
 
 def scaled_pressure(sn: Snapshot) -> Values:
     """SCALED_PRESSURE from a snapshot."""
-    return (sn.time_boot_ms, SURFACE_PRESSURE_HPA, 0.0, 2000)
+    return scaled_pressure_values(sn.time_boot_ms)
 
 
 def ekf_status_report(sn: Snapshot) -> Values:
@@ -203,7 +204,7 @@ def home_position(sn: Snapshot) -> Values:
 
 def rpm(sn: Snapshot) -> Values:
     """RPM (ardupilotmega): rpm1 = propeller speed, rpm2 = propeller command (rpm, signed)."""
-    return (float(sn.state[I_N]), float(sn.cmd[2]))
+    return rpm_values(sn.state, float(sn.cmd[2]))
 
 
 def extended_sys_state(sn: Snapshot) -> Values:

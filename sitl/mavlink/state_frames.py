@@ -1,10 +1,11 @@
 """The state-derived telemetry framed in compiled code: values, payload, header and CRC.
 
 At ``--speedup max`` most of the SITL's time outside its core went into Python encoding
-telemetry; the five messages computed from the state alone (``sitl.mavlink.state_values``)
-are a third of the default streams. ``state_frames`` frames any of them in one compiled call,
-byte for byte what ``sitl.mavlink.framing`` frames from the Python encoders' values (unsigned
-MAVLink 2, trailing zeros of the payload trimmed, X.25 CRC with the message's CRC extra).
+telemetry; the eight messages computed from the state and the clocks alone
+(``sitl.mavlink.state_values``) are half of the default streams. ``state_frames`` frames
+any of them in one compiled call, byte for byte what ``sitl.mavlink.framing`` frames from
+the Python encoders' values (unsigned MAVLink 2, trailing zeros of the payload trimmed, X.25
+CRC with the message's CRC extra).
 
 The wire formats still come from pymavlink only: ``plan`` rows (built by
 ``sitl.mavlink.state_telemetry`` from the dialect's message classes) give each message's id,
@@ -28,6 +29,9 @@ from sitl.mavlink.state_values import (
     global_position_int_values,
     local_position_ned_values,
     ned_velocity,
+    rpm_values,
+    scaled_pressure_values,
+    system_time_values,
     vfr_hud_values,
     with_current,
 )
@@ -44,7 +48,8 @@ P_INDEX = P_TYPE + MAX_FIELDS
 PLAN_WIDTH = P_INDEX + MAX_FIELDS
 #: Plan rows (``mask`` bits) of the messages ``state_frames`` computes.
 S_ATTITUDE, S_AHRS2, S_VFR_HUD, S_GLOBAL_POSITION_INT, S_LOCAL_POSITION_NED = range(5)
-N_SLOTS = 5
+S_SYSTEM_TIME, S_SCALED_PRESSURE, S_RPM = 5, 6, 7
+N_SLOTS = 8
 #: MAVLink 2: magic, len, incompat, compat, seq, sysid, compid, msgid (3 bytes); then the CRC.
 HEADER_BYTES, CRC_BYTES = 10, 2
 #: Largest output of one call (bytes): every slot at the largest payload MAVLink 2 allows.
@@ -64,9 +69,23 @@ def x25_crc(buf: Any, start: int, end: int, extra: int) -> int:
 
 
 @jitable
+def _put2(row: Any, v: tuple[Any, ...]) -> None:
+    """A message's first two values into row (float64 holds every int of them exactly)."""
+    row[0], row[1] = v[0], v[1]
+
+
+@jitable
+def _put4(row: Any, v: tuple[Any, ...]) -> None:
+    """A message's first four values into row."""
+    _put2(row, v)
+    row[2], row[3] = v[2], v[3]
+
+
+@jitable
 def _put6(row: Any, v: tuple[Any, ...]) -> None:
-    """A message's first six values into row (float64 holds every int of them exactly)."""
-    row[0], row[1], row[2], row[3], row[4], row[5] = v[0], v[1], v[2], v[3], v[4], v[5]
+    """A message's first six values into row."""
+    _put4(row, v)
+    row[4], row[5] = v[4], v[5]
 
 
 @jitable
@@ -121,8 +140,8 @@ def _frame(
 
 @kernel
 def state_frames(  # type: ignore[no-untyped-def]
-    out, mask, x, time_boot_ms, home_alt_m, rpm_max, lat0_deg, lon0_deg, cur_n, cur_e, seq,
-    sysid, compid, plan,
+    out, mask, x, time_boot_ms, unix_usec, rpm_command, home_alt_m, rpm_max, lat0_deg,
+    lon0_deg, cur_n, cur_e, seq, sysid, compid, plan,
 ):  # fmt: skip
     """Frame the messages of ``mask`` (bit i: plan row i) into out; returns the bytes written.
 
@@ -131,6 +150,8 @@ def state_frames(  # type: ignore[no-untyped-def]
         mask: Which plan rows (``S_*`` bits) to frame, in row order.
         x: The 15-entry state the vehicle knows (``autopilot.state``).
         time_boot_ms: Boot time (ms).
+        unix_usec: Simulated Unix time (us).
+        rpm_command: The propeller command (rpm, signed).
         home_alt_m: Home's altitude AMSL (m), the surface datum.
         rpm_max: The propeller's rated speed (rpm), VFR_HUD's 100 % throttle.
         lat0_deg: Latitude of the NED origin (deg).
@@ -153,6 +174,7 @@ def state_frames(  # type: ignore[no-untyped-def]
     for slot in range(N_SLOTS):
         if (mask >> slot) & 1 == 0:
             continue
+        row[:] = 0.0  # extension fields left out: pymavlink's default, 0
         if slot == S_ATTITUDE:
             _put7(row, attitude_values(time_boot_ms, x))
         elif slot == S_AHRS2:
@@ -163,8 +185,14 @@ def state_frames(  # type: ignore[no-untyped-def]
             v = global_position_int_values(time_boot_ms, x, vn, ve, vd, home_alt_m, lat, lon)
             _put7(row, v)
             row[7], row[8] = v[7], v[8]
-        else:
+        elif slot == S_LOCAL_POSITION_NED:
             _put7(row, local_position_ned_values(time_boot_ms, x, vn, ve, vd))
+        elif slot == S_SYSTEM_TIME:
+            _put2(row, system_time_values(unix_usec, time_boot_ms))
+        elif slot == S_SCALED_PRESSURE:
+            _put4(row, scaled_pressure_values(time_boot_ms))
+        else:
+            _put2(row, rpm_values(x, rpm_command))
         pos = _frame(out, pos, plan, slot, row, seq, sysid, compid, f4, b4, f8, b8)
         seq = (seq + 1) & 0xFF
     return pos

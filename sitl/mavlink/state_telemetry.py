@@ -8,6 +8,7 @@ wire formats. ``StateFramer`` holds the output buffer and turns one step's input
 
 from __future__ import annotations
 
+import inspect
 from typing import Any
 
 import numpy as np
@@ -24,6 +25,9 @@ SLOT_IDS = (
     mavlink.MAVLINK_MSG_ID_VFR_HUD,
     mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,
     mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED,
+    mavlink.MAVLINK_MSG_ID_SYSTEM_TIME,
+    mavlink.MAVLINK_MSG_ID_SCALED_PRESSURE,
+    mavlink.MAVLINK_MSG_ID_RPM,
 )
 #: Message id -> its ``mask`` bit.
 BITS = {m: 1 << i for i, m in enumerate(SLOT_IDS)}
@@ -40,13 +44,17 @@ def plan_row(msgid: int) -> np.ndarray:
     """One message's plan row (``state_frames`` docstring) from its pymavlink class.
 
     Raises:
-        ValueError: The message has array or char fields, or too many for a row.
+        ValueError: The message has array or char fields, too many for a row, or an
+            extension field whose default is not 0 (the kernel leaves those at 0).
     """
     cls = message_class(msgid)
     names = list(cls.fieldnames)
     types = dict(zip(names, cls.fieldtypes, strict=True))
     if any(cls.array_lengths) or len(names) > sf.MAX_FIELDS or "char" in types.values():
         raise ValueError(f"{cls.msgname}: only scalar numeric fields can be framed compiled")
+    params = list(inspect.signature(cls.__init__).parameters.values())[1:]
+    if any(p.default not in (inspect.Parameter.empty, 0) for p in params):
+        raise ValueError(f"{cls.msgname}: an extension field's default is not 0")
     row = np.zeros(sf.PLAN_WIDTH, dtype=np.int64)
     row[sf.P_MSGID], row[sf.P_CRC_EXTRA], row[sf.P_N] = msgid, cls.crc_extra, len(names)
     for j, f in enumerate(cls.ordered_fieldnames):
@@ -60,18 +68,19 @@ PLAN = np.stack([plan_row(m) for m in SLOT_IDS])
 PLAN.flags.writeable = False
 
 
-def inputs(sim: Any, time_boot_ms: int) -> tuple[Any, ...]:
+def inputs(sim: Any, time_boot_ms: int, unix_usec: int) -> tuple[Any, ...]:
     """``state_frames``'s inputs of a simulation now, between ``mask`` and ``seq``.
 
     The state the vehicle knows and, in an ocean, its estimated current (as
-    ``sitl.mavlink.nav_telemetry.ground_velocity``); home's altitude; the NED origin.
+    ``sitl.mavlink.nav_telemetry.ground_velocity``); the clocks; the propeller command;
+    home's altitude; the NED origin.
     """
     run = sim.ocean_run
     cur_n = cur_e = 0.0
     if run is not None:
         cur_n, cur_e = float(run.estimate[E_CURRENT]), float(run.estimate[E_CURRENT + 1])
     o = sim.origin
-    return (sim.measurement, time_boot_ms, float(sim.home.alt_m),
+    return (sim.measurement, time_boot_ms, unix_usec, float(sim.command.n), float(sim.home.alt_m),
             float(sim.model.params.max_rpm), float(o.lat_deg), float(o.lon_deg), cur_n,
             cur_e)  # fmt: skip
 

@@ -1,8 +1,9 @@
 """The state-derived telemetry: one definition, plain Python and compiled.
 
-ATTITUDE, AHRS2, VFR_HUD, GLOBAL_POSITION_INT and LOCAL_POSITION_NED are functions of the
-state the vehicle knows (the truth, or in an ocean its estimate; layout ``autopilot.state``),
-its velocity over ground, the boot time and the home altitude and position. Each is a
+ATTITUDE, AHRS2, VFR_HUD, GLOBAL_POSITION_INT, LOCAL_POSITION_NED, SYSTEM_TIME,
+SCALED_PRESSURE and RPM are functions of the state the vehicle knows (the truth, or in an
+ocean its estimate; layout ``autopilot.state``), its velocity over ground, the clocks, the
+propeller command and the home altitude and position. Each is a
 ``jitable`` (``autopilot.jit``): the Python encoders (``sitl.mavlink.encoders``) call them with
 a snapshot's values (the state as Python floats), and the compiled framer
 (``sitl.mavlink.state_frames``) inlines the same functions, so both give the same wire values.
@@ -32,6 +33,11 @@ from autopilot.state import (
     I_Y,
     I_Z,
 )  # fmt: skip
+
+#: Surface pressure of the depth sensor (hPa), as ArduSub's BARO2_GND_PRESS default; the
+#: autopilot's own barometer (SCALED_PRESSURE) reads it all the time, at 20 degC.
+SURFACE_PRESSURE_HPA = 1013.25
+BARO_TEMPERATURE_CDEG = 2000
 
 
 @jitable
@@ -109,3 +115,21 @@ def local_position_ned_values(
 ) -> tuple[Any, ...]:
     """LOCAL_POSITION_NED: position (m) and velocity over ground (m/s) about the origin."""
     return (time_boot_ms, s[I_X], s[I_Y], s[I_Z], vn, ve, vd)
+
+
+@jitable
+def system_time_values(unix_usec: int, time_boot_ms: int) -> tuple[int, int]:
+    """SYSTEM_TIME: the simulated Unix time (us) and boot time (ms)."""
+    return (unix_usec, time_boot_ms)
+
+
+@jitable
+def scaled_pressure_values(time_boot_ms: int) -> tuple[Any, ...]:
+    """SCALED_PRESSURE: the autopilot's barometer, dry inside the hull (surface pressure)."""
+    return (time_boot_ms, SURFACE_PRESSURE_HPA, 0.0, BARO_TEMPERATURE_CDEG)
+
+
+@jitable
+def rpm_values(s: Any, rpm_command: float) -> tuple[float, float]:
+    """RPM (ardupilotmega): rpm1 = propeller speed, rpm2 = its command (rpm, signed)."""
+    return (s[I_N], rpm_command)

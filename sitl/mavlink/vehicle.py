@@ -101,7 +101,7 @@ class MavlinkVehicle:
         (its output dropped; no sequence number is used).
         """
         self.sim.warm_up()
-        self._state_framer.frames(ALL_STATE_MESSAGES, state_inputs(self.sim, 0), 0, 0, 0)
+        self._state_framer.frames(ALL_STATE_MESSAGES, state_inputs(self.sim, 0, 0), 0, 0, 0)
 
     @property
     def dt(self) -> float:
@@ -227,7 +227,7 @@ class MavlinkVehicle:
                     out.extend((m, v) for v in values)
             if mask:
                 if step_inputs is None:
-                    step_inputs = state_inputs(self.sim, sn.time_boot_ms)
+                    step_inputs = state_inputs(self.sim, sn.time_boot_ms, sn.unix_usec)
                 link.send_state(self._state_framer, mask, step_inputs)
             if out:
                 link.send_values(out)

@@ -81,10 +81,12 @@ FLIGHTS = textwrap.dedent("""
         s = m.initial_state(depth_m=float(rng.uniform(-1, 300)), u_m_s=float(rng.uniform(-2, 3)))
         s[:12] += rng.normal(0, 2.0, 12)
         s[14] = rng.uniform(-1600, 1600)
-        args = (s, int(rng.integers(0, 2**32)), float(rng.uniform(-50, 50)),
+        tb = int(rng.integers(0, 2**32))
+        args = (s, tb, tb * 1000 + 1_700_000_000_000_000, float(rng.uniform(-1600, 1600)),
+                float(rng.uniform(-50, 50)),
                 float(rng.uniform(1000, 2000)), float(rng.uniform(-80, 80)),
                 float(rng.uniform(-180, 180)), *rng.normal(0, 1, 2))
-        h.update(framer.frames(int(rng.integers(0, 32)), args, i % 256, 1, 1))
+        h.update(framer.frames(int(rng.integers(0, tm.ALL + 1)), args, i % 256, 1, 1))
     out["kernels"] = h.hexdigest()
     out["numba"] = "numba" in sys.modules
     print(json.dumps(out))

@@ -18,7 +18,7 @@ from sitl.mavlink.state_telemetry import ALL, PLAN, SLOT_IDS, StateFramer
 
 def _python_values(slot: int, x: list[float], args: tuple) -> tuple:
     """A message's values the way the Python encoders get them (lists, sitl.geo, no kernel)."""
-    tb, alt, rpm_max, lat0, lon0, cn, ce = args
+    tb, unix_usec, rpm_command, alt, rpm_max, lat0, lon0, cn, ce = args
     vn, ve, vd = sv.with_current(sv.ned_velocity(x), cn, ce)
     lat, lon = lat_lon_e7(x[I_X], x[I_Y], origin=Home(lat_deg=lat0, lon_deg=lon0))
     return (
@@ -27,6 +27,9 @@ def _python_values(slot: int, x: list[float], args: tuple) -> tuple:
         sv.vfr_hud_values(x, vn, ve, vd, alt, rpm_max),
         sv.global_position_int_values(tb, x, vn, ve, vd, alt, lat, lon),
         sv.local_position_ned_values(tb, x, vn, ve, vd),
+        sv.system_time_values(unix_usec, tb),
+        sv.scaled_pressure_values(tb),
+        sv.rpm_values(x, rpm_command),
     )[slot]
 
 
@@ -38,7 +41,9 @@ def _case(rng: np.random.Generator) -> tuple[np.ndarray, tuple]:
     x[I_Z] = rng.uniform(-2.0, 100.0)  # depth, above the surface too
     x[I_N] = rng.uniform(-1600.0, 1600.0)  # propeller rpm, astern too
     cur = (float(c) for c in rng.normal(0.0, 0.5, 2))
-    args = (int(rng.integers(0, 2**32)), float(rng.uniform(-10.0, 10.0)),
+    tb = int(rng.integers(0, 2**32))
+    unix_usec = int(rng.integers(1_600_000_000, 2_000_000_000)) * 1_000_000 + tb * 1000
+    args = (tb, unix_usec, float(rng.uniform(-1600.0, 1600.0)), float(rng.uniform(-10.0, 10.0)),
             float(rng.uniform(500.0, 2000.0)), float(rng.uniform(-80.0, 80.0)),
             float(rng.uniform(-179.0, 179.0)), *cur)  # fmt: skip
     return x, args
@@ -76,7 +81,7 @@ def test_frames_parse_with_valid_crcs_in_order_with_consecutive_sequence_numbers
 
 def test_an_all_zero_payload_is_trimmed_to_one_byte_as_mavlink_2_does():
     x = np.zeros(15)
-    args = (0, 0.0, 1500.0, 0.0, 0.0, 0.0, 0.0)
+    args = (0, 0, 0.0, 0.0, 1500.0, 0.0, 0.0, 0.0, 0.0)
     got = StateFramer().frames(1 << sf.S_ATTITUDE, (x, *args), 0, 1, 1)
     want = frame(mavlink.MAVLINK_MSG_ID_ATTITUDE, (0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0), 0, 1, 1)
     assert got == want, f"want {want.hex()} got {got.hex()}"

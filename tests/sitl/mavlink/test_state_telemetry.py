@@ -36,8 +36,8 @@ def test_inputs_add_the_estimated_current_in_an_ocean():
     calm = Harness().core
     ocean = Harness(environment="coastal_survey", seed=1).core
     ocean.step(200)
-    c = inputs(calm, 5)
-    o = inputs(ocean, 5)
+    c = inputs(calm, 5, 5000)
+    o = inputs(ocean, 5, 5000)
     assert c[-2:] == (0.0, 0.0), f"want no current in still water got {c[-2:]}"
     assert o[0] is ocean.measurement, "want the state the vehicle knows (its estimate)"
     assert np.hypot(*o[-2:]) > 0.0, f"want the estimated current in an ocean got {o[-2:]}"
@@ -69,7 +69,7 @@ def test_the_vehicle_sends_what_the_python_encoders_send(monkeypatch, environmen
     assert len(got) == len(want), f"want {len(want)} messages got {len(got)}"
     g, w = _by_id(got), _by_id(want)
     for msgid in SLOT_IDS:
-        assert len(w[msgid]) >= 18, f"want the message {msgid} streamed got {len(w[msgid])}"
+        assert len(w[msgid]) >= 10, f"want the message {msgid} streamed got {len(w[msgid])}"
     differ = [m for m in w if g[m] != w[m]]
     assert not differ, f"want the same payloads of every message got different {differ}"
     seqs = [m.get_seq() for m in got]
