@@ -160,18 +160,23 @@ class Link:
         """Whether telemetry may be framed outside pymavlink: connected and not signing."""
         return not self.signed and self.endpoint is not None and self.peer is not None
 
-    def send_state(self, framer: StateFramer, mask: int, step_inputs: tuple[Any, ...]) -> None:
+    def send_state(
+        self, framer: StateFramer, mask: int, step_inputs: tuple[Any, ...], *, more: bool = False
+    ) -> None:
         """Send the state-derived messages of ``mask``, framed compiled (``StateFramer``).
 
         Only where ``sends_raw_frames``; they take this link's next sequence numbers, as
-        ``send_values`` of the same messages' values would.
+        ``send_values`` of the same messages' values would. ``more``: the step's other
+        messages follow at once (``send_values``), and these wait for them, so that the step
+        still leaves in as few datagrams as before.
         """
         ids = self.ids
         data = framer.frames(mask, step_inputs, self.mav.seq, ids.sysid, ids.compid)
         self._held.append(data)
         self._held_bytes += len(data)
         self.mav.seq = (self.mav.seq + mask.bit_count()) & 0xFF
-        self._after_held(now=False)
+        if not more:
+            self._after_held(now=False)
 
     def _after_held(self, *, now: bool) -> None:
         """Frames were added: send them (``now`` or not ``holding``), else full datagrams."""

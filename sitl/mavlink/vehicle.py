@@ -228,7 +228,7 @@ class MavlinkVehicle:
             if mask:
                 if step_inputs is None:
                     step_inputs = state_inputs(self.sim, sn.time_boot_ms, sn.unix_usec)
-                link.send_state(self._state_framer, mask, step_inputs)
+                link.send_state(self._state_framer, mask, step_inputs, more=bool(out))
             if out:
                 link.send_values(out)
         if mavlink.MAVLINK_MSG_ID_HEARTBEAT in cache:

@@ -75,3 +75,24 @@ def test_the_vehicle_sends_what_the_python_encoders_send(monkeypatch, environmen
     seqs = [m.get_seq() for m in got]
     gaps = [(a, b) for a, b in itertools.pairwise(seqs) if b != (a + 1) % 256]
     assert not gaps, f"want consecutive sequence numbers got jumps {gaps[:5]}"
+
+
+def test_a_step_with_compiled_and_python_messages_leaves_in_one_datagram():
+    h = Harness()  # a finite speed-up: every step's telemetry is sent at once
+    datagrams: list[bytes] = []
+    send = h.cap.send
+
+    def counting(data: bytes, addr: object) -> None:
+        datagrams.append(data)
+        send(data, addr)
+
+    h.cap.send = counting  # type: ignore[method-assign]
+    while h.core.k % 50 != 49:
+        h.sim.step()
+    datagrams.clear()
+    h.sim.step()  # k = 50n: the 2 Hz and 10 Hz groups, compiled and Python messages
+    ids = {m.get_msgId() for m in h.take()}
+    assert {mavlink.MAVLINK_MSG_ID_ATTITUDE, mavlink.MAVLINK_MSG_ID_SYS_STATUS} <= ids, (
+        f"want both kinds at step {h.core.k} got {sorted(ids)}"
+    )
+    assert len(datagrams) == 1, f"want one datagram at step {h.core.k} got {len(datagrams)}"
