@@ -193,11 +193,12 @@ def issue17(best: dict[str, float], *, rounds: int, sim_s: float) -> None:
     k1024 = min(us for name, us in batch.items() if "1 thread" in name or name.endswith("1024"))
     wall = interleaved(batch_step.thread_rows(nominal), rounds, clock=time.perf_counter)
     threaded = min(us for name, us in wall.items() if "threads=True" in name)
-    sw, bw, sc, bc = sitl_process.core_ratio(sim_s=sim_s, repeats=2)
+    sw, bw, sc, bc, ss = sitl_process.core_ratio(sim_s=sim_s, repeats=2)
     both = best["plant + autopilot compiled, RPM"]
     rows = [
         ("1 plant + autopilot compiled (RPM)", f"{both:.2f} us", both / plant, "<= 3x plant"),
         ("2 SITL flying + recording (wall)", f"{sw:.0f}x RT", sw / bw, ">= 0.60x bare loop"),
+        ("2 the same, steady (1 s windows)", f"{ss:.0f}x RT", ss / bw, ">= 0.60x bare loop"),
         ("2 the same per CPU s", f"{sc:.0f}x RT", sc / bc, ">= 0.60x bare loop"),
         ("4 batch K=1024, one thread (CPU)", f"{k1024:.2f} us", k1024 / kern, "<= 1x kernel"),
         ("4 batch K=1024, every core (wall)", f"{threaded:.2f} us", threaded / wall[
