@@ -38,8 +38,10 @@ def _telemetry(script: Path, speedup: str, seed: int) -> dict[tuple[str, int, st
     with vehicle(*args, speedup=speedup) as v:
         v.heartbeat()
         end = time.monotonic() + WALL_LIMIT_S
-        while v.proc.poll() is None and time.monotonic() < end:
+        while time.monotonic() < end:  # until the run is over and its datagrams are read
             m = v.recv(0.2)
+            if m is None and v.proc.poll() is not None:
+                break
             if m is None or m.get_type() not in KINDS or getattr(m, "name", "") == "RTF":
                 continue  # RTF is the wall clock's
             d = m.to_dict()

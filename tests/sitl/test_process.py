@@ -205,8 +205,10 @@ def _trajectory(script_path, speedup, duration):
         assert set_param(v, "SIM_PAUSE", 0) == 0.0, "want the vehicle running free"
         out = {}
         wall_end = time.monotonic() + 30
-        while v.proc.poll() is None and time.monotonic() < wall_end:
+        while time.monotonic() < wall_end:  # until the run is over and its datagrams are read
             m = v.recv(0.2)
+            if m is None and v.proc.poll() is not None:
+                break
             if m is not None and m.get_type() in ("ATTITUDE", "LOCAL_POSITION_NED"):
                 key = (m.get_type(), m.time_boot_ms)
                 out[key] = tuple(round(x, 7) for x in m.to_dict().values() if isinstance(x, float))
