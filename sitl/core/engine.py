@@ -117,6 +117,8 @@ class Engine:
         self._st = pack_state(ap.initial_state(self.s)).copy()
         self._ap_state: ap.AutopilotState | None = None
         self._packed_cmd: ap.ActuatorCommand | None = None  # the command ``_st`` holds
+        #: The command acting now; None: the one ``_st`` holds, decoded when read (``command``).
+        self._command: ap.ActuatorCommand | None = ZERO_CMD
         self._sp_packed = np.zeros(N_SETPOINT)
         self._sp_of: ap.Setpoint | None = None  # the setpoint _sp_packed holds
         self._work = new_work()
@@ -212,6 +214,22 @@ class Engine:
     @ap_state.setter
     def ap_state(self, state: ap.AutopilotState) -> None:
         self._st, self._ap_state = pack_state(state).copy(), None
+
+    @property
+    def command(self) -> ap.ActuatorCommand:
+        """The actuator command acting now (fins rad, propeller rpm).
+
+        After an armed step it is the one the compiled step left in the controller state,
+        decoded only when something reads it (most steps nothing does).
+        """
+        cmd = self._command
+        if cmd is None:
+            cmd = self._command = self._packed_cmd = command_of(self._st)
+        return cmd
+
+    @command.setter
+    def command(self, cmd: ap.ActuatorCommand) -> None:
+        self._command = cmd
 
     @property
     def t(self) -> float:
@@ -395,7 +413,7 @@ class Engine:
                         key="surftrak-lock")  # fmt: skip
 
     def _record(self) -> None:
-        logic, cmd = self.logic, self.command
+        logic, cmd = self.logic, self._command  # None or the decoded one: _st holds it
         self.recorder.record_packed(self.k * self.dt, self.s, self._st,
                                     None if cmd is self._packed_cmd else cmd, self.setpoint,
                                     logic.mode, logic.armed)  # fmt: skip
@@ -428,7 +446,7 @@ class Engine:
             self._fault(self._fault_of(s, code))
             return
         self.s, self._st, self._ap_state = s_new, st, None
-        self.command = self._packed_cmd = command_of(st)
+        self._command = self._packed_cmd = None  # decoded from st when read (``command``)
 
     def warm_up(self) -> None:
         """Load (or, on the first run after an install, compile) every kernel a step runs.
