@@ -81,13 +81,23 @@ def nav_view(sim: Simulation) -> NavView | None:
     )  # fmt: skip
 
 
-def ground_velocity(v_water: tuple[float, float, float], sim: Simulation) -> tuple[float, ...]:
-    """The estimated velocity over ground (NED m/s): through the water plus the current."""
+def estimated_current(sim: Simulation) -> tuple[float, float]:
+    """The navigation's estimate of the horizontal current (north, east m/s; 0 without an ocean).
+
+    Read in place from the estimate vector (no ``NavEstimate`` per telemetry step).
+    """
     run = sim.ocean_run
     if run is None:
+        return (0.0, 0.0)
+    e = run.estimate
+    return (float(e[E_CURRENT]), float(e[E_CURRENT + 1]))
+
+
+def ground_velocity(v_water: tuple[float, float, float], sim: Simulation) -> tuple[float, ...]:
+    """The estimated velocity over ground (NED m/s): through the water plus the current."""
+    if sim.ocean_run is None:
         return v_water
-    e = run.estimate  # the estimated current, read in place (no NavEstimate per snapshot)
-    return with_current(v_water, float(e[E_CURRENT]), float(e[E_CURRENT + 1]))
+    return with_current(v_water, *estimated_current(sim))
 
 
 def ekf_flags(nav: NavView) -> int:

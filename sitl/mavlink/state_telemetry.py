@@ -16,7 +16,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from sitl.mavlink import state_frames as sf
 from sitl.mavlink.framing import message_class
-from sitl.ocean.layout import E_CURRENT
+from sitl.mavlink.nav_telemetry import estimated_current
 
 #: The messages the compiled framer gives, in plan-row order (``state_frames.S_*``).
 SLOT_IDS = (
@@ -71,14 +71,10 @@ PLAN.flags.writeable = False
 def inputs(sim: Any, time_boot_ms: int, unix_usec: int) -> tuple[Any, ...]:
     """``state_frames``'s inputs of a simulation now, between ``mask`` and ``seq``.
 
-    The state the vehicle knows and, in an ocean, its estimated current (as
-    ``sitl.mavlink.nav_telemetry.ground_velocity``); the clocks; the propeller command;
-    home's altitude; the NED origin.
+    The state the vehicle knows and its estimated current (``nav_telemetry``); the clocks;
+    the propeller command; home's altitude; the NED origin.
     """
-    run = sim.ocean_run
-    cur_n = cur_e = 0.0
-    if run is not None:
-        cur_n, cur_e = float(run.estimate[E_CURRENT]), float(run.estimate[E_CURRENT + 1])
+    cur_n, cur_e = estimated_current(sim)
     o = sim.origin
     return (sim.measurement, time_boot_ms, unix_usec, float(sim.command.n), float(sim.home.alt_m),
             float(sim.model.params.max_rpm), float(o.lat_deg), float(o.lon_deg), cur_n,
