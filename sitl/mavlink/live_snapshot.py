@@ -33,8 +33,7 @@ def _state(sn: Any) -> list[float]:
     As Python floats: the encoders' arithmetic on them is several times cheaper than on
     numpy scalars, and gives the same bits.
     """
-    sim = sn._vehicle.sim
-    s: list[float] = (sim.s if sim.ocean_run is None else sim.measurement).tolist()
+    s: list[float] = sn._vehicle.sim.measurement.tolist()  # the truth in the default ocean
     return s
 
 
