@@ -34,6 +34,7 @@ from sitl.mavlink.power import battery_status, sys_status_battery
 from sitl.mavlink.snapshot import Snapshot
 from sitl.mavlink.state_values import (
     SURFACE_PRESSURE_HPA,
+    WATER_TEMPERATURE_CDEG,
     attitude_values,
     cdeg360,
     global_position_int_values,
@@ -52,7 +53,6 @@ from sitl.mavlink.targets import (
 )
 from sitl.vehicle.modes import Mode
 
-WATER_TEMPERATURE_CDEG = 1500
 #: SYS_STATUS sensor bits (present = enabled = healthy): gyro, accel, mag, abs pressure, GPS
 #: (position source: simulated navigation), rate/attitude/yaw/depth/xy control, motors,
 #: geofence, AHRS, battery, pre-arm check.

@@ -12,10 +12,10 @@ from __future__ import annotations
 
 from sitl.mavlink.framing import Values
 from sitl.mavlink.snapshot import Snapshot
-from sitl.mavlink.state_values import ahrs2_values
+from sitl.mavlink.state_values import WATER_TEMPERATURE_CDEG, ahrs2_values
 
 #: IMU temperature reported (cdegC): the water's.
-IMU_TEMPERATURE_CDEG = 1500
+IMU_TEMPERATURE_CDEG = WATER_TEMPERATURE_CDEG
 STANDARD_GRAVITY = 9.80665
 
 

@@ -32,7 +32,7 @@ from sitl.core import Simulation
 from sitl.geo import lat_lon_e7
 from sitl.mavlink.framing import Values
 from sitl.mavlink.snapshot import NavView, Snapshot
-from sitl.mavlink.state_values import with_current
+from sitl.mavlink.state_values import WATER_TEMPERATURE_CDEG, with_current
 from sitl.ocean import Health
 from sitl.ocean.layout import E_CURRENT
 from sitl.vehicle.modes import Mode
@@ -187,7 +187,7 @@ def scaled_pressure2(sn: Snapshot, nav: NavView) -> Values | None:
     """SCALED_PRESSURE2 from the depth sensor's reading (hPa), or None with perfect sensors."""
     if nav.pressure_pa is None:
         return None
-    return (sn.time_boot_ms, nav.pressure_pa / 100.0, 0.0, 1500)
+    return (sn.time_boot_ms, nav.pressure_pa / 100.0, 0.0, WATER_TEMPERATURE_CDEG)
 
 
 def nav_named_values(sn: Snapshot) -> list[Values]:

@@ -38,6 +38,8 @@ from autopilot.state import (
 #: autopilot's own barometer (SCALED_PRESSURE) reads it all the time, at 20 degC.
 SURFACE_PRESSURE_HPA = 1013.25
 BARO_TEMPERATURE_CDEG = 2000
+#: The water's temperature (cdegC, 15 degC): what the depth sensor and the IMUs report.
+WATER_TEMPERATURE_CDEG = 1500
 
 
 @jitable
