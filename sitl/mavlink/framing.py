@@ -41,12 +41,25 @@ WireFramer = Callable[[Values, int, int, int], bytes]
 #: The wire framers built so far, by message id (``wire_framer`` builds the others).
 WIRE_FRAMERS: dict[int, WireFramer] = {}
 _READERS: dict[int, Callable[[Any], Values]] = {}  # message id -> its values (``values_of``)
-_NO_DEFAULT = inspect.Parameter.empty
+#: A required field in ``constructor_defaults``.
+NO_DEFAULT = inspect.Parameter.empty
 
 
 def message_class(msgid: int) -> Any:
     """The dialect's message class of an id (KeyError: no such message)."""
     return mavlink.mavlink_map[msgid]
+
+
+def constructor_defaults(cls: Any) -> Values:
+    """Each field's default in the class's constructor (``NO_DEFAULT``: required), in order.
+
+    Raises:
+        TypeError: The constructor's arguments are not the message's fields.
+    """
+    params = list(inspect.signature(cls.__init__).parameters.values())[1:]
+    if [p.name for p in params] != list(cls.fieldnames):
+        raise TypeError(f"{cls.msgname}: constructor arguments are not its fields")
+    return tuple(p.default for p in params)
 
 
 def _wire_plan(cls: Any) -> tuple[int, Callable[[Values], Values], bool, Any]:
@@ -59,12 +72,9 @@ def _wire_plan(cls: Any) -> tuple[int, Callable[[Values], Values], bool, Any]:
     the order is the same) puts the fields in their wire order.
     """
     names = list(cls.fieldnames)
-    params = list(inspect.signature(cls.__init__).parameters.values())[1:]
-    if [p.name for p in params] != names:
-        raise TypeError(f"{cls.msgname}: constructor arguments are not its fields")
     n = len(names)
-    defaults = tuple(p.default for p in params)
-    tails = {i: defaults[i:] for i in range(n + 1) if _NO_DEFAULT not in defaults[i:]}
+    defaults = constructor_defaults(cls)
+    tails = {i: defaults[i:] for i in range(n + 1) if NO_DEFAULT not in defaults[i:]}
     types = dict(zip(names, cls.fieldtypes, strict=True))
     lengths = dict(zip(cls.ordered_fieldnames, cls.array_lengths, strict=True))
     arrays = [(i, lengths[f]) for i, f in enumerate(names) if lengths[f] and types[f] != "char"]

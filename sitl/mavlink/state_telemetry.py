@@ -8,14 +8,13 @@ wire formats. ``StateFramer`` holds the output buffer and turns one step's input
 
 from __future__ import annotations
 
-import inspect
 from typing import Any
 
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from sitl.mavlink import state_frames as sf
-from sitl.mavlink.framing import message_class
+from sitl.mavlink.framing import NO_DEFAULT, constructor_defaults, message_class
 from sitl.mavlink.nav_telemetry import estimated_current
 
 #: The messages the compiled framer gives, in plan-row order (``state_frames.S_*``).
@@ -52,8 +51,7 @@ def plan_row(msgid: int) -> np.ndarray:
     types = dict(zip(names, cls.fieldtypes, strict=True))
     if any(cls.array_lengths) or len(names) > sf.MAX_FIELDS or "char" in types.values():
         raise ValueError(f"{cls.msgname}: only scalar numeric fields can be framed compiled")
-    params = list(inspect.signature(cls.__init__).parameters.values())[1:]
-    if any(p.default not in (inspect.Parameter.empty, 0) for p in params):
+    if any(d is not NO_DEFAULT and d != 0 for d in constructor_defaults(cls)):
         raise ValueError(f"{cls.msgname}: an extension field's default is not 0")
     row = np.zeros(sf.PLAN_WIDTH, dtype=np.int64)
     row[sf.P_MSGID], row[sf.P_CRC_EXTRA], row[sf.P_N] = msgid, cls.crc_extra, len(names)
