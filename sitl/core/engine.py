@@ -26,6 +26,7 @@ import numpy as np
 import autopilot as ap
 from autopilot import mission_executor as mx
 from autopilot.layout import (
+    A_N_CMD,
     A_THETA_D,
     N_SETPOINT,
     command_of,
@@ -232,6 +233,12 @@ class Engine:
         self._command = cmd
 
     @property
+    def rpm_command(self) -> float:
+        """The propeller command acting now (rpm): ``command.n``, read without decoding it."""
+        cmd = self._command
+        return float(self._st[A_N_CMD]) if cmd is None else cmd.n
+
+    @property
     def t(self) -> float:
         """Simulated time (s) = k * dt."""
         return self.k * self.dt
@@ -276,7 +283,7 @@ class Engine:
             heading=sp.heading if sp.yaw_mode is YawMode.HEADING else None,
             yaw_rate=sp.yaw_rate if sp.yaw_mode is YawMode.YAW_RATE else None,
             speed=sp.speed if sp.speed_mode is SpeedMode.SPEED else None,
-            rpm=self.command.n,
+            rpm=self.rpm_command,
         )  # fmt: skip
 
     def auto_reference(self) -> mx.MissionReference | None:

@@ -74,7 +74,7 @@ def inputs(sim: Any, time_boot_ms: int, unix_usec: int) -> tuple[Any, ...]:
     """
     cur_n, cur_e = estimated_current(sim)
     o = sim.origin
-    return (sim.measurement, time_boot_ms, unix_usec, float(sim.command.n), float(sim.home.alt_m),
+    return (sim.measurement, time_boot_ms, unix_usec, sim.rpm_command, float(sim.home.alt_m),
             float(sim.model.params.max_rpm), float(o.lat_deg), float(o.lon_deg), cur_n,
             cur_e)  # fmt: skip
 

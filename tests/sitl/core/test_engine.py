@@ -102,3 +102,27 @@ def test_reboot_restarts_the_computer_not_the_ocean():
     assert sim.state[I_N] == before[I_N]
     sim.step(300)
     assert sim.command.n == 0.0
+
+
+def test_rpm_command_is_the_command_s_propeller_decoded_or_not():
+    sim = simulation()
+
+    def check(where: str) -> None:
+        rpm = sim.rpm_command  # read first: the command may still be packed
+        assert rpm == sim.command.n, f"{where}: want {sim.command.n} rpm got {rpm} at t={sim.t}"
+        assert sim.rpm_command == rpm, f"{where}: want the same once decoded"
+
+    check("disarmed")
+    sim.arm()
+    sim.set_mode("GUIDED")
+    sim.set_rpm(1700)
+    sim.set_depth(3.0)
+    sim.step(50)
+    assert sim.rpm_command != 0.0, "want a flying command"
+    check("armed")
+    sim.disarm()
+    sim.arm()
+    assert sim.motor_test(1, 900.0).ok
+    sim.step(20)
+    check("motor test")
+    assert sim.rpm_command == 900.0
