@@ -8,6 +8,9 @@ precompiled payload ``struct`` (``unpacker``), one cached header ``struct`` and 
 (``fastcrc``, pymavlink's own CRC backend, called directly). pymavlink stays the definition of
 every wire format: the field order on the wire, the array lengths, the defaults and
 ``crc_extra`` are read from its message classes when a message id is first framed.
+A value outside its field's range (a plant state far outside anything physical) is sent
+saturated, with one warning per message, where pymavlink's ``pack`` would raise: the
+vehicle keeps running and its telemetry says "as far as this field goes".
 ``message`` builds the pymavlink object from the same values where something needs one
 (REQUEST_MESSAGE replies, signed links, tests); ``pack`` frames an object (a reply) the same
 way, from the values its constructor was given (``values_of``). Signed links keep pymavlink's
@@ -18,6 +21,9 @@ message the vehicle streams and for its replies.
 from __future__ import annotations
 
 import inspect
+import logging
+import math
+import re
 import struct
 from collections.abc import Callable
 from operator import attrgetter, itemgetter
@@ -43,6 +49,17 @@ WIRE_FRAMERS: dict[int, WireFramer] = {}
 _READERS: dict[int, Callable[[Any], Values]] = {}  # message id -> its values (``values_of``)
 #: A required field in ``constructor_defaults``.
 NO_DEFAULT = inspect.Parameter.empty
+#: ``struct`` integer codes -> their (least, greatest) value.
+INT_RANGES: dict[str, tuple[int, int]] = {
+    c: ((-(1 << (8 * size - 1)), (1 << (8 * size - 1)) - 1) if c.islower() else
+        (0, (1 << (8 * size)) - 1))
+    for c, size in (("b", 1), ("B", 1), ("h", 2), ("H", 2), ("i", 4), ("I", 4), ("q", 8),
+                    ("Q", 8))
+}  # fmt: skip
+#: The least magnitude a ``float`` field rounds to infinity (largest float32 + half an ulp).
+FLOAT32_INF_FROM = 2.0**128 - 2.0**103
+_FORMAT_ITEM = re.compile(r"(\d*)([a-zA-Z?])")
+log = logging.getLogger(__name__)
 
 
 def message_class(msgid: int) -> Any:
@@ -105,6 +122,42 @@ def _wire_plan(cls: Any) -> tuple[int, Callable[[Values], Values], bool, Any]:
     return n, complete, bool(arrays), pick
 
 
+def _saturator(cls: Any) -> Callable[[Values], Values]:
+    """Payload arguments (wire order) with each number put inside its field's range.
+
+    Integers are clamped to their type's range, floats beyond a ``float``'s become +-inf
+    (the value a C cast gives, as the compiled framer's); the first time per message a
+    warning names the fields (say, a plant state far outside anything physical). Arguments
+    of another type pass unchanged, so a wrong type still raises.
+    """
+    codes = [c for count, c in _FORMAT_ITEM.findall(cls.unpacker.format[1:])
+             for _ in range(1 if c == "s" else int(count or 1))]  # fmt: skip
+    types = dict(zip(cls.fieldnames, cls.fieldtypes, strict=True))
+    names = [f"{f}[{j}]" if length and types[f] != "char" else f
+             for f, length in zip(cls.ordered_fieldnames, cls.array_lengths, strict=True)
+             for j in range(length if length and types[f] != "char" else 1)]  # fmt: skip
+    warned = False
+
+    def saturate(args: Values) -> Values:
+        nonlocal warned
+        out, wide = list(args), []
+        for i, (code, a) in enumerate(zip(codes, args, strict=True)):
+            if code in INT_RANGES and isinstance(a, int):
+                lo, hi = INT_RANGES[code]
+                out[i] = min(max(a, lo), hi)
+            elif code == "f" and isinstance(a, float) and abs(a) >= FLOAT32_INF_FROM:
+                out[i] = math.copysign(math.inf, a)
+            if out[i] is not a:
+                wide.append(names[i])
+        if not warned and wide:
+            warned = True
+            log.warning("%s: %s out of range, sent saturated (first time only)", cls.msgname,
+                        ", ".join(wide))  # fmt: skip
+        return tuple(out)
+
+    return saturate
+
+
 def wire_framer(msgid: int) -> WireFramer:
     """The framer of one message id's wire values, built from the dialect on first use.
 
@@ -118,13 +171,18 @@ def wire_framer(msgid: int) -> WireFramer:
         return framer
     cls = message_class(msgid)
     n, complete, arrays, pick = _wire_plan(cls)
+    saturate = _saturator(cls)
     payload_pack, head_pack, crc_pack = cls.unpacker.pack, _HEADER.pack, _CRC.pack
     lo, hi, extra = msgid & 0xFFFF, msgid >> 16, bytes((cls.crc_extra,))
 
     def framed(v: Values, seq: int, sysid: int, compid: int) -> bytes:
         if arrays or len(v) != n:
             v = complete(v)
-        payload: bytes = payload_pack(*v) if pick is None else payload_pack(*pick(v))
+        args = v if pick is None else pick(v)
+        try:
+            payload: bytes = payload_pack(*args)
+        except (struct.error, OverflowError):  # a value outside its field: saturate it
+            payload = payload_pack(*saturate(args))
         body = payload.rstrip(b"\0") or payload[:1]  # MAVLink 2 trims trailing zeros
         head = head_pack(len(body), 0, 0, seq, sysid, compid, lo, hi) + body
         return MAGIC_V2 + head + crc_pack(mcrf4xx(head + extra))

@@ -5,7 +5,7 @@ telemetry; the eight messages computed from the state and the clocks alone
 (``sitl.mavlink.state_values``) are half of the default streams. ``state_frames`` frames
 any of them in one compiled call, byte for byte what ``sitl.mavlink.framing`` frames from
 the Python encoders' values (unsigned MAVLink 2, trailing zeros of the payload trimmed, X.25
-CRC with the message's CRC extra).
+CRC with the message's CRC extra; a value outside its integer field saturated, as there).
 
 The wire formats still come from pymavlink only: ``plan`` rows (built by
 ``sitl.mavlink.state_telemetry`` from the dialect's message classes) give each message's id,
@@ -39,6 +39,11 @@ from sitl.mavlink.state_values import (
 #: Wire type codes of a plan row, and their sizes (bytes).
 T_U8, T_I8, T_U16, T_I16, T_U32, T_I32, T_U64, T_I64, T_F32, T_F64 = range(10)
 TYPE_SIZES = (1, 1, 2, 2, 4, 4, 8, 8, 4, 8)
+#: Each integer type's range, as float64 (the 64-bit ones end at the largest float64 below
+#: 2**63); a value outside is sent saturated, as ``sitl.mavlink.framing`` sends it.
+TYPE_MIN = (0.0, -128.0, 0.0, -32768.0, 0.0, -2147483648.0, 0.0, -(2.0**63), 0.0, 0.0)
+TYPE_MAX = (255.0, 127.0, 65535.0, 32767.0, 4294967295.0, 2147483647.0, 2.0**63 - 1024.0,
+            2.0**63 - 1024.0, 0.0, 0.0)  # fmt: skip
 #: Most fields a framed message may have.
 MAX_FIELDS = 12
 #: Plan row columns: message id, CRC extra, field count, the type codes (wire order), then the
@@ -114,7 +119,7 @@ def _frame(
             for b in range(8):
                 out[p + b] = b8[b]
         else:
-            iv = np.int64(v)
+            iv = np.int64(min(max(v, TYPE_MIN[t]), TYPE_MAX[t]))
             for b in range(TYPE_SIZES[t]):
                 out[p + b] = (iv >> (8 * b)) & 0xFF
         p += TYPE_SIZES[t]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import struct
 from dataclasses import replace
 from typing import Any
 
@@ -145,3 +146,23 @@ def test_batches_keep_order_and_stay_within_one_ethernet_frame():
     parser = mavlink.MAVLink(None)
     got = [m.get_type() for d in out for m in parser.parse_buffer(d) or []]
     assert got == [m.get_type() for m in msgs], "want a receiver to read them all, in order"
+
+
+def test_values_outside_their_fields_are_sent_saturated_with_one_warning(caplog):
+    """RAW_IMU's int16 accelerations, uint8 id, a float beyond float32: clamped, not raised."""
+    wide = (123, 40000, -40000, 5, 0, 0, 0, 0, 0, 0, 300, 1500)  # RAW_IMU: xacc, yacc, id
+    clamped = (123, 32767, -32768, 5, 0, 0, 0, 0, 0, 0, 255, 1500)
+    with caplog.at_level("WARNING", logger="sitl.mavlink.framing"):
+        got = frame(mavlink.MAVLINK_MSG_ID_RAW_IMU, wide, 7, 1, 1)
+        frame(mavlink.MAVLINK_MSG_ID_RAW_IMU, wide, 8, 1, 1)
+    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    mav.seq = 7
+    assert got == bytes(message(mavlink.MAVLINK_MSG_ID_RAW_IMU, clamped).pack(mav))
+    texts = [r.getMessage() for r in caplog.records if "RAW_IMU" in r.getMessage()]
+    assert texts == ["RAW_IMU: xacc, yacc, id out of range, sent saturated (first time only)"]
+    huge = (1, 1e39, -1e39, 3.0e38, 0.0, 0.0, 0.0)  # ATTITUDE: the last fits a float32
+    msg = mavlink.MAVLink(None).parse_buffer(frame(mavlink.MAVLINK_MSG_ID_ATTITUDE, huge, 0, 1, 1))
+    assert (msg[0].roll, msg[0].pitch) == (float("inf"), float("-inf")), f"got {msg[0]}"
+    assert msg[0].yaw == pytest.approx(3.0e38, rel=1e-7)
+    with pytest.raises(struct.error):  # a wrong type is a bug, not a wide value
+        frame(mavlink.MAVLINK_MSG_ID_RAW_IMU, (1, "x", *clamped[2:]), 0, 1, 1)

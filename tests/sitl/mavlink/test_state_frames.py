@@ -102,3 +102,21 @@ def test_the_plan_has_a_row_per_slot_and_is_read_only():
     assert PLAN.shape == (sf.N_SLOTS, sf.PLAN_WIDTH), f"got {PLAN.shape}"
     assert list(PLAN[:, sf.P_MSGID]) == list(SLOT_IDS), f"got {PLAN[:, sf.P_MSGID]}"
     assert not PLAN.flags.writeable, "want the plan read-only (one array for every call)"
+
+
+def test_values_outside_their_fields_are_sent_saturated_as_the_python_framer_sends_them():
+    """Far outside anything physical (a plant blowing up): no wrap-around, the same bytes."""
+    rng = np.random.default_rng(np.random.SeedSequence(31))
+    framer = StateFramer()
+    for case in range(60):
+        x, args = _case(rng)
+        x[I_X : I_Y + 1] = rng.choice([-1.0, 1.0], 2) * 10.0 ** rng.uniform(8, 13, 2)  # lat e7
+        x[3:6] = rng.choice([-1.0, 1.0], 3) * 10.0 ** rng.uniform(2, 40, 3)  # cm/s, float32
+        x[I_Z] = float(rng.choice([-1.0, 1.0])) * 10.0 ** rng.uniform(6, 9)  # mm in int32
+        got = framer.frames(ALL, (x, *args), 0, 1, 1)
+        want = b"".join(frame(m, _python_values(slot, x.tolist(), args), slot, 1, 1)
+                        for slot, m in enumerate(SLOT_IDS))  # fmt: skip
+        assert got == want, f"want {want.hex()} got {got.hex()} at case {case}"
+    msg = mavlink.MAVLink(None, srcSystem=1, srcComponent=1).parse_buffer(got)[3]
+    assert msg.get_type() == "GLOBAL_POSITION_INT"
+    assert {abs(msg.lat), abs(msg.lon)} <= {2**31 - 1, 2**31}, f"want saturated got {msg}"
