@@ -18,7 +18,9 @@ before timing. Rows, interleaved round by round, best of N, wall microseconds pe
   telemetry as it was before the compiled framer, ``sitl.mavlink.state_frames``);
 * the MAVLink vehicle as it runs: the state-derived messages framed compiled, the others
   from the Python encoders, no recording (adds the telemetry);
-* the same with recording on (adds the recorder's per-step row and rerun's threads).
+* the same with recording on (adds the recorder's per-step row and rerun's threads);
+* a ceiling: recording on, only the compiled messages sent, the others free (what any
+  further work on the Python encoders could reach at best).
 
 Then the budget 60 % leaves besides the core, the messages sent per simulated second, and the
 least one message costs in CPython: one precompiled ``struct`` payload from six state
@@ -72,11 +74,13 @@ def _vehicle(record_dir: str | None, port: int) -> MavlinkVehicle:
 
 
 def _run_vehicle(
-    v: MavlinkVehicle, steps: int, *, silent: bool, compiled: bool = True
-) -> tuple[float, int]:
+    v: MavlinkVehicle, steps: int, *, silent: bool, compiled: bool = True,
+    python: bool = True,
+) -> tuple[float, int]:  # fmt: skip
     """(wall us per step, messages sent) of ``steps`` steps in blocks, as the loop runs them.
 
-    ``compiled`` False sends the state-derived messages from the Python encoders too.
+    ``compiled`` False sends the state-derived messages from the Python encoders too;
+    ``python`` False sends only the compiled ones (the others cost nothing: a ceiling).
     """
     encoders = vehicle_module.ENCODERS
     real = dict(encoders)
@@ -92,7 +96,7 @@ def _run_vehicle(
         return enc
 
     for m, fn in real.items():
-        encoders[m] = (lambda sn: None) if silent else counting(fn)
+        encoders[m] = (lambda sn: None) if silent or not python else counting(fn)
     real_bits, framer = vehicle_module.STATE_BITS, v._state_framer
     real_frames = framer.frames
 
@@ -151,7 +155,8 @@ def main() -> int:
     _fly(bare)
     with tempfile.TemporaryDirectory() as d:
         plain, recorded = _vehicle(None, port), _vehicle(d, port)
-        best = dict.fromkeys(("bare", "vehicle", "python", "telemetry", "recording"), math.inf)
+        names = ("bare", "vehicle", "python", "telemetry", "recording", "ceiling")
+        best = dict.fromkeys(names, math.inf)
         per_sim_s = 0.0
         for _ in range(a.rounds):
             t0 = time.perf_counter()
@@ -165,6 +170,8 @@ def main() -> int:
             per_sim_s = sent / (a.steps * plain.sim.dt)
             best["recording"] = min(best["recording"],
                                     _run_vehicle(recorded, a.steps, silent=False)[0])  # fmt: skip
+            best["ceiling"] = min(best["ceiling"], _run_vehicle(recorded, a.steps, silent=False,
+                                                                python=False)[0])  # fmt: skip
         plain.close()
         recorded.close()
     rx.close()
@@ -192,6 +199,9 @@ def main() -> int:
     budget = b / TARGET_CORE_RATIO - b
     floor = _floor_us()
     print(f"ratio to the core: {b / best['recording']:.0%} (target >= {TARGET_CORE_RATIO:.0%})")
+    print(f"ceiling of the telemetry's encoders: {b / best['ceiling']:.0%} with recording "
+          f"({best['ceiling']:.1f} us/step) if every message not framed compiled cost "
+          "nothing")  # fmt: skip
     print(f"budget besides the core at {TARGET_CORE_RATIO:.0%}: {budget:.1f} us/step; "
           f"spent: {best['recording'] - b:.1f} us/step")  # fmt: skip
     per_step = per_sim_s * plain.sim.dt
