@@ -46,6 +46,8 @@ MAX_BATCH_BYTES = 1472
 WireFramer = Callable[[Values, int, int, int], bytes]
 #: The wire framers built so far, by message id (``wire_framer`` builds the others).
 WIRE_FRAMERS: dict[int, WireFramer] = {}
+#: The payload packers built so far, by message id (``payload_packer``).
+PAYLOAD_PACKERS: dict[int, Callable[[Values], bytes]] = {}
 _READERS: dict[int, Callable[[Any], Values]] = {}  # message id -> its values (``values_of``)
 #: A required field in ``constructor_defaults``.
 NO_DEFAULT = inspect.Parameter.empty
@@ -158,10 +160,41 @@ def _saturator(cls: Any) -> Callable[[Values], Values]:
     return saturate
 
 
+def payload_packer(msgid: int) -> Callable[[Values], bytes]:
+    """The payload (before MAVLink 2's trimming) of one message id's wire values.
+
+    Packed by the dialect's own ``struct``; a value outside its field is saturated
+    (``_saturator``) instead of raising. Built from the dialect on first use.
+
+    Raises:
+        KeyError: The dialect has no such message.
+    """
+    packer = PAYLOAD_PACKERS.get(msgid)
+    if packer is not None:
+        return packer
+    cls = message_class(msgid)
+    n, complete, arrays, pick = _wire_plan(cls)
+    saturate = _saturator(cls)
+    payload_pack = cls.unpacker.pack
+
+    def payload(v: Values) -> bytes:
+        if arrays or len(v) != n:
+            v = complete(v)
+        args = v if pick is None else pick(v)
+        try:
+            return payload_pack(*args)
+        except (struct.error, OverflowError):  # a value outside its field: saturate it
+            return payload_pack(*saturate(args))
+
+    PAYLOAD_PACKERS[msgid] = payload
+    return payload
+
+
 def wire_framer(msgid: int) -> WireFramer:
     """The framer of one message id's wire values, built from the dialect on first use.
 
-    The frame is unsigned MAVLink 2, byte for byte what pymavlink's ``pack`` gives.
+    The frame is unsigned MAVLink 2, byte for byte what pymavlink's ``pack`` gives (where
+    every value fits its field; see ``payload_packer``).
 
     Raises:
         KeyError: The dialect has no such message.
@@ -169,20 +202,11 @@ def wire_framer(msgid: int) -> WireFramer:
     framer = WIRE_FRAMERS.get(msgid)
     if framer is not None:
         return framer
-    cls = message_class(msgid)
-    n, complete, arrays, pick = _wire_plan(cls)
-    saturate = _saturator(cls)
-    payload_pack, head_pack, crc_pack = cls.unpacker.pack, _HEADER.pack, _CRC.pack
-    lo, hi, extra = msgid & 0xFFFF, msgid >> 16, bytes((cls.crc_extra,))
+    payload_of, head_pack, crc_pack = payload_packer(msgid), _HEADER.pack, _CRC.pack
+    lo, hi, extra = msgid & 0xFFFF, msgid >> 16, bytes((message_class(msgid).crc_extra,))
 
     def framed(v: Values, seq: int, sysid: int, compid: int) -> bytes:
-        if arrays or len(v) != n:
-            v = complete(v)
-        args = v if pick is None else pick(v)
-        try:
-            payload: bytes = payload_pack(*args)
-        except (struct.error, OverflowError):  # a value outside its field: saturate it
-            payload = payload_pack(*saturate(args))
+        payload = payload_of(v)
         body = payload.rstrip(b"\0") or payload[:1]  # MAVLink 2 trims trailing zeros
         head = head_pack(len(body), 0, 0, seq, sysid, compid, lo, hi) + body
         return MAGIC_V2 + head + crc_pack(mcrf4xx(head + extra))
@@ -239,7 +263,11 @@ def pack(msg: Any, mav: Any) -> bytes:
         The wire frame (MAVLink 2; pymavlink's own for a signed link).
     """
     if mav.signing.sign_outgoing:
-        return bytes(msg.pack(mav))
+        try:
+            return bytes(msg.pack(mav))
+        except (struct.error, OverflowError):  # pymavlink frames and signs our saturated payload
+            payload = payload_packer(msg.get_msgId())(values_of(msg))
+            return bytes(msg._pack(mav, msg.crc_extra, payload))
     framer = wire_framer(msg.get_msgId())
     return framer(values_of(msg), mav.seq, mav.srcSystem, mav.srcComponent)
 

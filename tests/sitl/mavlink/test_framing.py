@@ -9,6 +9,7 @@ from typing import Any
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from sitl.mavlink import framing
 from sitl.mavlink.encoders import ENCODERS
 from sitl.mavlink.framing import MAX_BATCH_BYTES, Values, batches, frame, message, pack, values_of
 from sitl.mavlink.live_snapshot import LiveSnapshot
@@ -132,6 +133,17 @@ def test_a_signed_link_keeps_pymavlink_framing():
     assert back.get_signed(), "want a signed frame on a signing link"
 
 
+def test_a_signed_link_sends_a_value_outside_its_field_saturated_and_signed():
+    wide = message(mavlink.MAVLINK_MSG_ID_RAW_IMU, (5, 40000, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1500))
+    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    mav.signing.secret_key, mav.signing.sign_outgoing, mav.signing.timestamp = KEY, True, 1
+    parser = mavlink.MAVLink(None)
+    parser.signing.secret_key = KEY
+    (back,) = parser.parse_buffer(pack(wide, mav))
+    assert back.get_signed(), "want a signed frame on a signing link"
+    assert (back.time_usec, back.xacc, back.temperature) == (5, 32767, 1500), f"got {back}"
+
+
 def test_batches_keep_order_and_stay_within_one_ethernet_frame():
     msgs = _streamed_messages() * 3
     mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
@@ -148,8 +160,10 @@ def test_batches_keep_order_and_stay_within_one_ethernet_frame():
     assert got == [m.get_type() for m in msgs], "want a receiver to read them all, in order"
 
 
-def test_values_outside_their_fields_are_sent_saturated_with_one_warning(caplog):
+def test_values_outside_their_fields_are_sent_saturated_with_one_warning(caplog, monkeypatch):
     """RAW_IMU's int16 accelerations, uint8 id, a float beyond float32: clamped, not raised."""
+    monkeypatch.setattr(framing, "PAYLOAD_PACKERS", {})  # framers not yet built: no warning yet
+    monkeypatch.setattr(framing, "WIRE_FRAMERS", {})
     wide = (123, 40000, -40000, 5, 0, 0, 0, 0, 0, 0, 300, 1500)  # RAW_IMU: xacc, yacc, id
     clamped = (123, 32767, -32768, 5, 0, 0, 0, 0, 0, 0, 255, 1500)
     with caplog.at_level("WARNING", logger="sitl.mavlink.framing"):
