@@ -47,6 +47,7 @@ from sitl.app import build
 from sitl.cli import build_parser
 from sitl.core import Simulation, simulation
 from sitl.mavlink import vehicle as vehicle_module
+from sitl.mavlink.link import Link
 from sitl.mavlink.vehicle import MavlinkVehicle
 from sitl.recording import stream  # noqa: F401 (rerun imported before timing)
 
@@ -97,7 +98,7 @@ def _run_vehicle(
 
     for m, fn in real.items():
         encoders[m] = (lambda sn: None) if silent or not python else counting(fn)
-    real_bits, framer = vehicle_module.STATE_BITS, v._state_framer
+    framer, raw = v._state_framer, Link.sends_raw_frames
     real_frames = framer.frames
 
     def counted_frames(mask: int, *args: Any) -> bytes:
@@ -106,7 +107,8 @@ def _run_vehicle(
         return real_frames(mask, *args)
 
     if silent or not compiled:
-        vehicle_module.STATE_BITS = {}  # the compiled state messages off (silent: as well)
+        # the compiled state messages off (silent: as well): every link as a signed one
+        Link.sends_raw_frames = property(lambda link: False)  # type: ignore[method-assign]
     else:
         framer.frames = counted_frames  # type: ignore[method-assign]
     try:
@@ -119,7 +121,7 @@ def _run_vehicle(
         v.flush_telemetry()
     finally:
         encoders.update(real)
-        vehicle_module.STATE_BITS = real_bits
+        Link.sends_raw_frames = raw  # type: ignore[method-assign]
         framer.frames = real_frames  # type: ignore[method-assign]
     return took / (v.sim.k - k0) * 1e6, sent
 

@@ -43,9 +43,10 @@ PAUSE_POLL_S = 0.002
 COMPILE_NOTE_S = 1.0
 #: Behind schedule by more than this (s): re-anchor rather than run a catch-up burst.
 MAX_LAG_S = 0.25
-#: At --speedup max, steps run as one block at most (``MavlinkVehicle.step``; the telemetry
-#: ends blocks sooner: every 10 steps or fewer with the default streams), and the network is
-#: read at the first block boundary this many steps or more after the last read.
+#: At --speedup max, steps run as one block at most (``MavlinkVehicle.step``; telemetry not
+#: framed compiled ends blocks sooner: about 5 a simulated second with the default streams),
+#: and the network is read at the first block boundary this many steps or more after the
+#: last read.
 MAX_BLOCK_STEPS = 50
 #: At --speedup max, telemetry leaves in full datagrams, and what is left at least this
 #: often (wall s): a client sees it at most this late (``MavlinkVehicle.hold_telemetry``).

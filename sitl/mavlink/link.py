@@ -34,7 +34,7 @@ from sitl.mavlink.framing import (
     pack,
     wire_framer,
 )
-from sitl.mavlink.state_telemetry import StateFramer
+from sitl.mavlink.state_telemetry import SLOT_IDS, StateFramer
 from sitl.mavlink.streams import StreamTable
 
 log = logging.getLogger(__name__)
@@ -256,10 +256,13 @@ class LinkSet:
         """A link with this set's ids and its endpoint's streams (not registered for polling)."""
         key = self.signing_key if endpoint is not None else None  # scripts are trusted
         self._next_link_id += 1
-        rates = self.rates[index] if index is not None else None
-        streams = StreamTable(self.dt, available=self.available, rates=rates)
         return Link(endpoint, peer, ids=self.ids, signing_key=key, link_id=self._next_link_id,
-                    streams=streams, endpoint_index=index)  # fmt: skip
+                    streams=self._streams(index), endpoint_index=index)  # fmt: skip
+
+    def _streams(self, index: int | None) -> StreamTable:
+        """A new link's schedule: its endpoint's stream rates (``SRn_*``), or the defaults."""
+        rates = self.rates[index] if index is not None else None
+        return StreamTable(self.dt, available=self.available, rates=rates, deferrable=SLOT_IDS)
 
     def set_stream_rate(self, index: int, group: int, rate_hz: float) -> None:
         """SRn_*: a group's rate (Hz) on every link of endpoint ``index``, and its new links."""
@@ -271,9 +274,7 @@ class LinkSet:
     def reset_streams(self) -> None:
         """After a reboot: every link back to its endpoint's rates, intervals forgotten."""
         for link in self.links:
-            i = link.endpoint_index
-            rates = self.rates[i] if i is not None else None
-            link.streams = StreamTable(self.dt, available=self.available, rates=rates)
+            link.streams = self._streams(link.endpoint_index)
 
     def _add(self, index: int, ep: UdpEndpoint, peer: Address) -> Link:
         mine = [k for k in self._by_peer if k[0] == index]

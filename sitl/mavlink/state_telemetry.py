@@ -69,12 +69,13 @@ PLAN.flags.writeable = False
 def inputs(sim: Any, time_boot_ms: int, unix_usec: int) -> tuple[Any, ...]:
     """``state_frames``'s inputs of a simulation now, between ``mask`` and ``seq``.
 
-    The state the vehicle knows and its estimated current (``nav_telemetry``); the clocks;
-    the propeller command; home's altitude; the NED origin.
+    The state the vehicle knows (a copy: a block of steps may frame them later,
+    ``MavlinkVehicle.step``) and its estimated current (``nav_telemetry``); the clocks; the
+    propeller command; home's altitude; the NED origin.
     """
     cur_n, cur_e = estimated_current(sim)
     o = sim.origin
-    return (sim.measurement, time_boot_ms, unix_usec, sim.rpm_command, float(sim.home.alt_m),
+    return (sim.measurement.copy(), time_boot_ms, unix_usec, sim.rpm_command, float(sim.home.alt_m),
             float(sim.model.params.max_rpm), float(o.lat_deg), float(o.lon_deg), cur_n,
             cur_e)  # fmt: skip
 

@@ -25,7 +25,7 @@ from sitl.mavlink.dispatch import Dispatcher
 from sitl.mavlink.encoders import ENCODERS, Encoded
 from sitl.mavlink.framing import Values, message
 from sitl.mavlink.link import LinkSet
-from sitl.mavlink.live_snapshot import LiveSnapshot
+from sitl.mavlink.live_snapshot import LiveSnapshot, time_boot_ms, unix_usec
 from sitl.mavlink.mission_protocol import MissionProtocol
 from sitl.mavlink.param_store import ParamStore
 from sitl.mavlink.paramdefs import build_params
@@ -140,10 +140,15 @@ class MavlinkVehicle:
         client could see or that could change them: the block ends before the next scripted
         message, at the next step with telemetry due or a mission-protocol poll (while an
         upload is in progress), after a step with events and at the end of a lock-step
-        budget. So every message goes out at the same simulated instant, with the same
-        content, as with single steps; only the network is read less often: at the first
-        block boundary ``max_steps`` steps or more after the last read (``sitl.loop`` runs
-        blocks only at ``--speedup max``, where a read costs more than a block of steps).
+        budget. Telemetry that only the compiled framer gives (``state_telemetry``: the
+        10 Hz ATTITUDE, AHRS2 and VFR_HUD by default) does not end a block on a link that
+        frames it: its inputs are taken as it falls due and it is framed at the block's end,
+        before anything else the block sends (``_run_block``). So every message goes out at
+        the same simulated instant, with the same content, in the same order and with the
+        same sequence numbers as with single steps; only the network is read less often: at
+        the first block boundary ``max_steps`` steps or more after the last read
+        (``sitl.loop`` runs blocks only at ``--speedup max``, where a read costs more than a
+        block of steps).
 
         Returns:
             Steps run (at least one).
@@ -157,7 +162,7 @@ class MavlinkVehicle:
             for link, msg in self.links.poll():
                 self._handle(link, msg)
         n = self._block(k, max_steps)
-        self._send_events(self.sim.step() if n == 1 else self.sim.step_until_event(n))
+        self._send_events(self.sim.step() if n == 1 else self._run_block(k + n))
         ran = self.sim.k - k
         self.pacing.stepped(ran)
         if self.sim.k % self._mission_poll == 0 and self.missions.is_busy:
@@ -179,8 +184,40 @@ class MavlinkVehicle:
         if self._script_i < len(self._script):
             n = min(n, self._script[self._script_i][0] - k)
         for link in self.links.links:
-            n = min(n, link.streams.next_due - k)
+            streams = link.streams
+            n = min(n, (streams.next_due_other if link.sends_raw_frames else streams.next_due) - k)
         return max(n, 1)
+
+    def _run_block(self, end: int) -> list[Event]:
+        """The steps to ``end`` (``_block``), or to the first step with events; its events.
+
+        At each step in between where compiled-only telemetry falls due on a link that frames
+        it, the step's inputs are taken (``state_telemetry.inputs``, a copy) and the link's
+        due messages scheduled on (``StreamTable.due``); at the end they are framed, in order,
+        before the block's events and the telemetry of its last step.
+        """
+        sim = self.sim
+        raw = [link for link in self.links.links if link.sends_raw_frames]
+        later: list[tuple[Any, int, tuple[Any, ...]]] = []  # (link, mask, inputs) in order
+        bits = STATE_BITS
+        while True:
+            now = sim.k
+            due = max(min((link.streams.next_due for link in raw), default=end), now + 1)
+            events = sim.step_until_event(min(due, end) - now)
+            k = sim.k
+            if events or k >= end:
+                break
+            if k == due:
+                tb = time_boot_ms(self)
+                step_inputs = state_inputs(sim, tb, unix_usec(self, tb))
+                for link in raw:
+                    ids = link.streams.due(k)
+                    if ids:
+                        later.append((link, sum(bits[m] for m in ids), step_inputs))
+        framer = self._state_framer
+        for link, mask, step_inputs in later:
+            link.send_state(framer, mask, step_inputs)
+        return events
 
     # ----------------------------------------------------------------- outputs
     def _send_events(self, events: list[Event] | None = None) -> None:

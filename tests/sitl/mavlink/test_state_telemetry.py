@@ -39,7 +39,8 @@ def test_inputs_add_the_estimated_current_in_an_ocean():
     c = inputs(calm, 5, 5000)
     o = inputs(ocean, 5, 5000)
     assert c[-2:] == (0.0, 0.0), f"want no current in still water got {c[-2:]}"
-    assert o[0] is ocean.measurement, "want the state the vehicle knows (its estimate)"
+    assert (o[0] == ocean.measurement).all(), "want the state the vehicle knows (its estimate)"
+    assert o[0] is not ocean.measurement, "want a copy: a block may frame it later"
     assert np.hypot(*o[-2:]) > 0.0, f"want the estimated current in an ocean got {o[-2:]}"
 
 
