@@ -123,24 +123,27 @@ def test_replies_frame_as_pymavlink_packs_them_and_their_values_rebuild_them():
         assert again.to_dict() == msg.to_dict(), f"want {msg} rebuilt got {again}"
 
 
-def test_a_signed_link_keeps_pymavlink_framing():
-    (msg,) = [m for m in _streamed_messages() if m.get_type() == "ATTITUDE"]
+def _signed_round_trip(msg: Any) -> Any:
+    """``msg`` packed on a signing link, then parsed back by a peer with the same key."""
     mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
     mav.signing.secret_key, mav.signing.sign_outgoing, mav.signing.timestamp = KEY, True, 1
     parser = mavlink.MAVLink(None)
     parser.signing.secret_key = KEY
     (back,) = parser.parse_buffer(pack(msg, mav))
     assert back.get_signed(), "want a signed frame on a signing link"
+    return back
+
+
+def test_a_signed_link_keeps_pymavlink_framing():
+    (msg,) = [m for m in _streamed_messages() if m.get_type() == "ATTITUDE"]
+    back = _signed_round_trip(msg)
+    assert back.pitch == pytest.approx(msg.pitch, rel=1e-6), f"want {msg} got {back}"
+    assert back.time_boot_ms == msg.time_boot_ms
 
 
 def test_a_signed_link_sends_a_value_outside_its_field_saturated_and_signed():
     wide = message(mavlink.MAVLINK_MSG_ID_RAW_IMU, (5, 40000, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1500))
-    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
-    mav.signing.secret_key, mav.signing.sign_outgoing, mav.signing.timestamp = KEY, True, 1
-    parser = mavlink.MAVLink(None)
-    parser.signing.secret_key = KEY
-    (back,) = parser.parse_buffer(pack(wide, mav))
-    assert back.get_signed(), "want a signed frame on a signing link"
+    back = _signed_round_trip(wide)
     assert (back.time_usec, back.xacc, back.temperature) == (5, 32767, 1500), f"got {back}"
 
 
