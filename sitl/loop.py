@@ -2,7 +2,7 @@
 
 Simulated time is ``k * dt``; the loop only decides *when in wall time* step k runs: at
 ``anchor + (k - k_anchor) * dt / speedup``, or immediately when the speed-up is infinite (then
-in blocks of steps between the instants a client could see: ``MavlinkVehicle.step``). A host
+in blocks of steps between the instants that could change them: ``MavlinkVehicle.step``). A host
 that falls behind runs late rather than dropping steps (and re-anchors instead of bursting to
 catch up). Independently of simulated time, a HEARTBEAT goes out at least once per wall second
 so clients keep the link while the simulation is slow. The achieved real-time factor is measured
@@ -43,10 +43,10 @@ PAUSE_POLL_S = 0.002
 COMPILE_NOTE_S = 1.0
 #: Behind schedule by more than this (s): re-anchor rather than run a catch-up burst.
 MAX_LAG_S = 0.25
-#: At --speedup max, steps run as one block at most (``MavlinkVehicle.step``; telemetry not
-#: framed compiled ends blocks sooner: about 5 a simulated second with the default streams),
-#: and the network is read at the first block boundary this many steps or more after the
-#: last read.
+#: At --speedup max, steps run as one block at most (``MavlinkVehicle.step``: events, a
+#: scripted message or a lock-step budget end blocks sooner; the telemetry due inside one is
+#: sent at its end), and the network is read at the first block boundary this many steps or
+#: more after the last read.
 MAX_BLOCK_STEPS = 50
 #: At --speedup max, telemetry leaves in full datagrams, and what is left at least this
 #: often (wall s): a client sees it at most this late (``MavlinkVehicle.hold_telemetry``).
@@ -101,7 +101,7 @@ def run(sim: MavlinkVehicle, *, stop: StopFlag, duration_steps: int | None = Non
         now = sim.wall_now = clock()
         if pacing.speedup != speed:
             anchor, anchor_k, speed = now, sim.k, pacing.speedup
-        if math.isinf(speed):  # as fast as possible: blocks of steps between instants that matter
+        if math.isinf(speed):  # as fast as possible: blocks of steps
             if not held:
                 sim.hold_telemetry(held := True)
             left = MAX_BLOCK_STEPS if duration_steps is None else duration_steps - sim.k

@@ -34,7 +34,7 @@ from sitl.mavlink.framing import (
     pack,
     wire_framer,
 )
-from sitl.mavlink.state_telemetry import SLOT_IDS, StateFramer
+from sitl.mavlink.state_telemetry import StateFramer
 from sitl.mavlink.streams import StreamTable
 
 log = logging.getLogger(__name__)
@@ -262,7 +262,7 @@ class LinkSet:
     def _streams(self, index: int | None) -> StreamTable:
         """A new link's schedule: its endpoint's stream rates (``SRn_*``), or the defaults."""
         rates = self.rates[index] if index is not None else None
-        return StreamTable(self.dt, available=self.available, rates=rates, deferrable=SLOT_IDS)
+        return StreamTable(self.dt, available=self.available, rates=rates)
 
     def set_stream_rate(self, index: int, group: int, rate_hz: float) -> None:
         """SRn_*: a group's rate (Hz) on every link of endpoint ``index``, and its new links."""

@@ -33,8 +33,6 @@ GROUPS: Mapping[int, tuple[float, tuple[int, ...]]] = {
 UNGROUPED_DEFAULTS: Mapping[int, float] = {0: 1.0}
 MAV_DATA_STREAM_ALL = 0
 OFF = -1  # sticky "disabled"
-#: ``next_due`` with nothing scheduled.
-NEVER = 1 << 62
 
 
 def _steps(rate_hz: float, dt: float) -> int:
@@ -48,22 +46,18 @@ class StreamTable:
     """Which message is due at which step, for one link."""
 
     def __init__(
-        self, dt: float, *, available: Iterable[int], rates: Mapping[int, float] | None = None,
-        deferrable: Iterable[int] = (),
-    ) -> None:  # fmt: skip
+        self, dt: float, *, available: Iterable[int], rates: Mapping[int, float] | None = None
+    ) -> None:
         self.dt = dt
         self.available = frozenset(available)
-        #: Messages a link may frame later in a block (``next_due_other``).
-        self.deferrable = frozenset(deferrable)
         self._group_of = {m: g for g, (_, ids) in GROUPS.items() for m in ids}
         self._group_hz = {g: hz for g, (hz, _) in GROUPS.items()}
         self._group_hz.update(rates or {})
         self._override: dict[int, int] = {}  # msgid -> interval steps, or OFF
         self._interval: dict[int, int] = {}
-        #: Cohorts: [next due step, interval, message ids, any not deferrable] of messages due
-        #: together (``due``).
+        #: Cohorts: [next due step, interval, message ids] of messages due together (``due``).
         self._cohorts: list[list[Any]] = []
-        self._next_any = self._next_other = 0
+        self._next_any = 0
         self._now = 0
         self._rebuild()
 
@@ -93,10 +87,8 @@ class StreamTable:
         cohorts: dict[tuple[int, int], list[int]] = {}
         for m, i in self._interval.items():
             cohorts.setdefault((old.get(m, -(-now // i) * i), i), []).append(m)
-        later = self.deferrable
-        self._cohorts = [[when, i, ids, not later.issuperset(ids)]
-                         for (when, i), ids in cohorts.items()]  # fmt: skip
-        self._next_times()
+        self._cohorts = [[when, i, ids] for (when, i), ids in cohorts.items()]
+        self._next_any = min((c[0] for c in self._cohorts), default=1 << 62)
 
     def request_data_stream(self, stream_id: int, rate_hz: float, *, start: bool) -> None:
         """REQUEST_DATA_STREAM: set one group's (or all groups') rate; sticky overrides stay."""
@@ -130,28 +122,10 @@ class StreamTable:
         steps = self._interval.get(msgid, 0) if msgid in self.available else 0
         return round(steps * self.dt * 1e6) if steps else -1
 
-    def _next_times(self) -> None:
-        first = other = NEVER
-        for c in self._cohorts:
-            when = c[0]
-            first = min(first, when)
-            if c[3]:
-                other = min(other, when)
-        self._next_any, self._next_other = first, other
-
     @property
     def next_due(self) -> int:
         """The next step with a message due (the loop may run the steps before it as a block)."""
         return self._next_any
-
-    @property
-    def next_due_other(self) -> int:
-        """The next step with a message due that is not ``deferrable`` (``next_due`` or later).
-
-        A link that frames the deferrable messages itself (``MavlinkVehicle.step``) may run
-        the steps before it as one block, taking the deferrable ones as they fall due.
-        """
-        return self._next_other
 
     def due(self, step: int) -> list[int]:
         """Message ids due at this step (and reschedule them); cheap when none is due."""
@@ -164,5 +138,5 @@ class StreamTable:
                 out += c[2]
                 iv = c[1]
                 c[0] = (step // iv + 1) * iv  # phase-locked to k = 0: same steps every run
-        self._next_times()
+        self._next_any = min(c[0] for c in self._cohorts)
         return out

@@ -25,7 +25,7 @@ from sitl.mavlink.dispatch import Dispatcher
 from sitl.mavlink.encoders import ENCODERS, Encoded
 from sitl.mavlink.framing import Values, message
 from sitl.mavlink.link import LinkSet
-from sitl.mavlink.live_snapshot import LiveSnapshot, time_boot_ms, unix_usec
+from sitl.mavlink.live_snapshot import LiveSnapshot
 from sitl.mavlink.mission_protocol import MissionProtocol
 from sitl.mavlink.param_store import ParamStore
 from sitl.mavlink.paramdefs import build_params
@@ -50,6 +50,10 @@ from sitl.vehicle import (
 from sitl.vehicle.failsafe import ACTION_TEXT, GcsAction, Transition, gcs_transition
 
 log = logging.getLogger(__name__)
+
+#: One link's telemetry of one step, encoded: (link, compiled mask, the compiled framer's
+#: inputs or None, the other messages' wire values).
+Pending = tuple[Any, int, Any, list[tuple[int, Values]]]
 
 #: How often the mission protocol's retry timers run (s of simulated time).
 MISSION_POLL_S = 0.1
@@ -136,19 +140,17 @@ class MavlinkVehicle:
     def step(self, max_steps: int = 1) -> int:
         """Physics steps as a client sees them: inputs at the boundary, the core, events, telemetry.
 
-        Up to ``max_steps`` steps run as one block when nothing happens in between that a
-        client could see or that could change them: the block ends before the next scripted
-        message, at the next step with telemetry due or a mission-protocol poll (while an
-        upload is in progress), after a step with events and at the end of a lock-step
-        budget. Telemetry that only the compiled framer gives (``state_telemetry``: the
-        10 Hz ATTITUDE, AHRS2 and VFR_HUD by default) does not end a block on a link that
-        frames it: its inputs are taken as it falls due and it is framed at the block's end,
-        before anything else the block sends (``_run_block``). So every message goes out at
-        the same simulated instant, with the same content, in the same order and with the
-        same sequence numbers as with single steps; only the network is read less often: at
-        the first block boundary ``max_steps`` steps or more after the last read
-        (``sitl.loop`` runs blocks only at ``--speedup max``, where a read costs more than a
-        block of steps).
+        Up to ``max_steps`` steps run as one block when nothing happens in between that
+        could change them: the block ends before the next scripted message, at a
+        mission-protocol poll (while an upload is in progress), after a step with events and
+        at the end of a lock-step budget. Telemetry due at a step inside the block is encoded
+        at that step (its values, or the compiled framer's inputs) and sent at the block's
+        end, before anything else the block sends (``_run_block``). So every message has the
+        content of its simulated instant and goes out in the same order, with the same
+        sequence numbers, as with single steps; only later in wall time, by at most a block
+        (a millisecond at ``--speedup max``), and the network is read less often: at the
+        first block boundary ``max_steps`` steps or more after the last read (``sitl.loop``
+        runs blocks only at ``--speedup max``, where a read costs more than a block of steps).
 
         Returns:
             Steps run (at least one).
@@ -183,40 +185,30 @@ class MavlinkVehicle:
             n = min(n, poll - k % poll)
         if self._script_i < len(self._script):
             n = min(n, self._script[self._script_i][0] - k)
-        for link in self.links.links:
-            streams = link.streams
-            n = min(n, (streams.next_due_other if link.sends_raw_frames else streams.next_due) - k)
         return max(n, 1)
 
     def _run_block(self, end: int) -> list[Event]:
         """The steps to ``end`` (``_block``), or to the first step with events; its events.
 
-        At each step in between where compiled-only telemetry falls due on a link that frames
-        it, the step's inputs are taken (``state_telemetry.inputs``, a copy) and the link's
-        due messages scheduled on (``StreamTable.due``); at the end they are framed, in order,
-        before the block's events and the telemetry of its last step.
+        At each step in between with telemetry due, it is encoded there
+        (``_encode_telemetry``: the wire values, and the compiled framer's inputs); at the
+        end it is sent, in order, before the block's events and the telemetry of its last
+        step.
         """
-        sim = self.sim
-        raw = [link for link in self.links.links if link.sends_raw_frames]
-        later: list[tuple[Any, int, tuple[Any, ...]]] = []  # (link, mask, inputs) in order
-        bits = STATE_BITS
+        sim, links = self.sim, self.links.links
+        pending: list[Pending] = []
         while True:
             now = sim.k
-            due = max(min((link.streams.next_due for link in raw), default=end), now + 1)
-            events = sim.step_until_event(min(due, end) - now)
-            k = sim.k
-            if events or k >= end:
+            due = end
+            for link in links:
+                due = min(due, link.streams.next_due)
+            due = max(due, now + 1)  # a message already due (a new rate) goes at the next step
+            events = sim.step_until_event(due - now)
+            if events or sim.k >= end:
                 break
-            if k == due:
-                tb = time_boot_ms(self)
-                step_inputs = state_inputs(sim, tb, unix_usec(self, tb))
-                for link in raw:
-                    ids = link.streams.due(k)
-                    if ids:
-                        later.append((link, sum(bits[m] for m in ids), step_inputs))
-        framer = self._state_framer
-        for link, mask, step_inputs in later:
-            link.send_state(framer, mask, step_inputs)
+            pending += self._encode_telemetry()  # k == due: no events, so every step ran
+        if pending:
+            self._send_telemetry(pending)
         return events
 
     # ----------------------------------------------------------------- outputs
@@ -237,19 +229,25 @@ class MavlinkVehicle:
                 pass  # its notices follow
 
     def _telemetry(self) -> None:
-        """What is due at this step on each link, encoded once, one batch of datagrams a link.
+        """What is due at this step on each link, encoded once, one batch of datagrams a link."""
+        self._send_telemetry(self._encode_telemetry())
+
+    def _encode_telemetry(self) -> list[Pending]:
+        """What is due at this step on each link, encoded now (``_send_telemetry`` sends it).
 
         On a link that ``sends_raw_frames``, the state-derived messages (``state_telemetry``)
-        are framed in one compiled call and go first; the others follow in due order, from
-        the Python encoders (every message of a signed link too).
+        are taken as the compiled framer's inputs (a copy of the state) and a mask; the others
+        as wire values from the Python encoders (every message of a signed link too), each
+        message encoded once for all links.
         """
         k = self.sim.k
         work = [(link, ids) for link in self.links.links if (ids := link.streams.due(k))]
         if not work:
-            return
+            return []
         sn = LiveSnapshot(self)  # fields computed as the due encoders read them
         cache: dict[int, Encoded] = {}
         bits, step_inputs = STATE_BITS, None
+        pending: list[Pending] = []
         for link, ids in work:
             out: list[tuple[int, Values]] = []
             mask, raw = 0, link.sends_raw_frames
@@ -262,14 +260,24 @@ class MavlinkVehicle:
                     out.append((m, values))
                 elif values is not None:  # several of one message (NAMED_VALUE_FLOAT)
                     out.extend((m, v) for v in values)
-            if mask:
-                if step_inputs is None:
-                    step_inputs = state_inputs(self.sim, sn.time_boot_ms, sn.unix_usec)
-                link.send_state(self._state_framer, mask, step_inputs, more=bool(out))
-            if out:
-                link.send_values(out)
+            if mask and step_inputs is None:
+                step_inputs = state_inputs(self.sim, sn.time_boot_ms, sn.unix_usec)
+            pending.append((link, mask, step_inputs, out))
         if mavlink.MAVLINK_MSG_ID_HEARTBEAT in cache:
             self.last_heartbeat_wall = self.wall_now
+        return pending
+
+    def _send_telemetry(self, pending: list[Pending]) -> None:
+        """Encoded telemetry (``_encode_telemetry``), in order.
+
+        Per link and step: the compiled frames first, then the others, in one batch.
+        """
+        framer = self._state_framer
+        for link, mask, step_inputs, out in pending:
+            if mask:
+                link.send_state(framer, mask, step_inputs, more=bool(out))
+            if out:
+                link.send_values(out)
 
     def snapshot(self) -> Snapshot:
         """Telemetry view of the current step (every field computed now)."""

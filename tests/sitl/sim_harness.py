@@ -12,7 +12,6 @@ from sitl.geo import Home
 from sitl.mavlink.addressing import Ids
 from sitl.mavlink.encoders import ENCODERS
 from sitl.mavlink.link import Link, LinkSet
-from sitl.mavlink.state_telemetry import SLOT_IDS
 from sitl.mavlink.streams import StreamTable
 from sitl.mavlink.vehicle import MavlinkVehicle
 from sitl.ocean import load_environment
@@ -53,7 +52,7 @@ class Harness:
             self.cap,  # type: ignore[arg-type]
             ("127.0.0.1", 1),
             ids=ids,
-            streams=StreamTable(0.01, available=set(ENCODERS), deferrable=SLOT_IDS),
+            streams=StreamTable(0.01, available=set(ENCODERS)),
         )
         links.links.append(self.link)
         core = Simulation(SimConfig(home=HOME), model=self.model, gains=ap.load_gains(),

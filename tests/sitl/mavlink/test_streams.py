@@ -52,22 +52,3 @@ def test_phase_locked_to_step_zero():
     t.set_interval(32, 50000)
     steps = [k for k in range(37, 200) if 32 in t.due(k)]
     assert all(k % 5 == 0 for k in steps), steps
-
-
-def test_next_due_other_skips_the_steps_where_only_deferrable_messages_fall_due():
-    later = {30, 178, 74}  # the 10 Hz ATTITUDE, AHRS2 and VFR_HUD
-    plain = StreamTable(DT, available=ENCODERS)
-    schedule = [set(plain.due(k)) for k in range(1300)]
-    assert plain.next_due_other == plain.next_due, "want every message to end a block"
-    t = StreamTable(DT, available=ENCODERS, deferrable=later)
-    for k in range(1000):
-        assert set(t.due(k)) == schedule[k], f"want the same schedule at step {k}"
-        want = next(j for j in range(k + 1, 1300) if schedule[j] - later)
-        assert t.next_due_other == want, f"want {want} got {t.next_due_other} after step {k}"
-        assert t.next_due == next(j for j in range(k + 1, 1300) if schedule[j])
-    t.set_interval(1, -1)  # SYS_STATUS off: the 2 Hz cohort still has others
-    t.set_interval(30, 50000)  # ATTITUDE alone at 20 Hz: deferrable, ends no block
-    k = 1000
-    t.due(k)
-    assert t.next_due == 1005, f"want ATTITUDE next at 1005 got {t.next_due}"
-    assert t.next_due_other > 1005, f"want a later non-deferrable step got {t.next_due_other}"

@@ -110,7 +110,9 @@ def test_blocks_of_steps_send_what_single_steps_send_at_the_same_instants():
     while block.core.k < steps:
         block.sim.step(min(50, steps - block.core.k))
         runs += 1
-    assert runs < steps // 5, f"want blocks of several steps got {runs} calls for {steps} steps"
+    # 24 blocks of 50, and those the scripted messages and the events they cause end early:
+    # telemetry due inside a block (10 Hz and slower) does not end it
+    assert runs <= steps // 50 + 6, f"want blocks of 50 steps got {runs} calls for {steps} steps"
     want = [m.get_msgbuf() for m in single.take()]
     got = [m.get_msgbuf() for m in block.take()]
     assert len(got) == len(want), f"want {len(want)} messages got {len(got)}"
