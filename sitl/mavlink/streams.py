@@ -124,7 +124,7 @@ class StreamTable:
 
     @property
     def next_due(self) -> int:
-        """The next step with a message due (the loop may run the steps before it as a block)."""
+        """The next step with a message due (a block of steps encodes it there and runs on)."""
         return self._next_any
 
     def due(self, step: int) -> list[int]:
