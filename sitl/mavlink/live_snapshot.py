@@ -22,15 +22,9 @@ from sitl.mavlink.snapshot import MissionStatus, Snapshot
 from sitl.mavlink.state_values import ned_velocity
 
 
-def time_boot_ms(vehicle: Any) -> int:
-    """A vehicle's boot time now (ms): its simulated time."""
-    sim = vehicle.sim
+def _time_boot_ms(sn: Any) -> int:
+    sim = sn._vehicle.sim
     return round(sim.k * sim.dt * 1000.0)
-
-
-def unix_usec(vehicle: Any, time_boot_ms: int) -> int:
-    """A vehicle's simulated Unix time (us) at a boot time (ms)."""
-    return round(vehicle.boot_unix_s * 1e6) + time_boot_ms * 1000
 
 
 def _state(sn: Any) -> list[float]:
@@ -71,8 +65,8 @@ def _rho_g(sn: Any) -> float:
 
 #: Snapshot field -> its value from a ``LiveSnapshot``'s vehicle now (and its fields so far).
 FIELDS: dict[str, Callable[[Any], Any]] = {
-    "time_boot_ms": lambda sn: time_boot_ms(sn._vehicle),
-    "unix_usec": lambda sn: unix_usec(sn._vehicle, sn.time_boot_ms),
+    "time_boot_ms": _time_boot_ms,
+    "unix_usec": lambda sn: round(sn._vehicle.boot_unix_s * 1e6) + sn.time_boot_ms * 1000,
     "state": _state,
     "v_ned": lambda sn: ground_velocity(ned_velocity(sn.state), sn._vehicle.sim),
     "lat_e7": lambda sn: _lat_lon(sn)[0],

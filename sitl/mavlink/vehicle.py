@@ -24,7 +24,7 @@ from sitl.mavlink.addressing import Ids
 from sitl.mavlink.dispatch import Dispatcher
 from sitl.mavlink.encoders import ENCODERS, Encoded
 from sitl.mavlink.framing import Values, message
-from sitl.mavlink.link import LinkSet
+from sitl.mavlink.link import Link, LinkSet
 from sitl.mavlink.live_snapshot import LiveSnapshot
 from sitl.mavlink.mission_protocol import MissionProtocol
 from sitl.mavlink.param_store import ParamStore
@@ -53,7 +53,7 @@ log = logging.getLogger(__name__)
 
 #: One link's telemetry of one step, encoded: (link, compiled mask, the compiled framer's
 #: inputs or None, the other messages' wire values).
-Pending = tuple[Any, int, Any, list[tuple[int, Values]]]
+Pending = tuple[Link, int, tuple[Any, ...] | None, list[tuple[int, Values]]]
 
 #: How often the mission protocol's retry timers run (s of simulated time).
 MISSION_POLL_S = 0.1
@@ -274,7 +274,7 @@ class MavlinkVehicle:
         """
         framer = self._state_framer
         for link, mask, step_inputs, out in pending:
-            if mask:
+            if mask and step_inputs is not None:  # a mask comes with its inputs
                 link.send_state(framer, mask, step_inputs, more=bool(out))
             if out:
                 link.send_values(out)
