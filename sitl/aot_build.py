@@ -46,8 +46,10 @@ def _dispatchers() -> dict[str, Any]:
     sim.step(20)
     sim.imu()  # RAW_IMU: the plant's derivatives from Python
     from sitl.mavlink import state_telemetry as tm  # the telemetry framer, on the same flight
+    from sitl.mavlink.pilot_telemetry import DEFAULT_SERVO_FUNCTIONS
 
-    tm.StateFramer().frames(tm.ALL, tm.inputs(sim, 0, 0), 0, 1, 1)
+    servo = tm.servo_outputs(DEFAULT_SERVO_FUNCTIONS)
+    tm.StateFramer().frames(tm.ALL, tm.inputs(sim, 0, 0, servo), 0, 1, 1)
     found = jit.jit_all()
     missing = [n for n in aot.EXPORTS if n not in found]
     if missing:

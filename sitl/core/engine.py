@@ -26,6 +26,8 @@ import numpy as np
 import autopilot as ap
 from autopilot import mission_executor as mx
 from autopilot.layout import (
+    A_DELTA_R_CMD,
+    A_DELTA_S_CMD,
     A_N_CMD,
     A_THETA_D,
     N_SETPOINT,
@@ -237,6 +239,15 @@ class Engine:
         """The propeller command acting now (rpm): ``command.n``, read without decoding it."""
         cmd = self._command
         return float(self._st[A_N_CMD]) if cmd is None else cmd.n
+
+    @property
+    def command_values(self) -> tuple[float, float, float]:
+        """``command`` as (delta_s rad, delta_r rad, n rpm), read without decoding it."""
+        cmd = self._command
+        if cmd is None:
+            st = self._st
+            return (float(st[A_DELTA_S_CMD]), float(st[A_DELTA_R_CMD]), float(st[A_N_CMD]))
+        return (cmd.delta_s, cmd.delta_r, cmd.n)
 
     @property
     def t(self) -> float:

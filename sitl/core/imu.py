@@ -18,12 +18,14 @@ field (``EARTH_FIELD_NED_GAUSS``, no declination) rotated into the body.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from autopilot.state import I_N, I_P, I_PHI, I_PSI, I_Q, I_R, I_THETA, I_U, I_V, I_W
+from autopilot.jit import jitable
+from autopilot.state import I_N, I_P, I_Q, I_R, I_U, I_V, I_W
+from sitl.ocean.frames import ned_to_body
 from sitl.plant import PlantFault, VehicleModel
 
 #: The Earth's field (gauss, NED): 0.22 G horizontal to the north, 0.42 G down (a mid-latitude
@@ -46,17 +48,23 @@ class ImuSample:
     mag: tuple[float, float, float]
 
 
-def _to_body(
-    vec: tuple[float, float, float], *, phi: float, theta: float, psi: float
-) -> tuple[float, float, float]:
-    """R(phi, theta, psi)^T vec: an NED vector in body FRD (zyx Euler angles, rad)."""
-    cf, sf, ct, st, cp, sp = (math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta),
-                              math.cos(psi), math.sin(psi))  # fmt: skip
-    n, e, d = vec
-    x = ct * cp * n + ct * sp * e - st * d
-    y = (sf * st * cp - cf * sp) * n + (sf * st * sp + cf * cp) * e + sf * ct * d
-    z = (cf * st * cp + sf * sp) * n + (cf * st * sp - sf * cp) * e + cf * ct * d
-    return (x, y, z)
+@jitable
+def specific_force(s: Any, x_dot: Any, g: float) -> tuple[float, float, float]:
+    """The accelerometer's reading (m/s^2, body FRD) in state s, from the plant's x_dot.
+
+    d nu_1 / dt (x_dot[0:3]) plus omega x nu_1, minus gravity in the body frame (module doc).
+    """
+    u, v, w, p, q, r = s[I_U], s[I_V], s[I_W], s[I_P], s[I_Q], s[I_R]
+    gx, gy, gz = ned_to_body(s, 0.0, 0.0, g)
+    return (x_dot[0] + q * w - r * v - gx, x_dot[1] + r * u - p * w - gy,
+            x_dot[2] + p * v - q * u - gz)  # fmt: skip
+
+
+@jitable
+def earth_field(s: Any) -> tuple[float, float, float]:
+    """The magnetometer's reading (gauss, body FRD) in the attitude of state s."""
+    n, e, d = EARTH_FIELD_NED_GAUSS
+    return ned_to_body(s, n, e, d)
 
 
 def imu_sample(model: VehicleModel, s: np.ndarray) -> ImuSample | None:
@@ -71,17 +79,12 @@ def imu_sample(model: VehicleModel, s: np.ndarray) -> ImuSample | None:
         x_dot = model.derivatives(s, (ds, dr, float(s[I_N])))
     except PlantFault:
         return None
-    u, v, w = float(s[I_U]), float(s[I_V]), float(s[I_W])
-    p, q, r = float(s[I_P]), float(s[I_Q]), float(s[I_R])
-    phi, theta, psi = float(s[I_PHI]), float(s[I_THETA]), float(s[I_PSI])
-    gx, gy, gz = _to_body((0.0, 0.0, model.params.g), phi=phi, theta=theta, psi=psi)
-    accel = (
-        float(x_dot[0]) + q * w - r * v - gx,
-        float(x_dot[1]) + r * u - p * w - gy,
-        float(x_dot[2]) + p * v - q * u - gz,
+    ax, ay, az = specific_force(s, x_dot, model.params.g)
+    return ImuSample(
+        accel=(float(ax), float(ay), float(az)),
+        gyro=(float(s[I_P]), float(s[I_Q]), float(s[I_R])),
+        mag=earth_field(s),
     )
-    mag = _to_body(EARTH_FIELD_NED_GAUSS, phi=phi, theta=theta, psi=psi)
-    return ImuSample(accel=accel, gyro=(p, q, r), mag=mag)
 
 
 def sensed_imu(ideal: ImuSample, x: np.ndarray) -> ImuSample:
@@ -92,7 +95,6 @@ def sensed_imu(ideal: ImuSample, x: np.ndarray) -> ImuSample:
         x: The navigation estimate (15 entries): p, q, r the AHRS rates (rad/s), phi, theta
             the AHRS attitude and psi the compass heading (rad).
     """
-    mag = _to_body(EARTH_FIELD_NED_GAUSS, phi=float(x[I_PHI]), theta=float(x[I_THETA]),
-                   psi=float(x[I_PSI]))  # fmt: skip
-    return ImuSample(accel=ideal.accel, gyro=(float(x[I_P]), float(x[I_Q]), float(x[I_R])),
-                     mag=mag)  # fmt: skip
+    return ImuSample(
+        accel=ideal.accel, gyro=(float(x[I_P]), float(x[I_Q]), float(x[I_R])), mag=earth_field(x)
+    )

@@ -22,10 +22,7 @@ from collections.abc import Callable
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from autopilot.state import (
-    I_PSI,
-    I_Z,
-)  # fmt: skip
+from autopilot.state import I_Z
 from sitl.mavlink import nav_telemetry as nav_tm
 from sitl.mavlink.framing import Values
 from sitl.mavlink.imu import ahrs2, raw_imu, scaled_imu2
@@ -33,14 +30,12 @@ from sitl.mavlink.pilot_telemetry import named_values, rc_channels, servo_output
 from sitl.mavlink.power import battery_status, sys_status_battery
 from sitl.mavlink.snapshot import Snapshot
 from sitl.mavlink.state_values import (
-    SURFACE_PRESSURE_HPA,
-    WATER_TEMPERATURE_CDEG,
     attitude_values,
-    cdeg360,
     global_position_int_values,
-    ground_speed,
+    gps_raw_int_values,
     local_position_ned_values,
     rpm_values,
+    scaled_pressure2_values,
     scaled_pressure_values,
     system_time_values,
     vfr_hud_values,
@@ -161,8 +156,7 @@ def scaled_pressure2(sn: Snapshot) -> Values:
     reading = None if sn.nav is None else nav_tm.scaled_pressure2(sn, sn.nav)
     if reading is not None:
         return reading
-    press = SURFACE_PRESSURE_HPA + sn.rho_g * max(float(sn.state[I_Z]), 0.0) / 100.0
-    return (sn.time_boot_ms, press, 0.0, WATER_TEMPERATURE_CDEG)
+    return scaled_pressure2_values(sn.time_boot_ms, float(sn.state[I_Z]), sn.rho_g)
 
 
 def scaled_pressure(sn: Snapshot) -> Values:
@@ -181,15 +175,9 @@ def gps_raw_int(sn: Snapshot) -> Values:
     """GPS_RAW_INT from a snapshot (in an ocean with sensors: the receiver's)."""
     if sn.nav is not None and sn.nav.has_sensors:
         return nav_tm.gps_raw_int(sn, sn.nav)
-    depth = float(sn.state[I_Z])
-    at_surface = depth < sn.surface_depth_m  # no GNSS under water (SURFACE_DEPTH)
-    fix = mavlink.GPS_FIX_TYPE_3D_FIX if at_surface else mavlink.GPS_FIX_TYPE_NO_FIX
-    return (
-        sn.time_boot_ms * 1000, fix, sn.lat_e7, sn.lon_e7,
-        round((sn.home.alt_m - depth) * 1000.0), 100, 100,
-        round(ground_speed(*sn.v_ned[:2]) * 100.0), cdeg360(float(sn.state[I_PSI])),
-        10 if at_surface else 0,
-    )  # fmt: skip
+    vn, ve, _ = sn.v_ned  # no GNSS under water (SURFACE_DEPTH)
+    return gps_raw_int_values(sn.time_boot_ms, sn.state, vn, ve, sn.home.alt_m, sn.lat_e7,
+                              sn.lon_e7, sn.surface_depth_m)  # fmt: skip
 
 
 def home_position(sn: Snapshot) -> Values:

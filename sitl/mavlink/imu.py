@@ -12,37 +12,24 @@ from __future__ import annotations
 
 from sitl.mavlink.framing import Values
 from sitl.mavlink.snapshot import Snapshot
-from sitl.mavlink.state_values import WATER_TEMPERATURE_CDEG, ahrs2_values
-
-#: IMU temperature reported (cdegC): the water's.
-IMU_TEMPERATURE_CDEG = WATER_TEMPERATURE_CDEG
-STANDARD_GRAVITY = 9.80665
+from sitl.mavlink.state_values import ahrs2_values, imu_units, raw_imu_values, scaled_imu2_values
 
 
-def _scaled(sn: Snapshot) -> tuple[int, ...] | None:
+def _units(sn: Snapshot) -> tuple[int, ...] | None:
     imu = sn.imu
-    if imu is None:
-        return None
-    acc = (round(a * 1000.0 / STANDARD_GRAVITY) for a in imu.accel)
-    gyro = (round(w * 1000.0) for w in imu.gyro)
-    mag = (round(b * 1000.0) for b in imu.mag)
-    return (*acc, *gyro, *mag)
+    return None if imu is None else imu_units(imu.accel, imu.gyro, imu.mag)
 
 
 def raw_imu(sn: Snapshot) -> Values | None:
     """RAW_IMU (first IMU), or None while the plant cannot give a reading."""
-    values = _scaled(sn)
-    if values is None:
-        return None
-    return (sn.time_boot_ms * 1000, *values, 0, IMU_TEMPERATURE_CDEG)
+    units = _units(sn)
+    return None if units is None else raw_imu_values(sn.time_boot_ms, units)
 
 
 def scaled_imu2(sn: Snapshot) -> Values | None:
     """SCALED_IMU2 (second IMU: the same simulated sensor)."""
-    values = _scaled(sn)
-    if values is None:
-        return None
-    return (sn.time_boot_ms, *values, IMU_TEMPERATURE_CDEG)
+    units = _units(sn)
+    return None if units is None else scaled_imu2_values(sn.time_boot_ms, units)
 
 
 def ahrs2(sn: Snapshot) -> Values:

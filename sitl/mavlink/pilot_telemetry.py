@@ -14,15 +14,17 @@ from __future__ import annotations
 
 from sitl.mavlink.framing import Values
 from sitl.mavlink.snapshot import Snapshot
+from sitl.mavlink.state_values import (
+    FUNCTION_ELEVATOR,
+    FUNCTION_MOTOR1,
+    FUNCTION_NONE,
+    FUNCTION_RUDDER,
+    FUNCTION_THROTTLE,
+    SERVO_OUTPUTS,
+    servo_output_raw_values,
+)
 
-PWM_CENTRE, PWM_HALF_RANGE = 1500, 400
 RSSI_UNKNOWN = 255
-#: SERVO_OUTPUT_RAW's time_usec is a uint32: it wraps every 71.6 min, as ArduPilot's micros32.
-UINT32_WRAP = 1 << 32
-#: SERVOn_FUNCTION values an output can carry here (ArduPilot's SRV_Channel numbers).
-FUNCTION_NONE, FUNCTION_ELEVATOR, FUNCTION_RUDDER, FUNCTION_MOTOR1, FUNCTION_THROTTLE = (
-    0, 19, 21, 33, 70,
-)  # fmt: skip
 SERVO_FUNCTIONS = {
     FUNCTION_NONE: "disabled", FUNCTION_ELEVATOR: "stern plane (elevator)",
     FUNCTION_RUDDER: "rudder", FUNCTION_MOTOR1: "propeller (motor 1)",
@@ -32,20 +34,12 @@ SERVO_FUNCTIONS = {
 DEFAULT_SERVO_FUNCTIONS = (FUNCTION_ELEVATOR, FUNCTION_RUDDER, FUNCTION_MOTOR1) + (0,) * 5
 
 
-def _pwm(value: float, limit: float) -> int:
-    return round(PWM_CENTRE + PWM_HALF_RANGE * max(-1.0, min(1.0, value / limit)))
-
-
 def servo_output_raw(sn: Snapshot) -> Values:
     """SERVO_OUTPUT_RAW: the commanded stern plane, rudder and propeller on their outputs."""
     ds, dr, n = sn.cmd
-    by_function = {
-        FUNCTION_ELEVATOR: _pwm(ds, sn.fin_max), FUNCTION_RUDDER: _pwm(dr, sn.fin_max),
-        FUNCTION_MOTOR1: _pwm(n, sn.rpm_max), FUNCTION_THROTTLE: _pwm(n, sn.rpm_max),
-    }  # fmt: skip
-    pwm = [by_function.get(f, 0) for f in sn.servo_functions[:8]]
-    pwm += [0] * (8 - len(pwm))
-    return (sn.time_boot_ms * 1000 % UINT32_WRAP, 0, *pwm)
+    given = tuple(sn.servo_functions[:SERVO_OUTPUTS])
+    functions = given + (FUNCTION_NONE,) * (SERVO_OUTPUTS - len(given))
+    return servo_output_raw_values(sn.time_boot_ms, ds, dr, n, sn.fin_max, sn.rpm_max, functions)
 
 
 def rc_channels(sn: Snapshot) -> Values:

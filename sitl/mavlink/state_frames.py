@@ -1,11 +1,12 @@
 """The state-derived telemetry framed in compiled code: values, payload, header and CRC.
 
 At ``--speedup max`` most of the SITL's time outside its core went into Python encoding
-telemetry; the eight messages computed from the state and the clocks alone
-(``sitl.mavlink.state_values``) are half of the default streams. ``state_frames`` frames
-any of them in one compiled call, byte for byte what ``sitl.mavlink.framing`` frames from
-the Python encoders' values (unsigned MAVLink 2, trailing zeros of the payload trimmed, X.25
-CRC with the message's CRC extra; a value outside its integer field saturated, as there).
+telemetry; the thirteen messages computed from the state, the IMU's reading, the actuator
+command and the clocks alone (``sitl.mavlink.state_values``) are most of the default
+streams. ``state_frames`` frames any of them in one compiled call, byte for byte what
+``sitl.mavlink.framing`` frames from the Python encoders' values (unsigned MAVLink 2,
+trailing zeros of the payload trimmed, X.25 CRC with the message's CRC extra; a value outside
+its integer field saturated, as there).
 
 The wire formats still come from pymavlink only: ``plan`` rows (built by
 ``sitl.mavlink.state_telemetry`` from the dialect's message classes) give each message's id,
@@ -21,20 +22,29 @@ from typing import Any
 import numpy as np
 
 from autopilot.jit import jitable, kernel
-from autopilot.state import I_X, I_Y
+from autopilot.state import I_DR, I_DS, I_N, I_P, I_Q, I_R, I_THETA, I_X, I_Y, I_Z, N_RIGID
+from sitl.core.imu import earth_field, specific_force
 from sitl.geo import deg_e7, lat_lon_deg
 from sitl.mavlink.state_values import (
     ahrs2_values,
     attitude_values,
     global_position_int_values,
+    gps_raw_int_values,
+    imu_units,
     local_position_ned_values,
     ned_velocity,
+    raw_imu_values,
     rpm_values,
+    scaled_imu2_values,
+    scaled_pressure2_values,
     scaled_pressure_values,
+    servo_output_raw_values,
     system_time_values,
     vfr_hud_values,
     with_current,
 )
+from sitl.plant.kernel import derivatives_kernel
+from sitl.plant.model import PITCH_LIMIT_RAD
 
 #: Wire type codes of a plan row, and their sizes (bytes).
 T_U8, T_I8, T_U16, T_I16, T_U32, T_I32, T_U64, T_I64, T_F32, T_F64 = range(10)
@@ -44,8 +54,8 @@ TYPE_SIZES = (1, 1, 2, 2, 4, 4, 8, 8, 4, 8)
 TYPE_MIN = (0.0, -128.0, 0.0, -32768.0, 0.0, -2147483648.0, 0.0, -(2.0**63), 0.0, 0.0)
 TYPE_MAX = (255.0, 127.0, 65535.0, 32767.0, 4294967295.0, 2147483647.0, 2.0**63 - 1024.0,
             2.0**63 - 1024.0, 0.0, 0.0)  # fmt: skip
-#: Most fields a framed message may have.
-MAX_FIELDS = 12
+#: Most fields a framed message may have (SERVO_OUTPUT_RAW's 18).
+MAX_FIELDS = 18
 #: Plan row columns: message id, CRC extra, field count, the type codes (wire order), then the
 #: index of each wire field among the message's values.
 P_MSGID, P_CRC_EXTRA, P_N, P_TYPE = 0, 1, 2, 3
@@ -53,8 +63,11 @@ P_INDEX = P_TYPE + MAX_FIELDS
 PLAN_WIDTH = P_INDEX + MAX_FIELDS
 #: Plan rows (``mask`` bits) of the messages ``state_frames`` computes.
 S_ATTITUDE, S_AHRS2, S_VFR_HUD, S_GLOBAL_POSITION_INT, S_LOCAL_POSITION_NED = range(5)
-S_SYSTEM_TIME, S_SCALED_PRESSURE, S_RPM = 5, 6, 7
-N_SLOTS = 8
+S_SYSTEM_TIME, S_SCALED_PRESSURE, S_RPM, S_SCALED_PRESSURE2, S_RAW_IMU = 5, 6, 7, 8, 9
+S_SCALED_IMU2, S_SERVO_OUTPUT_RAW, S_GPS_RAW_INT = 10, 11, 12
+N_SLOTS = 13
+#: The slots that read the IMU (computed once for both).
+IMU_SLOTS = (1 << S_RAW_IMU) | (1 << S_SCALED_IMU2)
 #: MAVLink 2: magic, len, incompat, compat, seq, sysid, compid, msgid (3 bytes); then the CRC.
 HEADER_BYTES, CRC_BYTES = 10, 2
 #: Largest output of one call (bytes): every slot at the largest payload MAVLink 2 allows.
@@ -77,6 +90,13 @@ def x25_crc(buf: Any, start: int, end: int, extra: int) -> int:
 def _put2(row: Any, v: tuple[Any, ...]) -> None:
     """A message's first two values into row (float64 holds every int of them exactly)."""
     row[0], row[1] = v[0], v[1]
+
+
+@jitable
+def _put_ints(row: Any, v: tuple[int, ...]) -> None:
+    """A message's values into row, all of them integers (a homogeneous tuple)."""
+    for i in range(len(v)):
+        row[i] = v[i]
 
 
 @jitable
@@ -143,10 +163,29 @@ def _frame(
     return end + CRC_BYTES
 
 
+@jitable
+def _imu_units(x: Any, s: Any, coeffs: Any, fin_max: float, g: float) -> tuple[bool, Any]:
+    """The IMU's reading in ArduPilot's units (``sitl.core.imu``), as ``Engine.imu`` gives it.
+
+    The specific force from the plant's equations in the true state s (still water, the fins
+    as they act), the rates and the field from the state the vehicle knows x (in an ocean the
+    AHRS's). (False, zeros) where the plant cannot say (pitch at its guard: ``imu_sample``
+    gives None).
+    """
+    if not abs(s[I_THETA]) < PITCH_LIMIT_RAD:
+        return False, (0, 0, 0, 0, 0, 0, 0, 0, 0)
+    x_dot = np.empty(N_RIGID)
+    ds, dr = min(fin_max, max(-fin_max, s[I_DS])), min(fin_max, max(-fin_max, s[I_DR]))
+    derivatives_kernel(s, ds, dr, s[I_N], coeffs, np.zeros(3), x_dot)
+    return True, imu_units(specific_force(s, x_dot, g), (x[I_P], x[I_Q], x[I_R]),
+                           earth_field(x))  # fmt: skip
+
+
 @kernel
 def state_frames(  # type: ignore[no-untyped-def]
-    out, mask, x, time_boot_ms, unix_usec, rpm_command, home_alt_m, rpm_max, lat0_deg,
-    lon0_deg, cur_n, cur_e, seq, sysid, compid, plan,
+    out, mask, x, s, time_boot_ms, unix_usec, delta_s_cmd, delta_r_cmd, rpm_command,
+    home_alt_m, fin_max, rpm_max, rho_g, g, surface_depth_m, lat0_deg, lon0_deg, cur_n, cur_e,
+    servo_functions, coeffs, seq, sysid, compid, plan,
 ):  # fmt: skip
     """Frame the messages of ``mask`` (bit i: plan row i) into out; returns the bytes written.
 
@@ -154,19 +193,31 @@ def state_frames(  # type: ignore[no-untyped-def]
         out: uint8 buffer of at least ``MAX_OUTPUT_BYTES``.
         mask: Which plan rows (``S_*`` bits) to frame, in row order.
         x: The 15-entry state the vehicle knows (``autopilot.state``).
+        s: The true state (the IMU's specific force; x itself without an ocean).
         time_boot_ms: Boot time (ms).
         unix_usec: Simulated Unix time (us).
+        delta_s_cmd: The stern plane command (rad).
+        delta_r_cmd: The rudder command (rad).
         rpm_command: The propeller command (rpm, signed).
         home_alt_m: Home's altitude AMSL (m), the surface datum.
+        fin_max: The fins' travel (rad), SERVO_OUTPUT_RAW's full PWM range.
         rpm_max: The propeller's rated speed (rpm), VFR_HUD's 100 % throttle.
+        rho_g: The water's density times gravity (Pa/m), the depth sensor's.
+        g: Gravity (m/s^2), the plant's.
+        surface_depth_m: The depth above which the GPS has a fix (m).
         lat0_deg: Latitude of the NED origin (deg).
         lon0_deg: Longitude of the NED origin (deg).
         cur_n: North current added to the velocity through the water (m/s).
         cur_e: East current (m/s).
+        servo_functions: int64 SERVO1..8_FUNCTION (8 entries).
+        coeffs: The plant's coefficient vector (``sitl.plant.kernel``), for the IMU.
         seq: The first frame's sequence number; each next frame's is one more (mod 256).
         sysid: Source system id.
         compid: Source component id.
         plan: int64 rows of ``PLAN_WIDTH`` (module docstring), ``N_SLOTS`` of them.
+
+    A slot the vehicle cannot report now (the IMU with the pitch at the plant's guard) is
+    left out, as the Python encoders leave it out: the next frame takes its sequence number.
     """
     f4 = np.empty(1, np.float32)
     f8 = np.empty(1, np.float64)
@@ -175,6 +226,9 @@ def state_frames(  # type: ignore[no-untyped-def]
     vn, ve, vd = with_current(ned_velocity(x), cur_n, cur_e)
     lat_deg, lon_deg = lat_lon_deg(x[I_X], x[I_Y], lat0_deg, lon0_deg)
     lat, lon = deg_e7(lat_deg), deg_e7(lon_deg)
+    has_imu, units = False, (0, 0, 0, 0, 0, 0, 0, 0, 0)
+    if mask & IMU_SLOTS:
+        has_imu, units = _imu_units(x, s, coeffs, fin_max, g)
     pos = 0
     for slot in range(N_SLOTS):
         if (mask >> slot) & 1 == 0:
@@ -196,8 +250,24 @@ def state_frames(  # type: ignore[no-untyped-def]
             _put2(row, system_time_values(unix_usec, time_boot_ms))
         elif slot == S_SCALED_PRESSURE:
             _put4(row, scaled_pressure_values(time_boot_ms))
-        else:
+        elif slot == S_RPM:
             _put2(row, rpm_values(x, rpm_command))
+        elif slot == S_SCALED_PRESSURE2:
+            _put4(row, scaled_pressure2_values(time_boot_ms, x[I_Z], rho_g))
+        elif slot in (S_RAW_IMU, S_SCALED_IMU2):
+            if not has_imu:
+                continue
+            if slot == S_RAW_IMU:
+                _put_ints(row, raw_imu_values(time_boot_ms, units))
+            else:
+                _put_ints(row, scaled_imu2_values(time_boot_ms, units))
+        elif slot == S_SERVO_OUTPUT_RAW:
+            _put_ints(row, servo_output_raw_values(time_boot_ms, delta_s_cmd, delta_r_cmd,
+                                                   rpm_command, fin_max, rpm_max,
+                                                   servo_functions))  # fmt: skip
+        else:
+            _put_ints(row, gps_raw_int_values(time_boot_ms, x, vn, ve, home_alt_m, lat, lon,
+                                              surface_depth_m))  # fmt: skip
         pos = _frame(out, pos, plan, slot, row, seq, sysid, compid, f4, b4, f8, b8)
         seq = (seq + 1) & 0xFF
     return pos

@@ -1,13 +1,16 @@
 """The compiled framer of the state-derived messages (``sitl.mavlink.state_frames``), for links.
 
 ``SLOT_IDS`` are the messages it frames (plan row i = ``mask`` bit i); ``BITS`` maps their ids
-to bits. ``PLAN`` is built once from pymavlink's message classes, the one definition of the
-wire formats. ``StateFramer`` holds the output buffer and turns one step's inputs
-(``inputs``) and a link's mask, sequence number and ids into the frames, joined.
+to bits; ``framed_bits`` says which of them a vehicle frames compiled (in an ocean the depth
+sensor and the GPS receiver are the ocean's, read in Python). ``PLAN`` is built once from
+pymavlink's message classes, the one definition of the wire formats. ``StateFramer`` holds
+the output buffer and turns one step's inputs (``inputs``) and a link's mask, sequence number
+and ids into the frames, joined.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -16,6 +19,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from sitl.mavlink import state_frames as sf
 from sitl.mavlink.framing import NO_DEFAULT, constructor_defaults, message_class
 from sitl.mavlink.nav_telemetry import estimated_current
+from sitl.mavlink.state_values import SERVO_OUTPUTS
 
 #: The messages the compiled framer gives, in plan-row order (``state_frames.S_*``).
 SLOT_IDS = (
@@ -27,11 +31,19 @@ SLOT_IDS = (
     mavlink.MAVLINK_MSG_ID_SYSTEM_TIME,
     mavlink.MAVLINK_MSG_ID_SCALED_PRESSURE,
     mavlink.MAVLINK_MSG_ID_RPM,
+    mavlink.MAVLINK_MSG_ID_SCALED_PRESSURE2,
+    mavlink.MAVLINK_MSG_ID_RAW_IMU,
+    mavlink.MAVLINK_MSG_ID_SCALED_IMU2,
+    mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW,
+    mavlink.MAVLINK_MSG_ID_GPS_RAW_INT,
 )
 #: Message id -> its ``mask`` bit.
 BITS = {m: 1 << i for i, m in enumerate(SLOT_IDS)}
 #: The ``mask`` of every slot.
 ALL = (1 << len(SLOT_IDS)) - 1
+#: Messages whose values an ocean gives (its depth sensor, its GPS receiver): framed in
+#: Python there (``sitl.mavlink.nav_telemetry``).
+OCEAN_IDS = frozenset({mavlink.MAVLINK_MSG_ID_SCALED_PRESSURE2, mavlink.MAVLINK_MSG_ID_GPS_RAW_INT})
 _TYPE_CODES = {
     "uint8_t": sf.T_U8, "int8_t": sf.T_I8, "uint16_t": sf.T_U16, "int16_t": sf.T_I16,
     "uint32_t": sf.T_U32, "int32_t": sf.T_I32, "uint64_t": sf.T_U64, "int64_t": sf.T_I64,
@@ -66,18 +78,41 @@ PLAN = np.stack([plan_row(m) for m in SLOT_IDS])
 PLAN.flags.writeable = False
 
 
-def inputs(sim: Any, time_boot_ms: int, unix_usec: int) -> tuple[Any, ...]:
+def framed_bits(sim: Any, bits: dict[int, int] | None = None) -> dict[int, int]:
+    """The messages (id -> bit) a simulation's vehicle frames compiled.
+
+    ``bits`` (default ``BITS``) without an ocean, less ``OCEAN_IDS`` in one.
+    """
+    bits = BITS if bits is None else bits
+    return {m: b for m, b in bits.items() if sim.ocean_run is None or m not in OCEAN_IDS}
+
+
+def servo_outputs(functions: Sequence[int]) -> np.ndarray:
+    """SERVO1..8_FUNCTION as ``state_frames`` takes them: int64, 8 entries (padded with 0)."""
+    out = np.zeros(SERVO_OUTPUTS, dtype=np.int64)
+    given = functions[:SERVO_OUTPUTS]
+    out[: len(given)] = given
+    return out
+
+
+def inputs(sim: Any, time_boot_ms: int, unix_usec: int, servo: np.ndarray) -> tuple[Any, ...]:
     """``state_frames``'s inputs of a simulation now, between ``mask`` and ``seq``.
 
-    The state the vehicle knows (a copy: a block of steps may frame them later,
-    ``MavlinkVehicle.step``) and its estimated current (``nav_telemetry``); the clocks; the
-    propeller command; home's altitude; the NED origin.
+    The state the vehicle knows and, in an ocean, the true state (copies: a block of steps
+    may frame them later, ``MavlinkVehicle.step``); the clocks; the actuator command; home's
+    altitude; the plant's figures; the GPS's surface depth; the NED origin; the estimated
+    current (``nav_telemetry``); SERVO1..8_FUNCTION (``servo_outputs``, not copied: give a
+    new array when they change); the plant's coefficients (the IMU).
     """
     cur_n, cur_e = estimated_current(sim)
-    o = sim.origin
-    return (sim.measurement.copy(), time_boot_ms, unix_usec, sim.rpm_command, float(sim.home.alt_m),
-            float(sim.model.params.max_rpm), float(o.lat_deg), float(o.lon_deg), cur_n,
-            cur_e)  # fmt: skip
+    o, p = sim.origin, sim.model.params
+    x = sim.measurement.copy()
+    s = x if sim.ocean_run is None else sim.s.copy()  # without an ocean x is the truth
+    ds, dr, n = sim.command_values
+    return (x, s, time_boot_ms, unix_usec, ds, dr, n, float(sim.home.alt_m), float(p.fin_max),
+            float(p.max_rpm), p.rho * p.g, float(p.g), float(sim.settings.surface_depth_m),
+            float(o.lat_deg), float(o.lon_deg), cur_n, cur_e, servo,
+            sim.model.coeffs)  # fmt: skip
 
 
 class StateFramer:

@@ -15,6 +15,7 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
+import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from sitl import __version__
@@ -33,7 +34,7 @@ from sitl.mavlink.pilot_telemetry import DEFAULT_SERVO_FUNCTIONS
 from sitl.mavlink.snapshot import AutoTarget, BatteryView, PilotView, Snapshot
 from sitl.mavlink.state_telemetry import ALL as ALL_STATE_MESSAGES
 from sitl.mavlink.state_telemetry import BITS as STATE_BITS
-from sitl.mavlink.state_telemetry import StateFramer
+from sitl.mavlink.state_telemetry import StateFramer, framed_bits, servo_outputs
 from sitl.mavlink.state_telemetry import inputs as state_inputs
 from sitl.mavlink.statustext import StatusTexts
 from sitl.pacing import Pacing
@@ -97,6 +98,10 @@ class MavlinkVehicle:
         self._mission_poll = max(1, round(MISSION_POLL_S / sim.dt))
         self._read_k = -(1 << 62)  # the step the network was last read at (blocks)
         self._state_framer = StateFramer()
+        #: The messages this vehicle frames compiled (id -> ``mask`` bit; ``framed_bits``).
+        self._state_bits = framed_bits(sim, STATE_BITS)
+        self._servo_of: list[int] = []  # the SERVOn_FUNCTIONs _servo_array holds
+        self._servo_array = servo_outputs(self._servo_of)
 
     def warm_up(self) -> None:
         """Load (or compile) every kernel a step and its telemetry run, before the first HEARTBEAT.
@@ -105,7 +110,15 @@ class MavlinkVehicle:
         (its output dropped; no sequence number is used).
         """
         self.sim.warm_up()
-        self._state_framer.frames(ALL_STATE_MESSAGES, state_inputs(self.sim, 0, 0), 0, 0, 0)
+        inputs = state_inputs(self.sim, 0, 0, self._servo_outputs())
+        self._state_framer.frames(ALL_STATE_MESSAGES, inputs, 0, 0, 0)
+
+    def _servo_outputs(self) -> np.ndarray:
+        """SERVO1..8_FUNCTION for the compiled framer (a new array when a parameter changed)."""
+        if self._servo_of != self.servo_functions:
+            self._servo_of = list(self.servo_functions)
+            self._servo_array = servo_outputs(self._servo_of)
+        return self._servo_array
 
     @property
     def dt(self) -> float:
@@ -246,7 +259,7 @@ class MavlinkVehicle:
             return []
         sn = LiveSnapshot(self)  # fields computed as the due encoders read them
         cache: dict[int, Encoded] = {}
-        bits, step_inputs = STATE_BITS, None
+        bits, step_inputs = self._state_bits, None
         pending: list[Pending] = []
         for link, ids in work:
             out: list[tuple[int, Values]] = []
@@ -261,7 +274,8 @@ class MavlinkVehicle:
                 elif values is not None:  # several of one message (NAMED_VALUE_FLOAT)
                     out.extend((m, v) for v in values)
             if mask and step_inputs is None:
-                step_inputs = state_inputs(self.sim, sn.time_boot_ms, sn.unix_usec)
+                step_inputs = state_inputs(self.sim, sn.time_boot_ms, sn.unix_usec,
+                                           self._servo_outputs())  # fmt: skip
             pending.append((link, mask, step_inputs, out))
         if mavlink.MAVLINK_MSG_ID_HEARTBEAT in cache:
             self.last_heartbeat_wall = self.wall_now

@@ -1,17 +1,19 @@
-"""Body FRD <-> NED rotations of a 15-entry state's attitude, compiled for the ocean kernels.
+"""Body FRD <-> NED rotations of a 15-entry state's attitude, for the ocean kernels and the IMU.
 
 R = J1(phi, theta, psi) of the plant's Eq. 29 (zyx Euler angles) takes body vectors to NED.
+They are ``jitable``: inlined into the compiled code that calls them (the ocean's kernels,
+the compiled telemetry's IMU), plain Python from Python (``sitl.core.imu``).
 """
 
 from __future__ import annotations
 
 import math
 
-from autopilot.jit import kernel
+from autopilot.jit import jitable
 from autopilot.state import I_PHI, I_PSI, I_THETA, I_U, I_V, I_W
 
 
-@kernel
+@jitable
 def rotation(phi, theta, psi):  # type: ignore[no-untyped-def]
     """The nine entries of R (row-major) for zyx Euler angles (rad)."""
     cf, sf = math.cos(phi), math.sin(phi)
@@ -24,7 +26,7 @@ def rotation(phi, theta, psi):  # type: ignore[no-untyped-def]
     )  # fmt: skip
 
 
-@kernel
+@jitable
 def body_to_ned(s, x, y, z):  # type: ignore[no-untyped-def]
     """R v for a body vector v = (x, y, z) at the attitude of state s; returns (N, E, D)."""
     r = rotation(s[I_PHI], s[I_THETA], s[I_PSI])
@@ -35,7 +37,7 @@ def body_to_ned(s, x, y, z):  # type: ignore[no-untyped-def]
     )
 
 
-@kernel
+@jitable
 def ned_to_body(s, n, e, d):  # type: ignore[no-untyped-def]
     """R^T v for a NED vector v = (n, e, d) at the attitude of state s; returns body (x, y, z)."""
     r = rotation(s[I_PHI], s[I_THETA], s[I_PSI])

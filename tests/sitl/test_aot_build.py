@@ -82,10 +82,12 @@ FLIGHTS = textwrap.dedent("""
         s[:12] += rng.normal(0, 2.0, 12)
         s[14] = rng.uniform(-1600, 1600)
         tb = int(rng.integers(0, 2**32))
-        args = (s, tb, tb * 1000 + 1_700_000_000_000_000, float(rng.uniform(-1600, 1600)),
-                float(rng.uniform(-50, 50)),
-                float(rng.uniform(1000, 2000)), float(rng.uniform(-80, 80)),
-                float(rng.uniform(-180, 180)), *rng.normal(0, 1, 2))
+        x = s + rng.normal(0, 0.01, 15)  # an estimate beside the truth
+        args = (x, s, tb, tb * 1000 + 1_700_000_000_000_000, *rng.uniform(-0.4, 0.4, 2),
+                float(rng.uniform(-1600, 1600)), float(rng.uniform(-50, 50)), 0.3,
+                float(rng.uniform(1000, 2000)), 10055.0, 9.81, 0.5, float(rng.uniform(-80, 80)),
+                float(rng.uniform(-180, 180)), *rng.normal(0, 1, 2),
+                rng.choice(np.array([0, 19, 21, 33, 70]), 8), m.coeffs)
         h.update(framer.frames(int(rng.integers(0, tm.ALL + 1)), args, i % 256, 1, 1))
     out["kernels"] = h.hexdigest()
     out["numba"] = "numba" in sys.modules

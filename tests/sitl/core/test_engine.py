@@ -104,13 +104,17 @@ def test_reboot_restarts_the_computer_not_the_ocean():
     assert sim.command.n == 0.0
 
 
-def test_rpm_command_is_the_command_s_propeller_decoded_or_not():
+def test_rpm_command_and_command_values_are_the_command_decoded_or_not():
     sim = simulation()
 
     def check(where: str) -> None:
-        rpm = sim.rpm_command  # read first: the command may still be packed
-        assert rpm == sim.command.n, f"{where}: want {sim.command.n} rpm got {rpm} at t={sim.t}"
+        rpm, values = sim.rpm_command, sim.command_values  # first: it may still be packed
+        cmd = sim.command
+        assert rpm == cmd.n, f"{where}: want {cmd.n} rpm got {rpm} at t={sim.t}"
+        want = (cmd.delta_s, cmd.delta_r, cmd.n)
+        assert values == want, f"{where}: want {want} got {values} at t={sim.t}"
         assert sim.rpm_command == rpm, f"{where}: want the same once decoded"
+        assert sim.command_values == values, f"{where}: want the same once decoded"
 
     check("disarmed")
     sim.arm()
@@ -119,6 +123,7 @@ def test_rpm_command_is_the_command_s_propeller_decoded_or_not():
     sim.set_depth(3.0)
     sim.step(50)
     assert sim.rpm_command != 0.0, "want a flying command"
+    assert sim.command_values[0] != 0.0, "want a stern plane command in a dive"
     check("armed")
     sim.disarm()
     sim.arm()

@@ -8,19 +8,30 @@ import numpy as np
 from fastcrc.crc16 import mcrf4xx
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from autopilot.state import I_N, I_PHI, I_PSI, I_X, I_Y, I_Z
+from autopilot.state import I_DR, I_DS, I_N, I_PHI, I_PSI, I_THETA, I_X, I_Y, I_Z
+from sitl.core.imu import imu_sample, sensed_imu
 from sitl.geo import Home, lat_lon_e7
 from sitl.mavlink import state_frames as sf
 from sitl.mavlink import state_values as sv
 from sitl.mavlink.framing import frame
 from sitl.mavlink.state_telemetry import ALL, PLAN, SLOT_IDS, StateFramer
+from sitl.plant import load_vehicle
+
+MODEL = load_vehicle()
+P = MODEL.params
+#: SERVO1..8_FUNCTION drawn from what an output can carry.
+FUNCTIONS = np.array([0, 19, 21, 33, 70])
 
 
-def _python_values(slot: int, x: list[float], args: tuple) -> tuple:
+def _python_values(slot: int, x: list[float], s: np.ndarray, args: tuple) -> tuple | None:
     """A message's values the way the Python encoders get them (lists, sitl.geo, no kernel)."""
-    tb, unix_usec, rpm_command, alt, rpm_max, lat0, lon0, cn, ce = args
+    (tb, unix_usec, ds, dr, rpm_command, alt, fin_max, rpm_max, rho_g, _, surface, lat0, lon0,
+     cn, ce, functions, _) = args  # fmt: skip
     vn, ve, vd = sv.with_current(sv.ned_velocity(x), cn, ce)
     lat, lon = lat_lon_e7(x[I_X], x[I_Y], origin=Home(lat_deg=lat0, lon_deg=lon0))
+    ideal = imu_sample(MODEL, s)
+    imu = None if ideal is None else sensed_imu(ideal, np.array(x))
+    units = None if imu is None else sv.imu_units(imu.accel, imu.gyro, imu.mag)
     return (
         sv.attitude_values(tb, x),
         sv.ahrs2_values(x, alt, lat, lon),
@@ -30,45 +41,65 @@ def _python_values(slot: int, x: list[float], args: tuple) -> tuple:
         sv.system_time_values(unix_usec, tb),
         sv.scaled_pressure_values(tb),
         sv.rpm_values(x, rpm_command),
+        sv.scaled_pressure2_values(tb, x[I_Z], rho_g),
+        None if units is None else sv.raw_imu_values(tb, units),
+        None if units is None else sv.scaled_imu2_values(tb, units),
+        sv.servo_output_raw_values(
+            tb, ds, dr, rpm_command, fin_max, rpm_max, tuple(int(f) for f in functions)
+        ),
+        sv.gps_raw_int_values(tb, x, vn, ve, alt, lat, lon, surface),
     )[slot]
 
 
-def _case(rng: np.random.Generator) -> tuple[np.ndarray, tuple]:
+def _python_frames(mask: int, x: np.ndarray, s: np.ndarray, args: tuple, seq: int,
+                   sysid: int, compid: int) -> bytes:  # fmt: skip
+    """What the Python framer frames of the messages in ``mask`` (consecutive sequence numbers)."""
+    out = b""
+    for slot, msgid in enumerate(SLOT_IDS):
+        if mask >> slot & 1:
+            values = _python_values(slot, x.tolist(), s, args)
+            if values is not None:
+                out += frame(msgid, values, seq, sysid, compid)
+                seq = (seq + 1) % 256
+    return out
+
+
+def _case(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, tuple]:
+    """A random state the vehicle knows, the truth near it, and the framer's other inputs."""
     x = rng.normal(0.0, 1.0, 15)
     x[I_PHI : I_PSI + 1] = rng.uniform(-1.4, 1.4, 3)
     x[I_PSI] *= 5.0  # yaw well past +-pi
     x[I_X : I_Y + 1] = rng.uniform(-5000.0, 5000.0, 2)
     x[I_Z] = rng.uniform(-2.0, 100.0)  # depth, above the surface too
+    x[I_DS : I_DR + 1] = rng.uniform(-0.6, 0.6, 2)  # fins, past their travel too
     x[I_N] = rng.uniform(-1600.0, 1600.0)  # propeller rpm, astern too
+    s = x + rng.normal(0.0, 0.05, 15) if rng.random() < 0.5 else x  # an ocean's estimate or not
     cur = (float(c) for c in rng.normal(0.0, 0.5, 2))
     tb = int(rng.integers(0, 2**32))
     unix_usec = int(rng.integers(1_600_000_000, 2_000_000_000)) * 1_000_000 + tb * 1000
-    args = (tb, unix_usec, float(rng.uniform(-1600.0, 1600.0)), float(rng.uniform(-10.0, 10.0)),
-            float(rng.uniform(500.0, 2000.0)), float(rng.uniform(-80.0, 80.0)),
-            float(rng.uniform(-179.0, 179.0)), *cur)  # fmt: skip
-    return x, args
+    args = (tb, unix_usec, *(float(v) for v in rng.uniform(-0.5, 0.5, 2)),
+            float(rng.uniform(-1600.0, 1600.0)), float(rng.uniform(-10.0, 10.0)), P.fin_max,
+            float(rng.uniform(500.0, 2000.0)), P.rho * P.g, P.g, float(rng.uniform(0.0, 2.0)),
+            float(rng.uniform(-80.0, 80.0)), float(rng.uniform(-179.0, 179.0)), *cur,
+            rng.choice(FUNCTIONS, 8), MODEL.coeffs)  # fmt: skip
+    return x, s, args
 
 
 def test_frames_equal_the_python_encoders_framed_on_random_states():
     rng = np.random.default_rng(np.random.SeedSequence(2026))
     framer = StateFramer()
     for case in range(400):
-        x, args = _case(rng)
+        x, s, args = _case(rng)
         mask = int(rng.integers(1, ALL + 1))
         seq, sysid, compid = int(rng.integers(0, 256)), int(rng.integers(1, 256)), 1
-        got = framer.frames(mask, (x, *args), seq, sysid, compid)
-        want, i = b"", 0
-        for slot, msgid in enumerate(SLOT_IDS):
-            if mask >> slot & 1:
-                values = _python_values(slot, x.tolist(), args)
-                want += frame(msgid, values, (seq + i) % 256, sysid, compid)
-                i += 1
+        got = framer.frames(mask, (x, s, *args), seq, sysid, compid)
+        want = _python_frames(mask, x, s, args, seq, sysid, compid)
         assert got == want, f"want {want.hex()} got {got.hex()} at case {case} (mask {mask})"
 
 
 def test_frames_parse_with_valid_crcs_in_order_with_consecutive_sequence_numbers():
-    x, args = _case(np.random.default_rng(np.random.SeedSequence(7)))
-    data = StateFramer().frames(ALL, (x, *args), 254, 3, 1)
+    x, s, args = _case(np.random.default_rng(np.random.SeedSequence(7)))
+    data = StateFramer().frames(ALL, (x, s, *args), 254, 3, 1)
     msgs = mavlink.MAVLink(None).parse_buffer(data) or []
     got = [(m.get_msgId(), m.get_seq(), m.get_srcSystem()) for m in msgs]
     want = [(m, (254 + i) % 256, 3) for i, m in enumerate(SLOT_IDS)]
@@ -81,8 +112,9 @@ def test_frames_parse_with_valid_crcs_in_order_with_consecutive_sequence_numbers
 
 def test_an_all_zero_payload_is_trimmed_to_one_byte_as_mavlink_2_does():
     x = np.zeros(15)
-    args = (0, 0, 0.0, 0.0, 1500.0, 0.0, 0.0, 0.0, 0.0)
-    got = StateFramer().frames(1 << sf.S_ATTITUDE, (x, *args), 0, 1, 1)
+    _, _, args = _case(np.random.default_rng(np.random.SeedSequence(8)))
+    args = (0, 0, *args[2:])
+    got = StateFramer().frames(1 << sf.S_ATTITUDE, (x, x, *args), 0, 1, 1)
     want = frame(mavlink.MAVLINK_MSG_ID_ATTITUDE, (0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0), 0, 1, 1)
     assert got == want, f"want {want.hex()} got {got.hex()}"
     assert got[1] == 1, f"want a payload of 1 byte got {got[1]}"
@@ -109,14 +141,41 @@ def test_values_outside_their_fields_are_sent_saturated_as_the_python_framer_sen
     rng = np.random.default_rng(np.random.SeedSequence(31))
     framer = StateFramer()
     for case in range(60):
-        x, args = _case(rng)
+        x, _, args = _case(rng)
         x[I_X : I_Y + 1] = rng.choice([-1.0, 1.0], 2) * 10.0 ** rng.uniform(8, 13, 2)  # lat e7
         x[3:6] = rng.choice([-1.0, 1.0], 3) * 10.0 ** rng.uniform(2, 40, 3)  # cm/s, float32
         x[I_Z] = float(rng.choice([-1.0, 1.0])) * 10.0 ** rng.uniform(6, 9)  # mm in int32
-        got = framer.frames(ALL, (x, *args), 0, 1, 1)
-        want = b"".join(frame(m, _python_values(slot, x.tolist(), args), slot, 1, 1)
-                        for slot, m in enumerate(SLOT_IDS))  # fmt: skip
+        got = framer.frames(ALL, (x, x, *args), 0, 1, 1)
+        want = _python_frames(ALL, x, x, args, 0, 1, 1)
         assert got == want, f"want {want.hex()} got {got.hex()} at case {case}"
     msg = mavlink.MAVLink(None, srcSystem=1, srcComponent=1).parse_buffer(got)[3]
     assert msg.get_type() == "GLOBAL_POSITION_INT"
     assert {abs(msg.lat), abs(msg.lon)} <= {2**31 - 1, 2**31}, f"want saturated got {msg}"
+
+
+def test_the_imu_is_left_out_at_the_pitch_guard_and_the_next_frame_takes_its_number():
+    """``imu_sample`` gives None there: the Python encoders send no RAW_IMU, SCALED_IMU2."""
+    x, _, args = _case(np.random.default_rng(np.random.SeedSequence(11)))
+    x[I_THETA] = math.radians(85.0)
+    imu = (1 << sf.S_RAW_IMU) | (1 << sf.S_SCALED_IMU2)
+    mask = imu | (1 << sf.S_SERVO_OUTPUT_RAW)
+    got = StateFramer().frames(mask, (x, x, *args), 40, 1, 1)
+    msgs = mavlink.MAVLink(None).parse_buffer(got) or []
+    ids = [(m.get_msgId(), m.get_seq()) for m in msgs]
+    want = [(mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW, 40)]
+    assert ids == want, f"want only SERVO_OUTPUT_RAW, numbered 40, got {ids}"
+    assert got == _python_frames(mask, x, x, args, 40, 1, 1), "want what Python frames"
+    x[I_THETA] = math.radians(79.0)  # inside the guard: both IMUs again
+    n = len(mavlink.MAVLink(None).parse_buffer(StateFramer().frames(imu, (x, x, *args), 0, 1, 1)))
+    assert n == 2, f"want RAW_IMU and SCALED_IMU2 inside the guard got {n} frames"
+
+
+def test_servo_outputs_carry_what_their_functions_name():
+    x, _, args = _case(np.random.default_rng(np.random.SeedSequence(12)))
+    args = list(args)
+    args[2:5] = [P.fin_max, -P.fin_max / 2, 0.0]  # stern plane full dive, rudder half, stopped
+    args[15] = np.array([19, 21, 33, 0, 70, 19, 0, 0])
+    got = StateFramer().frames(1 << sf.S_SERVO_OUTPUT_RAW, (x, x, *args), 0, 1, 1)
+    msg = mavlink.MAVLink(None).parse_buffer(got)[0]
+    pwm = [getattr(msg, f"servo{i}_raw") for i in range(1, 9)]
+    assert pwm == [1900, 1300, 1500, 0, 1500, 1900, 0, 0], f"got {pwm}"

@@ -11,7 +11,15 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from sitl.mavlink import state_frames as sf
 from sitl.mavlink import vehicle as vehicle_module
-from sitl.mavlink.state_telemetry import SLOT_IDS, inputs, plan_row
+from sitl.mavlink.pilot_telemetry import DEFAULT_SERVO_FUNCTIONS
+from sitl.mavlink.state_telemetry import (
+    OCEAN_IDS,
+    SLOT_IDS,
+    framed_bits,
+    inputs,
+    plan_row,
+    servo_outputs,
+)
 from tests.sitl.sim_harness import Harness
 
 
@@ -36,12 +44,39 @@ def test_inputs_add_the_estimated_current_in_an_ocean():
     calm = Harness().core
     ocean = Harness(environment="coastal_survey", seed=1).core
     ocean.step(200)
-    c = inputs(calm, 5, 5000)
-    o = inputs(ocean, 5, 5000)
-    assert c[-2:] == (0.0, 0.0), f"want no current in still water got {c[-2:]}"
+    c = inputs(calm, 5, 5000, servo_outputs(DEFAULT_SERVO_FUNCTIONS))
+    o = inputs(ocean, 5, 5000, servo_outputs(DEFAULT_SERVO_FUNCTIONS))
+    assert c[15:17] == (0.0, 0.0), f"want no current in still water got {c[15:17]}"
     assert (o[0] == ocean.measurement).all(), "want the state the vehicle knows (its estimate)"
     assert o[0] is not ocean.measurement, "want a copy: a block may frame it later"
-    assert np.hypot(*o[-2:]) > 0.0, f"want the estimated current in an ocean got {o[-2:]}"
+    assert np.hypot(*o[15:17]) > 0.0, f"want the estimated current in an ocean got {o[15:17]}"
+
+
+def test_inputs_carry_the_truth_the_command_and_the_outputs():
+    calm = Harness().core
+    ocean = Harness(environment="coastal_survey", seed=1).core
+    for sim in (calm, ocean):
+        sim.arm()
+        sim.set_mode("GUIDED")
+        sim.set_rpm(1200)
+        sim.step(150)
+    c = inputs(calm, 5, 5000, servo_outputs([33, 19]))
+    o = inputs(ocean, 5, 5000, servo_outputs(DEFAULT_SERVO_FUNCTIONS))
+    assert c[1] is c[0], "want the state itself as the truth without an ocean (no second copy)"
+    assert (o[1] == ocean.s).all(), "want the truth"
+    assert o[1] is not ocean.s, "want a copy of the truth: a block may frame it later"
+    assert not (o[1] == o[0]).all(), "want the truth beside the estimate in an ocean"
+    cmd = ocean.command
+    assert o[4:7] == (cmd.delta_s, cmd.delta_r, cmd.n), f"want {cmd} got {o[4:7]}"
+    assert list(c[17]) == [33, 19, 0, 0, 0, 0, 0, 0], f"want 8 outputs, padded got {c[17]}"
+    assert c[18] is calm.model.coeffs, "want the plant's coefficients (the IMU)"
+
+
+def test_an_ocean_leaves_the_depth_sensor_and_the_gps_to_python():
+    calm = framed_bits(Harness().core)
+    ocean = framed_bits(Harness(environment="coastal_survey", seed=1).core)
+    assert set(calm) == set(SLOT_IDS), f"want every slot without an ocean got {sorted(calm)}"
+    assert set(calm) - set(ocean) == OCEAN_IDS, f"want {sorted(OCEAN_IDS)} left to Python"
 
 
 def _fly(h: Harness) -> None:

@@ -47,3 +47,13 @@ def test_global_position_int_altitudes_are_mm_and_velocities_cm_s():
     v = sv.global_position_int_values(1000, s, vn, ve, vd, 2.0, 10, 20)
     assert v[3:5] == (-10346, -12346), f"want alt -10346 mm AMSL, rel -12346 mm got {v[3:5]}"
     assert v[5:9] == (-100, 0, 0, 18000), f"want south 1 m/s at 180 deg got {v[5:9]}"
+
+
+def test_wire_int_rounds_in_range_and_clamps_far_outside_as_compiled_code_can():
+    for v in (0.4, -0.6, 2.5, 3.5, -1234567.49, 2.0**40 + 0.5):
+        assert sv.wire_int(v) == round(v), f"want round({v}) = {round(v)} got {sv.wire_int(v)}"
+    big = int(sv.ROUND_LIMIT)
+    for v, want in ((1e40, big), (-1e300, -big), (float(2**63), big)):
+        got = sv.wire_int(v)
+        assert got == want, f"want {v:g} clamped to {want} got {got}"
+        assert -(2**63) <= got < 2**63, f"want inside int64 got {got}"
