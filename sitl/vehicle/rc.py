@@ -27,6 +27,8 @@ PWM_HALF_RANGE = 400.0
 PWM_VALID = (800, 2200)
 #: ArduPilot's RC_OVERRIDE_TIME default (s).
 DEFAULT_OVERRIDE_TIMEOUT_S = 3.0
+#: Every channel at its trim: what a vehicle reads with no override (an AUV's usual case).
+TRIMS = (PWM_TRIM,) * N_CHANNELS
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -88,6 +90,8 @@ class RcChannels:
 
     def values(self, t: float, timeout_s: float) -> tuple[int, ...]:
         """Every channel's PWM now (us), channel 1 first."""
+        if self.is_idle():
+            return TRIMS  # nothing to read or expire (RC_CHANNELS at 2 Hz: 18 reads saved)
         return tuple(self.pwm(c, t, timeout_s) for c in range(1, N_CHANNELS + 1))
 
 

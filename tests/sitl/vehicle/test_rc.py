@@ -27,6 +27,17 @@ def test_never_times_out_with_minus_one_and_is_off_with_zero():
     assert rc.pwm(5, 0.0, 0.0) == 1500
 
 
+def test_values_are_the_trims_when_idle_and_each_channel_as_it_reads_otherwise():
+    rc = RcChannels()
+    assert rc.values(0.0, TIMEOUT_S) == (1500,) * 18, "want every trim with no override"
+    rc.set(7, 1700, 0.0)
+    want = tuple(rc.pwm(c, 1.0, TIMEOUT_S) for c in range(1, 19))
+    assert rc.values(1.0, TIMEOUT_S) == want, f"want {want}"
+    assert rc.values(1.0, TIMEOUT_S)[6] == 1700, "want the override on channel 7"
+    assert rc.values(3.5, TIMEOUT_S) == (1500,) * 18, "want it expired after RC_OVERRIDE_TIME"
+    assert rc.is_idle(), "want the expired override released"
+
+
 def test_axes_follow_rcmap_and_clip():
     rc = RcChannels()
     rc.override([1500, 1500, 1900, 1300, 2100, 1500, 1700], t=0.0)
