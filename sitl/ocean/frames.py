@@ -8,13 +8,14 @@ the compiled telemetry's IMU), plain Python from Python (``sitl.core.imu``).
 from __future__ import annotations
 
 import math
+from typing import Any
 
 from autopilot.jit import jitable
 from autopilot.state import I_PHI, I_PSI, I_THETA, I_U, I_V, I_W
 
 
 @jitable
-def rotation(phi, theta, psi):  # type: ignore[no-untyped-def]
+def rotation(phi: float, theta: float, psi: float) -> tuple[float, ...]:
     """The nine entries of R (row-major) for zyx Euler angles (rad)."""
     cf, sf = math.cos(phi), math.sin(phi)
     ct, st = math.cos(theta), math.sin(theta)
@@ -27,7 +28,7 @@ def rotation(phi, theta, psi):  # type: ignore[no-untyped-def]
 
 
 @jitable
-def body_to_ned(s, x, y, z):  # type: ignore[no-untyped-def]
+def body_to_ned(s: Any, x: float, y: float, z: float) -> tuple[float, float, float]:
     """R v for a body vector v = (x, y, z) at the attitude of state s; returns (N, E, D)."""
     r = rotation(s[I_PHI], s[I_THETA], s[I_PSI])
     return (
@@ -38,7 +39,7 @@ def body_to_ned(s, x, y, z):  # type: ignore[no-untyped-def]
 
 
 @jitable
-def ned_to_body(s, n, e, d):  # type: ignore[no-untyped-def]
+def ned_to_body(s: Any, n: float, e: float, d: float) -> tuple[float, float, float]:
     """R^T v for a NED vector v = (n, e, d) at the attitude of state s; returns body (x, y, z)."""
     r = rotation(s[I_PHI], s[I_THETA], s[I_PSI])
     return (
