@@ -103,9 +103,8 @@ def _run_vehicle(
 
     def counted_frames(mask: int, *args: Any) -> bytes:
         nonlocal sent
-        data = real_frames(mask, *args)
-        sent += framer.count
-        return data
+        sent += mask.bit_count()
+        return real_frames(mask, *args)
 
     if silent or not compiled:
         # the compiled state messages off (silent: as well): every link as a signed one

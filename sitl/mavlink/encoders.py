@@ -27,8 +27,8 @@ from sitl.mavlink import nav_telemetry as nav_tm
 from sitl.mavlink.framing import Values
 from sitl.mavlink.imu import ahrs2, raw_imu, scaled_imu2
 from sitl.mavlink.pilot_telemetry import named_values, rc_channels, servo_output_raw
-from sitl.mavlink.power import battery_status
-from sitl.mavlink.snapshot import BatteryView, NavView, Snapshot
+from sitl.mavlink.power import battery_status, sys_status_battery
+from sitl.mavlink.snapshot import Snapshot
 from sitl.mavlink.state_values import (
     attitude_values,
     global_position_int_values,
@@ -40,18 +40,13 @@ from sitl.mavlink.state_values import (
     system_time_values,
     vfr_hud_values,
 )
-from sitl.mavlink.status_values import (
-    ekf_ok_values,
-    heartbeat_values,
-    mission_current_values,
-    sys_status_values,
-)
 from sitl.mavlink.targets import (
     attitude_target,
     nav_controller_output,
     position_target_global_int,
     position_target_local_ned,
 )
+from sitl.vehicle.modes import Mode
 
 #: SYS_STATUS sensor bits (present = enabled = healthy): gyro, accel, mag, abs pressure, GPS
 #: (position source: simulated navigation), rate/attitude/yaw/depth/xy control, motors,
@@ -74,40 +69,57 @@ SENSOR_BITS = (
     | 0x10000000
 )
 SENSOR_BATTERY = mavlink.MAV_SYS_STATUS_SENSOR_BATTERY
+EKF_FLAGS_OK = 1 | 2 | 4 | 8 | 16 | 32 | 256 | 512
+MAV_STATE_STANDBY = mavlink.MAV_STATE_STANDBY
+MAV_STATE_ACTIVE = mavlink.MAV_STATE_ACTIVE
+MAV_STATE_CRITICAL = mavlink.MAV_STATE_CRITICAL
 MAV_VTOL_STATE_UNDEFINED = 0
 MAV_LANDED_STATE_ON_GROUND, MAV_LANDED_STATE_IN_AIR = 1, 2
+SAFETY_ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+#: HEARTBEAT base_mode flags, the ArduSub way: CUSTOM_MODE_ENABLED | STABILIZE_ENABLED |
+#: MANUAL_INPUT_ENABLED always, GUIDED_ENABLED in GUIDED and AUTO, SAFETY_ARMED when armed.
+BASE_MODE_FLAGS = (mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+                   | mavlink.MAV_MODE_FLAG_STABILIZE_ENABLED
+                   | mavlink.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED)  # fmt: skip
+GUIDED_MODES = frozenset({int(Mode.GUIDED), int(Mode.AUTO)})
+
+
+def base_mode(mode: int, *, armed: bool) -> int:
+    """HEARTBEAT base_mode (81 disarmed MANUAL, 217 armed GUIDED, as ArduSub)."""
+    flags = BASE_MODE_FLAGS
+    if mode in GUIDED_MODES:
+        flags |= mavlink.MAV_MODE_FLAG_GUIDED_ENABLED
+    return flags | (SAFETY_ARMED if armed else 0)
+
+
+def system_status(sn: Snapshot) -> int:
+    """HEARTBEAT system_status: CRITICAL in a failsafe, ACTIVE armed, else STANDBY."""
+    if sn.failsafe:
+        return MAV_STATE_CRITICAL
+    return MAV_STATE_ACTIVE if sn.armed else MAV_STATE_STANDBY
 
 
 def heartbeat(sn: Snapshot) -> Values:
     """HEARTBEAT from a snapshot: a SUBMARINE with an ArduPilot autopilot, as ArduSub."""
-    return heartbeat_values(sn.mode, sn.armed, sn.failsafe)
-
-
-def sensor_bits(nav: NavView | None, battery: BatteryView | None) -> tuple[int, int]:
-    """SYS_STATUS sensors present and healthy: the battery bit is unhealthy in its failsafe.
-
-    In an ocean the sensors' health (``sitl.mavlink.nav_telemetry``); without a battery
-    model the battery bit is neither present nor healthy.
-    """
-    b = health = SENSOR_BITS
-    if nav is not None:
-        b = health = SENSOR_BITS | nav_tm.dvl_present(nav)
-        health &= ~nav_tm.unhealthy_sensors(nav)
-    if battery is None:
-        b &= ~SENSOR_BATTERY
-        health &= ~SENSOR_BATTERY
-    elif battery.level or battery.is_empty:
-        health &= ~SENSOR_BATTERY
-    return b, health
+    return (
+        mavlink.MAV_TYPE_SUBMARINE, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA,
+        base_mode(sn.mode, armed=sn.armed), sn.mode, system_status(sn), 3,
+    )  # fmt: skip
 
 
 def sys_status(sn: Snapshot) -> Values:
-    """SYS_STATUS from a snapshot (``sensor_bits``, the battery as ``sitl.mavlink.power``)."""
-    b = sn.battery
-    present, health = sensor_bits(sn.nav, b)
-    if b is None:
-        return sys_status_values(present, health, False, 0.0, 0.0, 0.0)
-    return sys_status_values(present, health, True, b.voltage_v, b.current_a, b.remaining)
+    """SYS_STATUS from a snapshot: the battery bit is unhealthy in a battery failsafe."""
+    b, health = SENSOR_BITS, SENSOR_BITS
+    if sn.nav is not None:  # in an ocean the sensors' health (sitl.mavlink.nav_telemetry)
+        b = health = SENSOR_BITS | nav_tm.dvl_present(sn.nav)
+        health &= ~nav_tm.unhealthy_sensors(sn.nav)
+    if sn.battery is None:
+        b &= ~SENSOR_BATTERY
+        health &= ~SENSOR_BATTERY
+    elif sn.battery.level or sn.battery.is_empty:
+        health &= ~SENSOR_BATTERY
+    volts, current, remaining = sys_status_battery(sn.battery)
+    return (b, b, health, 0, volts, current, remaining, 0, 0, 0, 0, 0, 0)
 
 
 def system_time(sn: Snapshot) -> Values:
@@ -156,7 +168,7 @@ def ekf_status_report(sn: Snapshot) -> Values:
     """EKF_STATUS_REPORT from a snapshot (all good, or the navigation's in an ocean)."""
     if sn.nav is not None:
         return nav_tm.ekf_status_report(sn.nav)
-    return ekf_ok_values()
+    return (EKF_FLAGS_OK, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 def gps_raw_int(sn: Snapshot) -> Values:
@@ -193,7 +205,15 @@ def extended_sys_state(sn: Snapshot) -> Values:
 def mission_current(sn: Snapshot) -> Values:
     """MISSION_CURRENT (``total`` excludes home, as MAVLink asks)."""
     m = sn.mission
-    return mission_current_values(m.seq, m.total, m.is_active, m.is_complete)
+    if m.total == 0:
+        state = mavlink.MISSION_STATE_NO_MISSION
+    elif m.is_complete:
+        state = mavlink.MISSION_STATE_COMPLETE
+    elif m.is_active:
+        state = mavlink.MISSION_STATE_ACTIVE
+    else:
+        state = mavlink.MISSION_STATE_NOT_STARTED
+    return (m.seq, m.total, state, 1 if m.is_active else 2)
 
 
 #: What an encoder gives: one message's wire values (``sitl.mavlink.framing``), None (nothing

@@ -23,8 +23,8 @@ from sitl.mavlink.state_values import (
     SERVO_OUTPUTS,
     servo_output_raw_values,
 )
-from sitl.mavlink.status_values import rc_channels_values
 
+RSSI_UNKNOWN = 255
 SERVO_FUNCTIONS = {
     FUNCTION_NONE: "disabled", FUNCTION_ELEVATOR: "stern plane (elevator)",
     FUNCTION_RUDDER: "rudder", FUNCTION_MOTOR1: "propeller (motor 1)",
@@ -44,8 +44,8 @@ def servo_output_raw(sn: Snapshot) -> Values:
 
 def rc_channels(sn: Snapshot) -> Values:
     """RC_CHANNELS: the 18 channels the vehicle reads now (us)."""
-    ch = tuple(sn.rc[:18]) + (0,) * (18 - len(sn.rc))
-    return rc_channels_values(sn.time_boot_ms, min(len(sn.rc), 18), ch)
+    ch = list(sn.rc[:18]) + [0] * (18 - len(sn.rc))
+    return (sn.time_boot_ms, len(sn.rc), *ch, RSSI_UNKNOWN)
 
 
 def named_values(sn: Snapshot) -> list[Values]:

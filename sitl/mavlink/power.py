@@ -15,24 +15,36 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from sitl.mavlink.framing import Values
 from sitl.mavlink.snapshot import BatteryView
-from sitl.mavlink.status_values import UINT16_MAX, battery_millivolts, remaining_pct
 
-INT16_MAX = 32767
+UINT16_MAX, INT16_MAX = 65535, 32767
 #: hJ (the unit of BATTERY_STATUS.energy_consumed) per W*h.
 HJ_PER_WH = 36.0
 _CHARGE_STATE = (mavlink.MAV_BATTERY_CHARGE_STATE_OK, mavlink.MAV_BATTERY_CHARGE_STATE_LOW,
                  mavlink.MAV_BATTERY_CHARGE_STATE_CRITICAL)  # fmt: skip
 
 
+def remaining_pct(b: BatteryView) -> int:
+    """Remaining charge (%, 0..100)."""
+    return max(0, min(100, round(b.remaining * 100.0)))
+
+
+def sys_status_battery(b: BatteryView | None) -> tuple[int, int, int]:
+    """SYS_STATUS voltage_battery (mV), current_battery (cA), battery_remaining (%)."""
+    if b is None:
+        return (UINT16_MAX, -1, -1)
+    return (min(round(b.voltage_v * 1000.0), UINT16_MAX - 1), round(b.current_a * 100.0),
+            remaining_pct(b))  # fmt: skip
+
+
 def battery_status(b: BatteryView | None) -> Values | None:
     """BATTERY_STATUS of the pack, or None without a battery model."""
     if b is None:
         return None
-    volts = [battery_millivolts(b.voltage_v)] + [UINT16_MAX] * 9
+    volts = [min(round(b.voltage_v * 1000.0), UINT16_MAX - 1)] + [UINT16_MAX] * 9
     state = mavlink.MAV_BATTERY_CHARGE_STATE_EMERGENCY if b.is_empty else _CHARGE_STATE[b.level]
     left = 0 if b.time_remaining_s is None else max(1, round(b.time_remaining_s))
     return (
         0, mavlink.MAV_BATTERY_FUNCTION_ALL, mavlink.MAV_BATTERY_TYPE_LION, INT16_MAX, volts,
         round(b.current_a * 100.0), round(b.used_mah), round(b.used_wh * HJ_PER_WH),
-        remaining_pct(b.remaining), left, state,
+        remaining_pct(b), left, state,
     )  # fmt: skip

@@ -43,17 +43,6 @@ from sitl.mavlink.state_values import (
     vfr_hud_values,
     with_current,
 )
-from sitl.mavlink.status_values import (
-    MODE_MANUAL,
-    ekf_ok_values,
-    heartbeat_values,
-    mission_current_values,
-    nav_controller_output_values,
-    position_target_global_int_values,
-    position_target_local_ned_values,
-    rc_channels_values,
-    sys_status_values,
-)
 from sitl.plant.kernel import derivatives_kernel
 from sitl.plant.model import PITCH_LIMIT_RAD
 
@@ -65,8 +54,8 @@ TYPE_SIZES = (1, 1, 2, 2, 4, 4, 8, 8, 4, 8)
 TYPE_MIN = (0.0, -128.0, 0.0, -32768.0, 0.0, -2147483648.0, 0.0, -(2.0**63), 0.0, 0.0)
 TYPE_MAX = (255.0, 127.0, 65535.0, 32767.0, 4294967295.0, 2147483647.0, 2.0**63 - 1024.0,
             2.0**63 - 1024.0, 0.0, 0.0)  # fmt: skip
-#: Most fields a framed message may have (RC_CHANNELS' 21).
-MAX_FIELDS = 21
+#: Most fields a framed message may have (SERVO_OUTPUT_RAW's 18).
+MAX_FIELDS = 18
 #: Plan row columns: message id, CRC extra, field count, the type codes (wire order), then the
 #: index of each wire field among the message's values.
 P_MSGID, P_CRC_EXTRA, P_N, P_TYPE = 0, 1, 2, 3
@@ -75,27 +64,10 @@ PLAN_WIDTH = P_INDEX + MAX_FIELDS
 #: Plan rows (``mask`` bits) of the messages ``state_frames`` computes.
 S_ATTITUDE, S_AHRS2, S_VFR_HUD, S_GLOBAL_POSITION_INT, S_LOCAL_POSITION_NED = range(5)
 S_SYSTEM_TIME, S_SCALED_PRESSURE, S_RPM, S_SCALED_PRESSURE2, S_RAW_IMU = 5, 6, 7, 8, 9
-S_SCALED_IMU2, S_SERVO_OUTPUT_RAW, S_GPS_RAW_INT, S_HEARTBEAT, S_SYS_STATUS = 10, 11, 12, 13, 14
-S_MISSION_CURRENT, S_NAV_CONTROLLER_OUTPUT, S_POSITION_TARGET_LOCAL_NED = 15, 16, 17
-S_POSITION_TARGET_GLOBAL_INT, S_RC_CHANNELS, S_EKF_STATUS_REPORT = 18, 19, 20
-N_SLOTS = 21
+S_SCALED_IMU2, S_SERVO_OUTPUT_RAW, S_GPS_RAW_INT = 10, 11, 12
+N_SLOTS = 13
 #: The slots that read the IMU (computed once for both).
 IMU_SLOTS = (1 << S_RAW_IMU) | (1 << S_SCALED_IMU2)
-#: The slots that read the vehicle's status (``status``, ``rc``: ``V_*`` below).
-STATUS_SLOTS = sum(1 << s for s in range(S_HEARTBEAT, S_RC_CHANNELS + 1))
-#: The target echoes, not sent in MANUAL (as their Python encoders).
-TARGET_SLOTS = ((1 << S_NAV_CONTROLLER_OUTPUT) | (1 << S_POSITION_TARGET_LOCAL_NED)
-                | (1 << S_POSITION_TARGET_GLOBAL_INT))  # fmt: skip
-#: ``status`` entries: mode, arming, a failsafe; SYS_STATUS's sensor bits and battery (a pack:
-#: 1; V, A, state of charge 0..1); the mission (seq, total, active, complete); the targets
-#: (NaN: not set); AUTO's or a goto's guidance (1 if any; bearing rad, distance m, cross-track
-#: m) and its waypoint (1 if any; degE7); RC_CHANNELS' channel count.
-V_MODE, V_ARMED, V_FAILSAFE, V_SENSORS, V_HEALTH, V_BATTERY, V_VOLTS, V_AMPS = range(8)
-V_CHARGE, V_MISSION_SEQ, V_MISSION_TOTAL, V_MISSION_ACTIVE, V_MISSION_COMPLETE = range(8, 13)
-V_DEPTH, V_PITCH, V_HEADING, V_YAW_RATE, V_SPEED, V_GUIDANCE = range(13, 19)
-V_TARGET_BEARING, V_WP_DIST, V_CROSS_TRACK, V_WAYPOINT, V_WP_LAT, V_WP_LON = range(19, 25)
-V_RC_COUNT = 25
-N_STATUS = 26
 #: MAVLink 2: magic, len, incompat, compat, seq, sysid, compid, msgid (3 bytes); then the CRC.
 HEADER_BYTES, CRC_BYTES = 10, 2
 #: Largest output of one call (bytes): every slot at the largest payload MAVLink 2 allows.
@@ -146,20 +118,6 @@ def _put7(row: Any, v: tuple[Any, ...]) -> None:
     """A message's first seven values into row."""
     _put6(row, v)
     row[6] = v[6]
-
-
-@jitable
-def _put8(row: Any, v: tuple[Any, ...]) -> None:
-    """A message's first eight values into row."""
-    _put7(row, v)
-    row[7] = v[7]
-
-
-@jitable
-def _put14(row: Any, v: tuple[Any, ...]) -> None:
-    """A message's first fourteen values into row."""
-    _put8(row, v)
-    row[8], row[9], row[10], row[11], row[12], row[13] = v[8], v[9], v[10], v[11], v[12], v[13]
 
 
 @jitable
@@ -223,42 +181,11 @@ def _imu_units(x: Any, s: Any, coeffs: Any, fin_max: float, g: float) -> tuple[b
                            earth_field(x))  # fmt: skip
 
 
-@jitable
-def _status_row(
-    row: Any, slot: int, time_boot_ms: int, x: Any, lat: int, lon: int, status: Any, rc: Any
-) -> None:  # fmt: skip
-    """The values of a ``STATUS_SLOTS`` message into row (``status_values``)."""
-    v = status
-    if slot == S_HEARTBEAT:
-        _put6(row, heartbeat_values(int(v[V_MODE]), v[V_ARMED] != 0.0, v[V_FAILSAFE] != 0.0))
-    elif slot == S_SYS_STATUS:
-        _put_ints(row, sys_status_values(int(v[V_SENSORS]), int(v[V_HEALTH]),
-                                         v[V_BATTERY] != 0.0, v[V_VOLTS], v[V_AMPS],
-                                         v[V_CHARGE]))  # fmt: skip
-    elif slot == S_MISSION_CURRENT:
-        _put4(row, mission_current_values(int(v[V_MISSION_SEQ]), int(v[V_MISSION_TOTAL]),
-                                          v[V_MISSION_ACTIVE] != 0.0,
-                                          v[V_MISSION_COMPLETE] != 0.0))  # fmt: skip
-    elif slot == S_NAV_CONTROLLER_OUTPUT:
-        _put8(row, nav_controller_output_values(
-            x, v[V_DEPTH], v[V_PITCH], v[V_HEADING], v[V_SPEED], v[V_GUIDANCE] != 0.0,
-            v[V_TARGET_BEARING], v[V_WP_DIST], v[V_CROSS_TRACK]))  # fmt: skip
-    elif slot == S_POSITION_TARGET_LOCAL_NED:
-        _put14(row, position_target_local_ned_values(time_boot_ms, x, v[V_DEPTH], v[V_HEADING],
-                                                     v[V_YAW_RATE]))  # fmt: skip
-    elif slot == S_POSITION_TARGET_GLOBAL_INT:
-        _put14(row, position_target_global_int_values(
-            time_boot_ms, lat, lon, v[V_DEPTH], v[V_HEADING], v[V_YAW_RATE],
-            v[V_WAYPOINT] != 0.0, int(v[V_WP_LAT]), int(v[V_WP_LON])))  # fmt: skip
-    else:
-        _put_ints(row, rc_channels_values(time_boot_ms, int(v[V_RC_COUNT]), rc))
-
-
 @kernel
 def state_frames(  # type: ignore[no-untyped-def]
     out, mask, x, s, time_boot_ms, unix_usec, delta_s_cmd, delta_r_cmd, rpm_command,
     home_alt_m, fin_max, rpm_max, rho_g, g, surface_depth_m, lat0_deg, lon0_deg, cur_n, cur_e,
-    servo_functions, coeffs, status, rc, seq, sysid, compid, plan, count,
+    servo_functions, coeffs, seq, sysid, compid, plan,
 ):  # fmt: skip
     """Frame the messages of ``mask`` (bit i: plan row i) into out; returns the bytes written.
 
@@ -284,17 +211,13 @@ def state_frames(  # type: ignore[no-untyped-def]
         cur_e: East current (m/s).
         servo_functions: int64 SERVO1..8_FUNCTION (8 entries).
         coeffs: The plant's coefficient vector (``sitl.plant.kernel``), for the IMU.
-        status: float64 ``N_STATUS`` entries (``V_*``), read by the ``STATUS_SLOTS``.
-        rc: int64 RC channels (18), RC_CHANNELS'.
         seq: The first frame's sequence number; each next frame's is one more (mod 256).
         sysid: Source system id.
         compid: Source component id.
         plan: int64 rows of ``PLAN_WIDTH`` (module docstring), ``N_SLOTS`` of them.
-        count: int64 array; ``count[0]`` is set to the number of frames written.
 
-    A slot the vehicle cannot report now (the IMU with the pitch at the plant's guard, the
-    target echoes in MANUAL) is left out, as the Python encoders leave it out: the next frame
-    takes its sequence number.
+    A slot the vehicle cannot report now (the IMU with the pitch at the plant's guard) is
+    left out, as the Python encoders leave it out: the next frame takes its sequence number.
     """
     f4 = np.empty(1, np.float32)
     f8 = np.empty(1, np.float64)
@@ -306,7 +229,7 @@ def state_frames(  # type: ignore[no-untyped-def]
     has_imu, units = False, (0, 0, 0, 0, 0, 0, 0, 0, 0)
     if mask & IMU_SLOTS:
         has_imu, units = _imu_units(x, s, coeffs, fin_max, g)
-    pos, frames = 0, 0
+    pos = 0
     for slot in range(N_SLOTS):
         if (mask >> slot) & 1 == 0:
             continue
@@ -342,17 +265,9 @@ def state_frames(  # type: ignore[no-untyped-def]
             _put_ints(row, servo_output_raw_values(time_boot_ms, delta_s_cmd, delta_r_cmd,
                                                    rpm_command, fin_max, rpm_max,
                                                    servo_functions))  # fmt: skip
-        elif slot == S_GPS_RAW_INT:
+        else:
             _put_ints(row, gps_raw_int_values(time_boot_ms, x, vn, ve, home_alt_m, lat, lon,
                                               surface_depth_m))  # fmt: skip
-        elif slot == S_EKF_STATUS_REPORT:
-            _put6(row, ekf_ok_values())
-        elif (1 << slot) & TARGET_SLOTS and int(status[V_MODE]) == MODE_MANUAL:
-            continue
-        else:
-            _status_row(row, slot, time_boot_ms, x, lat, lon, status, rc)
         pos = _frame(out, pos, plan, slot, row, seq, sysid, compid, f4, b4, f8, b8)
         seq = (seq + 1) & 0xFF
-        frames += 1
-    count[0] = frames
     return pos

@@ -17,15 +17,9 @@ import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from sitl.mavlink import state_frames as sf
-from sitl.mavlink.encoders import sensor_bits
 from sitl.mavlink.framing import NO_DEFAULT, constructor_defaults, message_class
 from sitl.mavlink.nav_telemetry import estimated_current
-from sitl.mavlink.snapshot import Snapshot
 from sitl.mavlink.state_values import SERVO_OUTPUTS
-from sitl.mavlink.targets import nan_if_none
-
-#: RC channels the vehicle reads (RC_CHANNELS reports 18).
-RC_CHANNELS = 18
 
 #: The messages the compiled framer gives, in plan-row order (``state_frames.S_*``).
 SLOT_IDS = (
@@ -42,27 +36,14 @@ SLOT_IDS = (
     mavlink.MAVLINK_MSG_ID_SCALED_IMU2,
     mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW,
     mavlink.MAVLINK_MSG_ID_GPS_RAW_INT,
-    mavlink.MAVLINK_MSG_ID_HEARTBEAT,
-    mavlink.MAVLINK_MSG_ID_SYS_STATUS,
-    mavlink.MAVLINK_MSG_ID_MISSION_CURRENT,
-    mavlink.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT,
-    mavlink.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED,
-    mavlink.MAVLINK_MSG_ID_POSITION_TARGET_GLOBAL_INT,
-    mavlink.MAVLINK_MSG_ID_RC_CHANNELS,
-    mavlink.MAVLINK_MSG_ID_EKF_STATUS_REPORT,
 )
 #: Message id -> its ``mask`` bit.
 BITS = {m: 1 << i for i, m in enumerate(SLOT_IDS)}
 #: The ``mask`` of every slot.
 ALL = (1 << len(SLOT_IDS)) - 1
-#: Messages whose values an ocean gives (its depth sensor, its GPS receiver, its sensors'
-#: health and its navigation's): framed in Python there (``sitl.mavlink.nav_telemetry``).
-OCEAN_IDS = frozenset({
-    mavlink.MAVLINK_MSG_ID_SCALED_PRESSURE2, mavlink.MAVLINK_MSG_ID_GPS_RAW_INT,
-    mavlink.MAVLINK_MSG_ID_SYS_STATUS, mavlink.MAVLINK_MSG_ID_EKF_STATUS_REPORT,
-})  # fmt: skip
-#: The ``status`` and ``rc`` of a step whose masks read neither (``sf.STATUS_SLOTS``).
-NO_STATUS = (np.zeros(sf.N_STATUS), np.zeros(RC_CHANNELS, dtype=np.int64))
+#: Messages whose values an ocean gives (its depth sensor, its GPS receiver): framed in
+#: Python there (``sitl.mavlink.nav_telemetry``).
+OCEAN_IDS = frozenset({mavlink.MAVLINK_MSG_ID_SCALED_PRESSURE2, mavlink.MAVLINK_MSG_ID_GPS_RAW_INT})
 _TYPE_CODES = {
     "uint8_t": sf.T_U8, "int8_t": sf.T_I8, "uint16_t": sf.T_U16, "int16_t": sf.T_I16,
     "uint32_t": sf.T_U32, "int32_t": sf.T_I32, "uint64_t": sf.T_U64, "int64_t": sf.T_I64,
@@ -114,43 +95,14 @@ def servo_outputs(functions: Sequence[int]) -> np.ndarray:
     return out
 
 
-def status_inputs(sn: Snapshot) -> tuple[np.ndarray, np.ndarray]:
-    """``state_frames``' ``status`` and ``rc`` from a snapshot's fields (``sf.V_*``).
-
-    What the Python encoders of the ``STATUS_SLOTS`` read of the same snapshot: the frames
-    carry the same values. The sensors as without an ocean (SYS_STATUS is ``OCEAN_IDS``').
-    """
-    b, m, t, a = sn.battery, sn.mission, sn.targets, sn.auto
-    present, health = sensor_bits(None, b)
-    waypoint = a is not None and a.lat_e7 is not None and a.lon_e7 is not None
-    status = np.array((
-        sn.mode, sn.armed, sn.failsafe, present, health, b is not None,
-        0.0 if b is None else b.voltage_v, 0.0 if b is None else b.current_a,
-        0.0 if b is None else b.remaining, m.seq, m.total, m.is_active, m.is_complete,
-        nan_if_none(t.depth), nan_if_none(t.pitch), nan_if_none(t.heading),
-        nan_if_none(t.yaw_rate), nan_if_none(t.speed), a is not None,
-        0.0 if a is None else a.target_bearing, 0.0 if a is None else a.wp_dist,
-        0.0 if a is None else a.cross_track, waypoint, a.lat_e7 if waypoint else 0,
-        a.lon_e7 if waypoint else 0, min(len(sn.rc), RC_CHANNELS),
-    ), dtype=np.float64)  # fmt: skip
-    rc = np.zeros(RC_CHANNELS, dtype=np.int64)
-    given = sn.rc[:RC_CHANNELS]
-    rc[: len(given)] = given
-    return status, rc
-
-
-def inputs(
-    sim: Any, time_boot_ms: int, unix_usec: int, servo: np.ndarray,
-    status: tuple[np.ndarray, np.ndarray] = NO_STATUS,
-) -> tuple[Any, ...]:  # fmt: skip
+def inputs(sim: Any, time_boot_ms: int, unix_usec: int, servo: np.ndarray) -> tuple[Any, ...]:
     """``state_frames``'s inputs of a simulation now, between ``mask`` and ``seq``.
 
     The state the vehicle knows and, in an ocean, the true state (copies: a block of steps
     may frame them later, ``MavlinkVehicle.step``); the clocks; the actuator command; home's
     altitude; the plant's figures; the GPS's surface depth; the NED origin; the estimated
     current (``nav_telemetry``); SERVO1..8_FUNCTION (``servo_outputs``, not copied: give a
-    new array when they change); the plant's coefficients (the IMU); the vehicle's status
-    (``status_inputs``, where a mask reads it).
+    new array when they change); the plant's coefficients (the IMU).
     """
     cur_n, cur_e = estimated_current(sim)
     o, p = sim.origin, sim.model.params
@@ -159,8 +111,8 @@ def inputs(
     ds, dr, n = sim.command_values
     return (x, s, time_boot_ms, unix_usec, ds, dr, n, float(sim.home.alt_m), float(p.fin_max),
             float(p.max_rpm), p.rho * p.g, float(p.g), float(sim.settings.surface_depth_m),
-            float(o.lat_deg), float(o.lon_deg), cur_n, cur_e, servo, sim.model.coeffs,
-            *status)  # fmt: skip
+            float(o.lat_deg), float(o.lon_deg), cur_n, cur_e, servo,
+            sim.model.coeffs)  # fmt: skip
 
 
 class StateFramer:
@@ -168,20 +120,9 @@ class StateFramer:
 
     def __init__(self) -> None:
         self._out = np.zeros(sf.MAX_OUTPUT_BYTES, dtype=np.uint8)
-        self._count = np.zeros(1, dtype=np.int64)
 
     def frames(self, mask: int, step_inputs: tuple[Any, ...], seq: int, sysid: int,
                compid: int) -> bytes:  # fmt: skip
-        """The frames of ``mask``'s messages, joined, the first with sequence number seq.
-
-        A message the vehicle cannot send now is left out (``state_frames``): ``count`` says
-        how many frames, so how many sequence numbers, the call took.
-        """
-        n = sf.state_frames(self._out, mask, *step_inputs, seq, sysid, compid, PLAN,
-                            self._count)  # fmt: skip
+        """The frames of ``mask``'s messages, joined, the first with sequence number seq."""
+        n = sf.state_frames(self._out, mask, *step_inputs, seq, sysid, compid, PLAN)
         return self._out[:n].tobytes()
-
-    @property
-    def count(self) -> int:
-        """The number of frames the last ``frames`` call gave."""
-        return int(self._count[0])

@@ -11,45 +11,52 @@ from __future__ import annotations
 
 import math
 
+from autopilot.angles import ssa
+from autopilot.state import I_PSI, I_U, I_X, I_Y, I_Z
+from sitl.core import Targets
 from sitl.mavlink.framing import Values
 from sitl.mavlink.snapshot import Snapshot
-from sitl.mavlink.status_values import (
-    MODE_MANUAL,
-    nav_controller_output_values,
-    position_target_global_int_values,
-    position_target_local_ned_values,
-)
+from sitl.vehicle.modes import Mode
 
+MODE_MANUAL = int(Mode.MANUAL)
 #: ATTITUDE_TARGET type_mask bits: body roll / pitch / yaw rate ignored, attitude ignored.
 ATT_ROLL_RATE_IGNORE, ATT_PITCH_RATE_IGNORE, ATT_YAW_RATE_IGNORE = 1, 2, 4
 ATT_ATTITUDE_IGNORE = 128
 
 
-def nan_if_none(v: float | None) -> float:
-    """An unset target (None) as ``status_values`` takes it: NaN."""
-    return math.nan if v is None else v
+def _target_mask(t: Targets) -> int:
+    mask = 1 | 2 | 8 | 16 | 32 | 64 | 128 | 256
+    mask |= 0 if t.depth is not None else 4
+    mask |= 0 if t.heading is not None else 1024
+    return mask | (0 if t.yaw_rate is not None else 2048)
 
 
 def position_target_global_int(sn: Snapshot) -> Values | None:
     """POSITION_TARGET_GLOBAL_INT from a snapshot; in AUTO lat/lon are the current target's."""
+    t = sn.targets
     if sn.mode == MODE_MANUAL:
         return None
-    t, a = sn.targets, sn.auto
-    waypoint = a is not None and a.lat_e7 is not None and a.lon_e7 is not None
-    return position_target_global_int_values(
-        sn.time_boot_ms, sn.lat_e7, sn.lon_e7, nan_if_none(t.depth), nan_if_none(t.heading),
-        nan_if_none(t.yaw_rate), waypoint, a.lat_e7 if waypoint else 0,
-        a.lon_e7 if waypoint else 0,
+    mask, lat, lon = _target_mask(t), sn.lat_e7, sn.lon_e7
+    a = sn.auto
+    if a is not None and a.lat_e7 is not None and a.lon_e7 is not None:
+        mask, lat, lon = mask & ~3, a.lat_e7, a.lon_e7  # x/y valid: the waypoint
+    return (
+        sn.time_boot_ms, 6, mask, lat, lon,
+        -(t.depth if t.depth is not None else 0.0), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        ssa(t.heading or 0.0), t.yaw_rate or 0.0,
     )  # fmt: skip
 
 
 def position_target_local_ned(sn: Snapshot) -> Values | None:
     """POSITION_TARGET_LOCAL_NED from a snapshot."""
+    t, s = sn.targets, sn.state
     if sn.mode == MODE_MANUAL:
         return None
-    t = sn.targets
-    depth, heading, yaw_rate = nan_if_none(t.depth), nan_if_none(t.heading), nan_if_none(t.yaw_rate)
-    return position_target_local_ned_values(sn.time_boot_ms, sn.state, depth, heading, yaw_rate)
+    return (
+        sn.time_boot_ms, 1, _target_mask(t), s[I_X], s[I_Y],
+        t.depth if t.depth is not None else 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        ssa(t.heading or 0.0), t.yaw_rate or 0.0,
+    )  # fmt: skip
 
 
 def attitude_target(sn: Snapshot) -> Values | None:
@@ -75,12 +82,21 @@ def attitude_target(sn: Snapshot) -> Values | None:
 
 
 def nav_controller_output(sn: Snapshot) -> Values | None:
-    """NAV_CONTROLLER_OUTPUT from a snapshot (``status_values.nav_controller_output_values``)."""
+    """NAV_CONTROLLER_OUTPUT from a snapshot (bearings in deg 0..359).
+
+    nav_pitch = the smoothed pitch reference (deg); alt_error = depth - target depth (= target
+    alt - alt, as ArduPilot); in AUTO also the bearing to and distance from the current target
+    and the cross-track error (m).
+    """
+    t, s = sn.targets, sn.state
     if sn.mode == MODE_MANUAL:
         return None
-    t, a = sn.targets, sn.auto
-    return nav_controller_output_values(
-        sn.state, nan_if_none(t.depth), nan_if_none(t.pitch), nan_if_none(t.heading),
-        nan_if_none(t.speed), a is not None, 0.0 if a is None else a.target_bearing,
-        0.0 if a is None else a.wp_dist, 0.0 if a is None else a.cross_track,
-    )  # fmt: skip
+    alt_error = float(s[I_Z]) - t.depth if t.depth is not None else 0.0
+    aspd_error = (t.speed - float(s[I_U])) if t.speed is not None else 0.0
+    nav = round(math.degrees(t.heading if t.heading is not None else float(s[I_PSI]))) % 360
+    target, wp_dist, xtrack = nav, 0, 0.0
+    a = sn.auto
+    if a is not None:
+        target = round(math.degrees(a.target_bearing)) % 360
+        wp_dist, xtrack = min(round(a.wp_dist), 65535), a.cross_track
+    return (0.0, math.degrees(t.pitch or 0.0), nav, target, wp_dist, alt_error, aspd_error, xtrack)

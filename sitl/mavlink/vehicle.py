@@ -32,16 +32,9 @@ from sitl.mavlink.param_store import ParamStore
 from sitl.mavlink.paramdefs import build_params
 from sitl.mavlink.pilot_telemetry import DEFAULT_SERVO_FUNCTIONS
 from sitl.mavlink.snapshot import AutoTarget, BatteryView, PilotView, Snapshot
-from sitl.mavlink.state_frames import S_HEARTBEAT, STATUS_SLOTS
 from sitl.mavlink.state_telemetry import ALL as ALL_STATE_MESSAGES
 from sitl.mavlink.state_telemetry import BITS as STATE_BITS
-from sitl.mavlink.state_telemetry import (
-    NO_STATUS,
-    StateFramer,
-    framed_bits,
-    servo_outputs,
-    status_inputs,
-)
+from sitl.mavlink.state_telemetry import StateFramer, framed_bits, servo_outputs
 from sitl.mavlink.state_telemetry import inputs as state_inputs
 from sitl.mavlink.statustext import StatusTexts
 from sitl.pacing import Pacing
@@ -63,7 +56,6 @@ log = logging.getLogger(__name__)
 #: inputs or None, the other messages' wire values).
 Pending = tuple[Link, int, tuple[Any, ...] | None, list[tuple[int, Values]]]
 
-HEARTBEAT, HEARTBEAT_BIT = mavlink.MAVLINK_MSG_ID_HEARTBEAT, 1 << S_HEARTBEAT
 #: How often the mission protocol's retry timers run (s of simulated time).
 MISSION_POLL_S = 0.1
 #: The failsafe's name in the core's set of failsafes in force.
@@ -118,9 +110,7 @@ class MavlinkVehicle:
         (its output dropped; no sequence number is used).
         """
         self.sim.warm_up()
-        inputs = state_inputs(
-            self.sim, 0, 0, self._servo_outputs(), status_inputs(LiveSnapshot(self))
-        )
+        inputs = state_inputs(self.sim, 0, 0, self._servo_outputs())
         self._state_framer.frames(ALL_STATE_MESSAGES, inputs, 0, 0, 0)
 
     def _servo_outputs(self) -> np.ndarray:
@@ -269,8 +259,8 @@ class MavlinkVehicle:
             return []
         sn = LiveSnapshot(self)  # fields computed as the due encoders read them
         cache: dict[int, Encoded] = {}
-        bits, union = self._state_bits, 0
-        encoded: list[tuple[Link, int, list[tuple[int, Values]]]] = []
+        bits, step_inputs = self._state_bits, None
+        pending: list[Pending] = []
         for link, ids in work:
             out: list[tuple[int, Values]] = []
             mask, raw = 0, link.sends_raw_frames
@@ -283,16 +273,13 @@ class MavlinkVehicle:
                     out.append((m, values))
                 elif values is not None:  # several of one message (NAMED_VALUE_FLOAT)
                     out.extend((m, v) for v in values)
-            encoded.append((link, mask, out))
-            union |= mask
-        step_inputs = None
-        if union:
-            status = status_inputs(sn) if union & STATUS_SLOTS else NO_STATUS
-            step_inputs = state_inputs(self.sim, sn.time_boot_ms, sn.unix_usec,
-                                       self._servo_outputs(), status)  # fmt: skip
-        if HEARTBEAT in cache or union & HEARTBEAT_BIT:
+            if mask and step_inputs is None:
+                step_inputs = state_inputs(self.sim, sn.time_boot_ms, sn.unix_usec,
+                                           self._servo_outputs())  # fmt: skip
+            pending.append((link, mask, step_inputs, out))
+        if mavlink.MAVLINK_MSG_ID_HEARTBEAT in cache:
             self.last_heartbeat_wall = self.wall_now
-        return [(link, mask, step_inputs if mask else None, out) for link, mask, out in encoded]
+        return pending
 
     def _send_telemetry(self, pending: list[Pending]) -> None:
         """Encoded telemetry (``_encode_telemetry``), in order.

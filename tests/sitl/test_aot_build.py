@@ -87,9 +87,7 @@ FLIGHTS = textwrap.dedent("""
                 float(rng.uniform(-1600, 1600)), float(rng.uniform(-50, 50)), 0.3,
                 float(rng.uniform(1000, 2000)), 10055.0, 9.81, 0.5, float(rng.uniform(-80, 80)),
                 float(rng.uniform(-180, 180)), *rng.normal(0, 1, 2),
-                rng.choice(np.array([0, 19, 21, 33, 70]), 8), m.coeffs,
-                np.r_[rng.choice([2, 4, 19]), rng.uniform(0, 3, 25)],
-                rng.integers(1100, 1900, 18))
+                rng.choice(np.array([0, 19, 21, 33, 70]), 8), m.coeffs)
         h.update(framer.frames(int(rng.integers(0, tm.ALL + 1)), args, i % 256, 1, 1))
     out["kernels"] = h.hexdigest()
     out["numba"] = "numba" in sys.modules

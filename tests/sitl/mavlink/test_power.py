@@ -5,9 +5,8 @@ from __future__ import annotations
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from sitl.mavlink.framing import message
-from sitl.mavlink.power import battery_status
+from sitl.mavlink.power import battery_status, sys_status_battery
 from sitl.mavlink.snapshot import BatteryView
-from sitl.mavlink.status_values import sys_status_values
 
 PACK = BatteryView(voltage_v=29.612, current_a=1.5, used_mah=12345.6, used_wh=370.0,
                    remaining=0.634, time_remaining_s=3600.4, level=1, is_empty=False)  # fmt: skip
@@ -30,7 +29,5 @@ def test_battery_status_units():
 
 def test_no_battery_sends_none_and_says_so_in_sys_status():
     assert battery_status(None) is None
-    none = sys_status_values(0, 0, False, 0.0, 0.0, 0.0)[4:7]
-    assert none == (65535, -1, -1), f"want the battery unknown got {none}"
-    pack = sys_status_values(0, 0, True, PACK.voltage_v, PACK.current_a, PACK.remaining)[4:7]
-    assert pack == (29612, 150, 63), f"want mV, cA, % got {pack}"
+    assert sys_status_battery(None) == (65535, -1, -1)
+    assert sys_status_battery(PACK) == (29612, 150, 63)

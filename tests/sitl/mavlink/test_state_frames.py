@@ -13,7 +13,6 @@ from sitl.core.imu import imu_sample, sensed_imu
 from sitl.geo import Home, lat_lon_e7
 from sitl.mavlink import state_frames as sf
 from sitl.mavlink import state_values as sv
-from sitl.mavlink import status_values as st
 from sitl.mavlink.framing import frame
 from sitl.mavlink.state_telemetry import ALL, PLAN, SLOT_IDS, StateFramer
 from sitl.plant import load_vehicle
@@ -27,7 +26,7 @@ FUNCTIONS = np.array([0, 19, 21, 33, 70])
 def _python_values(slot: int, x: list[float], s: np.ndarray, args: tuple) -> tuple | None:
     """A message's values the way the Python encoders get them (lists, sitl.geo, no kernel)."""
     (tb, unix_usec, ds, dr, rpm_command, alt, fin_max, rpm_max, rho_g, _, surface, lat0, lon0,
-     cn, ce, functions, _, v, rc) = args  # fmt: skip
+     cn, ce, functions, _) = args  # fmt: skip
     vn, ve, vd = sv.with_current(sv.ned_velocity(x), cn, ce)
     lat, lon = lat_lon_e7(x[I_X], x[I_Y], origin=Home(lat_deg=lat0, lon_deg=lon0))
     ideal = imu_sample(MODEL, s)
@@ -49,60 +48,7 @@ def _python_values(slot: int, x: list[float], s: np.ndarray, args: tuple) -> tup
             tb, ds, dr, rpm_command, fin_max, rpm_max, tuple(int(f) for f in functions)
         ),
         sv.gps_raw_int_values(tb, x, vn, ve, alt, lat, lon, surface),
-        *_status_values(tb, x, lat, lon, v, tuple(int(c) for c in rc)),
     )[slot]
-
-
-def _status_values(tb: int, x: list[float], lat: int, lon: int, v: np.ndarray,
-                   rc: tuple[int, ...]) -> tuple:  # fmt: skip
-    """The status slots' values, as the Python encoders compute them from these numbers."""
-    mode, manual = int(v[sf.V_MODE]), int(v[sf.V_MODE]) == st.MODE_MANUAL
-    depth, pitch, heading, yaw_rate, speed = (
-        float(v[i]) for i in range(sf.V_DEPTH, sf.V_SPEED + 1)
-    )
-    return (
-        st.heartbeat_values(mode, bool(v[sf.V_ARMED]), bool(v[sf.V_FAILSAFE])),
-        st.sys_status_values(int(v[sf.V_SENSORS]), int(v[sf.V_HEALTH]), bool(v[sf.V_BATTERY]),
-                             float(v[sf.V_VOLTS]), float(v[sf.V_AMPS]), float(v[sf.V_CHARGE])),
-        st.mission_current_values(int(v[sf.V_MISSION_SEQ]), int(v[sf.V_MISSION_TOTAL]),
-                                  bool(v[sf.V_MISSION_ACTIVE]), bool(v[sf.V_MISSION_COMPLETE])),
-        None if manual else st.nav_controller_output_values(
-            x, depth, pitch, heading, speed, bool(v[sf.V_GUIDANCE]),
-            float(v[sf.V_TARGET_BEARING]), float(v[sf.V_WP_DIST]), float(v[sf.V_CROSS_TRACK])),
-        None if manual else st.position_target_local_ned_values(tb, x, depth, heading, yaw_rate),
-        None if manual else st.position_target_global_int_values(
-            tb, lat, lon, depth, heading, yaw_rate, bool(v[sf.V_WAYPOINT]), int(v[sf.V_WP_LAT]),
-            int(v[sf.V_WP_LON])),
-        st.rc_channels_values(tb, int(v[sf.V_RC_COUNT]), rc),
-        st.ekf_ok_values(),
-    )  # fmt: skip
-
-
-def _status(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """A random vehicle status (``state_frames.V_*``): modes, a battery or none, unset targets."""
-    v = np.zeros(sf.N_STATUS)
-    v[sf.V_MODE] = rng.choice([0, 2, 3, 4, 9, 19])  # STABILIZE .. MANUAL
-    v[sf.V_ARMED : sf.V_FAILSAFE + 1] = rng.integers(0, 2, 2)
-    v[sf.V_SENSORS], v[sf.V_HEALTH] = rng.integers(0, 2**31, 2)
-    v[sf.V_BATTERY] = rng.integers(0, 2)
-    v[sf.V_VOLTS : sf.V_CHARGE + 1] = rng.uniform(0, 40), rng.normal(0, 20), rng.uniform(-0.1, 1.1)
-    v[sf.V_MISSION_SEQ : sf.V_MISSION_COMPLETE + 1] = (
-        *rng.integers(0, 40, 2),
-        *rng.integers(0, 2, 2),
-    )
-    targets = rng.normal(0.0, 3.0, 5)
-    targets[rng.random(5) < 0.4] = np.nan  # not set
-    v[sf.V_DEPTH : sf.V_SPEED + 1] = targets
-    v[sf.V_GUIDANCE] = rng.integers(0, 2)
-    v[sf.V_TARGET_BEARING : sf.V_CROSS_TRACK + 1] = (
-        rng.normal(0, 3),
-        rng.uniform(0, 9e4),
-        rng.normal(0, 50),
-    )
-    v[sf.V_WAYPOINT] = rng.integers(0, 2)
-    v[sf.V_WP_LAT : sf.V_WP_LON + 1] = rng.integers(-900_000_000, 900_000_000, 2)
-    v[sf.V_RC_COUNT] = 18
-    return v, rng.integers(1100, 1900, 18)
 
 
 def _python_frames(mask: int, x: np.ndarray, s: np.ndarray, args: tuple, seq: int,
@@ -135,7 +81,7 @@ def _case(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, tuple]:
             float(rng.uniform(-1600.0, 1600.0)), float(rng.uniform(-10.0, 10.0)), P.fin_max,
             float(rng.uniform(500.0, 2000.0)), P.rho * P.g, P.g, float(rng.uniform(0.0, 2.0)),
             float(rng.uniform(-80.0, 80.0)), float(rng.uniform(-179.0, 179.0)), *cur,
-            rng.choice(FUNCTIONS, 8), MODEL.coeffs, *_status(rng))  # fmt: skip
+            rng.choice(FUNCTIONS, 8), MODEL.coeffs)  # fmt: skip
     return x, s, args
 
 
@@ -213,9 +159,7 @@ def test_the_imu_is_left_out_at_the_pitch_guard_and_the_next_frame_takes_its_num
     x[I_THETA] = math.radians(85.0)
     imu = (1 << sf.S_RAW_IMU) | (1 << sf.S_SCALED_IMU2)
     mask = imu | (1 << sf.S_SERVO_OUTPUT_RAW)
-    framer = StateFramer()
-    got = framer.frames(mask, (x, x, *args), 40, 1, 1)
-    assert framer.count == 1, f"want 1 frame counted (1 sequence number) got {framer.count}"
+    got = StateFramer().frames(mask, (x, x, *args), 40, 1, 1)
     msgs = mavlink.MAVLink(None).parse_buffer(got) or []
     ids = [(m.get_msgId(), m.get_seq()) for m in msgs]
     want = [(mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW, 40)]

@@ -7,7 +7,7 @@ import math
 import pytest
 
 from autopilot.types import PitchMode, SpeedMode, YawMode
-from sitl.mavlink.status_values import heartbeat_values
+from sitl.mavlink.encoders import base_mode
 from sitl.vehicle import Limits, Mode, ModeLogic
 from sitl.vehicle.inputs import PilotAxes, SetpointInput, TurnRequest
 
@@ -28,21 +28,16 @@ def state(depth=0.0, psi=0.0):
     return s
 
 
-def _base_mode(v: ModeLogic) -> int:
-    """HEARTBEAT's base_mode for the logic's mode and arming."""
-    return heartbeat_values(int(v.mode), v.armed, False)[2]
-
-
 def test_boot_is_manual_disarmed_base_mode_81():
     v = ModeLogic(LIMITS)
-    assert (v.mode, v.armed, _base_mode(v)) == (Mode.MANUAL, False, 81)
+    assert (v.mode, v.armed, base_mode(v.mode, armed=v.armed)) == (Mode.MANUAL, False, 81)
 
 
 def test_armed_guided_base_mode_217():
     v = ModeLogic(LIMITS)
     v.set_mode(4, state())
     v.arm(True, state())
-    assert _base_mode(v) == 217
+    assert base_mode(v.mode, armed=v.armed) == 217
 
 
 def test_channels_compose_depth_then_heading_then_speed():
