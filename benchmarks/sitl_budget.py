@@ -103,8 +103,9 @@ def _run_vehicle(
 
     def counted_frames(mask: int, *args: Any) -> bytes:
         nonlocal sent
-        sent += mask.bit_count()
-        return real_frames(mask, *args)
+        data = real_frames(mask, *args)
+        sent += framer.count
+        return data
 
     if silent or not compiled:
         # the compiled state messages off (silent: as well): every link as a signed one

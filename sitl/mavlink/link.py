@@ -174,7 +174,7 @@ class Link:
         data = framer.frames(mask, step_inputs, self.mav.seq, ids.sysid, ids.compid)
         self._held.append(data)
         self._held_bytes += len(data)
-        self.mav.seq = (self.mav.seq + mask.bit_count()) & 0xFF
+        self.mav.seq = (self.mav.seq + framer.count) & 0xFF
         if not more:
             self._after_held(now=False)
 

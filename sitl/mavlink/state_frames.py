@@ -185,7 +185,7 @@ def _imu_units(x: Any, s: Any, coeffs: Any, fin_max: float, g: float) -> tuple[b
 def state_frames(  # type: ignore[no-untyped-def]
     out, mask, x, s, time_boot_ms, unix_usec, delta_s_cmd, delta_r_cmd, rpm_command,
     home_alt_m, fin_max, rpm_max, rho_g, g, surface_depth_m, lat0_deg, lon0_deg, cur_n, cur_e,
-    servo_functions, coeffs, seq, sysid, compid, plan,
+    servo_functions, coeffs, seq, sysid, compid, plan, count,
 ):  # fmt: skip
     """Frame the messages of ``mask`` (bit i: plan row i) into out; returns the bytes written.
 
@@ -215,6 +215,7 @@ def state_frames(  # type: ignore[no-untyped-def]
         sysid: Source system id.
         compid: Source component id.
         plan: int64 rows of ``PLAN_WIDTH`` (module docstring), ``N_SLOTS`` of them.
+        count: int64 array; ``count[0]`` is set to the number of frames written.
 
     A slot the vehicle cannot report now (the IMU with the pitch at the plant's guard) is
     left out, as the Python encoders leave it out: the next frame takes its sequence number.
@@ -229,7 +230,7 @@ def state_frames(  # type: ignore[no-untyped-def]
     has_imu, units = False, (0, 0, 0, 0, 0, 0, 0, 0, 0)
     if mask & IMU_SLOTS:
         has_imu, units = _imu_units(x, s, coeffs, fin_max, g)
-    pos = 0
+    pos, frames = 0, 0
     for slot in range(N_SLOTS):
         if (mask >> slot) & 1 == 0:
             continue
@@ -270,4 +271,6 @@ def state_frames(  # type: ignore[no-untyped-def]
                                               surface_depth_m))  # fmt: skip
         pos = _frame(out, pos, plan, slot, row, seq, sysid, compid, f4, b4, f8, b8)
         seq = (seq + 1) & 0xFF
+        frames += 1
+    count[0] = frames
     return pos

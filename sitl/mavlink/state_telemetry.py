@@ -120,9 +120,20 @@ class StateFramer:
 
     def __init__(self) -> None:
         self._out = np.zeros(sf.MAX_OUTPUT_BYTES, dtype=np.uint8)
+        self._count = np.zeros(1, dtype=np.int64)
 
     def frames(self, mask: int, step_inputs: tuple[Any, ...], seq: int, sysid: int,
                compid: int) -> bytes:  # fmt: skip
-        """The frames of ``mask``'s messages, joined, the first with sequence number seq."""
-        n = sf.state_frames(self._out, mask, *step_inputs, seq, sysid, compid, PLAN)
+        """The frames of ``mask``'s messages, joined, the first with sequence number seq.
+
+        A message the vehicle cannot send now is left out (``state_frames``): ``count`` says
+        how many frames, so how many sequence numbers, the call took.
+        """
+        n = sf.state_frames(self._out, mask, *step_inputs, seq, sysid, compid, PLAN,
+                            self._count)  # fmt: skip
         return self._out[:n].tobytes()
+
+    @property
+    def count(self) -> int:
+        """The number of frames the last ``frames`` call gave."""
+        return int(self._count[0])

@@ -159,7 +159,9 @@ def test_the_imu_is_left_out_at_the_pitch_guard_and_the_next_frame_takes_its_num
     x[I_THETA] = math.radians(85.0)
     imu = (1 << sf.S_RAW_IMU) | (1 << sf.S_SCALED_IMU2)
     mask = imu | (1 << sf.S_SERVO_OUTPUT_RAW)
-    got = StateFramer().frames(mask, (x, x, *args), 40, 1, 1)
+    framer = StateFramer()
+    got = framer.frames(mask, (x, x, *args), 40, 1, 1)
+    assert framer.count == 1, f"want 1 frame counted (1 sequence number) got {framer.count}"
     msgs = mavlink.MAVLink(None).parse_buffer(got) or []
     ids = [(m.get_msgId(), m.get_seq()) for m in msgs]
     want = [(mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW, 40)]

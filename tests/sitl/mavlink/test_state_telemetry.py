@@ -3,23 +3,32 @@
 from __future__ import annotations
 
 import itertools
+import math
 from collections import defaultdict
 
 import numpy as np
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from autopilot.guidance import Point
+from autopilot.mission_executor import Surface, Waypoint
+from autopilot.state import I_THETA
 from sitl.mavlink import state_frames as sf
 from sitl.mavlink import vehicle as vehicle_module
+from sitl.mavlink.encoders import ENCODERS
+from sitl.mavlink.live_snapshot import LiveSnapshot
 from sitl.mavlink.pilot_telemetry import DEFAULT_SERVO_FUNCTIONS
 from sitl.mavlink.state_telemetry import (
+    BITS,
     OCEAN_IDS,
     SLOT_IDS,
+    StateFramer,
     framed_bits,
     inputs,
     plan_row,
     servo_outputs,
 )
+from sitl.vehicle.guided import GotoTarget
 from tests.sitl.sim_harness import Harness
 
 
@@ -79,12 +88,26 @@ def test_an_ocean_leaves_the_depth_sensor_and_the_gps_to_python():
     assert set(calm) - set(ocean) == OCEAN_IDS, f"want {sorted(OCEAN_IDS)} left to Python"
 
 
-def _fly(h: Harness) -> None:
-    h.command(400, 1)
-    h.command(176, 1, 4)
-    h.core.set_rpm(1400)
-    h.core.set_depth(4.0)
-    h.run(6.0)
+def _fly(h: Harness) -> list:
+    """MANUAL with a pilot, GUIDED, a goto, AUTO, a low battery and a failsafe; returns what
+    the vehicle sent."""
+    sim = h.core
+    sim.rc_override([1600, None, 1450, None, 1700])  # MANUAL: no target echoes, RC not trims
+    h.run(1.2)
+    assert sim.arm().ok
+    assert sim.set_mode("GUIDED").ok
+    sim.set_rpm(1400)
+    sim.set_depth(4.0)
+    h.run(2.0)
+    assert sim.goto(GotoTarget(position=Point(north=60.0, east=20.0), depth=3.0)).ok
+    h.run(2.0)  # the goto's guidance and waypoint
+    sim.set_mission((Waypoint(position=Point(north=-40.0, east=30.0), depth=2.0), Surface()))
+    assert sim.start_mission().ok
+    h.run(2.0)  # AUTO: the mission's item and guidance
+    assert sim.set_battery_charge(0.05).ok
+    sim.set_failsafe("gcs", active=True)
+    h.run(1.5)  # CRITICAL, nearly empty
+    return h.take()
 
 
 def _by_id(msgs: list) -> dict[int, list[bytes]]:
@@ -96,21 +119,39 @@ def _by_id(msgs: list) -> dict[int, list[bytes]]:
 
 @pytest.mark.parametrize("environment", [None, "coastal_survey"])
 def test_the_vehicle_sends_what_the_python_encoders_send(monkeypatch, environment):
-    fast = Harness(environment=environment, seed=3)
-    _fly(fast)
+    got = _fly(Harness(environment=environment, seed=3))
     monkeypatch.setattr(vehicle_module, "STATE_BITS", {})
-    slow = Harness(environment=environment, seed=3)
-    _fly(slow)
-    got, want = fast.take(), slow.take()
+    want = _fly(Harness(environment=environment, seed=3))
     assert len(got) == len(want), f"want {len(want)} messages got {len(got)}"
     g, w = _by_id(got), _by_id(want)
-    for msgid in SLOT_IDS:
-        assert len(w[msgid]) >= 10, f"want the message {msgid} streamed got {len(w[msgid])}"
+    for msgid in SLOT_IDS:  # 8.7 s: at least 6 of a 1 Hz message
+        assert len(w[msgid]) >= 6, f"want the message {msgid} streamed got {len(w[msgid])}"
+    hb = [(m.custom_mode, m.system_status) for m in want if m.get_type() == "HEARTBEAT"]
+    assert {19, 4, 3} <= {mode for mode, _ in hb}, f"want MANUAL, GUIDED and AUTO got {hb}"
+    assert hb[-1][1] == mavlink.MAV_STATE_CRITICAL, f"want the failsafe got {hb}"
     differ = [m for m in w if g[m] != w[m]]
     assert not differ, f"want the same payloads of every message got different {differ}"
     seqs = [m.get_seq() for m in got]
     gaps = [(a, b) for a, b in itertools.pairwise(seqs) if b != (a + 1) % 256]
     assert not gaps, f"want consecutive sequence numbers got jumps {gaps[:5]}"
+
+
+def test_a_frame_left_out_takes_no_sequence_number():
+    """RAW_IMU and SCALED_IMU2 at the pitch guard (no reading): the next message is seq + 1."""
+    h = Harness()
+    h.run(0.5)
+    h.take()
+    sim, link = h.core, h.link
+    step = inputs(sim, 500, 0, servo_outputs(DEFAULT_SERVO_FUNCTIONS))
+    step[1][I_THETA] = math.radians(85.0)  # x is the truth here: the state beyond the guard
+    mask = BITS[mavlink.MAVLINK_MSG_ID_RAW_IMU] | BITS[mavlink.MAVLINK_MSG_ID_SCALED_IMU2]
+    mask |= BITS[mavlink.MAVLINK_MSG_ID_ATTITUDE]
+    seq = link.mav.seq
+    link.send_state(StateFramer(), mask, step)
+    link.send_values([(mavlink.MAVLINK_MSG_ID_HEARTBEAT, ENCODERS[0](LiveSnapshot(h.sim)))])
+    got = [(m.get_type(), m.get_seq()) for m in h.take()]
+    want = [("ATTITUDE", seq), ("HEARTBEAT", (seq + 1) % 256)]
+    assert got == want, f"want {want} got {got}"
 
 
 def test_a_step_with_compiled_and_python_messages_leaves_in_one_datagram():
