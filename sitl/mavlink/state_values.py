@@ -76,6 +76,12 @@ def wire_int(v: float) -> int:
 
 
 @jitable
+def amsl_mm(home_alt_m: float, depth: float) -> int:
+    """Altitude AMSL (mm) at a depth (m): the surface datum (home's altitude) minus the depth."""
+    return wire_int((home_alt_m - depth) * 1000.0)
+
+
+@jitable
 def ned_velocity(s: Any) -> tuple[float, float, float]:
     """Body velocity (u, v, w) rotated to NED with the zyx Euler angles (m/s)."""
     u, v, w = s[I_U], s[I_V], s[I_W]
@@ -138,7 +144,7 @@ def global_position_int_values(
     """GLOBAL_POSITION_INT: position, altitudes (mm), velocity (cm/s), heading (cdeg)."""
     depth = s[I_Z]
     return (
-        time_boot_ms, lat_e7, lon_e7, wire_int((home_alt_m - depth) * 1000.0),
+        time_boot_ms, lat_e7, lon_e7, amsl_mm(home_alt_m, depth),
         wire_int(-depth * 1000.0), wire_int(vn * 100.0), wire_int(ve * 100.0),
         wire_int(vd * 100.0),
         cdeg360(s[I_PSI]),
@@ -188,7 +194,7 @@ def gps_raw_int_values(
     at_surface = depth < surface_depth_m
     return (
         time_boot_ms * 1000, GPS_FIX_TYPE_3D_FIX if at_surface else GPS_FIX_TYPE_NO_FIX,
-        lat_e7, lon_e7, wire_int((home_alt_m - depth) * 1000.0), GPS_EPH_CM, GPS_EPV_CM,
+        lat_e7, lon_e7, amsl_mm(home_alt_m, depth), GPS_EPH_CM, GPS_EPV_CM,
         wire_int(ground_speed(vn, ve) * 100.0), cdeg360(s[I_PSI]),
         GPS_SATELLITES if at_surface else 0,
     )  # fmt: skip
