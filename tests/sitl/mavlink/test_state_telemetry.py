@@ -173,3 +173,25 @@ def test_a_step_with_compiled_and_python_messages_leaves_in_one_datagram():
         f"want both kinds at step {h.core.k} got {sorted(ids)}"
     )
     assert len(datagrams) == 1, f"want one datagram at step {h.core.k} got {len(datagrams)}"
+
+
+def test_parameters_reach_the_compiled_frames_at_once():
+    """SERVO1_FUNCTION and SURFACE_DEPTH change what the framer streams (no cached copy)."""
+    h = Harness()  # floating disarmed at 8.5 cm: within the default 50 cm of SURFACE_DEPTH
+    h.run(1.0)
+    before = h.take()
+    h.feed(mavlink.MAVLink_param_set_message(1, 1, b"SERVO1_FUNCTION", 0.0, 4))
+    h.feed(mavlink.MAVLink_param_set_message(1, 1, b"SURFACE_DEPTH", -5.0, 9))
+    h.run(1.0)
+    after = h.take()
+
+    def last(msgs: list, kind: str) -> object:
+        found = [m for m in msgs if m.get_type() == kind]
+        assert found, f"want {kind} streamed at t={h.core.t:.2f} s"
+        return found[-1]
+
+    assert last(before, "SERVO_OUTPUT_RAW").servo1_raw == 1500, "want the stern plane centred"
+    assert last(after, "SERVO_OUTPUT_RAW").servo1_raw == 0, "want output 1 off (function 0)"
+    assert last(before, "GPS_RAW_INT").fix_type == 3, "want a fix within 50 cm"
+    got = last(after, "GPS_RAW_INT").fix_type
+    assert got == 1, f"want no fix below SURFACE_DEPTH -5 cm got {got} at t={h.core.t:.2f} s"
