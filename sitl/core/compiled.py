@@ -52,8 +52,11 @@ FAULT_TEXT = (
 
 
 @kernel
-def _guard(theta: float) -> int:
-    """The fault code of a pitch angle (rad): the checks of ``VehicleModel.step``."""
+def pitch_fault(theta: float) -> int:
+    """The fault code of a pitch angle (rad): the checks of ``VehicleModel.step``.
+
+    ``FAULT_NONE`` where the plant's equations hold (also the compiled telemetry's IMU test).
+    """
     if not math.isfinite(theta):
         return FAULT_NONFINITE
     if not abs(theta) < PITCH_LIMIT_RAD:
@@ -81,7 +84,7 @@ def control_step(x, sp, g, st, c, dt, probes, out):  # type: ignore[no-untyped-d
     Returns:
         ``FAULT_NONE``, or the fault code of x (then ``out`` is not written).
     """
-    code = _guard(x[I_THETA])
+    code = pitch_fault(x[I_THETA])
     if code != FAULT_NONE:
         return code
     with_thrust = wants_thrust(sp)
@@ -134,7 +137,7 @@ def measured_vehicle_step(s, x, sp, g, st, ci, cp, vc, dt, dt_ctl, work):  # typ
     if dt_ctl > 0.0:
         code = control_step(x, sp, g, st, ci, dt_ctl, probes, st_new)
     else:
-        code = _guard(s[I_THETA])
+        code = pitch_fault(s[I_THETA])
         _copy(st, st_new)
     if code != FAULT_NONE:
         return code
@@ -142,7 +145,7 @@ def measured_vehicle_step(s, x, sp, g, st, ci, cp, vc, dt, dt_ctl, work):  # typ
     total = rk4_work(s, cmd, cp, vc, dt, s_new, rk4)
     if not math.isfinite(total):
         return FAULT_NONFINITE
-    code = _guard(s_new[I_THETA])
+    code = pitch_fault(s_new[I_THETA])
     if code != FAULT_NONE:
         return code
     _copy(s_new, s)

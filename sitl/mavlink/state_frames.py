@@ -22,7 +22,8 @@ from typing import Any
 import numpy as np
 
 from autopilot.jit import jitable, kernel
-from autopilot.state import I_DR, I_DS, I_N, I_P, I_Q, I_R, I_THETA, I_X, I_Y, I_Z, N_RIGID
+from autopilot.state import I_P, I_Q, I_R, I_THETA, I_X, I_Y, I_Z, N_STATE
+from sitl.core.compiled import FAULT_NONE, pitch_fault
 from sitl.core.imu import earth_field, specific_force
 from sitl.geo import deg_e7, lat_lon_deg
 from sitl.mavlink.state_values import (
@@ -43,8 +44,7 @@ from sitl.mavlink.state_values import (
     vfr_hud_values,
     with_current,
 )
-from sitl.plant.kernel import derivatives_kernel
-from sitl.plant.model import PITCH_LIMIT_RAD
+from sitl.plant.kernel import full_derivatives
 
 #: Wire type codes of a plan row, and their sizes (bytes).
 T_U8, T_I8, T_U16, T_I16, T_U32, T_I32, T_U64, T_I64, T_F32, T_F64 = range(10)
@@ -164,20 +164,19 @@ def _frame(
 
 
 @jitable
-def _imu_units(x: Any, s: Any, coeffs: Any, fin_max: float, g: float) -> tuple[bool, Any]:
+def _imu_units(x: Any, s: Any, coeffs: Any, g: float) -> tuple[bool, Any]:
     """The IMU's reading in ArduPilot's units (``sitl.core.imu``), as ``Engine.imu`` gives it.
 
     The specific force from the plant's equations in the true state s (still water, the fins
-    as they act), the rates and the field from the state the vehicle knows x (in an ocean the
-    AHRS's). (False, zeros) where the plant cannot say (pitch at its guard: ``imu_sample``
-    gives None).
+    as they act: ``full_derivatives``), the rates and the field from the state the vehicle
+    knows x (in an ocean the AHRS's). (False, zeros) where the plant cannot say (the pitch
+    guard, ``pitch_fault``: ``imu_sample`` gives None).
     """
-    if not abs(s[I_THETA]) < PITCH_LIMIT_RAD:
+    if pitch_fault(s[I_THETA]) != FAULT_NONE:
         return False, (0, 0, 0, 0, 0, 0, 0, 0, 0)
-    x_dot = np.empty(N_RIGID)
-    ds, dr = min(fin_max, max(-fin_max, s[I_DS])), min(fin_max, max(-fin_max, s[I_DR]))
-    derivatives_kernel(s, ds, dr, s[I_N], coeffs, np.zeros(3), x_dot)
-    return True, imu_units(specific_force(s, x_dot, g), (x[I_P], x[I_Q], x[I_R]),
+    s_dot = np.empty(N_STATE)
+    full_derivatives(s, 0.0, 0.0, 0.0, coeffs, np.zeros(3), s_dot)  # the fins' commands unused
+    return True, imu_units(specific_force(s, s_dot, g), (x[I_P], x[I_Q], x[I_R]),
                            earth_field(x))  # fmt: skip
 
 
@@ -229,7 +228,7 @@ def state_frames(  # type: ignore[no-untyped-def]
     lat, lon = deg_e7(lat_deg), deg_e7(lon_deg)
     has_imu, units = False, (0, 0, 0, 0, 0, 0, 0, 0, 0)
     if mask & IMU_SLOTS:
-        has_imu, units = _imu_units(x, s, coeffs, fin_max, g)
+        has_imu, units = _imu_units(x, s, coeffs, g)
     pos, frames = 0, 0
     for slot in range(N_SLOTS):
         if (mask >> slot) & 1 == 0:
