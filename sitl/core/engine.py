@@ -237,8 +237,7 @@ class Engine:
     @property
     def rpm_command(self) -> float:
         """The propeller command acting now (rpm): ``command.n``, read without decoding it."""
-        cmd = self._command
-        return float(self._st[A_N_CMD]) if cmd is None else cmd.n
+        return self.command_values[2]
 
     @property
     def command_values(self) -> tuple[float, float, float]:

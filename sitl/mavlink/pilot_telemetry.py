@@ -20,7 +20,7 @@ from sitl.mavlink.state_values import (
     FUNCTION_NONE,
     FUNCTION_RUDDER,
     FUNCTION_THROTTLE,
-    SERVO_OUTPUTS,
+    servo_functions_of,
     servo_output_raw_values,
 )
 
@@ -37,9 +37,8 @@ DEFAULT_SERVO_FUNCTIONS = (FUNCTION_ELEVATOR, FUNCTION_RUDDER, FUNCTION_MOTOR1) 
 def servo_output_raw(sn: Snapshot) -> Values:
     """SERVO_OUTPUT_RAW: the commanded stern plane, rudder and propeller on their outputs."""
     ds, dr, n = sn.cmd
-    given = tuple(sn.servo_functions[:SERVO_OUTPUTS])
-    functions = given + (FUNCTION_NONE,) * (SERVO_OUTPUTS - len(given))
-    return servo_output_raw_values(sn.time_boot_ms, ds, dr, n, sn.fin_max, sn.rpm_max, functions)
+    return servo_output_raw_values(sn.time_boot_ms, ds, dr, n, sn.fin_max, sn.rpm_max,
+                                   servo_functions_of(sn.servo_functions))  # fmt: skip
 
 
 def rc_channels(sn: Snapshot) -> Values:

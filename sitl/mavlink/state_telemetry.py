@@ -19,7 +19,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from sitl.mavlink import state_frames as sf
 from sitl.mavlink.framing import NO_DEFAULT, constructor_defaults, message_class
 from sitl.mavlink.nav_telemetry import estimated_current
-from sitl.mavlink.state_values import SERVO_OUTPUTS
+from sitl.mavlink.state_values import servo_functions_of
 
 #: The messages the compiled framer gives, in plan-row order (``state_frames.S_*``).
 SLOT_IDS = (
@@ -89,10 +89,7 @@ def framed_bits(sim: Any, bits: dict[int, int] | None = None) -> dict[int, int]:
 
 def servo_outputs(functions: Sequence[int]) -> np.ndarray:
     """SERVO1..8_FUNCTION as ``state_frames`` takes them: int64, 8 entries (padded with 0)."""
-    out = np.zeros(SERVO_OUTPUTS, dtype=np.int64)
-    given = functions[:SERVO_OUTPUTS]
-    out[: len(given)] = given
-    return out
+    return np.array(servo_functions_of(functions), dtype=np.int64)
 
 
 def inputs(sim: Any, time_boot_ms: int, unix_usec: int, servo: np.ndarray) -> tuple[Any, ...]:

@@ -17,6 +17,7 @@ angles radians, altitudes m AMSL (the surface datum minus depth), positions degE
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
 
 from autopilot.angles import ssa
@@ -62,6 +63,12 @@ FUNCTION_NONE, FUNCTION_ELEVATOR, FUNCTION_RUDDER, FUNCTION_MOTOR1, FUNCTION_THR
 )  # fmt: skip
 #: Outputs SERVO_OUTPUT_RAW reports (SERVO1..8; servo9..16 are left at 0).
 SERVO_OUTPUTS = 8
+
+
+def servo_functions_of(functions: Sequence[int]) -> tuple[int, ...]:
+    """SERVO1..8_FUNCTION as the value functions take them: ``SERVO_OUTPUTS``, padded with 0."""
+    given = tuple(functions[:SERVO_OUTPUTS])
+    return given + (FUNCTION_NONE,) * (SERVO_OUTPUTS - len(given))
 
 
 @jitable
