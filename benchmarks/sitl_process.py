@@ -11,8 +11,10 @@ starts after start-up. Best of N everywhere (the machine is shared).
 Targets (issue 10): flying + recording at max >= 150x real time; at --speedup 1 <= 10 % of
 one core; process start -> first HEARTBEAT <= 2 s. Issue 17: flying + recording at max >= 60 %
 of the bare core loop's real-time factor (``Simulation.step`` flying the same way in a fresh
-Python, no MAVLink, no recording), the two run alternately; also per CPU second, every thread
-of the SITL counted from its first HEARTBEAT (load on a shared machine then counts less).
+Python, no MAVLink, no recording, with the kernels ``remus-sitl`` loads: compiled ahead of time
+when ``--build-kernels`` built them, else numba), the two run alternately; also per CPU second,
+every thread of the SITL counted from its first HEARTBEAT (load on a shared machine then
+counts less).
 """
 
 from __future__ import annotations
@@ -59,6 +61,8 @@ def max_rtf(*, sim_s: float, fly: bool, record: bool, repeats: int) -> float:
 
 _BARE = """
 import math, sys, time
+from sitl import aot
+aot.activate()  # the kernels remus-sitl itself uses: compiled ahead of time if built, or numba
 from sitl.core import simulation
 sim = simulation()
 sim.warm_up()

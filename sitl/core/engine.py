@@ -430,10 +430,13 @@ class Engine:
                         key="surftrak-lock")  # fmt: skip
 
     def _record(self) -> None:
+        recorder = self.recorder
+        if type(recorder) is NullRecorder:  # nothing to keep: not even the call (issue 17)
+            return
         logic, cmd = self.logic, self._command  # None or the decoded one: _st holds it
-        self.recorder.record_packed(self.k * self.dt, self.s, self._st,
-                                    None if cmd is self._packed_cmd else cmd, self.setpoint,
-                                    logic.mode, logic.armed)  # fmt: skip
+        recorder.record_packed(self.k * self.dt, self.s, self._st,
+                               None if cmd is self._packed_cmd else cmd, self.setpoint,
+                               logic.mode, logic.armed)  # fmt: skip
         run = self.ocean_run  # issue 15 hook: the estimate beside the truth, 10 Hz
         if self._record_nav and run is not None and self.k % self._slow_divisor == 0:
             e = run.estimate
