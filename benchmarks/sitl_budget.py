@@ -20,7 +20,10 @@ before timing. Rows, interleaved round by round, best of N, wall microseconds pe
   from the Python encoders, no recording (adds the telemetry);
 * the same with recording on (adds the recorder's per-step row and rerun's threads);
 * a ceiling: recording on, only the compiled messages sent, the others free (what any
-  further work on the Python encoders could reach at best).
+  further work on the Python encoders could reach at best);
+* the core's own steps timed where the vehicle calls them (``step_until_event`` between
+  its telemetry, no recording): the same work as the bare loop, slower there because the
+  Python around it evicts the core's code and data from the CPU's caches.
 
 Then the budget 60 % leaves besides the core, the messages sent per simulated second, and the
 least one message costs in CPython: one precompiled ``struct`` payload from six state
@@ -72,6 +75,30 @@ def _vehicle(record_dir: str | None, port: int) -> MavlinkVehicle:
     _fly(v.sim)
     v.hold_telemetry(True)
     return v
+
+
+def _core_in_place(v: MavlinkVehicle, steps: int) -> float:
+    """Wall us per step of the core's own steps (``step_until_event``) in the vehicle's run.
+
+    The same steps as the bare loop, timed where the vehicle calls them, between its
+    telemetry (no recording): what the Python around the core costs the core itself.
+    """
+    sim, took, ran = v.sim, [0.0], [0]
+    real = sim.step_until_event
+
+    def timed(n: int, **kw: Any) -> Any:
+        k0, t0 = sim.k, time.perf_counter()
+        out = real(n, **kw)
+        took[0] += time.perf_counter() - t0
+        ran[0] += sim.k - k0
+        return out
+
+    sim.step_until_event = timed  # type: ignore[method-assign]
+    try:
+        _run_vehicle(v, steps, silent=False)
+    finally:
+        del sim.step_until_event
+    return took[0] / max(ran[0], 1) * 1e6
 
 
 def _run_vehicle(
@@ -158,7 +185,7 @@ def main() -> int:
     _fly(bare)
     with tempfile.TemporaryDirectory() as d:
         plain, recorded = _vehicle(None, port), _vehicle(d, port)
-        names = ("bare", "vehicle", "python", "telemetry", "recording", "ceiling")
+        names = ("bare", "vehicle", "python", "telemetry", "recording", "ceiling", "in_place")
         best = dict.fromkeys(names, math.inf)
         per_sim_s = 0.0
         for _ in range(a.rounds):
@@ -175,6 +202,7 @@ def main() -> int:
                                     _run_vehicle(recorded, a.steps, silent=False)[0])  # fmt: skip
             best["ceiling"] = min(best["ceiling"], _run_vehicle(recorded, a.steps, silent=False,
                                                                 python=False)[0])  # fmt: skip
+            best["in_place"] = min(best["in_place"], _core_in_place(plain, a.steps))
         plain.close()
         recorded.close()
     rx.close()
@@ -205,6 +233,9 @@ def main() -> int:
     print(f"ceiling of the telemetry's encoders: {b / best['ceiling']:.0%} with recording "
           f"({best['ceiling']:.1f} us/step) if every message not framed compiled cost "
           "nothing")  # fmt: skip
+    print(f"the core's own steps inside the SITL (telemetry, no recording): "
+          f"{best['in_place']:.1f} us/step, {best['in_place'] / b:.2f} x the bare loop's: the "
+          "Python around the core slows the core itself")  # fmt: skip
     print(f"budget besides the core at {TARGET_CORE_RATIO:.0%}: {budget:.1f} us/step; "
           f"spent: {best['recording'] - b:.1f} us/step")  # fmt: skip
     per_step = per_sim_s * plain.sim.dt
