@@ -20,7 +20,7 @@ before timing. Rows, interleaved round by round, best of N, wall microseconds pe
   from the Python encoders, no recording (adds the telemetry);
 * the same with recording on (adds the recorder's per-step row and rerun's threads);
 * a ceiling: recording on, only the compiled messages sent, the others free (what any
-  further work on the Python encoders could reach at best);
+  further work on the Python encoders could reach at best), and the same without recording;
 * the core's own steps timed where the vehicle calls them (``step_until_event`` between
   its telemetry, no recording): the same work as the bare loop, slower there because the
   Python around it evicts the core's code and data from the CPU's caches.
@@ -185,7 +185,8 @@ def main() -> int:
     _fly(bare)
     with tempfile.TemporaryDirectory() as d:
         plain, recorded = _vehicle(None, port), _vehicle(d, port)
-        names = ("bare", "vehicle", "python", "telemetry", "recording", "ceiling", "in_place")
+        names = ("bare", "vehicle", "python", "telemetry", "recording", "ceiling", "bound",
+                 "in_place")  # fmt: skip
         best = dict.fromkeys(names, math.inf)
         per_sim_s = 0.0
         for _ in range(a.rounds):
@@ -202,6 +203,8 @@ def main() -> int:
                                     _run_vehicle(recorded, a.steps, silent=False)[0])  # fmt: skip
             best["ceiling"] = min(best["ceiling"], _run_vehicle(recorded, a.steps, silent=False,
                                                                 python=False)[0])  # fmt: skip
+            best["bound"] = min(best["bound"], _run_vehicle(plain, a.steps, silent=False,
+                                                            python=False)[0])  # fmt: skip
             best["in_place"] = min(best["in_place"], _core_in_place(plain, a.steps))
         plain.close()
         recorded.close()
@@ -233,6 +236,9 @@ def main() -> int:
     print(f"ceiling of the telemetry's encoders: {b / best['ceiling']:.0%} with recording "
           f"({best['ceiling']:.1f} us/step) if every message not framed compiled cost "
           "nothing")  # fmt: skip
+    print(f"the same without recording: {b / best['bound']:.0%} ({best['bound']:.1f} us/step); "
+          f"no message at all, no recording: {b / best['vehicle']:.0%}: 60 % needs the "
+          "Python-encoded messages and the recorder close to free at once")  # fmt: skip
     print(f"the core's own steps inside the SITL (telemetry, no recording): "
           f"{best['in_place']:.1f} us/step, {best['in_place'] / b:.2f} x the bare loop's: the "
           "Python around the core slows the core itself")  # fmt: skip
