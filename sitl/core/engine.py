@@ -144,8 +144,6 @@ class Engine:
         run = self.ocean_run
         self._x_view = None if run is None else run.measurement
         self._vc_view = self._still if run is None else run.current_ned
-        #: Whether the recorder keeps the navigation (not the null recorder): skip it if not.
-        self._record_nav = run is not None and not isinstance(self.recorder, NullRecorder)
         moving = self.environment.current is not None and not self.environment.current.is_still
         self._current_divisor = round(CURRENT_DRAW_PERIOD_S / config.dt) if moving else 0  # i20
         self.recorder.environment(seafloor=seafloor_arrays(self.environment.seafloor))  # i20
@@ -438,9 +436,9 @@ class Engine:
                                None if cmd is self._packed_cmd else cmd, self.setpoint,
                                logic.mode, logic.armed)  # fmt: skip
         run = self.ocean_run  # issue 15 hook: the estimate beside the truth, 10 Hz
-        if self._record_nav and run is not None and self.k % self._slow_divisor == 0:
+        if run is not None and self.k % self._slow_divisor == 0:
             e = run.estimate
-            self.recorder.navigation(
+            recorder.navigation(
                 self.k * self.dt, truth=(float(self.s[I_X]), float(self.s[I_Y])),
                 estimate=(float(e[I_X]), float(e[I_Y])), pos_sd_m=float(e[E_POS_SD]),
             )  # fmt: skip
