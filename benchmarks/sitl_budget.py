@@ -19,6 +19,9 @@ before timing. Rows, interleaved round by round, best of N, wall microseconds pe
 * the MAVLink vehicle as it runs: the state-derived messages framed compiled, the others
   from the Python encoders, no recording (adds the telemetry);
 * the same with recording on (adds the recorder's per-step row and rerun's threads);
+* the same with each step handed to the recorder in a call of its own
+  (``Recorder.record_packed``, as a decimated recording and the engine before
+  ``sitl.recording.rows`` do), against the engine writing its rows itself;
 * a ceiling: recording on, only the compiled messages sent, the others free (what any
   further work on the Python encoders could reach at best), and the same without recording;
 * the core's own steps timed where the vehicle calls them (``step_until_event`` between
@@ -41,6 +44,7 @@ import tempfile
 import time
 import timeit
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import _harness  # noqa: F401 (puts this checkout first on sys.path)
@@ -99,6 +103,14 @@ def _core_in_place(v: MavlinkVehicle, steps: int) -> float:
     finally:
         del sim.step_until_event
     return took[0] / max(ran[0], 1) * 1e6
+
+
+class _OneByOne:
+    """A recorder the engine can only hand its steps one by one (no ``step_rows``)."""
+
+    def __init__(self, recorder: Any) -> None:
+        for name in ("record_packed", "event", "mission", "environment", "navigation", "close"):
+            setattr(self, name, getattr(recorder, name))
 
 
 def _run_vehicle(
@@ -185,8 +197,11 @@ def main() -> int:
     _fly(bare)
     with tempfile.TemporaryDirectory() as d:
         plain, recorded = _vehicle(None, port), _vehicle(d, port)
-        names = ("bare", "vehicle", "python", "telemetry", "recording", "ceiling", "bound",
-                 "in_place")  # fmt: skip
+        Path(d, "single").mkdir()
+        single = _vehicle(f"{d}/single", port)
+        single.sim.recorder = _OneByOne(single.sim.recorder)  # type: ignore[assignment]
+        names = ("bare", "vehicle", "python", "telemetry", "recording", "single", "ceiling",
+                 "bound", "in_place")  # fmt: skip
         best = dict.fromkeys(names, math.inf)
         per_sim_s = 0.0
         for _ in range(a.rounds):
@@ -201,6 +216,7 @@ def main() -> int:
             per_sim_s = sent / (a.steps * plain.sim.dt)
             best["recording"] = min(best["recording"],
                                     _run_vehicle(recorded, a.steps, silent=False)[0])  # fmt: skip
+            best["single"] = min(best["single"], _run_vehicle(single, a.steps, silent=False)[0])
             best["ceiling"] = min(best["ceiling"], _run_vehicle(recorded, a.steps, silent=False,
                                                                 python=False)[0])  # fmt: skip
             best["bound"] = min(best["bound"], _run_vehicle(plain, a.steps, silent=False,
@@ -208,6 +224,7 @@ def main() -> int:
             best["in_place"] = min(best["in_place"], _core_in_place(plain, a.steps))
         plain.close()
         recorded.close()
+        single.close()
     rx.close()
     b = best["bare"]
     rows = [
@@ -233,6 +250,9 @@ def main() -> int:
     budget = b / TARGET_CORE_RATIO - b
     floor = _floor_us()
     print(f"ratio to the core: {b / best['recording']:.0%} (target >= {TARGET_CORE_RATIO:.0%})")
+    print(f"recording with each step handed over (record_packed): {best['single']:.1f} us/step, "
+          f"{best['single'] - best['recording']:+.1f} against the engine writing its rows itself"
+          )  # fmt: skip
     print(f"ceiling of the telemetry's encoders: {b / best['ceiling']:.0%} with recording "
           f"({best['ceiling']:.1f} us/step) if every message not framed compiled cost "
           "nothing")  # fmt: skip

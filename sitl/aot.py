@@ -35,6 +35,8 @@ from types import ModuleType
 EXPORTS = (
     "sitl.plant.kernel.derivatives_kernel",
     "sitl.core.compiled.measured_vehicle_step",
+    "sitl.core.compiled.measured_vehicle_step_row",
+    "sitl.core.compiled.put_row",
     "sitl.ocean.kernel.ocean_step",
     "sitl.mavlink.state_frames.state_frames",
     "sitl.ocean.navigation.nav_reset",

@@ -154,6 +154,30 @@ def measured_vehicle_step(s, x, sp, g, st, ci, cp, vc, dt, dt_ctl, work):  # typ
 
 
 @kernel
+def measured_vehicle_step_row(s, x, sp, g, st, ci, cp, vc, dt, dt_ctl, work, rows, i):  # type: ignore[no-untyped-def]
+    """``measured_vehicle_step``, then, unless it faulted, ``put_row(rows, i, s, st)``.
+
+    The recorded row of the step written where the step ends, without a call of its own
+    (``sitl.recording.rows``: the engine records every step).
+    """
+    code = measured_vehicle_step(s, x, sp, g, st, ci, cp, vc, dt, dt_ctl, work)
+    if code == FAULT_NONE:
+        put_row(rows, i, s, st)
+    return code
+
+
+@kernel
+def put_row(rows, i, s, st):  # type: ignore[no-untyped-def]
+    """Row ``i`` of a recording block (``sitl.recording.rows``): the state, then ``st``."""
+    r = rows[i]
+    n = s.shape[0]
+    for j in range(n):
+        r[j] = s[j]
+    for j in range(st.shape[0]):
+        r[n + j] = st[j]
+
+
+@kernel
 def _copy(src, dst):  # type: ignore[no-untyped-def]
     """dst[:] = src for 1-D arrays of one length, as a plain loop.
 

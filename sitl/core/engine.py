@@ -38,7 +38,14 @@ from autopilot.layout import (
 )
 from autopilot.state import I_N, I_PHI, I_PSI, I_THETA, I_U, I_X, I_Y, I_Z, N_STATE
 from autopilot.types import PitchMode, SpeedMode, YawMode
-from sitl.core.compiled import FAULT_NONE, FAULT_TEXT, measured_vehicle_step, new_work
+from sitl.core.compiled import (
+    FAULT_NONE,
+    FAULT_TEXT,
+    measured_vehicle_step,
+    measured_vehicle_step_row,
+    new_work,
+    put_row,
+)
 from sitl.core.fleet import plant_in
 from sitl.core.imu import ImuSample, imu_sample, sensed_imu
 from sitl.core.types import Recorder, SimConfig, Targets
@@ -49,6 +56,7 @@ from sitl.plant import PlantFault, VehicleModel
 from sitl.plant.model import PITCH_LIMIT_RAD
 from sitl.recording.null import NullRecorder
 from sitl.recording.plan import seafloor_arrays  # i20: the seafloor drawn in the recording
+from sitl.recording.rows import ROW_WIDTH, StepRows
 from sitl.vehicle.auto import AutoRunner, MissionState
 from sitl.vehicle.battery import BatteryParams
 from sitl.vehicle.channels import ModeLogic
@@ -115,8 +123,8 @@ class Engine:
         self.s = (model.initial_state(heading_rad=config.home.heading) if initial_state is None
                   else _checked_state(initial_state))  # fmt: skip
         #: The controller state, packed (``autopilot.layout``): the compiled step advances it.
-        #: ``s`` and ``_st`` are replaced by new arrays, never written once a step is over: the
-        #: recorder keeps each step's own arrays (``Recorder.record_packed``).
+        #: ``s`` and ``_st`` are replaced by new arrays, never written once a step is over: a
+        #: recorder given the steps one by one keeps them (``Recorder.record_packed``).
         self._st = pack_state(ap.initial_state(self.s)).copy()
         self._ap_state: ap.AutopilotState | None = None
         self._packed_cmd: ap.ActuatorCommand | None = None  # the command ``_st`` holds
@@ -125,6 +133,11 @@ class Engine:
         self._sp_packed = np.zeros(N_SETPOINT)
         self._sp_of: ap.Setpoint | None = None  # the setpoint _sp_packed holds
         self._work = new_work()
+        #: The recorder's block the steps write their rows into (``sitl.recording.rows``),
+        #: None: it takes ``record_packed``; ``_rows_of``: the recorder it came from.
+        self._rows: StepRows | None = None
+        self._rows_of: object = None
+        self._row_written = False  # the compiled step wrote this step's row
         self._still = np.zeros(3)
         self.mission = MissionState(mx.Home(position=ned_of(self.home.lat_deg, self.home.lon_deg,
                                                             origin=self.origin)))  # fmt: skip
@@ -432,14 +445,25 @@ class Engine:
         if type(recorder) is NullRecorder:  # nothing to keep: not even the call (issue 17)
             return
         logic, cmd = self.logic, self._command  # None or the decoded one: _st holds it
-        recorder.record_packed(self.k * self.dt, self.s, self._st,
-                               None if cmd is self._packed_cmd else cmd, self.setpoint,
-                               logic.mode, logic.armed)  # fmt: skip
+        rows = self._rows
+        if recorder is not self._rows_of:  # a recorder given (or replaced): its block, if any
+            step_rows = getattr(recorder, "step_rows", None)
+            rows = self._rows = step_rows() if step_rows is not None else None
+            self._rows_of, self._row_written = recorder, False
+        t, armed = self.k * self.dt, logic.armed
+        cmd = None if cmd is self._packed_cmd else cmd
+        if rows is None:
+            recorder.record_packed(t, self.s, self._st, cmd, self.setpoint, logic.mode, armed)
+        else:
+            if not self._row_written:  # no compiled step wrote it (disarmed, a fault, an ocean)
+                put_row(rows.data, rows.n, self.s, self._st)
+            self._row_written = False
+            rows.put(t, cmd, self.setpoint if armed else None, logic.mode, armed)
         run = self.ocean_run  # issue 15 hook: the estimate beside the truth, 10 Hz
         if run is not None and self.k % self._slow_divisor == 0:
             e = run.estimate
             recorder.navigation(
-                self.k * self.dt, truth=(float(self.s[I_X]), float(self.s[I_Y])),
+                t, truth=(float(self.s[I_X]), float(self.s[I_Y])),
                 estimate=(float(e[I_X]), float(e[I_Y])), pos_sd_m=float(e[E_POS_SD]),
             )  # fmt: skip
 
@@ -456,10 +480,20 @@ class Engine:
         div = self.config.autopilot_divisor
         dt_ctl = self.dt * div if k % div == 0 else 0.0
         s_new, st = s.copy(), self._st.copy()
-        code = measured_vehicle_step(
-            s_new, x, self._sp_packed, self.gains.vector, st, self.inversion_model.coeffs,
-            self.model.coeffs, self.current_ned, self.dt, dt_ctl, self._work,
-        )  # fmt: skip
+        rows = self._rows
+        if rows is not None and self.ocean_run is None and self.recorder is self._rows_of:
+            # the recorded row written as the step ends (the ocean may still move the hull)
+            code = measured_vehicle_step_row(
+                s_new, x, self._sp_packed, self.gains.vector, st, self.inversion_model.coeffs,
+                self.model.coeffs, self.current_ned, self.dt, dt_ctl, self._work, rows.data,
+                rows.n,
+            )  # fmt: skip
+            self._row_written = code == FAULT_NONE
+        else:
+            code = measured_vehicle_step(
+                s_new, x, self._sp_packed, self.gains.vector, st, self.inversion_model.coeffs,
+                self.model.coeffs, self.current_ned, self.dt, dt_ctl, self._work,
+            )  # fmt: skip
         if code != FAULT_NONE:
             self._fault(self._fault_of(s, code))
             return
@@ -481,6 +515,13 @@ class Engine:
             self.inversion_model.coeffs, self.model.coeffs, self.current_ned, self.dt, self.dt,
             self._work,
         )  # fmt: skip
+        rows = np.zeros((1, ROW_WIDTH))  # the recorded steps' kernels (``sitl.recording.rows``)
+        measured_vehicle_step_row(
+            s, s.copy(), self._sp_packed, self.gains.vector, self._st.copy(),
+            self.inversion_model.coeffs, self.model.coeffs, self.current_ned, self.dt, self.dt,
+            self._work, rows, 0,
+        )  # fmt: skip
+        put_row(rows, 0, s, self._st)
 
     def _fault_of(self, s: np.ndarray, code: int) -> PlantFault:
         """The plant's own exception (with its numbers) for a fault the compiled step found.

@@ -93,6 +93,10 @@ class Recorder(Protocol):
         """``record`` from the engine's own arrays (kept, never written again; packed ``ctl``)."""
         ...
 
+    # Optional: ``step_rows() -> sitl.recording.rows.StepRows | None``, the block the engine
+    # writes each step's row into itself (``sitl.recording.Recorder`` at the full rate); a
+    # recorder without it, or returning None, gets ``record_packed`` every step.
+
     def event(self, t: float, text: str, *, level: str = "INFO") -> None:
         """One event at simulated time t (s)."""
         ...

@@ -1,7 +1,8 @@
 """Rerun recording sink: every SITL run leaves an ``.rrd`` file laid out like the paper's figures.
 
-This package is the only part of ``sitl`` that imports rerun. ``record`` is called once per
-physics step and only appends to buffers (about 1 us); the rows go to the file in large chunks
+This package is the only part of ``sitl`` that imports rerun. The engine writes each physics
+step's row into a block of the recorder's (``rows``; ``record`` takes a step as values and only
+appends to buffers); the rows go to the file in large chunks
 (``FILE_CHUNK_SIM_S`` of simulation or ``FILE_WALL_S`` of wall time) and, with a live view
 (``--view``, ``--connect``), to the viewer every ``LIVE_WALL_S`` through a worker thread that
 never blocks the loop. ``--record-hz N`` keeps the series at N Hz, with events, mode/arming
@@ -30,13 +31,13 @@ in order, are listed in ``SERIES``:
 ==========================  ==============================================================
 
 Modules (those marked * import no rerun): ``files``* (file name, writability check,
-``RecordingError``), ``columns``* (buffered rows to plot columns), ``decimate``* (which steps a
-decimated recording keeps), ``hull``* (hull mesh and fins), ``plan``* (mission items to a
-path), ``target``* (``--view``/``--connect`` targets), ``options``* (``RecorderConfig``, the
-flags), ``null``* (``NullRecorder``), ``scene`` (3D rows), ``world`` (mission, seafloor,
-current), ``batch`` (rows to one sink), ``outlet`` (file and live sinks), ``live`` (viewer
-spawn, live stream), ``blueprint`` (static content and layout), ``recorder`` (``Recorder``,
-loaded lazily).
+``RecordingError``), ``columns``* (buffered rows to plot columns), ``rows``* (the block of
+rows the engine writes itself), ``decimate``* (which steps a decimated recording keeps),
+``hull``* (hull mesh and fins), ``plan``* (mission items to a path), ``target``*
+(``--view``/``--connect`` targets), ``options``* (``RecorderConfig``, the flags), ``null``*
+(``NullRecorder``), ``scene`` (3D rows), ``world`` (mission, seafloor, current), ``batch``
+(rows to one sink), ``outlet`` (file and live sinks), ``live`` (viewer spawn, live stream),
+``blueprint`` (static content and layout), ``recorder`` (``Recorder``, loaded lazily).
 """
 
 from __future__ import annotations

@@ -1,8 +1,11 @@
 """The recorder: buffers the kept physics steps and sends them to the ``.rrd`` file in columns.
 
-``record_packed``, the engine's entry point, only appends references to the step's own arrays
-to lists (about 0.4 us; issues 5 and 17: logging must not slow the loop); the columns are
-decoded from them, vectorised, when they are sent (``columns.buffered_rows``). The
+At the full rate the engine writes each step's row into a block of the recorder's itself
+(``step_rows``, ``sitl.recording.rows``: the compiled step writes it), and the recorder takes
+the block into its buffer every few hundred steps; ``record_packed`` takes one step at a time
+(a decimated recording, other callers) and only appends references to the step's own arrays
+to lists (about 0.4 us; issues 5 and 17: logging must not slow the loop). The columns are
+decoded from the buffer, vectorised, when they are sent (``columns.buffered_rows``). The
 file gets the rows in chunks of ``FILE_CHUNK_SIM_S`` of simulation, or after ``FILE_WALL_S`` of
 wall time if that comes first: every chunk costs about 2.4 kB per entity in the file (its Arrow
 schema), so few large chunks keep the file small and its size per simulated hour nearly
@@ -37,6 +40,7 @@ from sitl.recording.decimate import is_step, stride
 from sitl.recording.files import MIN_FREE_BYTES, RecordingError, check_writable
 from sitl.recording.options import RecorderConfig
 from sitl.recording.plan import check_environment
+from sitl.recording.rows import BLOCK_ROWS, StepRows
 
 logger = logging.getLogger("sitl.recording")
 
@@ -97,6 +101,7 @@ class Recorder:
         "_rec_id",
         "_row_cmd",
         "_row_sp",
+        "_rows",
         "_slot",
         "_sp",
         "_state",
@@ -136,6 +141,7 @@ class Recorder:
         self._step: tuple[Any, Any, bool] = (None, None, True)  # setpoint, mode, armed last step
         self._prev: tuple[Any, ...] | None = None  # the last step, if it was not buffered
         self._slot = -1
+        self._rows: StepRows | None = None  # the engine's own rows (``step_rows``)
         self._closed = False
         self._lock = threading.RLock()
         self._w0 = time.time_ns()
@@ -192,6 +198,22 @@ class Recorder:
         """The recording file."""
         return self._path
 
+    def step_rows(self) -> StepRows | None:
+        """The block the engine writes each step into itself (``rows``), None when decimated.
+
+        At the full rate every step is a row, so the engine fills the block and the recorder
+        takes it every few hundred steps or when a send is due; a decimated recording picks
+        its steps one by one (``record_packed``). Changes are measured from the latest
+        buffered row: use this or ``record_packed``/``record`` for a run, not both at once.
+        """
+        if not self._every_step:
+            return None
+        if self._rows is None:
+            self._rows = StepRows(self._drain_rows)
+            self._rows.cap = max(1, min(BLOCK_ROWS, self._full_n - self._n))
+            self._rows.due_ns = self._next_flush_ns
+        return self._rows
+
     def record(
         self,
         t: float,
@@ -246,11 +268,16 @@ class Recorder:
                 ``name`` is logged).
             armed: Whether the vehicle is armed (see ``record``).
         """
+        rows = self._rows
+        if rows is not None and rows.n:
+            self._drain_rows()  # the rows written before this one come first
         if self._every_step:
             self._put(t, _now_ns(), state, ctl, command, setpoint if armed else None, mode,
                       armed)  # fmt: skip
         elif not self._closed:
             self._sample(t, state, ctl, command, setpoint if armed else None, mode, armed)
+        if rows is not None:  # the next row written there is measured from this one
+            rows.cmd, rows.sp, rows.mode, rows.armed = self._cmd, self._sp, self._mode, self._armed
 
     def _sample(
         self, t: float, state: Any, ctl: Any, command: Any, setpoint: Any, mode: Any,
@@ -298,6 +325,36 @@ class Recorder:
         self._due_n = min(n + PACK_ROWS, self._full_n)
         if n >= self._full_n or wall_ns >= self._next_flush_ns:
             self._flush(to_file=n >= self._full_n or wall_ns >= self._file_due_ns)
+
+    def _drain_rows(self) -> None:
+        """The engine's block (``step_rows``) into the buffer: the rows ``_put`` would give."""
+        rows = self._rows
+        if rows is None:
+            return
+        with self._lock:
+            n, t, wall, values, cmds, changes = rows.take()
+            if n == 0 or not self._every_step:  # closed: nothing more goes to the file
+                return
+            self._pack()  # rows buffered one by one before these stay in front of them
+            base = self._n
+            self._t += t
+            self._wall += wall
+            self._state_bytes += values[:, :N_STATE].tobytes()
+            self._ctl_bytes += values[:, N_STATE:].tobytes()
+            for i, cmd in cmds:
+                if i < n:
+                    self._cmds.append((base + i, cmd))
+                    self._cmd = cmd
+            for i, sp, mode, armed in changes:
+                if i < n:
+                    name = mode if isinstance(mode, str) else mode.name
+                    self._changes.append((base + i, sp, name, armed))
+                    self._sp, self._mode, self._armed = sp, mode, armed
+            self._n = total = base + n
+            if total >= self._full_n or wall[-1] >= self._next_flush_ns:
+                self._flush(to_file=total >= self._full_n or wall[-1] >= self._file_due_ns)
+            rows.cap = max(1, min(BLOCK_ROWS, self._full_n - self._n))
+            rows.due_ns = self._next_flush_ns
 
     def _pack(self) -> None:
         """The rows still held as arrays to bytes (``columns.buffered_rows`` reads those)."""
@@ -380,6 +437,7 @@ class Recorder:
         first (``batch.Outbox``), then the rest is sent. Opens the stream first if the run
         ended before it was (a run of a few steps).
         """
+        self._drain_rows()  # what the engine wrote since the last send
         with self._lock:
             if self._closed:
                 return
