@@ -1,4 +1,4 @@
-"""The house rules a machine can check: ruff lint and format, mypy --strict on the pure core."""
+"""The house rules a machine can check: ruff lint and format, mypy --strict on every package."""
 
 import shutil
 import subprocess
@@ -8,12 +8,8 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-#: style.md: strict typing of the pure core from day one (the simulation without MAVLink).
-STRICT = [
-    "autopilot", "sitl/plant", "sitl/ocean", "sitl/core", "sitl/vehicle", "sitl/geo.py",
-    "sitl/pacing.py", "sitl/dispersions.py", "sitl/gym", "ground", "sitl/aot.py",
-    "sitl/aot_build.py", "sitl/launch.py",
-]  # fmt: skip
+#: style.md: strict typing, of the pure core from day one and now of every package.
+STRICT = ["autopilot", "sitl", "ground"]
 
 
 def _run(*args: str) -> subprocess.CompletedProcess[str]:
@@ -38,9 +34,8 @@ def test_ruff_format_is_clean() -> None:
     assert res.returncode == 0, f"want formatted got:\n{res.stdout[-3000:]}"
 
 
-def test_mypy_strict_on_the_pure_core() -> None:
-    # Modules the listed ones import (the recording sink) are checked only as far as they are
-    # used: they are not part of the pure core.
+def test_mypy_strict_on_every_package() -> None:
+    # Untyped third-party modules (pymavlink, rerun's internals) are followed silently.
     res = _run(_tool("mypy"), "--strict", "--ignore-missing-imports", "--follow-imports=silent",
                *STRICT)  # fmt: skip
     assert res.returncode == 0, f"want mypy --strict clean got:\n{res.stdout[-3000:]}"

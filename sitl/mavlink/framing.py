@@ -182,9 +182,10 @@ def payload_packer(msgid: int) -> Callable[[Values], bytes]:
             v = complete(v)
         args = v if pick is None else pick(v)
         try:
-            return payload_pack(*args)
+            packed: bytes = payload_pack(*args)
         except (struct.error, OverflowError):  # a value outside its field: saturate it
-            return payload_pack(*saturate(args))
+            packed = payload_pack(*saturate(args))
+        return packed
 
     PAYLOAD_PACKERS[msgid] = payload
     return payload

@@ -332,7 +332,8 @@ class LinkSet:
             link.flush()
 
     def _total(self, name: str) -> int:
-        return self._gone[name] + sum(getattr(link, name) for link in self.links)
+        total: int = self._gone[name] + sum(getattr(link, name) for link in self.links)
+        return total
 
     @property
     def rejected(self) -> int:

@@ -24,7 +24,8 @@ from sitl.mavlink.state_values import ned_velocity
 
 def _time_boot_ms(sn: Any) -> int:
     sim = sn._vehicle.sim
-    return round(sim.k * sim.dt * 1000.0)
+    ms: int = round(sim.k * sim.dt * 1000.0)
+    return ms
 
 
 def _state(sn: Any) -> list[float]:
@@ -55,12 +56,14 @@ def _cmd(sn: Any) -> tuple[float, float, float]:
 
 def _rc(sn: Any) -> tuple[int, ...]:
     sim = sn._vehicle.sim
-    return sim.pilot.channels(t=sim.t, settings=sim.settings.pilot)
+    channels: tuple[int, ...] = sim.pilot.channels(t=sim.t, settings=sim.settings.pilot)
+    return channels
 
 
 def _rho_g(sn: Any) -> float:
     p = sn._vehicle.sim.model.params
-    return p.rho * p.g
+    rho_g: float = p.rho * p.g
+    return rho_g
 
 
 #: Snapshot field -> its value from a ``LiveSnapshot``'s vehicle now (and its fields so far).

@@ -113,6 +113,19 @@ class Recorder:
         "_w0",
         "_wall",
     )
+    # The buffer (``_start_buffer`` sets it up afresh after every file chunk).
+    _t: list[float]
+    _wall: list[int]
+    _state: list[Any]  # the steps' own float64 arrays (buffers ``bytes.join`` joins)
+    _ctl: list[Any]
+    _state_bytes: bytearray
+    _ctl_bytes: bytearray
+    _n: int
+    _due_n: int
+    _row_sp: Any
+    _row_cmd: Any
+    _changes: list[tuple[int, Any, str, bool]]
+    _cmds: list[tuple[int, Any]]
 
     def __init__(
         self, path: Path, *, config: RecorderConfig, rec_id: str, metadata: Mapping[str, str]
@@ -532,19 +545,19 @@ class Recorder:
         rows as the step's own arrays (kept, not copied: see ``record_packed``), the earlier
         ones as their bytes, joined every ``PACK_ROWS`` rows (``_pack``).
         """
-        self._t: list[float] = []
-        self._wall: list[int] = []
-        self._state: list[npt.NDArray[np.float64]] = []
-        self._ctl: list[npt.NDArray[np.float64]] = []
+        self._t = []
+        self._wall = []
+        self._state = []
+        self._ctl = []
         self._state_bytes, self._ctl_bytes = bytearray(), bytearray()
         self._n = 0
         self._due_n = min(PACK_ROWS, self._full_n)  # the row count that calls ``_due``
-        self._row_sp: Any = sp  # setpoint in force at row 0 of the buffer
-        self._row_cmd: Any = cmd  # command at row 0 (None: the one its ctl holds)
+        self._row_sp = sp  # setpoint in force at row 0 of the buffer
+        self._row_cmd = cmd  # command at row 0 (None: the one its ctl holds)
         #: (row, setpoint in force or None when disarmed, mode name, armed) at each change
-        self._changes: list[tuple[int, Any, str, bool]] = []
+        self._changes = []
         #: (row, command or None) at each change of ``_cmd``
-        self._cmds: list[tuple[int, Any]] = []
+        self._cmds = []
 
 
 _now_ns = time.time_ns

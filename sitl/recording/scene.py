@@ -40,7 +40,7 @@ _SURFACE_RGBA = [70, 150, 230, 60]
 _GRID_RGBA = [120, 190, 255, 110]
 _SETPOINT_RGBA = [255, 150, 0, 255]
 _TRAIL_RGB = [40, 200, 255]
-_TRAIL_RADIUS = rr.Radius.ui_points(2.5)  # visible at any zoom (UI points, not metres)
+_TRAIL_RADIUS = rr.Radius.ui_points([2.5])  # visible at any zoom (UI points, not metres)
 
 
 def quat_zyx(phi: Any, theta: Any, psi: Any) -> Vec:
@@ -191,23 +191,23 @@ def log_world_static(rec: rr.RecordingStream, *, length_m: float, diameter_m: fl
     lines = [[[x, -h, 0.0], [x, h, 0.0]] for x in g] + [[[-h, y, 0.0], [h, y, 0.0]] for y in g]
     rec.log(
         "/world/follow/surface_grid",
-        rr.LineStrips3D(lines, colors=[_GRID_RGBA], radii=[rr.Radius.ui_points(1.0)]),
+        rr.LineStrips3D(lines, colors=[_GRID_RGBA], radii=rr.Radius.ui_points([1.0])),
         static=True,
     )
     rec.log(
         "/world/vehicle/depth_setpoint",
         rr.Boxes3D.from_fields(
-            colors=[_SETPOINT_RGBA], fill_mode="MajorWireframe", radii=[rr.Radius.ui_points(1.5)]
+            colors=[_SETPOINT_RGBA], fill_mode="MajorWireframe", radii=rr.Radius.ui_points([1.5])
         ),
         static=True,
     )
     rec.log(
         "/world/vehicle/marker",
-        rr.Points3D([[0.0, 0.0, 0.0]], radii=[rr.Radius.ui_points(5.0)], colors=[HULL_RGB]),
+        rr.Points3D([[0.0, 0.0, 0.0]], radii=rr.Radius.ui_points([5.0]), colors=[HULL_RGB]),
         static=True,
     )
     rec.log(
         "/world/trajectory",
-        rr.Points3D.from_fields(radii=[_TRAIL_RADIUS], colors=[_TRAIL_RGB]),
+        rr.Points3D.from_fields(radii=_TRAIL_RADIUS, colors=[_TRAIL_RGB]),
         static=True,
     )

@@ -50,9 +50,9 @@ def send_mission(out: Sink, t: float, points_ned: Vec, labels: Sequence[str]) ->
         labels: n labels.
     """
     pts = np.asarray(points_ned, dtype=np.float64).reshape(-1, 3)
-    width, dot = rr.Radius.ui_points(1.5), rr.Radius.ui_points(5.0)
+    width = rr.Radius.ui_points([1.5])
     out.send_row(
-        "/world/mission/path", _times(t), rr.LineStrips3D([pts], colors=[_PATH_RGB], radii=[width])
+        "/world/mission/path", _times(t), rr.LineStrips3D([pts], colors=[_PATH_RGB], radii=width)
     )
     out.send_row(
         "/world/mission/waypoints",
@@ -61,7 +61,7 @@ def send_mission(out: Sink, t: float, points_ned: Vec, labels: Sequence[str]) ->
             pts,
             labels=list(labels),
             colors=[_PATH_RGB] * len(pts),
-            radii=[dot] * len(pts),
+            radii=rr.Radius.ui_points([5.0] * len(pts)),
             show_labels=True,
         ),
     )
@@ -99,7 +99,7 @@ def _flat_seafloor(out: Sink, t: float | None, depth_m: float) -> None:
     out.send_row(
         "/world/follow/seafloor_grid",
         _times(t),
-        rr.LineStrips3D(lines, colors=[_SEAFLOOR_RGB * 1.5], radii=[rr.Radius.ui_points(1.0)]),
+        rr.LineStrips3D(lines, colors=[_SEAFLOOR_RGB * 1.5], radii=rr.Radius.ui_points([1.0])),
     )
 
 
@@ -129,7 +129,7 @@ def _grid_seafloor(out: Sink, t: float | None, grid: tuple[Vec, Vec, Vec]) -> No
     out.send_row(
         "/world/seafloor/grid",
         _times(t),
-        rr.LineStrips3D(lines, colors=[_SEAFLOOR_RGB * 1.5], radii=[rr.Radius.ui_points(1.0)]),
+        rr.LineStrips3D(lines, colors=[_SEAFLOOR_RGB * 1.5], radii=rr.Radius.ui_points([1.0])),
     )
 
 
