@@ -346,7 +346,10 @@ class Recorder:
             return
         with self._lock:
             n, t, wall, values, cmds, changes = rows.take()
-            if n == 0 or not self._every_step:  # closed: nothing more goes to the file
+            if not self._every_step:  # closed: nothing more goes to the file, or is due
+                rows.cap, rows.due_ns = BLOCK_ROWS, 2**62
+                return
+            if n == 0:
                 return
             self._pack()  # rows buffered one by one before these stay in front of them
             base = self._n

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+from sitl.core import simulation
 from sitl.recording import Recorder, RecorderConfig
 from sitl.recording import recorder as recorder_module
 from sitl.recording import rows as rows_module
@@ -124,3 +125,25 @@ def test_a_block_is_taken_when_a_send_is_due(monkeypatch: pytest.MonkeyPatch) ->
             break
     got = [d[0] for d in drains]
     assert got == [6], f"want the block taken at the row of wall 1005 (6 rows) got {got}"
+
+
+def test_a_closed_recorder_costs_the_steps_no_drains(tmp_path: Path) -> None:
+    """Closed (by its owner, or after a failed send) the block is no longer due every step."""
+    rec = _open(tmp_path / "closed.rrd")
+    sim = simulation(recorder=rec)
+    sim.step(10)
+    rec.close()
+    rows = rec.step_rows() or sim._rows
+    assert rows is not None, "want the engine's block"
+    drains = [0]
+    real = rows.drain
+
+    def counted() -> None:
+        drains[0] += 1
+        real()
+
+    rows.drain = counted
+    sim.step(BLOCK_ROWS * 3)
+    assert drains[0] <= 4, f"want a drain at most every {BLOCK_ROWS} steps got {drains[0]} in 768"
+    t, _ = read_scalars(tmp_path / "closed.rrd", "/control/depth_m")
+    assert t[-1] == pytest.approx(0.1), f"want the file to end at the close (t=0.10) got {t[-1]}"
