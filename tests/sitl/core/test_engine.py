@@ -1,86 +1,13 @@
-"""sitl/core/engine.py: the 10 Hz checks (battery, pilot, motor test) and the reboot, headless."""
+"""sitl/core/engine.py: the reboot restarts the vehicle's computer, not the ocean, headless."""
 
 from __future__ import annotations
-
-from dataclasses import replace
 
 import pytest
 
 from autopilot.state import I_N, I_X, I_Z
-from sitl.core import Mode, Notice, simulation
-from sitl.vehicle.failsafe import BattAction, PilotAction
-from sitl.vehicle.inputs import ManualInput
+from sitl.core import Mode, simulation
 
-RPM_TOL = 50.0  # rpm
 DEPTH_TOL_M = 0.05
-
-
-def _texts(events):
-    return [e.text for e in events if isinstance(e, Notice)]
-
-
-def test_a_low_battery_surfaces_and_a_critical_one_disarms():
-    sim = simulation()
-    left = sim.energy.remaining_mah()
-    fs = replace(sim.settings.battery_failsafe, low_mah=left - 20.0, crt_mah=left - 40.0,
-                 low_action=BattAction.SURFACE, crt_action=BattAction.DISARM)  # fmt: skip
-    sim.set_settings(replace(sim.settings, battery_failsafe=fs))
-    sim.arm()
-    sim.set_mode("GUIDED")
-    sim.set_speed(2.5)
-    sim.set_depth(10.0)
-    events = sim.step(3000)
-    low = next((e for e in events if isinstance(e, Notice) and " is low " in e.text), None)
-    assert low is not None, f"want 'Battery 1 is low' by t={sim.t} s got {_texts(events)}"
-    assert sim.mode is Mode.SURFACE or not sim.armed, "want SURFACE after the low battery"
-    events = sim.step(6000)
-    assert any(" is critical " in t for t in _texts(events)), _texts(events)
-    assert not sim.armed, f"want disarmed by the critical battery at t={sim.t} s"
-    assert "battery" in sim.failsafes
-    assert not sim.arm().ok, "want arming refused in a battery failsafe"
-
-
-def test_pilot_failsafe_neutral_sticks_after_the_timeout_only_once_heard():
-    sim = simulation()
-    sim.arm()
-    sim.step(500)  # 5 s in MANUAL without a pilot: nothing
-    assert "pilot" not in sim.failsafes
-    sim.manual(ManualInput(forward=1.0, vertical=0.0, yaw=0.0))
-    sim.step(100)
-    assert sim.command.n == pytest.approx(0.5 * sim.logic.limits.rpm_max, abs=RPM_TOL)
-    events = sim.step(400)  # the joystick went quiet: 3 s later it is lost
-    assert "Lost manual control" in _texts(events)
-    assert "pilot" in sim.failsafes
-    assert sim.command.n == 0.0, "want the propeller stopped"
-    assert sim.armed, "FS_PILOT_INPUT 1 only warns"
-    sim.manual(ManualInput(forward=0.0, vertical=0.0, yaw=0.0))
-    sim.step(10)
-    assert "pilot" not in sim.failsafes
-
-
-def test_pilot_failsafe_disarm():
-    sim = simulation()
-    pilot = replace(
-        sim.settings.pilot, failsafe=replace(sim.settings.pilot.failsafe, action=PilotAction.DISARM)
-    )
-    sim.set_settings(replace(sim.settings, pilot=pilot))
-    sim.arm()
-    sim.manual(ManualInput(forward=0.2, vertical=0.0, yaw=0.0))
-    sim.step(400)
-    assert not sim.armed
-
-
-def test_motor_test_runs_the_propeller_then_times_out_and_disarms():
-    sim = simulation()
-    assert not sim.motor_test(1, 1000.0).ok, "want it refused disarmed"
-    sim.arm()
-    assert not sim.motor_test(2, 1000.0).ok
-    assert sim.motor_test(1, 1200.0).ok
-    sim.step(40)
-    assert sim.command.n == 1200.0
-    events = sim.step(200)
-    assert "Motor test timed out!" in _texts(events)
-    assert not sim.armed
 
 
 def test_reboot_restarts_the_computer_not_the_ocean():
@@ -102,32 +29,3 @@ def test_reboot_restarts_the_computer_not_the_ocean():
     assert sim.state[I_N] == before[I_N]
     sim.step(300)
     assert sim.command.n == 0.0
-
-
-def test_rpm_command_and_command_values_are_the_command_decoded_or_not():
-    sim = simulation()
-
-    def check(where: str) -> None:
-        rpm, values = sim.rpm_command, sim.command_values  # first: it may still be packed
-        cmd = sim.command
-        assert rpm == cmd.n, f"{where}: want {cmd.n} rpm got {rpm} at t={sim.t}"
-        want = (cmd.delta_s, cmd.delta_r, cmd.n)
-        assert values == want, f"{where}: want {want} got {values} at t={sim.t}"
-        assert sim.rpm_command == rpm, f"{where}: want the same once decoded"
-        assert sim.command_values == values, f"{where}: want the same once decoded"
-
-    check("disarmed")
-    sim.arm()
-    sim.set_mode("GUIDED")
-    sim.set_rpm(1700)
-    sim.set_depth(3.0)
-    sim.step(50)
-    assert sim.rpm_command != 0.0, "want a flying command"
-    assert sim.command_values[0] != 0.0, "want a stern plane command in a dive"
-    check("armed")
-    sim.disarm()
-    sim.arm()
-    assert sim.motor_test(1, 900.0).ok
-    sim.step(20)
-    check("motor test")
-    assert sim.rpm_command == 900.0

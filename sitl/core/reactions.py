@@ -1,0 +1,172 @@
+"""How the simulation's body reacts: notices and failsafes, the 10 Hz checks, contact, faults.
+
+``Reactions`` is the second layer of ``sitl.core.engine.Engine`` (over ``ReadOuts``): the
+events the engine reports (``notify``, ``take_events``), the failsafes in force, and what the
+vehicle does on its own: every ``SLOW_PERIOD_S`` the battery's draw and failsafe, the pilot's
+channels and their failsafe, the motor test's time-out (ArduPilot's 10 Hz tasks); the hull
+reaching the seafloor; a plant fault (reset floating at the surface, disarmed).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+
+import numpy as np
+
+import autopilot as ap
+from autopilot.layout import command_of
+from autopilot.state import I_N, I_PSI, I_X, I_Y, I_Z
+from sitl.core.compiled import FAULT_TEXT
+from sitl.core.readouts import ReadOuts
+from sitl.ocean import ContactAction
+from sitl.plant import PlantFault
+from sitl.vehicle.energy import BATTERY_PERIOD_S
+from sitl.vehicle.events import BottomContact, Event, Fault, Notice, Severity
+from sitl.vehicle.failsafe import BattAction, PilotAction, Transition
+from sitl.vehicle.inputs import PilotAxes
+from sitl.vehicle.modes import Mode
+
+log = logging.getLogger("sitl.core.engine")
+
+#: Keyed notices (an ignored setpoint a client re-sends) at most this often, simulated time.
+NOTICE_REPEAT_S = 2.0
+#: Period of the battery, pilot-input and motor-test checks (s of simulated time).
+SLOW_PERIOD_S = BATTERY_PERIOD_S
+#: A motor test ends this long after its last DO_MOTOR_TEST (s): ArduSub's 2 Hz rule.
+MOTOR_TEST_TIMEOUT_S = 0.5
+PILOT_MODES = frozenset({Mode.MANUAL, Mode.STABILIZE, Mode.ALT_HOLD, Mode.SURFTRAK})
+ZERO_CMD = ap.ActuatorCommand(delta_s=0.0, delta_r=0.0, n=0.0)
+NEUTRAL = PilotAxes()
+
+
+class Reactions(ReadOuts):
+    """The engine's events and failsafes, and its reactions (see the module docstring)."""
+
+    def notify(
+        self, text: str, severity: Severity = Severity.INFO, *, key: str | None = None
+    ) -> None:
+        """Tell the operator something (a keyed notice at most every NOTICE_REPEAT_S)."""
+        t = self.t
+        if key is not None:
+            last = self._notice_t.get(key)
+            if last is not None and t - last < NOTICE_REPEAT_S:
+                return
+            self._notice_t[key] = t
+        self._emit(Notice(t=t, text=text, severity=severity, key=key))
+
+    def take_events(self) -> list[Event]:
+        """The events since the last call, in order."""
+        out, self._events = self._events, []
+        return out
+
+    def _emit(self, event: Event) -> None:
+        if isinstance(event, Notice):
+            warn = event.severity <= Severity.WARNING
+            log.log(logging.WARNING if warn else logging.INFO, "%s", event.text)
+            self.recorder.event(event.t, event.text, level="WARN" if warn else "INFO")
+        self._events.append(event)
+
+    def set_failsafe(self, name: str, *, active: bool) -> None:
+        """Mark a failsafe as in force or cleared (the vehicle reports CRITICAL meanwhile)."""
+        if active:
+            self.failsafes.add(name)
+        else:
+            self.failsafes.discard(name)
+
+    def _battery_tick(self) -> None:
+        """Draw the period's energy; apply a battery failsafe's action (ArduSub's handler)."""
+        s = self.s
+        action = self.energy.tick(
+            t=self.t, dt=self._slow_divisor * self.dt,
+            thrust_n=self.model.propeller_thrust(float(s[I_N])),
+            speed_m_s=self._surge_through_water(),
+            armed=self.logic.armed, fs=self.settings.battery_failsafe,
+        )  # fmt: skip
+        if self.energy.level.value or self.energy.is_empty:
+            self.set_failsafe("battery", active=True)
+        if action is BattAction.SURFACE:
+            self.logic.set_mode(Mode.SURFACE, self.measurement)
+        elif action is BattAction.DISARM:
+            self.logic.arm(False, self.measurement)
+
+    def _pilot_tick(self) -> None:
+        """Expired overrides reach the modes; the pilot-input failsafe (FS_PILOT_INPUT)."""
+        pilot, settings = self.pilot, self.settings.pilot
+        change = pilot.check(t=self.t, settings=settings, in_pilot_mode=self.mode in PILOT_MODES)
+        if change is Transition.TRIGGERED:
+            self.set_failsafe("pilot", active=True)
+            self.notify("Lost manual control", Severity.CRITICAL)
+            self.logic.stop_propeller()
+            if settings.failsafe.action is PilotAction.DISARM:
+                self.logic.arm(False, self.measurement)
+        elif change is not None:
+            self.set_failsafe("pilot", active=False)
+        self.pilot_changed()
+
+    def pilot_changed(self) -> list[str]:
+        """Hand the pilot's channels to the modes when they changed; notes for ignored parts."""
+        if self._axes == NEUTRAL and self.pilot.rc.is_idle():
+            return []  # no pilot: the usual case for an AUV, kept cheap
+        axes = self.pilot.axes(t=self.t, settings=self.settings.pilot)
+        if axes == self._axes:
+            return []
+        self._axes = axes
+        notes = self.logic.manual(axes, self.measurement)
+        for note in notes:
+            self.notify(note, Severity.WARNING, key=note)
+        return notes
+
+    def _motor_test_tick(self) -> None:
+        test = self.motor_testing
+        if test is not None and self.t - test[1] > MOTOR_TEST_TIMEOUT_S:
+            self.motor_testing = None
+            self.notify("Motor test timed out!")
+            self.logic.arm(False, self.measurement)
+
+    def _bottom_contact(self) -> None:
+        """The hull reached the seafloor: an event, and the reaction the settings name."""
+        t, depth = (self.k + 1) * self.dt, float(self.s[I_Z])
+        self._emit(BottomContact(t=t, depth_m=depth))
+        action = self.settings.on_bottom_contact
+        if action is ContactAction.DISABLED:
+            return
+        self.notify(f"Bottom contact at {depth:.1f} m", Severity.WARNING, key="bottom-contact")
+        if action is ContactAction.SURFACE and self.logic.mode is not Mode.SURFACE:
+            # An AUV's abort: propeller off, rise on its positive buoyancy (a vehicle driving
+            # into the seabed cannot pitch up against it), SURFACE holding heading.
+            self.logic.set_mode(Mode.SURFACE, self.measurement)
+            self.logic.set_rpm(0.0)
+            self.notify("Bottom contact: abort, propeller off, surfacing", Severity.CRITICAL)
+
+    def _fault(self, exc: PlantFault) -> None:
+        """Plant fault: reset floating at the surface where it was, disarmed, SURFACE mode."""
+        self.faults += 1
+        old = self.s
+        psi = float(old[I_PSI]) if math.isfinite(old[I_PSI]) else 0.0
+        s = self.model.initial_state(heading_rad=psi)
+        for i in (I_X, I_Y):
+            s[i] = float(old[i]) if math.isfinite(old[i]) else 0.0
+        self.s = s
+        self.logic.armed = False
+        self.logic.set_mode(Mode.SURFACE, s)
+        self.ap_state = ap.initial_state(s)
+        self.command = ZERO_CMD
+        self.motor_testing = None
+        log.error("plant fault at t=%.2f s: %s", self.t, exc)
+        self._emit(Fault(t=self.t, text=str(exc)))
+        self.notify(f"Plant fault: {exc}", Severity.CRITICAL)
+        self.notify("Disarmed, reset floating at the surface", Severity.CRITICAL)
+
+    def _fault_of(self, s: np.ndarray, code: int) -> PlantFault:
+        """The plant's own exception (with its numbers) for a fault the compiled step found.
+
+        The plant step is repeated in Python with the command the compiled step computed
+        (its scratch holds the new controller state) to get the exception and its message.
+        """
+        cmd = command_of(self._work[2])
+        try:
+            self.model.step(s, (cmd.delta_s, cmd.delta_r, cmd.n), self.dt, self.current_ned)
+        except PlantFault as exc:
+            return exc
+        return PlantFault(FAULT_TEXT[code])
