@@ -31,13 +31,14 @@ in order, are listed in ``SERIES``:
 ==========================  ==============================================================
 
 Modules (those marked * import no rerun): ``files``* (file name, writability check,
-``RecordingError``), ``columns``* (buffered rows to plot columns), ``rows``* (the block of
-rows the engine writes itself), ``decimate``* (which steps a decimated recording keeps),
-``hull``* (hull mesh and fins), ``plan``* (mission items to a path), ``target``*
-(``--view``/``--connect`` targets), ``options``* (``RecorderConfig``, the flags), ``null``*
-(``NullRecorder``), ``scene`` (3D rows), ``world`` (mission, seafloor, current), ``batch``
-(rows to one sink), ``outlet`` (file and live sinks), ``live`` (viewer spawn, live stream),
-``blueprint`` (static content and layout), ``recorder`` (``Recorder``, loaded lazily).
+``RecordingError``), ``columns``* (buffered rows to plot columns), ``buffer``* (the rows not
+yet in the file), ``rows``* (the block of rows the engine writes itself), ``decimate``*
+(which steps a decimated recording keeps), ``hull``* (hull mesh and fins), ``plan``*
+(mission items to a path), ``target``* (``--view``/``--connect`` targets), ``options``*
+(``RecorderConfig``, the flags), ``null``* (``NullRecorder``), ``scene`` (3D rows), ``world``
+(mission, seafloor, current), ``batch`` (rows to one sink), ``outlet`` (file and live sinks),
+``live`` (viewer spawn, live stream), ``blueprint`` (static content and layout), ``recorder``
+(``Recorder``, loaded lazily).
 """
 
 from __future__ import annotations

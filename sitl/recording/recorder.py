@@ -35,7 +35,8 @@ import numpy as np
 import numpy.typing as npt
 
 from autopilot.state import N_STATE
-from sitl.recording.columns import buffered_rows, packed_row, setpoint_columns
+from sitl.recording.buffer import PACK_ROWS, RowBuffer
+from sitl.recording.columns import packed_row
 from sitl.recording.decimate import is_step, stride
 from sitl.recording.files import MIN_FREE_BYTES, RecordingError, check_writable
 from sitl.recording.options import RecorderConfig
@@ -59,9 +60,6 @@ POSE_RATE_HZ = 10.0
 SCENE_FRACTION = 0.5
 #: While the rerun side opens, the buffer is looked at this often (wall s).
 OPEN_POLL_S = 0.05
-#: Rows kept as the step's own arrays before their bytes join the buffer's (while they are
-#: still in the CPU's cache, and so that their memory is reused for the next steps' arrays).
-PACK_ROWS = 256
 
 
 class Recorder:
@@ -74,24 +72,16 @@ class Recorder:
     """
 
     __slots__ = (
-        "_armed",
+        "_buf",
         "_capacity",
-        "_changes",
         "_closed",
-        "_cmd",
-        "_cmds",
         "_config",
-        "_ctl",
-        "_ctl_bytes",
-        "_due_n",
         "_every_step",
         "_file_due_ns",
         "_full_n",
         "_hz",
         "_lock",
         "_meta",
-        "_mode",
-        "_n",
         "_next_flush_ns",
         "_opener",
         "_path",
@@ -99,33 +89,13 @@ class Recorder:
         "_prev",
         "_queued",
         "_rec_id",
-        "_row_cmd",
-        "_row_sp",
         "_rows",
         "_slot",
-        "_sp",
-        "_state",
-        "_state_bytes",
         "_step",
         "_stream",
         "_stride",
-        "_t",
         "_w0",
-        "_wall",
     )
-    # The buffer (``_start_buffer`` sets it up afresh after every file chunk).
-    _t: list[float]
-    _wall: list[int]
-    _state: list[Any]  # the steps' own float64 arrays (buffers ``bytes.join`` joins)
-    _ctl: list[Any]
-    _state_bytes: bytearray
-    _ctl_bytes: bytearray
-    _n: int
-    _due_n: int
-    _row_sp: Any
-    _row_cmd: Any
-    _changes: list[tuple[int, Any, str, bool]]
-    _cmds: list[tuple[int, Any]]
 
     def __init__(
         self, path: Path, *, config: RecorderConfig, rec_id: str, metadata: Mapping[str, str]
@@ -146,11 +116,7 @@ class Recorder:
         )
         #: Every step goes to the buffer (full rate, not closed): ``record_packed``'s fast path.
         self._every_step = self._stride == 1
-        self._start_buffer(sp=None, cmd=None)
-        self._cmd: Any = None  # command of the latest buffered row, None: the one its ctl holds
-        self._sp: Any = None  # setpoint of the latest buffered row
-        self._mode: Any = None  # mode (as given) of the latest buffered row
-        self._armed = True
+        self._buf = RowBuffer(self._full_n)
         self._step: tuple[Any, Any, bool] = (None, None, True)  # setpoint, mode, armed last step
         self._prev: tuple[Any, ...] | None = None  # the last step, if it was not buffered
         self._slot = -1
@@ -223,7 +189,7 @@ class Recorder:
             return None
         if self._rows is None:
             self._rows = StepRows(self._drain_rows)
-            self._rows.cap = max(1, min(BLOCK_ROWS, self._full_n - self._n))
+            self._rows.cap = max(1, min(BLOCK_ROWS, self._full_n - self._buf.n))
             self._rows.due_ns = self._next_flush_ns
         return self._rows
 
@@ -290,7 +256,8 @@ class Recorder:
         elif not self._closed:
             self._sample(t, state, ctl, command, setpoint if armed else None, mode, armed)
         if rows is not None:  # the next row written there is measured from this one
-            rows.cmd, rows.sp, rows.mode, rows.armed = self._cmd, self._sp, self._mode, self._armed
+            b = self._buf
+            rows.cmd, rows.sp, rows.mode, rows.armed = b.cmd, b.sp, b.mode, b.armed
 
     def _sample(
         self, t: float, state: Any, ctl: Any, command: Any, setpoint: Any, mode: Any,
@@ -316,26 +283,15 @@ class Recorder:
         mode: Any, armed: bool,
     ) -> None:  # fmt: skip
         """Buffer one step (setpoint None when disarmed); send when due."""
-        n = self._n
-        self._t.append(t)
-        self._wall.append(wall_ns)
-        self._state.append(state)
-        self._ctl.append(ctl)
-        if command is not self._cmd:
-            self._cmds.append((n, command))
-            self._cmd = command
-        if setpoint is not self._sp or mode is not self._mode or armed is not self._armed:
-            self._changes.append((n, setpoint, mode if isinstance(mode, str) else mode.name,
-                                  armed))  # fmt: skip
-            self._sp, self._mode, self._armed = setpoint, mode, armed
-        self._n = n = n + 1
-        if n >= self._due_n or wall_ns >= self._next_flush_ns:
-            self._due(n, wall_ns)
+        buf = self._buf
+        buf.put(t, wall_ns, state, ctl, command, setpoint, mode, armed)
+        if buf.n >= buf.due_n or wall_ns >= self._next_flush_ns:
+            self._due(buf.n, wall_ns)
 
     def _due(self, n: int, wall_ns: int) -> None:
         """Join the latest rows' bytes to the buffer's; send if full or due."""
-        self._pack()
-        self._due_n = min(n + PACK_ROWS, self._full_n)
+        self._buf.pack()
+        self._buf.due_n = min(n + PACK_ROWS, self._full_n)
         if n >= self._full_n or wall_ns >= self._next_flush_ns:
             self._flush(to_file=n >= self._full_n or wall_ns >= self._file_due_ns)
 
@@ -351,33 +307,12 @@ class Recorder:
                 return
             if n == 0:
                 return
-            self._pack()  # rows buffered one by one before these stay in front of them
-            base = self._n
-            self._t += t
-            self._wall += wall
-            self._state_bytes += values[:, :N_STATE].tobytes()
-            self._ctl_bytes += values[:, N_STATE:].tobytes()
-            for i, cmd in cmds:
-                if i < n:
-                    self._cmds.append((base + i, cmd))
-                    self._cmd = cmd
-            for i, sp, mode, armed in changes:
-                if i < n:
-                    name = mode if isinstance(mode, str) else mode.name
-                    self._changes.append((base + i, sp, name, armed))
-                    self._sp, self._mode, self._armed = sp, mode, armed
-            self._n = total = base + n
+            self._buf.add_block(n, t, wall, values, cmds, changes)
+            total = self._buf.n
             if total >= self._full_n or wall[-1] >= self._next_flush_ns:
                 self._flush(to_file=total >= self._full_n or wall[-1] >= self._file_due_ns)
-            rows.cap = max(1, min(BLOCK_ROWS, self._full_n - self._n))
+            rows.cap = max(1, min(BLOCK_ROWS, self._full_n - self._buf.n))
             rows.due_ns = self._next_flush_ns
-
-    def _pack(self) -> None:
-        """The rows still held as arrays to bytes (``columns.buffered_rows`` reads those)."""
-        states, ctls = self._state, self._ctl
-        self._state, self._ctl = [], []
-        self._state_bytes += b"".join(states)
-        self._ctl_bytes += b"".join(ctls)
 
     def event(self, t: float, text: str, *, level: str = "INFO") -> None:
         """Log a text event (mode change, command and ACK, STATUSTEXT, failsafe) at sim time t.
@@ -493,7 +428,7 @@ class Recorder:
 
         The opener thread starts here (on the second step); ``wait`` joins it.
         """
-        if self._stream is None and self._opener is None and (wait or self._n > 1):
+        if self._stream is None and self._opener is None and (wait or self._buf.n > 1):
             self._opener = threading.Thread(target=self._open_stream, name="rerun-open",
                                             daemon=True)  # fmt: skip
             self._opener.start()
@@ -509,7 +444,7 @@ class Recorder:
     def _flush(self, *, to_file: bool) -> None:
         """Send the buffered rows to the live viewer and, if ``to_file``, to the file."""
         with self._lock:
-            n = self._n
+            n = self._buf.n
             full = n + 1 >= self._capacity - 2
             st = self._ready(wait=full or self._closed)
             now = time.time_ns()
@@ -524,43 +459,17 @@ class Recorder:
             self._next_flush_ns = min(self._file_due_ns, live_due)
             if self._closed or n == 0 or not (live or to_file):
                 return
-            self._pack()
-            rows, state = buffered_rows(self._t[:n], self._wall[:n], self._state_bytes,
-                                        self._ctl_bytes, self._row_cmd, self._cmds,
-                                        w0_ns=self._w0)  # fmt: skip
-            sp = setpoint_columns(self._row_sp, self._changes, n)
-            st.send_buffer(rows=rows, state=state, changes=self._changes, sp=sp,
-                           w0_ns=self._w0, to_file=to_file, pose_hz=self._pose_hz,
-                           emptied=self._emptied(self._sp, self._cmd))  # fmt: skip
+            buf = self._buf
+            st.send_buffer(**buf.columns(self._w0), to_file=to_file, pose_hz=self._pose_hz,
+                           emptied=self._emptied(buf.sp, buf.cmd))  # fmt: skip
 
     def _emptied(self, sp_end: Any, cmd_end: Any) -> Callable[[], None]:
         """What starts an empty buffer once the file has had this one (idempotent)."""
 
         def empty() -> None:
-            self._start_buffer(sp=sp_end, cmd=cmd_end)
+            self._buf.restart(sp=sp_end, cmd=cmd_end)
 
         return empty
-
-    def _start_buffer(self, *, sp: Any, cmd: Any) -> None:
-        """An empty buffer whose row 0 has setpoint ``sp`` and command ``cmd`` in force.
-
-        Per row: its time, wall clock (ns), state and packed controller state; the latest
-        rows as the step's own arrays (kept, not copied: see ``record_packed``), the earlier
-        ones as their bytes, joined every ``PACK_ROWS`` rows (``_pack``).
-        """
-        self._t = []
-        self._wall = []
-        self._state = []
-        self._ctl = []
-        self._state_bytes, self._ctl_bytes = bytearray(), bytearray()
-        self._n = 0
-        self._due_n = min(PACK_ROWS, self._full_n)  # the row count that calls ``_due``
-        self._row_sp = sp  # setpoint in force at row 0 of the buffer
-        self._row_cmd = cmd  # command at row 0 (None: the one its ctl holds)
-        #: (row, setpoint in force or None when disarmed, mode name, armed) at each change
-        self._changes = []
-        #: (row, command or None) at each change of ``_cmd``
-        self._cmds = []
 
 
 _now_ns = time.time_ns
