@@ -5,9 +5,10 @@ and a new packed controller state every step, like the real step function; the c
 so the worst case) and then, if ``autopilot`` is importable, the real NDI autopilot, each as
 fast as possible, alternately with ``NullRecorder``, ``Recorder`` at every step (100 Hz) and
 ``Recorder`` at ``--record-hz 10`` (close included), and prints the best of each and the ratios
-(issue 20: decimating must make ``record`` cheaper, not dearer). Each step is recorded as the
-SITL's engine records it: ``Recorder.record_packed`` with the step's own state and packed
-controller-state arrays.
+(issue 20: decimating must make ``record`` cheaper, not dearer). Each step is handed over as
+a decimated recording takes it: ``Recorder.record_packed`` with the step's own state and
+packed controller-state arrays (at the full rate the SITL's engine writes its rows into the
+recorder's block itself instead; ``sitl_budget.py`` times the two in the SITL).
 
     python benchmarks/recording_overhead.py
 """
