@@ -107,3 +107,43 @@ def is_step(prev: Any, new: Any) -> bool:
         if abs(d) >= STEP_TOLERANCE[channel]:
             return True
     return False
+
+
+#: A buffered step: (t, wall ns, state, controller state, command, setpoint, mode, armed).
+Step = tuple[float, int, Any, Any, Any, Any, Any, bool]
+
+
+class Sampler:
+    """Which of a decimated recording's steps to buffer, one step at a time.
+
+    The first step of each 1/hz slot, and at a jump (``is_step``, a mode or arming change)
+    the step itself with the one before it, which is held back (``held``) until the next step
+    says whether it is needed.
+    """
+
+    __slots__ = ("_hz", "_last", "_slot", "held")
+
+    def __init__(self, hz: float) -> None:
+        """A sampler at ``hz`` (the recording rate)."""
+        self._hz = hz
+        self._last: tuple[Any, Any, bool] = (None, None, True)  # setpoint, mode, armed
+        self._slot = -1
+        #: The latest step, when it was not buffered (the end of a run buffers it too).
+        self.held: Step | None = None
+
+    def keep(self, step: Step) -> tuple[Step, ...]:
+        """The steps to buffer now, in order, for this step (none, it, or the held one and it)."""
+        t, setpoint, mode, armed = step[0], step[5], step[6], step[7]
+        sp0, mode0, armed0 = self._last
+        jumped = (
+            mode != mode0 or armed != armed0 or (setpoint is not sp0 and is_step(sp0, setpoint))
+        )
+        self._last = (setpoint, mode, armed)
+        slot = int(t * self._hz + 1e-6)
+        held = self.held
+        if jumped or slot != self._slot:
+            self._slot, self.held = slot, None
+            # the step before a jump: a vertical edge in the plots
+            return (held, step) if jumped and held is not None else (step,)
+        self.held = step  # kept aside, with its own wall time, in case the next step jumps
+        return ()

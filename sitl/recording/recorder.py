@@ -37,7 +37,7 @@ import numpy.typing as npt
 from autopilot.state import N_STATE
 from sitl.recording.buffer import PACK_ROWS, RowBuffer
 from sitl.recording.columns import packed_row
-from sitl.recording.decimate import is_step, stride
+from sitl.recording.decimate import Sampler, stride
 from sitl.recording.files import MIN_FREE_BYTES, RecordingError, check_writable
 from sitl.recording.options import RecorderConfig
 from sitl.recording.plan import check_environment
@@ -86,12 +86,10 @@ class Recorder:
         "_opener",
         "_path",
         "_pose_hz",
-        "_prev",
         "_queued",
         "_rec_id",
         "_rows",
-        "_slot",
-        "_step",
+        "_sampler",
         "_stream",
         "_stride",
         "_w0",
@@ -117,9 +115,7 @@ class Recorder:
         #: Every step goes to the buffer (full rate, not closed): ``record_packed``'s fast path.
         self._every_step = self._stride == 1
         self._buf = RowBuffer(self._full_n)
-        self._step: tuple[Any, Any, bool] = (None, None, True)  # setpoint, mode, armed last step
-        self._prev: tuple[Any, ...] | None = None  # the last step, if it was not buffered
-        self._slot = -1
+        self._sampler = Sampler(self._hz)  # the steps a decimated recording keeps
         self._rows: StepRows | None = None  # the engine's own rows (``step_rows``)
         self._closed = False
         self._lock = threading.RLock()
@@ -264,19 +260,9 @@ class Recorder:
         armed: bool,
     ) -> None:  # fmt: skip
         """A decimated step: buffered on the grid and at a jump (with the step before it)."""
-        sp0, mode0, armed0 = self._step
-        jumped = (
-            mode != mode0 or armed != armed0 or (setpoint is not sp0 and is_step(sp0, setpoint))
-        )
-        self._step = (setpoint, mode, armed)
-        slot = int(t * self._hz + 1e-6)
-        if jumped and self._prev is not None:
-            self._put(*self._prev)  # the step before the jump: a vertical edge in the plots
-        if jumped or slot != self._slot:
-            self._slot, self._prev = slot, None
-            self._put(t, _now_ns(), state, ctl, command, setpoint, mode, armed)
-        else:  # kept aside, with its own wall time, in case the next step jumps
-            self._prev = (t, _now_ns(), state, ctl, command, setpoint, mode, armed)
+        for step in self._sampler.keep((t, _now_ns(), state, ctl, command, setpoint, mode,
+                                        armed)):  # fmt: skip
+            self._put(*step)
 
     def _put(
         self, t: float, wall_ns: int, state: Any, ctl: Any, command: Any, setpoint: Any,
@@ -396,9 +382,9 @@ class Recorder:
             try:
                 if st is not None:
                     st.finish_interrupted()  # a flush this close interrupted: finish it first
-                if self._prev is not None:
-                    self._put(*self._prev)  # the last step, so the series end where the run did
-                    self._prev = None
+                held, self._sampler.held = self._sampler.held, None
+                if held is not None:
+                    self._put(*held)  # the last step, so the series end where the run did
                 self._flush(to_file=True)
             except Exception:
                 logger.exception("recording: final send failed; closing %s anyway", self._path)

@@ -18,7 +18,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from autopilot.types import PitchMode, Setpoint, SpeedMode, YawMode
 from sitl.recording import SERIES, Recorder, RecorderConfig, RecordingError, stride
-from sitl.recording.decimate import STEP_TOLERANCE, is_step
+from sitl.recording.decimate import STEP_TOLERANCE, Sampler, is_step
 from tests.sitl.rrd_read import read_column, read_scalars
 from tests.sitl.sim_harness import Harness
 from tests.sitl.vehicle.test_auto import SQUARE, upload
@@ -251,3 +251,15 @@ def test_review_reads_a_decimated_file_like_a_full_one(pair: Pair) -> None:
             a, b = getattr(f, name), getattr(d, name)
             if math.isfinite(a):
                 assert abs(a - b) <= GRID_S + TIME_TOL_S, f"{name}: want {a} (± {GRID_S}) got {b}"
+
+
+def test_the_sampler_keeps_the_grid_and_each_jump_with_the_step_before() -> None:
+    sampler = Sampler(10.0)  # 10 Hz of 100 Hz steps
+    kept = []
+    for k in range(25):
+        mode = "GUIDED" if k >= 15 else "MANUAL"  # a jump at step 15, off the grid
+        step = (k * 0.01, k, None, None, None, None, mode, True)
+        kept += [s[1] for s in sampler.keep(step)]
+    assert kept == [0, 10, 14, 15, 20], f"want the grid, step 15 and the one before got {kept}"
+    assert sampler.held is not None, "want the last step held for the end of the run"
+    assert sampler.held[1] == 24, f"want step 24 held got {sampler.held[1]}"
