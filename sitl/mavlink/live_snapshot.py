@@ -18,7 +18,7 @@ from typing import Any
 from autopilot.state import I_X, I_Y
 from sitl.geo import lat_lon_e7
 from sitl.mavlink.nav_telemetry import ground_velocity, nav_view
-from sitl.mavlink.snapshot import MissionStatus, Snapshot
+from sitl.mavlink.snapshot import AutoTarget, BatteryView, MissionStatus, PilotView, Snapshot
 from sitl.mavlink.state_values import ned_velocity
 
 
@@ -60,6 +60,41 @@ def _rc(sn: Any) -> tuple[int, ...]:
     return channels
 
 
+def _pilot(sn: Any) -> PilotView:
+    """The joystick's gain and holds, for NAMED_VALUE_FLOAT."""
+    joy = sn._vehicle.sim.pilot.joystick
+    return PilotView(gain=joy.gain, input_hold=joy.input_hold, roll_pitch=joy.roll_pitch)
+
+
+def _battery(sn: Any) -> BatteryView | None:
+    """The pack for BATTERY_STATUS / SYS_STATUS (None: no battery modelled)."""
+    energy = sn._vehicle.sim.energy
+    p = energy.params
+    if p is None:
+        return None
+    st = energy.state
+    return BatteryView(
+        voltage_v=st.voltage_v, current_a=st.current_a, used_mah=st.used_ah * 1000.0,
+        used_wh=st.used_wh, remaining=st.soc(p), time_remaining_s=st.time_remaining_s(p),
+        level=int(energy.level), is_empty=energy.is_empty,
+    )  # fmt: skip
+
+
+def _auto_target(sn: Any) -> AutoTarget | None:
+    """AUTO's (or a goto's) guidance as telemetry, None when neither runs."""
+    sim = sn._vehicle.sim
+    ref = sim.auto_reference()
+    if ref is None:
+        return None
+    lat = lon = None
+    if ref.target is not None:
+        lat, lon = lat_lon_e7(ref.target.north, ref.target.east, origin=sim.origin)
+    return AutoTarget(
+        lat_e7=lat, lon_e7=lon, depth=ref.depth, nav_bearing=ref.heading,
+        target_bearing=ref.target_bearing, wp_dist=ref.wp_dist, cross_track=ref.cross_track,
+    )  # fmt: skip
+
+
 def _rho_g(sn: Any) -> float:
     p = sn._vehicle.sim.model.params
     rho_g: float = p.rho * p.g
@@ -85,13 +120,13 @@ FIELDS: dict[str, Callable[[Any], Any]] = {
     "targets": lambda sn: sn._vehicle.sim.targets(),
     "rtf": lambda sn: sn._vehicle.rtf,
     "mission": _mission,
-    "auto": lambda sn: sn._vehicle.auto_target(),
+    "auto": _auto_target,
     "home_ned": lambda sn: sn._vehicle.sim.home_ned(),
     "sysid": lambda sn: sn._vehicle.ids.sysid,
-    "battery": lambda sn: sn._vehicle.battery_view(),
+    "battery": _battery,
     "rc": _rc,
     "servo_functions": lambda sn: tuple(sn._vehicle.servo_functions),
-    "pilot": lambda sn: sn._vehicle.pilot_view(),
+    "pilot": _pilot,
     "imu": lambda sn: sn._vehicle.sim.imu(),
     "surface_depth_m": lambda sn: sn._vehicle.sim.settings.surface_depth_m,
     "nav": lambda sn: nav_view(sn._vehicle.sim),

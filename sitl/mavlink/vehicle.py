@@ -20,18 +20,18 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from sitl import __version__
 from sitl.core import Simulation
-from sitl.geo import lat_lon_e7
 from sitl.mavlink.addressing import Ids
 from sitl.mavlink.dispatch import Dispatcher
 from sitl.mavlink.encoders import ENCODERS, Encoded
 from sitl.mavlink.framing import Values, message
+from sitl.mavlink.gcs_watch import GcsWatch
 from sitl.mavlink.link import Link, LinkSet
 from sitl.mavlink.live_snapshot import LiveSnapshot
 from sitl.mavlink.mission_protocol import MissionProtocol
 from sitl.mavlink.param_store import ParamStore
 from sitl.mavlink.paramdefs import build_params
 from sitl.mavlink.pilot_telemetry import DEFAULT_SERVO_FUNCTIONS
-from sitl.mavlink.snapshot import AutoTarget, BatteryView, PilotView, Snapshot
+from sitl.mavlink.snapshot import Snapshot
 from sitl.mavlink.state_telemetry import ALL as ALL_STATE_MESSAGES
 from sitl.mavlink.state_telemetry import BITS as STATE_BITS
 from sitl.mavlink.state_telemetry import StateFramer, framed_bits, servo_outputs
@@ -44,11 +44,8 @@ from sitl.vehicle import (
     HomeMoved,
     ItemReached,
     MissionCurrent,
-    Mode,
     Notice,
-    Severity,
 )  # fmt: skip
-from sitl.vehicle.failsafe import ACTION_TEXT, GcsAction, Transition, gcs_transition
 
 log = logging.getLogger(__name__)
 
@@ -58,8 +55,6 @@ Pending = tuple[Link, int, tuple[Any, ...] | None, list[tuple[int, Values]]]
 
 #: How often the mission protocol's retry timers run (s of simulated time).
 MISSION_POLL_S = 0.1
-#: The failsafe's name in the core's set of failsafes in force.
-GCS_FAILSAFE = "gcs"
 
 
 class MavlinkVehicle:
@@ -77,8 +72,8 @@ class MavlinkVehicle:
         self.wall_now = 0.0  # set by the loop before each step
         self.rtf = 0.0  # achieved real-time factor, measured by the loop
         self.last_heartbeat_wall = -math.inf
-        self.last_gcs_heartbeat_wall: float | None = None
-        self.last_gcs_heartbeat_t: float | None = None
+        #: When the ground station was last heard (the GCS failsafe, ``gcs_watch``).
+        self.gcs = GcsWatch()
         #: SERVO1..8_FUNCTION: what each output of SERVO_OUTPUT_RAW carries.
         self.servo_functions = list(DEFAULT_SERVO_FUNCTIONS)
         limits = sim.logic.limits
@@ -297,37 +292,6 @@ class MavlinkVehicle:
         """Telemetry view of the current step (every field computed now)."""
         return LiveSnapshot(self).filled()
 
-    def pilot_view(self) -> PilotView:
-        """The joystick's gain and holds, for NAMED_VALUE_FLOAT."""
-        joy = self.sim.pilot.joystick
-        return PilotView(gain=joy.gain, input_hold=joy.input_hold, roll_pitch=joy.roll_pitch)
-
-    def battery_view(self) -> BatteryView | None:
-        """The pack for BATTERY_STATUS / SYS_STATUS (None: no battery modelled)."""
-        energy = self.sim.energy
-        p = energy.params
-        if p is None:
-            return None
-        st = energy.state
-        return BatteryView(
-            voltage_v=st.voltage_v, current_a=st.current_a, used_mah=st.used_ah * 1000.0,
-            used_wh=st.used_wh, remaining=st.soc(p), time_remaining_s=st.time_remaining_s(p),
-            level=int(energy.level), is_empty=energy.is_empty,
-        )  # fmt: skip
-
-    def auto_target(self) -> AutoTarget | None:
-        """AUTO's (or a goto's) guidance as telemetry, None when neither runs."""
-        ref = self.sim.auto_reference()
-        if ref is None:
-            return None
-        lat = lon = None
-        if ref.target is not None:
-            lat, lon = lat_lon_e7(ref.target.north, ref.target.east, origin=self.sim.origin)
-        return AutoTarget(
-            lat_e7=lat, lon_e7=lon, depth=ref.depth, nav_bearing=ref.heading,
-            target_bearing=ref.target_bearing, wp_dist=ref.wp_dist, cross_track=ref.cross_track,
-        )  # fmt: skip
-
     def message_now(self, msgid: int) -> Any:
         """One message as it would be streamed now (REQUEST_MESSAGE), a pymavlink object.
 
@@ -357,32 +321,12 @@ class MavlinkVehicle:
 
     # ----------------------------------------------------------------- GCS failsafe
     def _gcs_heartbeat(self) -> None:
-        self.last_gcs_heartbeat_wall = self.wall_now
-        self.last_gcs_heartbeat_t = self.sim.t
+        self.gcs.heard(wall_now=self.wall_now, t=self.sim.t)
 
     def check_failsafes(self) -> None:
         """Run the GCS-failsafe check once (the loop calls this a few times per second)."""
-        sim = self.sim
-        fs = sim.settings.gcs_failsafe
-        last = self.last_gcs_heartbeat_t if fs.sim_clock else self.last_gcs_heartbeat_wall
-        now = sim.t if fs.sim_clock else self.wall_now
-        active = GCS_FAILSAFE in sim.failsafes
-        change = gcs_transition(fs, silence_s=None if last is None else now - last,
-                                is_active=active, is_armed=sim.armed)  # fmt: skip
-        if change is Transition.TRIGGERED:
-            sim.set_failsafe(GCS_FAILSAFE, active=True)
-            gcs = int(self.params.get("MAV_GCS_SYSID"))
-            sim.notify(f"MYGCS: {gcs}, heartbeat lost: {ACTION_TEXT[fs.action]}",
-                       Severity.CRITICAL)  # fmt: skip
-            if fs.action is GcsAction.DISARM:
-                sim.disarm()
-            elif fs.action in (GcsAction.DEPTH_HOLD, GcsAction.SURFACE):
-                sim.set_mode(Mode.ALT_HOLD if fs.action is GcsAction.DEPTH_HOLD else Mode.SURFACE)
-        elif change is Transition.CLEARED:
-            sim.set_failsafe(GCS_FAILSAFE, active=False)
-            sim.notify("GCS Failsafe Cleared", Severity.NOTICE)
-        elif change is Transition.RESET:
-            sim.set_failsafe(GCS_FAILSAFE, active=False)
+        self.gcs.check(self.sim, wall_now=self.wall_now,
+                       gcs_sysid=lambda: int(self.params.get("MAV_GCS_SYSID")))  # fmt: skip
         self._send_events()
 
     # ----------------------------------------------------------------- parameters, reboot
@@ -412,7 +356,7 @@ class MavlinkVehicle:
         self.sim.reboot()
         self.links.reset_streams()
         self.missions.abort_transfer()
-        self.last_gcs_heartbeat_wall = self.last_gcs_heartbeat_t = None
+        self.gcs.forget()
         if self.store.exists():
             self._count_boot()
         boot = int(self.params.get("STAT_BOOTCNT"))
