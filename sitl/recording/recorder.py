@@ -178,8 +178,9 @@ class Recorder:
 
         At the full rate every step is a row, so the engine fills the block and the recorder
         takes it every few hundred steps or when a send is due; a decimated recording picks
-        its steps one by one (``record_packed``). Changes are measured from the latest
-        buffered row: use this or ``record_packed``/``record`` for a run, not both at once.
+        its steps one by one (``record_packed``). ``record_packed`` and ``record`` drain the
+        block first and the block's next change is measured from their row, so a caller may
+        mix them.
         """
         if not self._every_step:
             return None
