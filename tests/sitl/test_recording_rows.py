@@ -147,3 +147,17 @@ def test_a_closed_recorder_costs_the_steps_no_drains(tmp_path: Path) -> None:
     assert drains[0] <= 4, f"want a drain at most every {BLOCK_ROWS} steps got {drains[0]} in 768"
     t, _ = read_scalars(tmp_path / "closed.rrd", "/control/depth_m")
     assert t[-1] == pytest.approx(0.1), f"want the file to end at the close (t=0.10) got {t[-1]}"
+
+
+def test_a_step_handed_over_between_the_engines_rows_keeps_its_place(tmp_path: Path) -> None:
+    rec = _open(tmp_path / "mixed.rrd")
+    sim = simulation(recorder=rec)
+    sim.step(100)
+    rec.record_packed(sim.t + 0.005, sim.s.copy(), sim._st.copy(), sim.command, sim.setpoint,
+                      sim.mode, sim.armed)  # fmt: skip
+    sim.step(100)
+    rec.close()
+    t, _ = read_scalars(tmp_path / "mixed.rrd", "/control/depth_m")
+    want = sorted([k * 0.01 for k in range(201)] + [1.005])
+    assert len(t) == len(want), f"want {len(want)} rows got {len(t)}"
+    assert np.allclose(t, want, atol=1e-9), f"want the rows in time order got {t[98:104]}"
