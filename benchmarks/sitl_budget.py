@@ -20,7 +20,8 @@ before timing. Rows, interleaved round by round, best of N, wall microseconds pe
   from the Python encoders, no recording (adds the telemetry);
 * the same with recording on (adds the recorder's per-step row and rerun's threads);
 * the same with each step handed to the recorder in a call of its own
-  (``Recorder.record_packed``, as a decimated recording and the engine before
+  (``Recorder.record_packed``, as a decimated recording does: it copies the step into the
+  block; the engine before
   ``sitl.recording.rows`` do), against the engine writing its rows itself;
 * a ceiling: recording on, only the compiled messages sent, the others free (what any
   further work on the Python encoders could reach at best), and the same without recording;

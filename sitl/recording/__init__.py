@@ -1,8 +1,8 @@
 """Rerun recording sink: every SITL run leaves an ``.rrd`` file laid out like the paper's figures.
 
 This package is the only part of ``sitl`` that imports rerun. The engine writes each physics
-step's row into a block of the recorder's (``rows``; ``record`` takes a step as values and only
-appends to buffers); the rows go to the file in large chunks
+step's row into a block of the recorder's (``rows``; ``record`` writes a step given as values
+into the same block); the rows go to the file in large chunks
 (``FILE_CHUNK_SIM_S`` of simulation or ``FILE_WALL_S`` of wall time) and, with a live view
 (``--view``, ``--connect``), to the viewer every ``LIVE_WALL_S`` through a worker thread that
 never blocks the loop. ``--record-hz N`` keeps the series at N Hz, with events, mode/arming

@@ -2,10 +2,10 @@
 
 At the full rate the engine writes each step's row into a block of the recorder's itself
 (``step_rows``, ``sitl.recording.rows``: the compiled step writes it), and the recorder takes
-the block into its buffer every few hundred steps; ``record_packed`` takes one step at a time
-(a decimated recording, other callers) and only appends references to the step's own arrays
-to lists (about 0.4 us; issues 5 and 17: logging must not slow the loop). The columns are
-decoded from the buffer, vectorised, when they are sent (``columns.buffered_rows``). The
+the block into its buffer every few hundred steps (issues 5 and 17: logging must not slow the
+loop); ``record_packed`` takes one step at a time (a decimated recording, other callers) and
+copies it into the same block. The columns are decoded from the buffer, vectorised, when
+they are sent (``columns.buffered_rows``). The
 file gets the rows in chunks of ``FILE_CHUNK_SIM_S`` of simulation, or after ``FILE_WALL_S`` of
 wall time if that comes first: every chunk costs about 2.4 kB per entity in the file (its Arrow
 schema), so few large chunks keep the file small and its size per simulated hour nearly
@@ -35,7 +35,7 @@ import numpy as np
 import numpy.typing as npt
 
 from autopilot.state import N_STATE
-from sitl.recording.buffer import PACK_ROWS, RowBuffer
+from sitl.recording.buffer import RowBuffer
 from sitl.recording.columns import packed_row
 from sitl.recording.decimate import Sampler, stride
 from sitl.recording.files import MIN_FREE_BYTES, RecordingError, check_writable
@@ -114,14 +114,16 @@ class Recorder:
         )
         #: Every step goes to the buffer (full rate, not closed): ``record_packed``'s fast path.
         self._every_step = self._stride == 1
-        self._buf = RowBuffer(self._full_n)
+        self._buf = RowBuffer()
         self._sampler = Sampler(self._hz)  # the steps a decimated recording keeps
-        self._rows: StepRows | None = None  # the engine's own rows (``step_rows``)
+        #: The rows being written, by the engine itself or by ``_put``, before the buffer.
+        self._rows = StepRows(self._drain_rows)
         self._closed = False
         self._lock = threading.RLock()
         self._w0 = time.time_ns()
         self._file_due_ns = self._w0 + int(FILE_WALL_S * 1e9)
         self._next_flush_ns = 0  # the first steps look at once: the second one opens rerun
+        self._rows.cap = min(BLOCK_ROWS, self._full_n)
 
     @classmethod
     def open(
@@ -178,17 +180,10 @@ class Recorder:
 
         At the full rate every step is a row, so the engine fills the block and the recorder
         takes it every few hundred steps or when a send is due; a decimated recording picks
-        its steps one by one (``record_packed``). ``record_packed`` and ``record`` drain the
-        block first and the block's next change is measured from their row, so a caller may
-        mix them.
+        its steps one by one (``record_packed``). ``record_packed`` and ``record`` write their
+        row into the same block, so a caller may mix them.
         """
-        if not self._every_step:
-            return None
-        if self._rows is None:
-            self._rows = StepRows(self._drain_rows)
-            self._rows.cap = max(1, min(BLOCK_ROWS, self._full_n - self._buf.n))
-            self._rows.due_ns = self._next_flush_ns
-        return self._rows
+        return self._rows if self._every_step else None
 
     def record(
         self,
@@ -227,10 +222,12 @@ class Recorder:
         mode: Any,
         armed: bool,
     ) -> None:
-        """Record one physics step from the engine's own vectors (about 0.4 us).
+        """Record one physics step from the engine's own vectors.
 
-        The arrays are kept, not copied: the caller hands over arrays it never writes again
-        (the engine makes a new state and controller state every step).
+        A decimated recording keeps the arrays until the next step says whether it needs
+        them, so the caller hands over arrays it never writes again (the engine makes a new
+        state and controller state every step); a kept step is copied into the block of rows
+        (``step_rows``).
 
         Args:
             t: Simulated time k*dt (s).
@@ -244,17 +241,11 @@ class Recorder:
                 ``name`` is logged).
             armed: Whether the vehicle is armed (see ``record``).
         """
-        rows = self._rows
-        if rows is not None and rows.n:
-            self._drain_rows()  # the rows written before this one come first
         if self._every_step:
             self._put(t, _now_ns(), state, ctl, command, setpoint if armed else None, mode,
                       armed)  # fmt: skip
         elif not self._closed:
             self._sample(t, state, ctl, command, setpoint if armed else None, mode, armed)
-        if rows is not None:  # the next row written there is measured from this one
-            b = self._buf
-            rows.cmd, rows.sp, rows.mode, rows.armed = b.cmd, b.sp, b.mode, b.armed
 
     def _sample(
         self, t: float, state: Any, ctl: Any, command: Any, setpoint: Any, mode: Any,
@@ -269,27 +260,19 @@ class Recorder:
         self, t: float, wall_ns: int, state: Any, ctl: Any, command: Any, setpoint: Any,
         mode: Any, armed: bool,
     ) -> None:  # fmt: skip
-        """Buffer one step (setpoint None when disarmed); send when due."""
-        buf = self._buf
-        buf.put(t, wall_ns, state, ctl, command, setpoint, mode, armed)
-        if buf.n >= buf.due_n or wall_ns >= self._next_flush_ns:
-            self._due(buf.n, wall_ns)
-
-    def _due(self, n: int, wall_ns: int) -> None:
-        """Join the latest rows' bytes to the buffer's; send if full or due."""
-        self._buf.pack()
-        self._buf.due_n = min(n + PACK_ROWS, self._full_n)
-        if n >= self._full_n or wall_ns >= self._next_flush_ns:
-            self._flush(to_file=n >= self._full_n or wall_ns >= self._file_due_ns)
+        """One step into the block, as the engine writes its own (setpoint None when disarmed)."""
+        rows = self._rows
+        row = rows.data[rows.n]
+        row[:N_STATE] = state
+        row[N_STATE:] = ctl
+        rows.put(t, command, setpoint, mode, armed, wall_ns=wall_ns)
 
     def _drain_rows(self) -> None:
-        """The engine's block (``step_rows``) into the buffer: the rows ``_put`` would give."""
+        """The rows written so far (``step_rows``, ``_put``) into the buffer; send when due."""
         rows = self._rows
-        if rows is None:
-            return
         with self._lock:
             n, t, wall, values, cmds, changes = rows.take()
-            if not self._every_step:  # closed: nothing more goes to the file, or is due
+            if self._closed:  # nothing more goes to the file, or is due
                 rows.cap, rows.due_ns = BLOCK_ROWS, 2**62
                 return
             if n == 0:
@@ -386,6 +369,7 @@ class Recorder:
                 held, self._sampler.held = self._sampler.held, None
                 if held is not None:
                     self._put(*held)  # the last step, so the series end where the run did
+                    self._drain_rows()
                 self._flush(to_file=True)
             except Exception:
                 logger.exception("recording: final send failed; closing %s anyway", self._path)

@@ -9,8 +9,9 @@ step that ran no compiled step (disarmed, a fault, the ocean moving the hull) wr
 ``sitl.core.compiled.put_row``, and ``put`` adds the row's times and what changed at it (the
 command when the controller state does not hold it, the setpoint, the mode, arming). Every
 ``cap`` rows, or when the recorder's next send is due in wall time, the recorder takes the
-block (``drain``) into its buffer as the rows ``Recorder.record_packed`` would have given,
-so the file is the same (``tests/sitl/test_recording_rows.py``).
+block (``drain``) into its buffer. A step handed to ``Recorder.record_packed`` is written
+into the same block (a numpy copy of its arrays, then ``put``), so the file is the same
+either way (``tests/sitl/test_recording_rows.py``).
 
 One writer: the thread stepping the engine. The recorder drains from that thread (``put``
 calls it) or from ``close``; the rows below ``n`` are always complete.
@@ -67,20 +68,25 @@ class StepRows:
         self.armed = True
         self.drain = drain
 
-    def put(self, t: float, cmd: Any, sp: Any, mode: Any, armed: bool) -> None:
-        """Row ``n`` (its values already in ``data``) is the step at ``t``, now: keep it.
+    def put(
+        self, t: float, cmd: Any, sp: Any, mode: Any, armed: bool, *, wall_ns: int | None = None
+    ) -> None:
+        """Row ``n`` (its values already in ``data``) is the step at ``t``: keep it.
 
         Args:
-            t: Simulated time (s); the row's wall clock is read here.
+            t: Simulated time (s).
             cmd: The command sent to the plant when the row's controller state does not hold
                 it (disarmed, a motor test), else None.
             sp: The setpoint in force (None while disarmed: no channel is in force).
             mode: The active mode (its ``name`` is recorded).
             armed: Whether the vehicle is armed.
+            wall_ns: The row's wall clock (ns); None: read now.
         """
         i = self.n
         self.t.append(t)
-        self.wall.append(wall_ns := _now_ns())
+        if wall_ns is None:
+            wall_ns = _now_ns()
+        self.wall.append(wall_ns)
         if cmd is not self.cmd:
             self.cmds.append((i, cmd))
             self.cmd = cmd
