@@ -169,12 +169,9 @@ def measured_vehicle_step_row(s, x, sp, g, st, ci, cp, vc, dt, dt_ctl, work, row
 @kernel
 def put_row(rows, i, s, st):  # type: ignore[no-untyped-def]
     """Row ``i`` of a recording block (``sitl.recording.rows``): the state, then ``st``."""
-    r = rows[i]
     n = s.shape[0]
-    for j in range(n):
-        r[j] = s[j]
-    for j in range(st.shape[0]):
-        r[n + j] = st[j]
+    _copy(s, rows[i, :n])
+    _copy(st, rows[i, n : n + st.shape[0]])
 
 
 @kernel
