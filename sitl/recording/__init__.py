@@ -5,8 +5,9 @@ step's row into a block of the recorder's (``rows``; ``record`` writes a step gi
 into the same block); the rows go to the file in large chunks
 (``FILE_CHUNK_SIM_S`` of simulation or ``FILE_WALL_S`` of wall time) and, with a live view
 (``--view``, ``--connect``), to the viewer every ``LIVE_WALL_S`` through a worker thread that
-never blocks the loop. ``--record-hz N`` keeps the series at N Hz, with events, mode/arming
-changes and setpoint steps at their exact steps (``decimate``).
+never blocks the loop; ``remus-sitl`` does that in a recording process of its own
+(``process``) unless ``--record-inline``. ``--record-hz N`` keeps the series at N Hz, with
+events, mode/arming changes and setpoint steps at their exact steps (``decimate``).
 
 Entities (timelines ``sim_time`` = k*dt as a duration, ``wall_time`` = exact ns timestamps;
 the 3D scene is on ``sim_time`` only). Each plot is one vector ``Scalars`` entity; its series,
@@ -35,7 +36,9 @@ Modules (those marked * import no rerun): ``files``* (file name, writability che
 yet in the file), ``rows``* (the block of rows the engine writes itself), ``decimate``*
 (which steps a decimated recording keeps), ``hull``* (hull mesh and fins), ``plan``*
 (mission items to a path), ``target``* (``--view``/``--connect`` targets), ``options``*
-(``RecorderConfig``, the flags), ``null``* (``NullRecorder``), ``scene`` (3D rows), ``world``
+(``RecorderConfig``, the flags), ``null``* (``NullRecorder``), ``writer``* (the back end:
+the buffer, its sends, the rerun side), ``process``* (the back end in a recording process of
+its own, ``child``* its entry point), ``scene`` (3D rows), ``world``
 (mission, seafloor, current), ``batch`` (rows to one sink), ``outlet`` (file and live sinks),
 ``live`` (viewer spawn, live stream), ``blueprint`` (static content and layout), ``recorder``
 (``Recorder``, loaded lazily).
@@ -45,7 +48,6 @@ from __future__ import annotations
 
 from typing import Any
 
-from sitl.recording.columns import SERIES
 from sitl.recording.decimate import stride
 from sitl.recording.files import MIN_FREE_BYTES, RecordingError, default_recording_path
 from sitl.recording.null import NullRecorder
@@ -77,6 +79,10 @@ _LIVE_NAMES = frozenset({"find_viewer"})
 
 
 def __getattr__(name: str) -> Any:
+    if name == "SERIES":  # the plot layout: loads the autopilot's packing (numba)
+        from sitl.recording.columns import SERIES
+
+        return SERIES
     if name in _RECORDER_NAMES:
         from sitl.recording import recorder
 

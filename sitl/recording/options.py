@@ -39,6 +39,9 @@ class RecorderConfig:
         freeze_gc: Once rerun is loaded, freeze the objects it brought out of the cyclic
             garbage collector (``gc.freeze``), as the SITL loop froze those loaded before
             its first HEARTBEAT: a full collection over them would stall a step now and then.
+        process: Write the file in a recording process of its own (``process``): the
+            columns and rerun run on another core, the loop only hands its rows over.
+            False: in this process (``writer.Writer``), as a library user expects.
     """
 
     record_hz: float | None = None
@@ -47,6 +50,7 @@ class RecorderConfig:
     hull_length_m: float = 1.33
     hull_diameter_m: float = 0.191
     freeze_gc: bool = False
+    process: bool = False
 
 
 def quiet_rerun_connection_logs() -> None:
@@ -82,7 +86,7 @@ def _connect(text: str) -> LiveTarget:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    """``--view [PORT]``, ``--connect URL`` and ``--record-hz N`` (docs/recordings.md)."""
+    """``--view [PORT]``, ``--connect URL``, ``--record-hz N``, ``--record-inline``."""
     live = p.add_mutually_exclusive_group()
     live.add_argument(
         "--view",
@@ -106,12 +110,20 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="record the time series at N Hz, a divisor of the 100 Hz physics rate (default: "
         "every step); events, mode changes and setpoint steps stay exact",
     )
+    p.add_argument(
+        "--record-inline",
+        action="store_true",
+        help="write the recording in the SITL's own process instead of a recording process "
+        "of its own (less memory; the loop then pauses for each file chunk)",
+    )
 
 
 def check_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
     """Exit with a usage error for flags that need a recording when there is none."""
-    if getattr(args, "no_record", False) and (args.view or args.connect or args.record_hz):
-        parser.error("--view, --connect and --record-hz need a recording: drop --no-record")
+    if getattr(args, "no_record", False) and (args.view or args.connect or args.record_hz
+                                              or args.record_inline):  # fmt: skip
+        parser.error("--view, --connect, --record-hz and --record-inline need a recording: "
+                     "drop --no-record")  # fmt: skip
 
 
 def config_from_args(args: argparse.Namespace, *, model: Any, dt: float) -> RecorderConfig:
@@ -132,4 +144,5 @@ def config_from_args(args: argparse.Namespace, *, model: Any, dt: float) -> Reco
         hull_length_m=model.params.length,
         hull_diameter_m=model.params.diameter,
         freeze_gc=True,  # the SITL process (its loop freezes the start-up objects too)
+        process=not getattr(args, "record_inline", False),  # a recording process (issue 17)
     )

@@ -282,8 +282,9 @@ CHILD = textwrap.dedent("""
     import signal, sys, numpy as np
     from pathlib import Path
     from types import SimpleNamespace as NS
-    from sitl.recording import Recorder
-    rec = Recorder.open(Path(sys.argv[1]), metadata={"test": "sigterm"})
+    from sitl.recording import Recorder, RecorderConfig
+    rec = Recorder.open(Path(sys.argv[1]), metadata={"test": "sigterm"},
+                        config=RecorderConfig(process=sys.argv[2] == "process"))
     def finish(signum, frame):
         rec.close()
         print(k, flush=True)  # steps recorded (the one being recorded may be in or out)
@@ -301,11 +302,12 @@ CHILD = textwrap.dedent("""
 """)
 
 
-def test_sigterm_with_close_handler_leaves_a_verified_file(tmp_path: Path) -> None:
+@pytest.mark.parametrize("back", ["inline", "process"])
+def test_sigterm_with_close_handler_leaves_a_verified_file(tmp_path: Path, back: str) -> None:
     path = tmp_path / "term.rrd"
     root = Path(__file__).resolve().parents[2]
     proc = subprocess.Popen(
-        [sys.executable, "-c", CHILD, str(path)],
+        [sys.executable, "-c", CHILD, str(path), back],
         cwd=root,
         env={"PYTHONPATH": str(root), "PATH": "/usr/bin:/bin"},
         stdout=subprocess.PIPE,
@@ -362,7 +364,7 @@ class _CloseInSend:
 def test_a_close_inside_a_flush_finishes_it(tmp_path: Path, after: int) -> None:
     path = tmp_path / "reentrant.rrd"
     rec = Recorder.open(path, metadata={})
-    stream = rec._ready(wait=True)  # open the rerun side now, to wrap its file sink
+    stream = rec._back._ready(wait=True)  # open the rerun side now, to wrap its file sink
     stream.file = _CloseInSend(stream.file, rec, after)
     cmd, refs, s = ActuatorCommand(delta_s=0.0, delta_r=0.0, n=0.0), ap_state(), np.zeros(15)
     k = 0

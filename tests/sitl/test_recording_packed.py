@@ -21,7 +21,7 @@ import pytest
 
 from autopilot.layout import unpack_state
 from sitl.recording import Recorder, RecorderConfig
-from sitl.recording import recorder as recorder_module
+from sitl.recording import writer as writer_module
 from tests.sitl.recorded_flight import (
     DEPTH_STEPS_AT_S,
     DT_S,
@@ -72,7 +72,7 @@ def files(tmp_path_factory: pytest.TempPathFactory) -> dict[str, tuple[Path, Pat
     """(packed, valued) recording of one flight at each rate of ``RATES``."""
     d = tmp_path_factory.mktemp("packed")
     mp = pytest.MonkeyPatch()
-    mp.setattr(recorder_module, "FILE_CHUNK_SIM_S", CHUNK_SIM_S)
+    mp.setattr(writer_module, "FILE_CHUNK_SIM_S", CHUNK_SIM_S)
     try:
         paths = {k: (d / f"packed-{k}.rrd", d / f"valued-{k}.rrd") for k in RATES}
         recs = {k: tuple(_open(p, RATES[k]) for p in pair) for k, pair in paths.items()}

@@ -19,8 +19,8 @@ import pytest
 
 from sitl.core import simulation
 from sitl.recording import Recorder, RecorderConfig
-from sitl.recording import recorder as recorder_module
 from sitl.recording import rows as rows_module
+from sitl.recording import writer as writer_module
 from sitl.recording.rows import BLOCK_ROWS, ROW_WIDTH, StepRows
 from tests.sitl.recorded_flight import fly, same_rows
 from tests.sitl.rrd_read import read_scalars
@@ -48,7 +48,7 @@ def files(tmp_path_factory: pytest.TempPathFactory) -> dict[str, tuple[Path, Pat
     """(rows, one by one) recordings of the flight in each water of ``OCEANS``."""
     d = tmp_path_factory.mktemp("rows")
     mp = pytest.MonkeyPatch()
-    mp.setattr(recorder_module, "FILE_CHUNK_SIM_S", CHUNK_SIM_S)
+    mp.setattr(writer_module, "FILE_CHUNK_SIM_S", CHUNK_SIM_S)
     out = {}
     try:
         for name, env in OCEANS.items():
