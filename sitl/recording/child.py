@@ -101,10 +101,18 @@ def serve(take: Any) -> int:
     return 0
 
 
+def _ignore(signum: int, frame: Any) -> None:
+    """A closing signal: the SITL closes the recording (the end of the pipe ends this)."""
+
+
 def main() -> int:
-    """The process: the pipes set up, signals ignored (the SITL ends the recording)."""
+    """The process: the pipes set up, signals ignored (the SITL ends the recording).
+
+    Ignored with a handler that does nothing, not ``SIG_IGN``: a viewer this process starts
+    (``--view``) must not inherit the dispositions.
+    """
     for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
-        signal.signal(sig, signal.SIG_IGN)
+        signal.signal(sig, _ignore)
     inp = os.fdopen(os.dup(0), "rb", buffering=1 << 20)
     out = os.dup(1)
     os.dup2(2, 1)  # a stray print cannot corrupt the frames

@@ -117,6 +117,11 @@ def test_a_killed_sitl_loses_only_what_it_had_not_handed_over(tmp_path: Path) ->
         child = int(pid_text)
         group = os.getpgid(child)  # a Ctrl-C in a terminal reaches the SITL's group only
         assert group != os.getpgid(proc.pid), "want the recording process in its own group"
+        deadline = time.monotonic() + FINISH_BOUND_S
+        while not path.exists() and time.monotonic() < deadline:  # rerun opened: set up
+            time.sleep(0.05)
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+            os.kill(child, sig)  # the SITL ends the recording, not a signal
         proc.kill()
         proc.wait(timeout=SUBPROCESS_TIMEOUT_S)
         deadline = time.monotonic() + FINISH_BOUND_S
