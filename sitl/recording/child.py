@@ -1,4 +1,4 @@
-"""The recording process: ``python -m sitl.recording.child`` (started by ``process``).
+"""The recording process (started by ``process`` with ``process.CHILD_BOOT``).
 
 Reads frames from its standard input (``process.frame``, ``process.rows_frame``):
 ``("open", path, config, rec_id, metadata, w0_ns)`` first, then blocks of rows and
@@ -101,18 +101,16 @@ def serve(take: Any) -> int:
     return 0
 
 
-def _ignore(signum: int, frame: Any) -> None:
-    """A closing signal: the SITL closes the recording (the end of the pipe ends this)."""
-
-
 def main() -> int:
     """The process: the pipes set up, signals ignored (the SITL ends the recording).
 
-    Ignored with a handler that does nothing, not ``SIG_IGN``: a viewer this process starts
-    (``--view``) must not inherit the dispositions.
+    ``SIG_IGN``, not a handler that does nothing: a handled signal interrupts whatever system
+    call a thread is in, rerun's writer threads too, and one sent as rerun opened the file
+    left it unreadable. A viewer this process starts (``--view``, in a session of its own)
+    inherits the dispositions: close its window to end it.
     """
     for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
-        signal.signal(sig, _ignore)
+        signal.signal(sig, signal.SIG_IGN)
     inp = os.fdopen(os.dup(0), "rb", buffering=1 << 20)
     out = os.dup(1)
     os.dup2(2, 1)  # a stray print cannot corrupt the frames

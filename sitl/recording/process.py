@@ -1,7 +1,7 @@
 """The recorder's back end in a process of its own: the SITL's loop keeps only its rows.
 
 ``ProcessWriter`` has ``writer.Writer``'s interface and runs one in a child process
-(``python -m sitl.recording.child``): the blocks of rows the engine writes and the other sends
+(``sitl.recording.child``, started as ``CHILD_BOOT``): the blocks of rows the engine writes and the other sends
 go to it through a pipe, pickled, in order; the child buffers them, builds the columns and
 runs rerun on a core of its own, so the loop no longer pays for them (issue 17). The file
 holds the same data as an inline recording (``tests/sitl/test_recording_process.py``).
@@ -61,6 +61,13 @@ PIPE_BYTES = 1 << 20
 #: Frames the pipe could not take wait in memory up to this (bytes; about 26 000 rows, the
 #: child's start at --speedup max), then the loop waits for the child.
 BACKLOG_BYTES = 8 << 20
+#: The child's command: the closing signals ignored first, before any import (the rest of
+#: its start-up is about 0.1 s), then ``sitl.recording.child``.
+CHILD_BOOT = (
+    "import signal\nfor s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):\n"
+    "    signal.signal(s, signal.SIG_IGN)\nimport runpy\n"
+    "runpy.run_module('sitl.recording.child', run_name='__main__', alter_sys=True)\n"
+)
 #: A frame's header: the lengths of its pickle and of its raw part.
 HEADER = struct.Struct("<QQ")
 _F_SETPIPE_SZ = getattr(fcntl, "F_SETPIPE_SZ", 1031)
@@ -134,7 +141,7 @@ class ProcessWriter:
         """Start the child and hand it the file to write (``path``, checked writable)."""
         self._path = path
         self._proc = subprocess.Popen(
-            [sys.executable, "-m", "sitl.recording.child"], stdin=subprocess.PIPE,
+            [sys.executable, "-c", CHILD_BOOT], stdin=subprocess.PIPE,
             stdout=subprocess.PIPE, env=child_env(), close_fds=True, process_group=0,
         )  # fmt: skip
         assert self._proc.stdin is not None

@@ -98,6 +98,15 @@ KILLED = textwrap.dedent("""
 """)
 
 
+def _opened(path: Path) -> bool:
+    """Whether rerun has written the file's header (the open checks the file, writing zeros)."""
+    try:
+        with path.open("rb") as f:
+            return f.read(4) == b"RRF2"
+    except FileNotFoundError:
+        return False
+
+
 def _gone(pid: int) -> bool:
     try:
         with open(f"/proc/{pid}/stat") as f:
@@ -118,7 +127,7 @@ def test_a_killed_sitl_loses_only_what_it_had_not_handed_over(tmp_path: Path) ->
         group = os.getpgid(child)  # a Ctrl-C in a terminal reaches the SITL's group only
         assert group != os.getpgid(proc.pid), "want the recording process in its own group"
         deadline = time.monotonic() + FINISH_BOUND_S
-        while not path.exists() and time.monotonic() < deadline:  # rerun opened: set up
+        while not _opened(path) and time.monotonic() < deadline:  # rerun wrote its header
             time.sleep(0.05)
         for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
             os.kill(child, sig)  # the SITL ends the recording, not a signal
