@@ -1,10 +1,11 @@
 """The recorder's back end in a process of its own: the SITL's loop keeps only its rows.
 
 ``ProcessWriter`` has ``writer.Writer``'s interface and runs one in a child process
-(``sitl.recording.child``, started as ``CHILD_BOOT``): the blocks of rows the engine writes and the other sends
-go to it through a pipe, pickled, in order; the child buffers them, builds the columns and
-runs rerun on a core of its own, so the loop no longer pays for them (issue 17). The file
-holds the same data as an inline recording (``tests/sitl/test_recording_process.py``).
+(``sitl.recording.child``, started as ``CHILD_BOOT``): the blocks of rows the engine writes
+and the other sends go to it through a pipe, in order; the child buffers them, builds the
+columns and runs rerun on another core, so the loop does not pause for the file's chunks
+(issue 17). The file holds the same data as an inline recording
+(``tests/sitl/test_recording_process.py``).
 
 What the child logs (``recording off: ...``, a failed final send) comes back through a second
 pipe and is logged here, on the ``sitl.recording`` logger, at the next hand-over and at close.
