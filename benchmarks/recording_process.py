@@ -2,8 +2,9 @@
 
     python benchmarks/recording_process.py [--rounds 11] [--steps 30000]
 
-``remus-sitl`` hands its rows to a recording process (``sitl.recording.process``) unless
-``--record-inline``. Three figures, side by side in one run:
+``remus-sitl --record-process`` hands its rows to a recording process
+(``sitl.recording.process``); by default it records inline. Three figures, side by side in
+one run:
 
 * the SITL's loop at ``--speedup max`` (the vehicle built and flown as ``sitl_budget.py``
   does, default streams to a loopback port nobody reads): not recording, recording inline,

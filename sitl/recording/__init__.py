@@ -5,8 +5,8 @@ step's row into a block of the recorder's (``rows``; ``record`` writes a step gi
 into the same block); the rows go to the file in large chunks
 (``FILE_CHUNK_SIM_S`` of simulation or ``FILE_WALL_S`` of wall time) and, with a live view
 (``--view``, ``--connect``), to the viewer every ``LIVE_WALL_S`` through a worker thread that
-never blocks the loop; ``remus-sitl`` does that in a recording process of its own
-(``process``) unless ``--record-inline``. ``--record-hz N`` keeps the series at N Hz, with
+never blocks the loop; ``remus-sitl --record-process`` does that in a recording process of
+its own (``process``). ``--record-hz N`` keeps the series at N Hz, with
 events, mode/arming changes and setpoint steps at their exact steps (``decimate``).
 
 Entities (timelines ``sim_time`` = k*dt as a duration, ``wall_time`` = exact ns timestamps;

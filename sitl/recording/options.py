@@ -86,7 +86,7 @@ def _connect(text: str) -> LiveTarget:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    """``--view [PORT]``, ``--connect URL``, ``--record-hz N``, ``--record-inline``."""
+    """``--view [PORT]``, ``--connect URL``, ``--record-hz N``, ``--record-process``."""
     live = p.add_mutually_exclusive_group()
     live.add_argument(
         "--view",
@@ -111,18 +111,19 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "every step); events, mode changes and setpoint steps stay exact",
     )
     p.add_argument(
-        "--record-inline",
+        "--record-process",
         action="store_true",
-        help="write the recording in the SITL's own process instead of a recording process "
-        "of its own (less memory; the loop then pauses for each file chunk)",
+        help="write the recording in a process of its own: the loop no longer pauses for each "
+        "file chunk and a killed SITL loses at most its last 0.25 s; costs a second Python "
+        "(about 170 MiB) and, at --speedup max, more CPU per simulated second",
     )
 
 
 def check_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
     """Exit with a usage error for flags that need a recording when there is none."""
     if getattr(args, "no_record", False) and (args.view or args.connect or args.record_hz
-                                              or args.record_inline):  # fmt: skip
-        parser.error("--view, --connect, --record-hz and --record-inline need a recording: "
+                                              or args.record_process):  # fmt: skip
+        parser.error("--view, --connect, --record-hz and --record-process need a recording: "
                      "drop --no-record")  # fmt: skip
 
 
@@ -144,5 +145,5 @@ def config_from_args(args: argparse.Namespace, *, model: Any, dt: float) -> Reco
         hull_length_m=model.params.length,
         hull_diameter_m=model.params.diameter,
         freeze_gc=True,  # the SITL process (its loop freezes the start-up objects too)
-        process=not getattr(args, "record_inline", False),  # a recording process (issue 17)
+        process=getattr(args, "record_process", False),  # a recording process of its own
     )

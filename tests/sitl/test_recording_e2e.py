@@ -300,9 +300,14 @@ def test_review_shows_the_depth_step(run: Run) -> None:
 
 
 # --------------------------------------------------------------------------- other exits
-def test_file_verifies_after_sigint(tmp_path: Path) -> None:
+#: The two ways ``remus-sitl`` writes its file: inline, and in a recording process.
+BACK_ENDS = {"inline": [], "process": ["--record-process"]}
+
+
+@pytest.mark.parametrize("back", list(BACK_ENDS))
+def test_file_verifies_after_sigint(tmp_path: Path, back: str) -> None:
     path = tmp_path / "sigint.rrd"
-    c = Client(path)
+    c = Client(path, *BACK_ENDS[back])
     try:
         c.start()
         c.sim_until(2.0)
@@ -313,12 +318,13 @@ def test_file_verifies_after_sigint(tmp_path: Path) -> None:
     assert_verifies(path)
 
 
-def test_file_verifies_after_duration(tmp_path: Path) -> None:
+@pytest.mark.parametrize("back", list(BACK_ENDS))
+def test_file_verifies_after_duration(tmp_path: Path, back: str) -> None:
     path = tmp_path / "duration.rrd"
     env = dict(os.environ, PYTHONPATH=str(REPO))
     res = subprocess.run(
         [sys.executable, "-m", "sitl", "--no-params", "--speedup", "max", "--duration", "5",
-         "--record", str(path), "--out", "udpout:127.0.0.1:9"],
+         "--record", str(path), "--out", "udpout:127.0.0.1:9", *BACK_ENDS[back]],
         cwd=REPO, env=env, capture_output=True, text=True, timeout=60,
     )  # fmt: skip
     assert res.returncode == 0, f"want exit 0 after --duration got {res.returncode}: {res.stderr}"

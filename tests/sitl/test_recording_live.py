@@ -309,7 +309,7 @@ def test_view_is_loopback_only() -> None:
         (["--record-hz", "-3"], "want a rate in Hz > 0"),
         (["--view", "--connect", "9000"], "not allowed with argument"),
         (["--no-record", "--view"], "need a recording"),
-        (["--no-record", "--record-inline"], "need a recording"),
+        (["--no-record", "--record-process"], "need a recording"),
     ],
 )
 def test_bad_flags_are_one_usage_line(

@@ -193,8 +193,8 @@ def test_a_recording_process_that_dies_turns_the_recording_off(
     assert rec.step_rows() is None, "want the engine's rows no longer handed over"
 
 
-@pytest.mark.parametrize(("argv", "process"), [([], True), (["--record-inline"], False)])
-def test_the_sitl_records_in_a_process_unless_told_inline(argv: list[str], process: bool) -> None:
+@pytest.mark.parametrize(("argv", "process"), [([], False), (["--record-process"], True)])
+def test_the_sitl_records_in_a_process_when_told(argv: list[str], process: bool) -> None:
     from sitl.cli import build_parser
     from sitl.plant.model import load_vehicle
     from sitl.recording import config_from_args
