@@ -135,13 +135,19 @@ def run_sitl(tmp_path: Path, *args: str, env: dict[str, str] | None = None) -> t
     return proc.returncode, proc.stderr
 
 
+#: The two ways ``remus-sitl`` writes its file: inline, and in a recording process (which
+#: then also feeds the viewer).
+BACK_ENDS = {"inline": [], "process": ["--record-process"]}
+
+
 @pytest.mark.integration
 @pytest.mark.slow
 @pytest.mark.filterwarnings("ignore:RRD file has no footer")
-def test_the_viewer_receives_what_the_file_holds(tmp_path: Path, server: Server) -> None:
+@pytest.mark.parametrize("back", list(BACK_ENDS))
+def test_the_viewer_receives_what_the_file_holds(tmp_path: Path, server: Server, back: str) -> None:
     path = tmp_path / "run.rrd"
     rc, err = run_sitl(tmp_path, "--speedup", "20", "--duration", "20", "--record", str(path),
-                       "--connect", str(server.port))  # fmt: skip
+                       "--connect", str(server.port), *BACK_ENDS[back])  # fmt: skip
     assert rc == 0, f"want exit 0 got {rc}: {err[-1500:]}"
     assert not LIVE_LINE.search(err), f"want the live view kept got: {err[-800:]}"
     got, want = rows_by_entity(server.settled()), rows_by_entity(path)
@@ -155,8 +161,9 @@ def test_the_viewer_receives_what_the_file_holds(tmp_path: Path, server: Server)
 
 @pytest.mark.integration
 @pytest.mark.slow
+@pytest.mark.parametrize("back", list(BACK_ENDS))
 def test_a_viewer_going_away_neither_stalls_the_sitl_nor_truncates_the_file(
-    tmp_path: Path, server: Server
+    tmp_path: Path, server: Server, back: str
 ) -> None:
     path = tmp_path / "run.rrd"
     script = tmp_path / "fly.json"
@@ -166,7 +173,8 @@ def test_a_viewer_going_away_neither_stalls_the_sitl_nor_truncates_the_file(
     proc = subprocess.Popen(
         [sys.executable, "-m", "sitl", "--no-params", "--script", str(script), "--out",
          "udpout:127.0.0.1:9", "--speedup", "10", "--duration", "40", "--record", str(path),
-         "--connect", str(server.port)], cwd=REPO, stderr=subprocess.PIPE, text=True,
+         "--connect", str(server.port), *BACK_ENDS[back]], cwd=REPO, stderr=subprocess.PIPE,
+         text=True,
         env=dict(os.environ, PYTHONPATH=str(REPO)),
     )  # fmt: skip
     try:

@@ -2,9 +2,10 @@
 
 The same flight (``recorded_flight``) recorded inline and by a recording process must leave
 the same rows in the file, in still water and in an ocean (events, the mission, the current
-and the navigation go through the pipe too). A SITL killed with SIGKILL loses only what it had
-not handed over; a recording process that cannot open its file, or dies, turns the recording
-off with one logged line while the run goes on; the loop's process never loads rerun.
+and the navigation go through the pipe too), and decimated to 10 Hz. A SITL killed with
+SIGKILL loses only what it had not handed over; a recording process that cannot open its
+file, or dies, turns the recording off with one logged line while the run goes on; the
+loop's process never loads rerun.
 """
 
 from __future__ import annotations
@@ -29,7 +30,8 @@ from tests.sitl.rrd_read import read_scalar
 from tests.sitl.sim_harness import Harness
 from tests.sitl.test_recording import SUBPROCESS_TIMEOUT_S, verify
 
-OCEANS = {"still": None, "ocean": "coastal_survey"}
+#: (water, recording rate Hz or None for every step) of the flights recorded both ways.
+FLIGHTS = {"still": (None, None), "ocean": ("coastal_survey", None), "still 10 Hz": (None, 10.0)}
 DT_S = 0.01
 ROOT = Path(__file__).resolve().parents[2]
 #: Wall seconds a recording process has to finish its file once its SITL is gone (a bound,
@@ -37,32 +39,32 @@ ROOT = Path(__file__).resolve().parents[2]
 FINISH_BOUND_S = 60.0
 
 
-def _open(path: Path, *, process: bool) -> Recorder:
+def _open(path: Path, *, process: bool, hz: float | None = None) -> Recorder:
     return Recorder.open(path, metadata={"test": "process"},
-                         config=RecorderConfig(process=process))  # fmt: skip
+                         config=RecorderConfig(process=process, record_hz=hz))  # fmt: skip
 
 
 @pytest.fixture(scope="module")
 def files(tmp_path_factory: pytest.TempPathFactory) -> dict[str, tuple[Path, Path]]:
-    """(by a recording process, inline) recordings of the flight in each water."""
+    """(by a recording process, inline) recordings of each flight of ``FLIGHTS``."""
     d = tmp_path_factory.mktemp("process")
     out = {}
-    for name, env in OCEANS.items():
-        paths = d / f"process-{name}.rrd", d / f"inline-{name}.rrd"
+    for i, (name, (env, hz)) in enumerate(FLIGHTS.items()):
+        paths = d / f"process-{i}.rrd", d / f"inline-{i}.rrd"
         for path, process in zip(paths, (True, False), strict=True):
-            fly(Harness(environment=env, seed=3), _open(path, process=process))
+            fly(Harness(environment=env, seed=3), _open(path, process=process, hz=hz))
         out[name] = paths
     return out
 
 
-@pytest.mark.parametrize("water", list(OCEANS))
+@pytest.mark.parametrize("flight", list(FLIGHTS))
 def test_a_recording_process_writes_what_an_inline_one_writes(
-    files: dict[str, tuple[Path, Path]], water: str
+    files: dict[str, tuple[Path, Path]], flight: str
 ) -> None:
-    got, want = files[water]
+    got, want = files[flight]
     res = verify(got)
     assert res.returncode == 0, f"want verify rc 0 got {res.returncode}: {res.stderr[-500:]}"
-    same_rows(got, want, water)
+    same_rows(got, want, flight)
     t, _ = read_scalar(got, "/control/depth_m/actual")
     assert round(t[-1] / DT_S) >= 2299, f"want rows to the close (t = 23 s) got t = {t[-1]}"
 
