@@ -55,6 +55,7 @@ from sitl.vehicle import (
 from sitl.vehicle.battery import BatteryParams, load_battery
 from sitl.vehicle.guided import GotoTarget
 from sitl.vehicle.inputs import PilotAxes
+from sitl.vehicle.pwm import PWM_CENTRE, PWM_HALF_RANGE
 
 
 def simulation(
@@ -111,6 +112,8 @@ def _environment(spec: Environment | str | Path | None) -> Environment | None:
 
 __all__ = [
     "DEFAULT_HOME",
+    "PWM_CENTRE",
+    "PWM_HALF_RANGE",
     "BatteryParams",
     "BottomContact",
     "Event",

@@ -46,6 +46,7 @@ import numpy as np
 import numpy.typing as npt
 
 from autopilot.state import I_DR, I_DS, I_N, I_P, I_PHI, I_PSI, I_THETA, I_U, I_X, I_Y, I_Z
+from sitl.core import PWM_CENTRE, PWM_HALF_RANGE
 from sitl.gym.config import Action, EnvConfig, to_commands
 from sitl.gym.episode import build_episode, observe
 from sitl.gym.tasks import Refs, Task
@@ -56,7 +57,6 @@ Obs: TypeAlias = npt.NDArray[np.float32]
 
 #: MAVLink message ids (common.xml, ardupilotmega.xml for RPM).
 ATTITUDE, LOCAL_POSITION_NED, VFR_HUD, SERVO_OUTPUT_RAW, RPM = 30, 32, 74, 36, 226
-PWM_CENTRE_US, PWM_HALF_RANGE_US = 1500.0, 400.0
 #: How far the vehicle's clock may be from the actions' (s): it counts whole 10 ms steps.
 STEP_TOL_S = 1e-6
 
@@ -120,7 +120,7 @@ def decode(config: EnvConfig, messages: dict[int, Any]) -> tuple[Vec, Vec]:
     e[I_X], e[I_Y], e[I_Z] = pos.x, pos.y, pos.z
     body = _to_body(e[I_PHI], e[I_THETA], e[I_PSI], (pos.vx, pos.vy, pos.vz))
     e[I_U], e[I_U + 1], e[I_U + 2] = float(hud.airspeed), body[1], body[2]
-    fins = [(float(p) - PWM_CENTRE_US) / PWM_HALF_RANGE_US * config.fin_max
+    fins = [(float(p) - PWM_CENTRE) / PWM_HALF_RANGE * config.fin_max
             for p in (servo.servo1_raw, servo.servo2_raw)]  # fmt: skip
     e[I_DS], e[I_DR], e[I_N] = fins[0], fins[1], rpm.rpm1
     e[E_ALTITUDE] = math.nan

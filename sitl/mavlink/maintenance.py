@@ -36,8 +36,8 @@ from sitl.mavlink.command_types import (
 )
 from sitl.mavlink.link import Link
 from sitl.vehicle import Severity
+from sitl.vehicle.pwm import PWM_CENTRE, PWM_MAX, PWM_MIN
 
-PWM_MIN, PWM_CENTRE, PWM_MAX = 1100, 1500, 1900
 PA_PER_HPA = 100.0
 THROTTLE_PERCENT, THROTTLE_PWM = 0, 1
 ORDER_DEFAULT, ORDER_BOARD = 0, 2

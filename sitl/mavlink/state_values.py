@@ -37,6 +37,7 @@ from autopilot.state import (
     I_Y,
     I_Z,
 )  # fmt: skip
+from sitl.vehicle.pwm import PWM_CENTRE, PWM_HALF_RANGE
 
 #: Surface pressure of the depth sensor (hPa), as ArduSub's BARO2_GND_PRESS default; the
 #: autopilot's own barometer (SCALED_PRESSURE) reads it all the time, at 20 degC.
@@ -53,9 +54,8 @@ STANDARD_GRAVITY = 9.80665
 GPS_FIX_TYPE_NO_FIX, GPS_FIX_TYPE_3D_FIX = 1, 3
 #: Receiver figures at the surface: eph, epv (cm) and satellites.
 GPS_EPH_CM, GPS_EPV_CM, GPS_SATELLITES = 100, 100, 10
-#: SERVO_OUTPUT_RAW: PWM 1500 +- 400 us over the output's range; its time_usec is a uint32
-#: (it wraps every 71.6 min, as ArduPilot's micros32).
-PWM_CENTRE, PWM_HALF_RANGE = 1500, 400
+#: SERVO_OUTPUT_RAW: PWM 1500 +- 400 us over the output's range (``sitl.vehicle.pwm``); its
+#: time_usec is a uint32 (it wraps every 71.6 min, as ArduPilot's micros32).
 UINT32_WRAP = 1 << 32
 #: SERVOn_FUNCTION values an output can carry here (ArduPilot's SRV_Channel numbers).
 FUNCTION_NONE, FUNCTION_ELEVATOR, FUNCTION_RUDDER, FUNCTION_MOTOR1, FUNCTION_THROTTLE = (

@@ -24,8 +24,9 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from sitl.vehicle.inputs import ManualInput
+from sitl.vehicle.pwm import PWM_CENTRE, PWM_MAX, PWM_MIN
 
-PWM_MIN, PWM_TRIM, PWM_MAX = 1100, 1500, 1900
+PWM_TRIM = PWM_CENTRE
 N_BUTTONS = 32
 #: ArduSub's input-hold deadband, 50 of the raw axis: 0.05 of x/y (+-1000), 0.1 of z (+-500).
 HOLD_DEADBAND_XY, HOLD_DEADBAND_Z = 0.05, 0.1

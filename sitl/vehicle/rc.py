@@ -19,10 +19,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from sitl.vehicle.inputs import PilotAxes
+from sitl.vehicle.pwm import PWM_CENTRE, PWM_HALF_RANGE
 
 N_CHANNELS = 18
-PWM_TRIM = 1500
-PWM_HALF_RANGE = 400.0
+PWM_TRIM = PWM_CENTRE  # every channel's trim: centred
 #: Overrides outside this range are refused at the boundary (us).
 PWM_VALID = (800, 2200)
 #: ArduPilot's RC_OVERRIDE_TIME default (s).
