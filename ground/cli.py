@@ -132,7 +132,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _live_flags(run: argparse.ArgumentParser) -> None:
-    """``--view [PORT]``, ``--connect URL``, ``--record-hz N`` for the spawned SITL (i20)."""
+    """The spawned SITL's recording flags: ``--view``, ``--connect``, ``--record-hz``, ..."""
     live = run.add_mutually_exclusive_group()
     live.add_argument(
         "--view", nargs="?", const="", metavar="PORT",
@@ -144,13 +144,18 @@ def _live_flags(run: argparse.ArgumentParser) -> None:
     run.add_argument(
         "--record-hz", metavar="N", help="with --spawn: record the time series at N Hz"
     )
+    run.add_argument(
+        "--record-process", action="store_true",
+        help="with --spawn: the SITL writes its recording in a process of its own",
+    )  # fmt: skip
 
 
 def _live_args(args: argparse.Namespace) -> list[str]:
     """The SITL arguments of the live-view flags (the SITL checks their values)."""
     out = [] if args.view is None else ["--view", *([args.view] if args.view else [])]
     out += ["--connect", args.connect] if args.connect else []
-    return out + (["--record-hz", args.record_hz] if args.record_hz else [])
+    out += ["--record-hz", args.record_hz] if args.record_hz else []
+    return out + (["--record-process"] if args.record_process else [])
 
 
 def render(tel: Telemetry, url: str) -> str:
@@ -267,7 +272,7 @@ def _run(args: argparse.Namespace) -> int:
     if args.speedup != "max" or args.record or args.no_record:
         raise ValueError("--speedup, --record and --no-record go with --spawn")
     if _live_args(args):  # i20
-        raise ValueError("--view, --connect and --record-hz go with --spawn")
+        raise ValueError("--view, --connect, --record-hz and --record-process go with --spawn")
     with _connect(args) as vehicle:
         if args.lockstep:
             vehicle.pause()

@@ -10,9 +10,9 @@ and the jumps are kept (``decimate``), so a decimated step costs less than a ful
 The back end (``writer.Writer``) buffers the rows, decodes them into columns and sends them
 to the ``.rrd`` file in chunks of ``FILE_CHUNK_SIM_S`` of simulation (or after
 ``FILE_WALL_S`` of wall time) and to a live viewer every ``LIVE_WALL_S``. It runs here
-(inline, the default), or with ``RecorderConfig.process`` in a recording process of its own
-(``process``, what ``remus-sitl`` uses): the loop then keeps only its rows, and the file holds
-the same data.
+(inline, the default), or with ``RecorderConfig.process`` (``remus-sitl --record-process``)
+in a recording process of its own (``process``): the loop then keeps only its rows, and the
+file holds the same data.
 
 This module imports no rerun (issue 17: start-up). ``open`` checks the file and returns at
 once; an inline back end opens rerun on a thread started by the second row (after the

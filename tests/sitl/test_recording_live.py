@@ -342,6 +342,7 @@ def test_bad_flags_are_one_usage_line(
         (["--view"], ["--view"]),
         (["--view", "9000", "--record-hz", "10"], ["--view", "9000", "--record-hz", "10"]),
         (["--connect", "viewer.lan:9876"], ["--connect", "viewer.lan:9876"]),
+        (["--view", "--record-process"], ["--view", "--record-process"]),
     ],
 )
 def test_remus_ground_run_passes_the_flags_to_the_spawned_sitl(
@@ -360,5 +361,7 @@ def test_remus_ground_run_live_flags_need_spawn(capsys: pytest.CaptureFixture[st
     code = cli.main(["run", str(REPO / "scenarios" / "paper.toml"), "--view"])
     err = capsys.readouterr().err.strip()
     assert code != 0, "want a failure without --spawn"
-    want = "remus-ground: error: --view, --connect and --record-hz go with --spawn"
+    want = (
+        "remus-ground: error: --view, --connect, --record-hz and --record-process go with --spawn"
+    )
     assert err == want, f"want {want!r} got {err!r}"
