@@ -192,8 +192,7 @@ class ProcessWriter:
         self._write_parts([frame(("close",))], wait=True)  # the backlog first
         self.closed = True
         with contextlib.suppress(OSError):
-            os.close(self._out)
-        self._proc.stdin = None  # closed above (Popen would close it again)
+            self._proc.stdin.close()  # type: ignore[union-attr]  # its end of the pipe
         deadline = time.monotonic() + CLOSE_WAIT_S
         while self._proc.poll() is None and time.monotonic() < deadline:
             self._relay(wait_s=0.05)
