@@ -104,10 +104,11 @@ def serve(take: Any) -> int:
 def main() -> int:
     """The process: the pipes set up, signals ignored (the SITL ends the recording).
 
-    ``SIG_IGN``, not a handler that does nothing: a handled signal interrupts whatever system
-    call a thread is in, rerun's writer threads too, and one sent as rerun opened the file
-    left it unreadable. A viewer this process starts (``--view``, in a session of its own)
-    inherits the dispositions: close its window to end it.
+    ``SIG_IGN`` (``process.CHILD_BOOT`` set it before any import; again here for a child run
+    otherwise), not a handler that does nothing: a handled signal can interrupt a system call
+    in any thread, rerun's native ones too, while an ignored one never reaches them. A viewer
+    this process starts (``--view``, in a session of its own) inherits the dispositions:
+    close its window to end it.
     """
     for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         signal.signal(sig, signal.SIG_IGN)
