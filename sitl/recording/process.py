@@ -15,9 +15,9 @@ Ending: ``close`` hands over the rest, asks the child to finish and waits for it
 SIGINT, SIGTERM and SIGHUP: a Ctrl-C in a terminal (or a signal to the SITL's group) reaches
 the SITL, which closes the recording itself. If the
 SITL is killed (SIGKILL), the child sees its pipe close and writes everything it was handed:
-a hard kill loses at most the rows of the last ``HANDOFF_WALL_S`` (an inline recording: up to
-``FILE_WALL_S``). If the child dies, the recording goes off with one logged line and the run
-goes on.
+a hard kill loses at most the rows of the last ``HANDOFF_WALL_S`` and what still waited in the
+backlog (the child starting; an inline recording: up to ``FILE_WALL_S``). If the child
+dies, the recording goes off with one logged line and the run goes on.
 
 Frames on both pipes: two 8-byte little-endian lengths (the pickle's, the raw part's), a
 pickle (protocol 5), then the raw part. A block of rows is its pickled head (``("rows", n,
