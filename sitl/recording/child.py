@@ -23,7 +23,7 @@ import threading
 from pathlib import Path
 from typing import Any, BinaryIO
 
-from sitl.recording.process import HEADER, frame, rows_block
+from sitl.recording.process import CLOSING_SIGNALS, HEADER, frame, rows_block
 
 
 class _Relay(logging.Handler):
@@ -107,10 +107,9 @@ def main() -> int:
     ``SIG_IGN`` (``process.CHILD_BOOT`` set it before any import; again here for a child run
     otherwise), not a handler that does nothing: a handled signal can interrupt a system call
     in any thread, rerun's native ones too, while an ignored one never reaches them. A viewer
-    this process starts (``--view``, in a session of its own) inherits the dispositions:
-    close its window to end it.
+    this process starts (``--view``) gets them back (``live.spawn_viewer``).
     """
-    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+    for sig in CLOSING_SIGNALS:
         signal.signal(sig, signal.SIG_IGN)
     inp = os.fdopen(os.dup(0), "rb", buffering=1 << 20)
     out = os.dup(1)

@@ -20,6 +20,7 @@ import os
 import queue
 import re
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -32,6 +33,7 @@ from typing import Any
 
 import rerun as rr
 
+from sitl.recording.process import CLOSING_SIGNALS
 from sitl.recording.target import LOOPBACK, RERUN_QUIET_LOG, LiveTarget
 
 logger = logging.getLogger("sitl.recording")
@@ -47,6 +49,15 @@ QUEUE_BATCHES = 120
 #: complete by then; ``remus-ground``'s spawn gives a stopping SITL 10 s).
 CLOSE_WAIT_S = 5.0
 _ANSI = re.compile(r"\x1b\[[0-9;]*m")
+#: Runs a command with the signals this process ignores back at their defaults (``python -I
+#: -S -c _DEFAULT_SIGNALS CMD ARGS``): an ignored signal stays ignored across ``exec``. SIGPIPE and
+#: SIGXFSZ too, which Python ignores itself (``subprocess``'s ``restore_signals``).
+_DEFAULT_SIGNALS = (
+    "import os, signal, sys\n"
+    f"for s in {tuple(int(s) for s in CLOSING_SIGNALS)} + (signal.SIGPIPE, signal.SIGXFSZ):\n"
+    "    signal.signal(s, signal.SIG_DFL)\n"
+    "os.execvp(sys.argv[1], sys.argv[1:])\n"
+)
 
 
 def find_viewer() -> str | None:
@@ -90,6 +101,9 @@ class Viewer:
 def spawn_viewer(target: LiveTarget) -> Viewer | None:
     """Start the local viewer of ``--view`` in its own session (it outlives the SITL).
 
+    From a process that ignores the closing signals (the recording process) it starts with
+    them at their defaults, so that a ``kill`` or Ctrl-C in its own terminal still ends it.
+
     Returns:
         The viewer, or None (logged once) when there is no viewer executable.
     """
@@ -108,7 +122,7 @@ def spawn_viewer(target: LiveTarget) -> Viewer | None:
     fd, log_name = tempfile.mkstemp(prefix="remus-viewer-", suffix=".log")
     try:
         proc = subprocess.Popen(
-            viewer_command(exe, _port(target.url)),
+            _with_default_signals(viewer_command(exe, _port(target.url))),
             stdin=subprocess.DEVNULL,
             stdout=fd,
             stderr=subprocess.STDOUT,
@@ -122,6 +136,13 @@ def spawn_viewer(target: LiveTarget) -> Viewer | None:
         os.close(fd)
     logger.info("live view: started the rerun viewer (pid %d, log %s)", proc.pid, log_name)
     return Viewer(process=proc, log_path=Path(log_name))
+
+
+def _with_default_signals(command: list[str]) -> list[str]:
+    """``command``, through ``_DEFAULT_SIGNALS`` where this process ignores a closing signal."""
+    if all(signal.getsignal(s) is not signal.SIG_IGN for s in CLOSING_SIGNALS):
+        return command
+    return [sys.executable, "-I", "-S", "-c", _DEFAULT_SIGNALS, *command]
 
 
 class LiveStream:

@@ -62,7 +62,10 @@ PIPE_BYTES = 1 << 20
 #: Frames the pipe could not take wait in memory up to this (bytes; about 26 000 rows, the
 #: child's start at --speedup max), then the loop waits for the child.
 BACKLOG_BYTES = 8 << 20
-#: The child's command: the closing signals ignored first, before any import (the rest of
+#: The signals that close a SITL (Ctrl-C, ``kill``, a closed terminal), which the child
+#: ignores: the SITL ends the recording.
+CLOSING_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+#: The child's command: ``CLOSING_SIGNALS`` ignored first, before any import (the rest of
 #: its start-up is about 0.1 s), then ``sitl.recording.child``.
 CHILD_BOOT = (
     "import signal\nfor s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):\n"
@@ -74,7 +77,7 @@ HEADER = struct.Struct("<QQ")
 _F_SETPIPE_SZ = getattr(fcntl, "F_SETPIPE_SZ", 1031)
 #: Signals held back while a frame is written (a handler that closes the recording then
 #: finds whole frames on the pipe).
-_HELD_SIGNALS = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
+_HELD_SIGNALS = set(CLOSING_SIGNALS)
 
 
 def frame(msg: Any, raw_bytes: int = 0) -> bytes:

@@ -209,11 +209,13 @@ def test_a_viewer_going_away_neither_stalls_the_sitl_nor_truncates_the_file(
 
 
 def _shim(directory: Path, port: int, out: Path) -> Path:
-    """A ``rerun`` that logs its arguments and serves gRPC instead of opening a window."""
+    """A ``rerun`` that logs its arguments and its ignored signals and serves gRPC instead of
+    opening a window."""
     directory.mkdir()
     shim = directory / "rerun"
     shim.write_text(
         f'#!/bin/sh\necho "$@" > {directory}/args\necho $$ > {directory}/pid\n'
+        f"grep SigIgn /proc/$$/status > {directory}/ignored\n"
         f"exec {RERUN} --serve-grpc --bind 127.0.0.1 --port {port} --save {out}\n"
     )
     shim.chmod(shim.stat().st_mode | stat.S_IXUSR)
@@ -223,17 +225,24 @@ def _shim(directory: Path, port: int, out: Path) -> Path:
 @pytest.mark.integration
 @pytest.mark.slow
 @pytest.mark.filterwarnings("ignore:RRD file has no footer")
-def test_view_starts_a_loopback_viewer_from_path_and_streams_to_it(tmp_path: Path) -> None:
+@pytest.mark.parametrize("back", list(BACK_ENDS))
+def test_view_starts_a_loopback_viewer_from_path_and_streams_to_it(
+    tmp_path: Path, back: str
+) -> None:
     port, received, path = free_port(), tmp_path / "received.rrd", tmp_path / "run.rrd"
     shim_dir = tmp_path / "bin"
     _shim(shim_dir, port, received)
     env = dict(os.environ, PYTHONPATH=str(REPO), PATH=f"{shim_dir}:{os.environ['PATH']}")
     try:
         rc, err = run_sitl(tmp_path, "--speedup", "20", "--duration", "10", "--record",
-                           str(path), "--view", str(port), env=env)  # fmt: skip
+                           str(path), "--view", str(port), *BACK_ENDS[back], env=env)  # fmt: skip
         assert rc == 0, f"want exit 0 got {rc}: {err[-1500:]}"
         args = (shim_dir / "args").read_text().split()
         assert args == ["--port", str(port), "--bind", "127.0.0.1", "--expect-data-soon"], args
+        # a viewer that Ctrl-C, SIGTERM or a closed terminal ends, whoever started it
+        ignored = int((shim_dir / "ignored").read_text().split()[1], 16)
+        closing = sum(1 << (s - 1) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP))
+        assert not ignored & closing, f"want SIGINT, SIGTERM, SIGHUP not ignored got {ignored:#x}"
         assert not LIVE_LINE.search(err), f"want the live view kept got: {err[-800:]}"
         settle(received)
     finally:
