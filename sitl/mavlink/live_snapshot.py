@@ -3,7 +3,8 @@
 A full ``Snapshot`` costs about 90 us on a slow machine (the IMU reading alone 20 us, the frozen
 dataclass's 27 fields another 20 us), and most steps with telemetry due send only ATTITUDE,
 AHRS2 and VFR_HUD, which read the state and the time. ``LiveSnapshot`` is a ``Snapshot``
-whose fields are unset until read; a read computes the field from the vehicle as it is now
+whose fields are unset until read (but for its two clocks, which nearly every message reads
+and which it takes when it is made); a read computes the field from the vehicle as it is now
 and keeps it, so every encoder of one step sees the same values. It is only valid during the
 step it was made in (the vehicle's telemetry uses it and drops it at once). ``FIELDS`` holds
 one function per ``Snapshot`` field (``tests/sitl/mavlink/test_live_snapshot.py`` checks that
@@ -22,10 +23,15 @@ from sitl.mavlink.snapshot import AutoTarget, BatteryView, MissionStatus, PilotV
 from sitl.mavlink.state_values import ned_velocity
 
 
-def _time_boot_ms(sn: Any) -> int:
-    sim = sn._vehicle.sim
+def clocks(vehicle: Any) -> tuple[int, int]:
+    """A vehicle's clocks at its current step: (time_boot_ms, unix_usec) (ms, us).
+
+    Simulated time since boot and the simulated UNIX time; nearly every message carries one,
+    so a snapshot takes both when it is made.
+    """
+    sim = vehicle.sim
     ms: int = round(sim.k * sim.dt * 1000.0)
-    return ms
+    return ms, round(vehicle.boot_unix_s * 1e6) + ms * 1000
 
 
 def _state(sn: Any) -> list[float]:
@@ -103,8 +109,8 @@ def _rho_g(sn: Any) -> float:
 
 #: Snapshot field -> its value from a ``LiveSnapshot``'s vehicle now (and its fields so far).
 FIELDS: dict[str, Callable[[Any], Any]] = {
-    "time_boot_ms": _time_boot_ms,
-    "unix_usec": lambda sn: round(sn._vehicle.boot_unix_s * 1e6) + sn.time_boot_ms * 1000,
+    "time_boot_ms": lambda sn: clocks(sn._vehicle)[0],
+    "unix_usec": lambda sn: clocks(sn._vehicle)[1],
     "state": _state,
     "v_ned": lambda sn: ground_velocity(ned_velocity(sn.state), sn._vehicle.sim),
     "lat_e7": lambda sn: _lat_lon(sn)[0],
@@ -168,8 +174,11 @@ class LiveSnapshot(Snapshot):
     value goes into the instance's ``__dict__`` and shadows its descriptor from then on.
     """
 
-    def __init__(self, vehicle: Any) -> None:  # the dataclass fields stay unset until read
-        self.__dict__["_vehicle"] = vehicle
+    def __init__(self, vehicle: Any) -> None:
+        """The snapshot of ``vehicle`` now: its clocks taken, the other fields unset until read."""
+        d = self.__dict__
+        d["_vehicle"] = vehicle
+        d["time_boot_ms"], d["unix_usec"] = clocks(vehicle)
 
     def filled(self) -> Snapshot:
         """A plain ``Snapshot`` with every field computed now."""
