@@ -20,11 +20,14 @@ before timing. Rows, interleaved round by round, best of N, wall microseconds pe
   from the Python encoders, no recording (adds the telemetry);
 * the same with recording on (adds the recorder's per-step row and rerun's threads);
 * the same with each step handed to the recorder in a call of its own
-  (``Recorder.record_packed``, as a decimated recording does: it copies the step into the
-  block; the engine before
-  ``sitl.recording.rows`` do), against the engine writing its rows itself;
+  (``Recorder.record_packed``, as a decimated recording does, and as the engine did before
+  ``sitl.recording.rows``: it copies the step into the block), against the engine writing
+  its rows itself;
 * a ceiling: recording on, only the compiled messages sent, the others free (what any
   further work on the Python encoders could reach at best), and the same without recording;
+* the recording in a process of its own (``--record-process``), as run and with the same
+  ceiling: the best the present design reaches, with rerun's work off the loop's core and
+  every Python-encoded message free;
 * the core's own steps timed where the vehicle calls them (``step_until_event`` between
   its telemetry, no recording): the same work as the bare loop, slower there because the
   Python around it evicts the core's code and data from the CPU's caches.
@@ -73,9 +76,10 @@ def _fly(sim: Simulation) -> None:
     sim.set_heading(math.radians(90))
 
 
-def _vehicle(record_dir: str | None, port: int) -> MavlinkVehicle:
+def _vehicle(record_dir: str | None, port: int, *, process: bool = False) -> MavlinkVehicle:
     args = ["--no-params", "--speedup", "max", "--out", f"udpout:127.0.0.1:{port}"]
     args += ["--record", f"{record_dir}/budget.rrd"] if record_dir else ["--no-record"]
+    args += ["--record-process"] if process else []
     v = build(build_parser().parse_args(args)).vehicle
     _fly(v.sim)
     v.hold_telemetry(True)
@@ -201,8 +205,10 @@ def main() -> int:
         Path(d, "single").mkdir()
         single = _vehicle(f"{d}/single", port)
         single.sim.recorder = _OneByOne(single.sim.recorder)  # type: ignore[assignment]
+        Path(d, "process").mkdir()
+        child = _vehicle(f"{d}/process", port, process=True)
         names = ("bare", "vehicle", "python", "telemetry", "recording", "single", "ceiling",
-                 "bound", "in_place")  # fmt: skip
+                 "bound", "in_place", "process", "best")  # fmt: skip
         best = dict.fromkeys(names, math.inf)
         per_sim_s = 0.0
         for _ in range(a.rounds):
@@ -223,9 +229,11 @@ def main() -> int:
             best["bound"] = min(best["bound"], _run_vehicle(plain, a.steps, silent=False,
                                                             python=False)[0])  # fmt: skip
             best["in_place"] = min(best["in_place"], _core_in_place(plain, a.steps))
-        plain.close()
-        recorded.close()
-        single.close()
+            best["process"] = min(best["process"], _run_vehicle(child, a.steps, silent=False)[0])
+            best["best"] = min(best["best"], _run_vehicle(child, a.steps, silent=False,
+                                                          python=False)[0])  # fmt: skip
+        for v in (plain, recorded, single, child):
+            v.close()
     rx.close()
     b = best["bare"]
     rows = [
@@ -260,6 +268,10 @@ def main() -> int:
     print(f"the same without recording: {b / best['bound']:.0%} ({best['bound']:.1f} us/step); "
           f"no message at all, no recording: {b / best['vehicle']:.0%}: 60 % needs the "
           "Python-encoded messages and the recorder close to free at once")  # fmt: skip
+    print(f"recording in a process of its own (--record-process): {b / best['process']:.0%} "
+          f"({best['process']:.1f} us/step); that and every message not framed compiled free, "
+          f"the best the present design reaches: {b / best['best']:.0%} "
+          f"({best['best']:.1f} us/step)")  # fmt: skip
     print(f"the core's own steps inside the SITL (telemetry, no recording): "
           f"{best['in_place']:.1f} us/step, {best['in_place'] / b:.2f} x the bare loop's: the "
           "Python around the core slows the core itself")  # fmt: skip
