@@ -30,13 +30,14 @@ from types import ModuleType
 #: The kernels the SITL calls from Python (``autopilot.jit.name_of``), found by wrapping
 #: every dispatcher of a flying SITL with and without an ocean, and by the warning of any
 #: other kernel called from Python in the test suite's SITL processes: the armed step, the
-#: ocean step, the disarmed plant step, the IMU's derivatives (RAW_IMU), the framer of the
-#: state-derived telemetry, and what the start-up calls once.
+#: ocean step, the disarmed plant step, the steady steps, the IMU's derivatives (RAW_IMU), the
+#: framer of the state-derived telemetry, and what the start-up calls once.
 EXPORTS = (
     "sitl.plant.kernel.derivatives_kernel",
     "sitl.core.compiled.measured_vehicle_step",
     "sitl.core.compiled.measured_vehicle_step_row",
     "sitl.core.compiled.put_row",
+    "sitl.core.compiled.steady_steps",
     "sitl.ocean.kernel.ocean_step",
     "sitl.mavlink.state_frames.state_frames",
     "sitl.ocean.navigation.nav_reset",

@@ -167,6 +167,32 @@ def measured_vehicle_step_row(s, x, sp, g, st, ci, cp, vc, dt, dt_ctl, work, row
 
 
 @kernel
+def steady_steps(s, x, sp, g, st, ci, cp, vc, dt, every, k0, m, work, rows, n0):  # type: ignore[no-untyped-def]
+    """Up to ``m`` armed steps in place with one setpoint, from step ``k0``; steps run.
+
+    The steps ``Engine`` would run one by one while nothing but the plant and the autopilot
+    changes (``Engine._steady``): each is ``measured_vehicle_step`` with the vehicle
+    measuring the true state (``x``, scratch of 15, takes the state before each step, as the
+    engine's step reads it), the autopilot running on the steps k with k % every == 0 with
+    dt * every, and, for ``n0`` >= 0, row ``n0 + j`` of ``rows`` written after step j
+    (``measured_vehicle_step_row``). It stops before a step that faults, which leaves ``s``
+    and ``st`` as they were before it: the engine runs that step itself and reports it.
+
+    Returns:
+        The steps run (``m``, or fewer before a fault).
+    """
+    for j in range(m):
+        k = k0 + j
+        dt_ctl = dt * every if k % every == 0 else 0.0
+        _copy(s, x)
+        if measured_vehicle_step(s, x, sp, g, st, ci, cp, vc, dt, dt_ctl, work) != FAULT_NONE:
+            return j
+        if n0 >= 0:
+            put_row(rows, n0 + j, s, st)
+    return m
+
+
+@kernel
 def put_row(rows, i, s, st):  # type: ignore[no-untyped-def]
     """Row ``i`` of a recording block (``sitl.recording.rows``): the state, then ``st``."""
     n = s.shape[0]

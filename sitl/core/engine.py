@@ -9,8 +9,10 @@ the mode logic builds the autopilot's setpoint, the autopilot runs (every
 ``autopilot_divisor`` steps; a motor test overrides its command), the plant is integrated,
 and every ``SLOW_PERIOD_S`` the battery, the pilot's channels and failsafe and the motor
 test's timeout are checked (10 Hz, phase-locked to k = 0, like ArduPilot's 10 Hz tasks).
-``sitl.core.simulation.Simulation`` adds the commands. Nothing here touches a socket or a
-clock.
+Between those instants, steps that run only the autopilot and the plant with one setpoint
+(armed in still water: ``_steady``) run several at a time in one compiled call, with the
+same results as one by one. ``sitl.core.simulation.Simulation`` adds the commands. Nothing
+here touches a socket or a clock.
 
 A reboot (MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN) restarts the vehicle's computer, not the ocean:
 the plant keeps its state (the vehicle stays where it is in the water), the battery its
@@ -36,6 +38,7 @@ from sitl.core.compiled import (
     measured_vehicle_step_row,
     new_work,
     put_row,
+    steady_steps,
 )
 from sitl.core.fleet import plant_in
 from sitl.core.reactions import NEUTRAL, SLOW_PERIOD_S, ZERO_CMD, Reactions
@@ -113,6 +116,8 @@ class Engine(Reactions):
         self._sp_packed = np.zeros(N_SETPOINT)
         self._sp_of: ap.Setpoint | None = None  # the setpoint _sp_packed holds
         self._work = new_work()
+        self._x_scratch = np.empty(N_STATE)  # the state before each steady step
+        self._no_rows = np.zeros((1, ROW_WIDTH))  # steady steps without a recorder
         #: The recorder's block the steps write their rows into (``sitl.recording.rows``),
         #: None: it takes ``record_packed``; ``_rows_of``: the recorder it came from.
         self._rows: StepRows | None = None
@@ -171,8 +176,12 @@ class Engine(Reactions):
 
     def step(self, n: int = 1) -> list[Event]:
         """Run ``n`` physics steps; returns the events since the last ``take_events``."""
-        for _ in range(n):
-            self._step()
+        while n > 0:
+            ran = self._steady(n)
+            if not ran:
+                self._step()
+                ran = 1
+            n -= ran
         return self.take_events()
 
     def step_until_event(self, n: int) -> list[Event]:
@@ -181,11 +190,66 @@ class Engine(Reactions):
         A client of the core that reacts to events at the step they happen (the MAVLink
         vehicle sends them, and the state of that step) runs blocks of steps with this.
         """
-        for _ in range(n):
-            self._step()
-            if self._events:
-                break
+        while n > 0:
+            ran = self._steady(n)
+            if not ran:
+                self._step()
+                if self._events:
+                    break
+                ran = 1
+            n -= ran
         return self.take_events()
+
+    def _steady(self, n: int) -> int:
+        """Up to ``n`` steady steps in one compiled call (``steady_steps``); the steps run.
+
+        Steady: armed in still water with perfect sensors (no ocean), no motor test, not
+        SURFTRAK, the mode logic's setpoint steady (``ModeLogic.is_steady``), and neither the
+        goto nor AUTO's executor nor the 10 Hz checks due before the last of the steps; the
+        recording, if any, takes every step into the engine's block (``step_rows``). Then
+        each step is the autopilot and the plant alone, and the call gives the same states,
+        controller states and recorded rows, bit for bit, as ``_step`` one by one (the rows
+        of one call share its wall clock). 0 when the next step is not steady, or only one
+        would be.
+        """
+        logic = self.logic
+        if (n < 2 or self.ocean_run is not None or not logic.armed
+                or self.motor_testing is not None or logic.mode is Mode.SURFTRAK
+                or not logic.is_steady):  # fmt: skip
+            return 0
+        k = self.k
+        slow = self._slow_divisor
+        end = min(k + n, -(-k // slow) * slow, self.guided.quiet_until(k),
+                  self.auto.quiet_until(k))  # fmt: skip
+        recorder, rows, block, n0 = self.recorder, self._rows, self._no_rows, -1
+        if type(recorder) is not NullRecorder:
+            if rows is None or recorder is not self._rows_of:
+                return 0  # steps handed over one by one, or a recorder not bound yet
+            end = min(end, k + rows.cap - rows.n)
+            block, n0 = rows.data, rows.n
+        m = end - k
+        if m < 2:
+            return 0
+        sp = self.setpoint = logic.setpoint(self.s, self.dt)
+        if sp is not self._sp_of:
+            pack_setpoint(sp, self._sp_packed)
+            self._sp_of = sp
+        s, st = self.s.copy(), self._st.copy()
+        ran: int = steady_steps(
+            s, self._x_scratch, self._sp_packed, self.gains.vector, st,
+            self.inversion_model.coeffs, self.model.coeffs, self._still, self.dt,
+            self.config.autopilot_divisor, k, m, self._work, block, n0,
+        )  # fmt: skip
+        if not ran:
+            return 0
+        self.s, self._st, self._ap_state = s, st, None
+        self._command = self._packed_cmd = None  # decoded from st when read (``command``)
+        self.k = k + ran
+        if rows is not None and n0 >= 0:
+            dt = self.dt
+            rows.put_run([j * dt for j in range(k + 1, k + ran + 1)], None, sp, logic.mode,
+                         True)  # fmt: skip
+        return ran
 
     def _step(self) -> None:
         k, logic, s = self.k, self.logic, self.s
@@ -321,6 +385,11 @@ class Engine(Reactions):
             self._work, rows, 0,
         )  # fmt: skip
         put_row(rows, 0, s, self._st)
+        steady_steps(
+            s, self._x_scratch, self._sp_packed, self.gains.vector, self._st.copy(),
+            self.inversion_model.coeffs, self.model.coeffs, self._still, self.dt,
+            self.config.autopilot_divisor, 0, 1, self._work, self._no_rows, -1,
+        )  # fmt: skip
 
     def reboot(self) -> None:
         """Restart the vehicle's computer (see the module docstring for what stays)."""

@@ -87,15 +87,35 @@ class StepRows:
         if wall_ns is None:
             wall_ns = _now_ns()
         self.wall.append(wall_ns)
+        self._note(i, cmd, sp, mode, armed)
+        self.n = i = i + 1
+        if i >= self.cap or wall_ns >= self.due_ns:
+            self.drain()
+
+    def put_run(self, t: list[float], cmd: Any, sp: Any, mode: Any, armed: bool) -> None:
+        """Keep rows ``n`` to ``n + len(t) - 1`` (values in ``data``), steps at the times ``t``.
+
+        The steps have one command, setpoint, mode and arming; each is kept as ``put`` would
+        keep it, with the wall clock read once for all of them (a block of steady steps,
+        ``Engine._steady``).
+        """
+        i, count = self.n, len(t)
+        wall_ns = _now_ns()
+        self.t += t
+        self.wall += [wall_ns] * count
+        self._note(i, cmd, sp, mode, armed)
+        self.n = i = i + count
+        if i >= self.cap or wall_ns >= self.due_ns:
+            self.drain()
+
+    def _note(self, i: int, cmd: Any, sp: Any, mode: Any, armed: bool) -> None:
+        """What changed at row ``i`` against the row before it (``cmds``, ``changes``)."""
         if cmd is not self.cmd:
             self.cmds.append((i, cmd))
             self.cmd = cmd
         if sp is not self.sp or mode is not self.mode or armed is not self.armed:
             self.changes.append((i, sp, mode, armed))
             self.sp, self.mode, self.armed = sp, mode, armed
-        self.n = i = i + 1
-        if i >= self.cap or wall_ns >= self.due_ns:
-            self.drain()
 
     def take(self) -> tuple[int, list[float], list[int], npt.NDArray[np.float64], list[Any],
                             list[Any]]:  # fmt: skip

@@ -41,6 +41,8 @@ from sitl.vehicle.modes import Mode
 
 #: The executor's period (s): 10 Hz, whatever the physics step.
 EXECUTOR_PERIOD_S = 0.1
+#: ``quiet_until``'s step that never comes: nothing to do until a command or a mode change.
+QUIET = 1 << 62
 
 
 class MissionState:
@@ -109,6 +111,16 @@ class AutoRunner:
         if not any(isinstance(item, mx.NAV_ITEMS) for item in items[1:]):
             return "mission has no navigation items"
         return None
+
+    def quiet_until(self, k: int) -> int:
+        """The first step from ``k`` at which ``update`` may do something (``k``: now)."""
+        mission = self._mission
+        if self._logic.mode is not Mode.AUTO:
+            return k if self.is_active else QUIET
+        if (not self.is_active or mission.version != self._version
+                or mission.current_version != self._current_version):  # fmt: skip
+            return k
+        return -(-k // self._divisor) * self._divisor
 
     def update(self, k: int, s: np.ndarray, t: float) -> None:
         """Once per physics step ``k`` (state ``s``, time ``t`` s): follow the mode, run if due."""

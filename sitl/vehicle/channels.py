@@ -263,6 +263,15 @@ class ModeLogic:
             self._hold_heading(float(s[I_PSI]))
 
     @property
+    def is_steady(self) -> bool:
+        """Whether ``setpoint`` gives the same setpoint at every step from now on.
+
+        Until something changes it (a command, the pilot's input, guidance): no turn under
+        way, no stick moving the depth target.
+        """
+        return self._turn is None and not self.pilot_moves_depth
+
+    @property
     def pilot_moves_depth(self) -> bool:
         """Whether the vertical stick is moving the depth target now (ALT_HOLD, SURFTRAK)."""
         return self.mode in DEPTH_STICK_MODES and abs(self._stick.vertical) > STICK_DEADBAND

@@ -25,7 +25,7 @@ import numpy as np
 
 from autopilot import mission_executor as mx
 from autopilot.guidance import Point
-from sitl.vehicle.auto import EXECUTOR_PERIOD_S
+from sitl.vehicle.auto import EXECUTOR_PERIOD_S, QUIET
 from sitl.vehicle.channels import ModeLogic
 from sitl.vehicle.events import Event, Notice
 from sitl.vehicle.modes import Mode
@@ -105,6 +105,14 @@ class GuidedGoto:
         """A speed setpoint during the goto (m/s)."""
         if self._state is not None:
             self._state = replace(self._state, speed_m_s=speed_m_s)
+
+    def quiet_until(self, k: int) -> int:
+        """The first step from ``k`` at which ``update`` may do something (``k``: now)."""
+        if self.target is None:
+            return QUIET
+        if self._logic.mode is not Mode.GUIDED:
+            return k
+        return -(-k // self._divisor) * self._divisor
 
     def update(self, k: int, s: np.ndarray, t: float) -> None:
         """Once per physics step: end outside GUIDED, else run when due (10 Hz)."""

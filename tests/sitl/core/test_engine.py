@@ -1,11 +1,22 @@
-"""sitl/core/engine.py: the reboot restarts the vehicle's computer, not the ocean, headless."""
+"""sitl/core/engine.py: the reboot restarts the vehicle's computer, not the ocean, headless;
+blocks of steady steps give what single steps give."""
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
 import pytest
 
-from autopilot.state import I_N, I_X, I_Z
-from sitl.core import Mode, simulation
+from autopilot.guidance import Point
+from autopilot.mission_executor import Surface, Waypoint
+from autopilot.state import I_N, I_Q, I_THETA, I_U, I_X, I_Z
+from sitl.core import GotoTarget, ManualInput, Mode, Simulation, TurnRequest, simulation
+from sitl.core import engine as engine_module
+from sitl.recording.rows import StepRows
 
 DEPTH_TOL_M = 0.05
 
@@ -29,3 +40,140 @@ def test_reboot_restarts_the_computer_not_the_ocean():
     assert sim.state[I_N] == before[I_N]
     sim.step(300)
     assert sim.command.n == 0.0
+
+
+# ---------------------------------------------------------------- steady steps == single steps
+#: Step functions: one call per step, ``step(n)``, and ``step_until_event`` as the MAVLink
+#: vehicle calls it (the events of a block end it).
+def _one_by_one(sim: Simulation, n: int) -> list[Any]:
+    return [e for _ in range(n) for e in sim.step(1)]
+
+
+def _until_event(sim: Simulation, n: int) -> list[Any]:
+    events: list[Any] = []
+    end = sim.k + n
+    while sim.k < end:
+        events += sim.step_until_event(end - sim.k)
+    return events
+
+
+STEPPERS: dict[str, Callable[[Simulation, int], list[Any]]] = {
+    "step(n)": lambda sim, n: sim.step(n),
+    "step_until_event": _until_event,
+}
+
+
+class _Rows:
+    """A recorder that takes the engine's rows (``step_rows``) and keeps every block drained."""
+
+    def __init__(self, cap: int) -> None:
+        self.blocks: list[tuple[Any, ...]] = []
+        self.rows = StepRows(lambda: self.blocks.append(self.rows.take()))
+        self.rows.cap, self.rows.due_ns = cap, 2**62
+
+    def step_rows(self) -> StepRows:
+        return self.rows
+
+    def kept(self) -> list[tuple[Any, ...]]:
+        """Every block without its wall clocks: rows, times, values, command and changes."""
+        self.blocks.append(self.rows.take())
+        return [(n, t, v.tobytes(), cmds, changes) for n, t, _, v, cmds, changes in self.blocks]
+
+    def record_packed(self, *a: Any) -> None:
+        raise AssertionError("want the engine to write its rows itself")
+
+    def event(self, *a: Any, **kw: Any) -> None: ...
+    def mission(self, *a: Any, **kw: Any) -> None: ...
+    def environment(self, *a: Any, **kw: Any) -> None: ...
+    def navigation(self, *a: Any, **kw: Any) -> None: ...
+    def close(self) -> None: ...
+
+
+def _flight(step: Callable[[Simulation, int], list[Any]], rows: _Rows | None) -> list[Any]:
+    """A flight through what steady steps must leave alone; its trace after each leg."""
+    sim = simulation(recorder=rows)  # type: ignore[arg-type]
+    trace: list[Any] = []
+
+    def leg(n: int) -> None:
+        events = [repr(e) for e in step(sim, n)]
+        trace.append((sim.k, sim.s.tobytes(), sim._st.tobytes(), events, sim.mode, sim.armed))
+
+    leg(37)  # disarmed
+    sim.arm()
+    sim.set_mode("GUIDED")
+    sim.set_rpm(1500)
+    sim.set_depth(5.0)
+    sim.set_heading(math.radians(90))
+    leg(1234)
+    sim.set_depth(2.0)
+    leg(333)
+    sim.turn(TurnRequest(heading=math.radians(200), rate=math.radians(8), direction=1))
+    leg(1801)  # the turn's rate, then its hand-over to the heading (15 s in)
+    sim.goto(GotoTarget(position=Point(north=40.0, east=25.0), depth=3.0))  # 10 Hz guidance
+    leg(1501)
+    sim.set_mode("ALT_HOLD")
+    sim.manual(ManualInput(forward=0.5, vertical=0.8, yaw=0.0))  # the stick moves the depth target
+    leg(251)
+    sim.set_mission((Waypoint(position=Point(north=30.0, east=-20.0), depth=2.0), Surface()))
+    assert sim.start_mission().ok
+    leg(1111)
+    sim.config = replace(sim.config, autopilot_divisor=3)  # the autopilot every third step
+    assert sim.set_mode("GUIDED").ok
+    leg(777)
+    sim.disarm()
+    leg(55)
+    return trace
+
+
+def _count_steady(monkeypatch: pytest.MonkeyPatch) -> list[tuple[int, int]]:
+    """(steps asked, steps run) of every ``steady_steps`` call from now on."""
+    calls: list[tuple[int, int]] = []
+    real = engine_module.steady_steps
+
+    def counted(*args: Any) -> int:
+        ran: int = real(*args)
+        calls.append((args[11], ran))
+        return ran
+
+    monkeypatch.setattr(engine_module, "steady_steps", counted)
+    return calls
+
+
+@pytest.mark.parametrize("recorded", [False, True], ids=["no recorder", "rows"])
+@pytest.mark.parametrize("stepper", list(STEPPERS))
+def test_steady_steps_equal_single_steps(
+    monkeypatch: pytest.MonkeyPatch, stepper: str, recorded: bool
+) -> None:
+    """Blocks of steps give every step's state, controller state, event and row, bit for bit."""
+    single_rows, block_rows = (_Rows(97), _Rows(97)) if recorded else (None, None)
+    want = _flight(_one_by_one, single_rows)
+    calls = _count_steady(monkeypatch)
+    got = _flight(STEPPERS[stepper], block_rows)
+    for i, (w, g) in enumerate(zip(want, got, strict=True)):
+        assert g[0] == w[0], f"leg {i}: want k={w[0]} got k={g[0]}"
+        assert g[1:] == w[1:], f"leg {i}: the state, controller state or events differ at k={g[0]}"
+    if single_rows is not None and block_rows is not None:
+        assert block_rows.kept() == single_rows.kept(), "want the same rows, times and changes"
+    steady = sum(ran for _, ran in calls)
+    assert steady > 0.6 * want[-1][0], f"want most steps steady got {steady} of {want[-1][0]}"
+
+
+def test_a_fault_inside_steady_steps_is_reported_at_its_step(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The plant's pitch guard trips inside a block: the same step and notice as one by one."""
+    s0 = np.zeros(15)
+    s0[I_THETA], s0[I_Q], s0[I_U] = math.radians(75.0), 3.0, 1.5  # trips at t = 0.09 s
+    out = []
+    calls: list[tuple[int, int]] = []
+    for step in (_one_by_one, STEPPERS["step(n)"]):
+        if step is not _one_by_one:
+            calls = _count_steady(monkeypatch)
+        sim = simulation(initial_state=s0)
+        sim.arm()
+        sim.set_mode("MANUAL")
+        events = step(sim, 300)
+        out.append((sim.k, sim.s.tobytes(), [repr(e) for e in events]))
+    assert any("guard" in e for e in out[0][2]), f"want the pitch guard to trip got {out[0][2]}"
+    assert out[1] == out[0], f"want the fault at the same step: {out[0][2]} got {out[1][2]}"
+    assert any(ran < asked for asked, ran in calls), f"want a block cut short got {calls}"
