@@ -59,12 +59,11 @@ def _core_rtf() -> float:
     sim.set_heading(0.0)
     steps = round(CORE_SIM_S / sim.dt)
     start = time.process_time()
-    for k in range(steps):
-        if k == steps // 3:
-            sim.set_depth(15.0)
-        if k == 2 * steps // 3:
-            sim.set_heading(math.pi / 2)
-        sim.step()
+    sim.step(steps // 3)
+    sim.set_depth(15.0)
+    sim.step(2 * steps // 3 - steps // 3)
+    sim.set_heading(math.pi / 2)
+    sim.step(steps - 2 * steps // 3)
     return CORE_SIM_S / (time.process_time() - start)
 
 
