@@ -38,6 +38,7 @@ EXPORTS = (
     "sitl.core.compiled.measured_vehicle_step_row",
     "sitl.core.compiled.put_row",
     "sitl.core.compiled.steady_steps",
+    "sitl.core.compiled.steady_ocean_steps",
     "sitl.ocean.kernel.ocean_step",
     "sitl.mavlink.state_frames.state_frames",
     "sitl.ocean.navigation.nav_reset",

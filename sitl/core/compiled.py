@@ -36,6 +36,8 @@ from autopilot.jit import kernel, prange
 from autopilot.law import control_law, wants_thrust
 from autopilot.layout import A_DELTA_R_CMD, A_DELTA_S_CMD, A_N_CMD, N_AP, N_PROBES
 from autopilot.state import I_N, I_THETA, N_RIGID, N_STATE
+from sitl.ocean.kernel import ocean_step
+from sitl.ocean.layout import E_EVENTS, V_CONTACT_ONSET, W_CURRENT
 from sitl.plant.kernel import affine_kernel, rk4_work
 from sitl.plant.model import PITCH_LIMIT_RAD
 
@@ -193,6 +195,44 @@ def steady_steps(s, x, sp, g, st, ci, cp, vc, dt, every, k0, m, work, rows, n0):
 
 
 @kernel
+def steady_ocean_steps(s, sp, g, st, ci, cp, dt, every, k0, m, work, rows, n0, sea, out):  # type: ignore[no-untyped-def]
+    """``steady_steps`` in an ocean: each step the vehicle step, then ``ocean_step``.
+
+    The arguments are ``steady_steps``'s but for ``sea`` = (ps, world, noise, est, x, vc,
+    ko0): the ocean's parameters (read-only), state, noise (read-only) and estimate
+    (``sitl.ocean.OceanRun``), scratch for the measurement (15) and the current (3), and the
+    ocean's step index before the call; and ``out``, two int64s. The autopilot measures the
+    ocean's estimate and the plant moves in its current (copied into the scratch before
+    each step, as the engine reads them); after the plant step ``ocean_step`` advances the
+    ocean around the true state (contact, current, sensors, navigation) and the row is
+    written. A step whose ocean step asks for fresh noise or reports a contact onset ends
+    the call with its row unwritten and ``out`` = (its refill mask, 1): the engine finishes
+    that step (``Engine._steady``). A fault ends it before the faulting step, as
+    ``steady_steps`` does, with ``out[1]`` = 0.
+
+    Returns:
+        The steps run, a step left to finish included.
+    """
+    ps, world, noise, est, x, vc, ko0 = sea
+    out[0], out[1] = 0, 0
+    for j in range(m):
+        k = k0 + j
+        dt_ctl = dt * every if k % every == 0 else 0.0
+        copy_n(est, x, x.shape[0])
+        for i in range(3):
+            vc[i] = world[W_CURRENT + i]
+        if measured_vehicle_step(s, x, sp, g, st, ci, cp, vc, dt, dt_ctl, work) != FAULT_NONE:
+            return j
+        mask = ocean_step(ps, world, s, ko0 + j + 1, noise, est)
+        if mask != 0 or int(est[E_EVENTS]) & V_CONTACT_ONSET:
+            out[0], out[1] = mask, 1
+            return j + 1
+        if n0 >= 0:
+            put_row(rows, n0 + j, s, st)
+    return m
+
+
+@kernel
 def put_row(rows, i, s, st):  # type: ignore[no-untyped-def]
     """Row ``i`` of a recording block (``sitl.recording.rows``): the state, then ``st``."""
     n = s.shape[0]
@@ -209,6 +249,13 @@ def _copy(src, dst):  # type: ignore[no-untyped-def]
     """
     for i in range(src.shape[0]):
         dst[i] = src[i]
+
+
+@kernel
+def copy_n(src, dst, n):  # type: ignore[no-untyped-def]
+    """dst[:n] = src[:n] as a plain loop (numba's slice assignment is slower)."""
+    for j in range(n):
+        dst[j] = src[j]
 
 
 #: ``new_work`` compiled, for scratch made inside compiled loops (one per thread).

@@ -9,9 +9,9 @@ the mode logic builds the autopilot's setpoint, the autopilot runs (every
 ``autopilot_divisor`` steps; a motor test overrides its command), the plant is integrated,
 and every ``SLOW_PERIOD_S`` the battery, the pilot's channels and failsafe and the motor
 test's timeout are checked (10 Hz, phase-locked to k = 0, like ArduPilot's 10 Hz tasks).
-Between those instants, steps that run only the autopilot and the plant with one setpoint
-(armed in still water: ``_steady``) run several at a time in one compiled call, with the
-same results as one by one. ``sitl.core.simulation.Simulation`` adds the commands. Nothing
+Between those instants, steps that run only the autopilot, the plant and the ocean with one
+setpoint (``_steady``) run several at a time in one compiled call, with the same results as
+one by one. ``sitl.core.simulation.Simulation`` adds the commands. Nothing
 here touches a socket or a clock.
 
 A reboot (MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN) restarts the vehicle's computer, not the ocean:
@@ -38,6 +38,7 @@ from sitl.core.compiled import (
     measured_vehicle_step_row,
     new_work,
     put_row,
+    steady_ocean_steps,
     steady_steps,
 )
 from sitl.core.fleet import plant_in
@@ -116,7 +117,9 @@ class Engine(Reactions):
         self._sp_packed = np.zeros(N_SETPOINT)
         self._sp_of: ap.Setpoint | None = None  # the setpoint _sp_packed holds
         self._work = new_work()
-        self._x_scratch = np.empty(N_STATE)  # the state before each steady step
+        self._x_scratch = np.empty(N_STATE)  # what the vehicle measures at a steady step
+        self._vc_scratch = np.empty(3)  # the current at a steady step in an ocean
+        self._steady_out = np.zeros(2, dtype=np.int64)  # ``steady_ocean_steps``'s ``out``
         self._no_rows = np.zeros((1, ROW_WIDTH))  # steady steps without a recorder
         #: The recorder's block the steps write their rows into (``sitl.recording.rows``),
         #: None: it takes ``record_packed``; ``_rows_of``: the recorder it came from.
@@ -189,38 +192,45 @@ class Engine(Reactions):
 
         A client of the core that reacts to events at the step they happen (the MAVLink
         vehicle sends them, and the state of that step) runs blocks of steps with this.
+        Events not yet taken end it after its first step.
         """
+        if self._events and n > 0:
+            self._step()
+            return self.take_events()
         while n > 0:
             ran = self._steady(n)
             if not ran:
                 self._step()
-                if self._events:
-                    break
                 ran = 1
+            if self._events:
+                break
             n -= ran
         return self.take_events()
 
     def _steady(self, n: int) -> int:
         """Up to ``n`` steady steps in one compiled call (``steady_steps``); the steps run.
 
-        Steady: armed in still water with perfect sensors (no ocean), no motor test, not
-        SURFTRAK, the mode logic's setpoint steady (``ModeLogic.is_steady``), and neither the
-        goto nor AUTO's executor nor the 10 Hz checks due before the last of the steps; the
+        Steady: armed, no motor test, not SURFTRAK, the mode logic's setpoint steady
+        (``ModeLogic.is_steady``), and neither the goto nor AUTO's executor nor the 10 Hz
+        checks nor the recording's current arrows due before the last of the steps; the
         recording, if any, takes every step into the engine's block (``step_rows``). Then
-        each step is the autopilot and the plant alone, and the call gives the same states,
-        controller states and recorded rows, bit for bit, as ``_step`` one by one (the rows
-        of one call share its wall clock). 0 when the next step is not steady, or only one
-        would be.
+        each step is the autopilot and the plant alone, and in an ocean its step
+        (``steady_ocean_steps``, which hands back a step that needs fresh noise or touched the
+        seafloor for this method to finish). The call gives the same states, controller
+        states, ocean, events and recorded rows, bit for bit, as ``_step`` one by one (the
+        rows of one call share its wall clock). 0 when the next step is not steady, or only
+        one would be.
         """
         logic = self.logic
-        if (n < 2 or self.ocean_run is not None or not logic.armed
-                or self.motor_testing is not None or logic.mode is Mode.SURFTRAK
-                or not logic.is_steady):  # fmt: skip
+        if (n < 2 or not logic.armed or self.motor_testing is not None
+                or logic.mode is Mode.SURFTRAK or not logic.is_steady):  # fmt: skip
             return 0
-        k = self.k
-        slow = self._slow_divisor
+        k, run = self.k, self.ocean_run
+        slow, arrows = self._slow_divisor, self._current_divisor
         end = min(k + n, -(-k // slow) * slow, self.guided.quiet_until(k),
                   self.auto.quiet_until(k))  # fmt: skip
+        if arrows:
+            end = min(end, -(-k // arrows) * arrows)
         recorder, rows, block, n0 = self.recorder, self._rows, self._no_rows, -1
         if type(recorder) is not NullRecorder:
             if rows is None or recorder is not self._rows_of:
@@ -230,25 +240,46 @@ class Engine(Reactions):
         m = end - k
         if m < 2:
             return 0
-        sp = self.setpoint = logic.setpoint(self.s, self.dt)
+        sp = self.setpoint = logic.setpoint(self.measurement, self.dt)
         if sp is not self._sp_of:
             pack_setpoint(sp, self._sp_packed)
             self._sp_of = sp
-        s, st = self.s.copy(), self._st.copy()
-        ran: int = steady_steps(
-            s, self._x_scratch, self._sp_packed, self.gains.vector, st,
-            self.inversion_model.coeffs, self.model.coeffs, self._still, self.dt,
-            self.config.autopilot_divisor, k, m, self._work, block, n0,
-        )  # fmt: skip
+        s, st, out = self.s.copy(), self._st.copy(), self._steady_out
+        args = (self._sp_packed, self.gains.vector, st, self.inversion_model.coeffs,
+                self.model.coeffs)  # fmt: skip
+        div = self.config.autopilot_divisor
+        if run is None:
+            ran: int = steady_steps(s, self._x_scratch, *args, self._still, self.dt, div, k, m,
+                                    self._work, block, n0)  # fmt: skip
+            out[1] = 0
+        else:
+            sea = (run.ocean.ps, run.world, run.noise.z, run.estimate, self._x_scratch,
+                   self._vc_scratch, run.k)  # fmt: skip
+            ran = steady_ocean_steps(s, *args, self.dt, div, k, m, self._work, block, n0, sea,
+                                     out)  # fmt: skip
         if not ran:
             return 0
+        finish = bool(out[1])  # the last step's ocean asks for noise or met the seafloor
+        done = ran - 1 if finish else ran
         self.s, self._st, self._ap_state = s, st, None
         self._command = self._packed_cmd = None  # decoded from st when read (``command``)
-        self.k = k + ran
-        if rows is not None and n0 >= 0:
+        self.k = k + done
+        if run is not None:
+            run.k += ran
+            run.state = s
+        if rows is not None and n0 >= 0 and done:
             dt = self.dt
-            rows.put_run([j * dt for j in range(k + 1, k + ran + 1)], None, sp, logic.mode,
+            rows.put_run([j * dt for j in range(k + 1, k + done + 1)], None, sp, logic.mode,
                          True)  # fmt: skip
+            if run is not None and self.k % slow == 0:
+                self._record_navigation()
+        if finish and run is not None:  # the rest of that step, as ``_step`` does it
+            if out[0]:
+                run.noise.refill(int(out[0]), run.world)
+            if int(run.estimate[E_EVENTS]) & V_CONTACT_ONSET:
+                self._bottom_contact()
+            self.k += 1
+            self._record()
         return ran
 
     def _step(self) -> None:
@@ -322,13 +353,18 @@ class Engine(Reactions):
                 put_row(rows.data, rows.n, self.s, self._st)
             self._row_written = False
             rows.put(t, cmd, self.setpoint if armed else None, logic.mode, armed)
-        run = self.ocean_run  # issue 15 hook: the estimate beside the truth, 10 Hz
-        if run is not None and self.k % self._slow_divisor == 0:
-            e = run.estimate
-            recorder.navigation(
-                t, truth=(float(self.s[I_X]), float(self.s[I_Y])),
-                estimate=(float(e[I_X]), float(e[I_Y])), pos_sd_m=float(e[E_POS_SD]),
-            )  # fmt: skip
+        if self.ocean_run is not None and self.k % self._slow_divisor == 0:
+            self._record_navigation()
+
+    def _record_navigation(self) -> None:
+        """Issue 15 hook: the estimate beside the truth, 10 Hz (in an ocean)."""
+        run = self.ocean_run
+        assert run is not None
+        e = run.estimate
+        self.recorder.navigation(
+            self.k * self.dt, truth=(float(self.s[I_X]), float(self.s[I_Y])),
+            estimate=(float(e[I_X]), float(e[I_Y])), pos_sd_m=float(e[E_POS_SD]),
+        )  # fmt: skip
 
     def _armed_step(self, k: int, s: np.ndarray, x: np.ndarray, sp: ap.Setpoint) -> None:
         """Autopilot (when due) and plant in one compiled call (``sitl.core.compiled``).
@@ -385,11 +421,17 @@ class Engine(Reactions):
             self._work, rows, 0,
         )  # fmt: skip
         put_row(rows, 0, s, self._st)
-        steady_steps(
-            s, self._x_scratch, self._sp_packed, self.gains.vector, self._st.copy(),
-            self.inversion_model.coeffs, self.model.coeffs, self._still, self.dt,
-            self.config.autopilot_divisor, 0, 1, self._work, self._no_rows, -1,
-        )  # fmt: skip
+        args = (self._sp_packed, self.gains.vector, self._st.copy(), self.inversion_model.coeffs,
+                self.model.coeffs)  # fmt: skip
+        div = self.config.autopilot_divisor
+        steady_steps(s, self._x_scratch, *args, self._still, self.dt, div, 0, 1, self._work,
+                     self._no_rows, -1)  # fmt: skip
+        run = self.ocean_run
+        if run is not None:  # on copies of the ocean's state and estimate
+            sea = (run.ocean.ps, run.world.copy(), run.noise.z, run.estimate.copy(),
+                   self._x_scratch, self._vc_scratch, run.k)  # fmt: skip
+            steady_ocean_steps(s, *args, self.dt, div, 0, 1, self._work, self._no_rows, -1, sea,
+                               np.zeros(2, dtype=np.int64))  # fmt: skip
 
     def reboot(self) -> None:
         """Restart the vehicle's computer (see the module docstring for what stays)."""

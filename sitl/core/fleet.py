@@ -36,7 +36,7 @@ from autopilot.jit import kernel
 from autopilot.layout import N_AP, N_PROBES
 from autopilot.state import I_Z, N_RIGID, N_STATE
 from sitl.core.batch import VehicleBatch
-from sitl.core.compiled import FAULT_NONE, measured_vehicle_step
+from sitl.core.compiled import FAULT_NONE, copy_n, measured_vehicle_step
 from sitl.ocean import Ocean, OceanRun
 from sitl.ocean.kernel import ocean_step
 from sitl.ocean.layout import (
@@ -238,11 +238,11 @@ def fleet_step(arrays, coeffs, sea, dt, every, steps):  # type: ignore[no-untype
         for _ in range(steps):
             # The measurement and the current as contiguous copies: the specialisations the
             # single vehicle's step already has (and the values it sees).
-            _copy_n(est, x, N_STATE)
+            copy_n(est, x, N_STATE)
             if wet:
-                _copy_n(world[W_CURRENT:], vc, 3)
+                copy_n(world[W_CURRENT:], vc, 3)
             else:
-                _copy_n(VC[i], vc, 3)
+                copy_n(VC[i], vc, 3)
             run = dt_ctl if K_[i] % every == 0 else 0.0
             code = measured_vehicle_step(s, x, sp, g, st, ci, cp, vc, dt, run, work)
             if code != FAULT_NONE:
@@ -254,15 +254,8 @@ def fleet_step(arrays, coeffs, sea, dt, every, steps):  # type: ignore[no-untype
                 if int(est[E_EVENTS]) & V_CONTACT_ONSET:
                     STOP[i] = STOP_CONTACT
             else:
-                _copy_n(s, est, N_STATE)
+                copy_n(s, est, N_STATE)
             if STOP[i] == STOP_NONE and s[I_Z] < Z_MIN[i]:
                 STOP[i] = STOP_SHALLOW
             if STOP[i] != STOP_NONE:
                 break
-
-
-@kernel
-def _copy_n(src, dst, n):  # type: ignore[no-untyped-def]
-    """dst[:n] = src[:n] as a plain loop (numba's slice assignment is slower)."""
-    for j in range(n):
-        dst[j] = src[j]

@@ -68,6 +68,8 @@ class _Rows:
 
     def __init__(self, cap: int) -> None:
         self.blocks: list[tuple[Any, ...]] = []
+        #: Everything else the engine sent, in order: events, navigation, drawings.
+        self.sends: list[tuple[str, Any, Any]] = []
         self.rows = StepRows(lambda: self.blocks.append(self.rows.take()))
         self.rows.cap, self.rows.due_ns = cap, 2**62
 
@@ -82,16 +84,26 @@ class _Rows:
     def record_packed(self, *a: Any) -> None:
         raise AssertionError("want the engine to write its rows itself")
 
-    def event(self, *a: Any, **kw: Any) -> None: ...
-    def mission(self, *a: Any, **kw: Any) -> None: ...
-    def environment(self, *a: Any, **kw: Any) -> None: ...
-    def navigation(self, *a: Any, **kw: Any) -> None: ...
+    def event(self, *a: Any, **kw: Any) -> None:
+        self.sends.append(("event", a, kw))
+
+    def mission(self, *a: Any, **kw: Any) -> None:
+        self.sends.append(("mission", repr(a), repr(kw)))
+
+    def environment(self, *a: Any, **kw: Any) -> None:
+        self.sends.append(("environment", repr(a), repr(kw)))
+
+    def navigation(self, *a: Any, **kw: Any) -> None:
+        self.sends.append(("navigation", a, kw))
+
     def close(self) -> None: ...
 
 
-def _flight(step: Callable[[Simulation, int], list[Any]], rows: _Rows | None) -> list[Any]:
+def _flight(
+    step: Callable[[Simulation, int], list[Any]], rows: _Rows | None, water: str | None
+) -> list[Any]:
     """A flight through what steady steps must leave alone; its trace after each leg."""
-    sim = simulation(recorder=rows)  # type: ignore[arg-type]
+    sim = simulation(recorder=rows, environment=water, seed=7)  # type: ignore[arg-type]
     trace: list[Any] = []
 
     def leg(n: int) -> None:
@@ -120,42 +132,58 @@ def _flight(step: Callable[[Simulation, int], list[Any]], rows: _Rows | None) ->
     sim.config = replace(sim.config, autopilot_divisor=3)  # the autopilot every third step
     assert sim.set_mode("GUIDED").ok
     leg(777)
+    sim.set_rpm(2500)
+    sim.set_depth(30.0)  # in the ocean: the 25 m seafloor, its contact and the abort
+    leg(7500)
     sim.disarm()
     leg(55)
     return trace
 
 
-def _count_steady(monkeypatch: pytest.MonkeyPatch) -> list[tuple[int, int]]:
-    """(steps asked, steps run) of every ``steady_steps`` call from now on."""
+def _count_steady(monkeypatch: pytest.MonkeyPatch, *, ocean: bool = False) -> list[tuple[int, int]]:
+    """(steps asked, steps run) of every ``steady_steps`` (``steady_ocean_steps``) call."""
     calls: list[tuple[int, int]] = []
-    real = engine_module.steady_steps
+    name, m_at = ("steady_ocean_steps", 9) if ocean else ("steady_steps", 11)
+    real = getattr(engine_module, name)
 
     def counted(*args: Any) -> int:
         ran: int = real(*args)
-        calls.append((args[11], ran))
+        calls.append((args[m_at], ran))
         return ran
 
-    monkeypatch.setattr(engine_module, "steady_steps", counted)
+    monkeypatch.setattr(engine_module, name, counted)
     return calls
 
 
+#: Still water, and an ocean: currents, sensors, navigation, a 25 m seafloor.
+WATERS = {"still": None, "ocean": "coastal_survey"}
+
+
+@pytest.mark.parametrize("water", list(WATERS))
 @pytest.mark.parametrize("recorded", [False, True], ids=["no recorder", "rows"])
 @pytest.mark.parametrize("stepper", list(STEPPERS))
 def test_steady_steps_equal_single_steps(
-    monkeypatch: pytest.MonkeyPatch, stepper: str, recorded: bool
+    monkeypatch: pytest.MonkeyPatch, stepper: str, recorded: bool, water: str
 ) -> None:
     """Blocks of steps give every step's state, controller state, event and row, bit for bit."""
     single_rows, block_rows = (_Rows(97), _Rows(97)) if recorded else (None, None)
-    want = _flight(_one_by_one, single_rows)
-    calls = _count_steady(monkeypatch)
-    got = _flight(STEPPERS[stepper], block_rows)
+    want = _flight(_one_by_one, single_rows, WATERS[water])
+    calls = _count_steady(monkeypatch, ocean=WATERS[water] is not None)
+    got = _flight(STEPPERS[stepper], block_rows, WATERS[water])
     for i, (w, g) in enumerate(zip(want, got, strict=True)):
         assert g[0] == w[0], f"leg {i}: want k={w[0]} got k={g[0]}"
         assert g[1:] == w[1:], f"leg {i}: the state, controller state or events differ at k={g[0]}"
     if single_rows is not None and block_rows is not None:
         assert block_rows.kept() == single_rows.kept(), "want the same rows, times and changes"
+        assert block_rows.sends == single_rows.sends, "want the same events and navigation"
+        if WATERS[water] is not None:
+            navs = sum(1 for c in single_rows.sends if c[0] == "navigation")
+            assert navs > 1000, f"want the navigation rows compared got {navs}"
     steady = sum(ran for _, ran in calls)
     assert steady > 0.6 * want[-1][0], f"want most steps steady got {steady} of {want[-1][0]}"
+    if WATERS[water] is not None:
+        contact = [e for leg in want for e in leg[3] if e.startswith("BottomContact")]
+        assert len(contact) == 1, f"want one bottom contact in the ocean got {contact}"
 
 
 def test_a_fault_inside_steady_steps_is_reported_at_its_step(
