@@ -11,8 +11,8 @@ and every ``SLOW_PERIOD_S`` the battery, the pilot's channels and failsafe and t
 test's timeout are checked (10 Hz, phase-locked to k = 0, like ArduPilot's 10 Hz tasks).
 Between those instants, steps that run only the autopilot, the plant and the ocean with one
 setpoint (``_steady``) run several at a time in one compiled call, with the same results as
-one by one. ``sitl.core.simulation.Simulation`` adds the commands. Nothing
-here touches a socket or a clock.
+one by one. ``sitl.core.simulation.Simulation`` adds the commands. Nothing here touches a
+socket or a clock.
 
 A reboot (MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN) restarts the vehicle's computer, not the ocean:
 the plant keeps its state (the vehicle stays where it is in the water), the battery its
