@@ -48,6 +48,9 @@ QUEUE_BATCHES = 120
 #: Wall seconds ``close`` gives the worker to deliver what is queued (the file is already
 #: complete by then; ``remus-ground``'s spawn gives a stopping SITL 10 s).
 CLOSE_WAIT_S = 5.0
+#: Wall seconds ``close`` waits for a stream still connecting (a viewer on this machine or
+#: the network connects in milliseconds; rerun blocks 5 s on one nobody listens at).
+CONNECTING_WAIT_S = 1.0
 _ANSI = re.compile(r"\x1b\[[0-9;]*m")
 #: Runs a command with the signals this process ignores back at their defaults (``python -I
 #: -S -c _DEFAULT_SIGNALS CMD ARGS``): an ignored signal stays ignored across ``exec``. SIGPIPE and
@@ -163,6 +166,10 @@ class LiveStream:
         self._queue: queue.Queue[list[Any] | None] = queue.Queue(maxsize=QUEUE_BATCHES)
         self._lost: str | None = None
         self._connected = False
+        #: Set once the stream is connected to its sink and has sent the setup; ``_tried``:
+        #: a delivery was waited for (``_check``), whatever came of it.
+        self._ready = threading.Event()
+        self._tried = False
         self._viewer = spawn_viewer(target) if target.spawn else None
         self._thread = threading.Thread(target=self._run, name="rerun-live", daemon=True)
         if target.spawn and self._viewer is None:
@@ -189,14 +196,19 @@ class LiveStream:
     def close(self, timeout_s: float = CLOSE_WAIT_S) -> None:
         """Deliver what is queued (bounded wait), then disconnect; idempotent.
 
-        A viewer that never accepted the stream is not waited for (unless it is the viewer the
-        SITL started and it is still starting): the run ends at once, and rerun makes one last
-        connection attempt at exit (at most about 5 s).
+        A viewer that never accepted the stream is not waited for: one that did not take a
+        delivery, or that the stream could not reach within ``CONNECTING_WAIT_S``. The run
+        then ends at once, and rerun makes one last connection attempt at exit (at most about
+        5 s). A stream that reached its viewer but has not delivered yet (a run shorter than
+        the recording's start, as with a recording process) delivers what is queued, and so
+        does one to the viewer the SITL started while it is still starting.
         """
         if not self._thread.is_alive():
             return
         starting = self._viewer is not None and self._viewer.exit_reason() is None
-        if not self._connected and not starting:
+        if not (self._connected or starting) and (
+            self._tried or not self._ready.wait(CONNECTING_WAIT_S)
+        ):
             self._lose(f"no viewer accepted the stream at {self.target.url}")
             return
         try:
@@ -207,6 +219,8 @@ class LiveStream:
         self._thread.join(timeout_s)
         if self._thread.is_alive():
             self._lose(f"the viewer did not take the last data within {timeout_s:g} s")
+        elif not self._connected:
+            self._lose(f"no viewer accepted the stream at {self.target.url}")
 
     def _lose(self, reason: str) -> None:
         if self._lost is None:
@@ -220,9 +234,12 @@ class LiveStream:
             rec.set_log_time_enabled(False)
             rec.set_sinks(rr.GrpcSink(self.target.url))  # unreachable: blocks ~5 s (here only)
             self._setup(rec)
+            self._ready.set()
             while self._lost is None and (item := self._queue.get()) is not None:
                 rec.send_chunks(item)
                 self._check(rec)
+            if self._lost is None and not self._connected:
+                self._check(rec)  # closed before any batch: whether the setup arrived
             rec.disconnect()  # never reached: rerun tries once more (<= 5 s), then drops
         except Exception as e:  # rerun raises plain exceptions; the file must not care
             self._lose(f"the live stream failed ({type(e).__name__}: {e})")
@@ -235,6 +252,8 @@ class LiveStream:
             return
         except RuntimeError as e:
             why = str(e)
+        finally:
+            self._tried = True
         viewer = self._viewer
         reason = viewer.exit_reason() if viewer is not None and not self._connected else None
         if reason is not None and not reason.startswith("code 0"):  # 0: another viewer took it

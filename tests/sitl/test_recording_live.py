@@ -208,6 +208,31 @@ def test_a_viewer_going_away_neither_stalls_the_sitl_nor_truncates_the_file(
     assert gap < STALL_LIMIT_S, f"want no stall (< {STALL_LIMIT_S} s) got a {gap:.2f} s gap"
 
 
+@pytest.mark.integration
+@pytest.mark.filterwarnings("ignore:RRD file has no footer")
+def test_a_stream_closed_before_its_first_delivery_still_delivers(
+    server: Server, caplog: pytest.LogCaptureFixture
+) -> None:
+    """A run that ends before its live view delivered anything (a recording process's start
+    can take longer than a short run): the close waits for the viewer, which gets the data."""
+    import rerun as rr
+
+    from sitl.recording.live import LiveStream
+
+    target = LiveTarget(url=f"rerun+http://127.0.0.1:{server.port}/proxy", spawn=False)
+    with caplog.at_level(logging.INFO, logger="sitl.recording"):
+
+        def setup(rec: object) -> None:
+            rec.log("/probe", rr.TextLog("setup"), static=True)  # type: ignore[attr-defined]
+
+        live = LiveStream(target, ids=("remus-sitl-test", "closed-at-once"), setup=setup)
+        live.close()
+    lost = [r.getMessage() for r in caplog.records if r.levelno >= logging.WARNING]
+    assert not lost, f"want the live view kept got {lost}"
+    got = rows_by_entity(server.settled())
+    assert "/probe" in got, f"want the setup delivered got {sorted(got)}"
+
+
 def _shim(directory: Path, port: int, out: Path) -> Path:
     """A ``rerun`` that logs its arguments and its ignored signals and serves gRPC instead of
     opening a window."""
