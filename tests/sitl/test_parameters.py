@@ -75,9 +75,11 @@ def test_calibration_logs_motor_test_and_unknown_requests():
         floating = v.wait("GLOBAL_POSITION_INT", sim_s=2.0)
         want = SURFACE_PA + RHO_G * max(0.0, -floating.relative_alt / 1000.0)
         assert param(v, "BARO2_GND_PRESS") == pytest.approx(want, abs=20.0)
+        v.drain()  # read the backlog first: the reply's 2 s count from the SITL's now
         v.mav.log_request_list_send(v.conn.target_system, 1, 0, 0xFFFF)
         entry = v.wait("LOG_ENTRY", sim_s=2.0)
         assert (entry.num_logs, entry.last_log_num) == (0, 0), "want 'no logs', at once"
+        v.drain()
         v.mav.log_request_data_send(v.conn.target_system, 1, 1, 0, 90)
         assert v.wait("LOG_DATA", sim_s=2.0).count == 0
         assert v.command(512, 9999) == FAILED, "ArduPilot: FAILED for a message it cannot send"
