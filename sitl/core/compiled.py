@@ -218,9 +218,8 @@ def steady_ocean_steps(s, sp, g, st, ci, cp, dt, every, k0, m, work, rows, n0, s
     for j in range(m):
         k = k0 + j
         dt_ctl = dt * every if k % every == 0 else 0.0
-        copy_n(est, x, x.shape[0])
-        for i in range(3):
-            vc[i] = world[W_CURRENT + i]
+        copy_n(est, x, N_STATE)
+        copy_n(world[W_CURRENT:], vc, 3)
         if measured_vehicle_step(s, x, sp, g, st, ci, cp, vc, dt, dt_ctl, work) != FAULT_NONE:
             return j
         mask = ocean_step(ps, world, s, ko0 + j + 1, noise, est)

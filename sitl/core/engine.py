@@ -251,7 +251,6 @@ class Engine(Reactions):
         if run is None:
             ran: int = steady_steps(s, self._x_scratch, *args, self._still, self.dt, div, k, m,
                                     self._work, block, n0)  # fmt: skip
-            out[1] = 0
         else:
             sea = (run.ocean.ps, run.world, run.noise.z, run.estimate, self._x_scratch,
                    self._vc_scratch, run.k)  # fmt: skip
@@ -259,7 +258,8 @@ class Engine(Reactions):
                                      out)  # fmt: skip
         if not ran:
             return 0
-        finish = bool(out[1])  # the last step's ocean asks for noise or met the seafloor
+        # the last step's ocean asks for noise or met the seafloor: finished below
+        finish = run is not None and bool(out[1])
         done = ran - 1 if finish else ran
         self.s, self._st, self._ap_state = s, st, None
         self._command = self._packed_cmd = None  # decoded from st when read (``command``)
