@@ -44,10 +44,14 @@ class Reactions(ReadOuts):
     """The engine's events and failsafes, and its reactions (see the module docstring)."""
 
     def notify(
-        self, text: str, severity: Severity = Severity.INFO, *, key: str | None = None
-    ) -> None:
-        """Tell the operator something (a keyed notice at most every NOTICE_REPEAT_S)."""
-        t = self.t
+        self, text: str, severity: Severity = Severity.INFO, *, key: str | None = None,
+        t: float | None = None,
+    ) -> None:  # fmt: skip
+        """Tell the operator something (a keyed notice at most every NOTICE_REPEAT_S).
+
+        ``t``: the simulated time it happened, where that is not the step's start (``t``).
+        """
+        t = self.t if t is None else t
         if key is not None:
             last = self._notice_t.get(key)
             if last is not None and t - last < NOTICE_REPEAT_S:
@@ -131,13 +135,13 @@ class Reactions(ReadOuts):
         action = self.settings.on_bottom_contact
         if action is ContactAction.DISABLED:
             return
-        self.notify(f"Bottom contact at {depth:.1f} m", Severity.WARNING, key="bottom-contact")
+        self.notify(f"Bottom contact at {depth:.1f} m", Severity.WARNING, key="bottom-contact", t=t)
         if action is ContactAction.SURFACE and self.logic.mode is not Mode.SURFACE:
             # An AUV's abort: propeller off, rise on its positive buoyancy (a vehicle driving
             # into the seabed cannot pitch up against it), SURFACE holding heading.
             self.logic.set_mode(Mode.SURFACE, self.measurement)
             self.logic.set_rpm(0.0)
-            self.notify("Bottom contact: abort, propeller off, surfacing", Severity.CRITICAL)
+            self.notify("Bottom contact: abort, propeller off, surfacing", Severity.CRITICAL, t=t)
 
     def _fault(self, exc: PlantFault) -> None:
         """Plant fault: reset floating at the surface where it was, disarmed, SURFACE mode."""

@@ -59,13 +59,14 @@ def test_bottom_contact_stops_the_hull_records_and_aborts_to_the_surface():
     env = Environment(seafloor=SeafloorSpec(depth=FLOOR_M))
     sim = simulation(environment=env)
     _dive(sim, 20.0)  # below the seafloor
-    contacts, texts, deepest = [], [], 0.0
+    contacts, texts, notices, deepest = [], [], [], 0.0
     for _ in range(round(150.0 / DT_S) // 50):
         for ev in sim.step(50):
             if isinstance(ev, BottomContact):
                 contacts.append(ev)
             elif isinstance(ev, Notice):
                 texts.append(ev.text)
+                notices.append(ev)
         deepest = max(deepest, float(sim.state[I_Z]))
         assert np.isfinite(sim.state).all(), f"want a finite state at t={sim.t:.1f}"
     assert contacts, "want a BottomContact event"
@@ -81,6 +82,10 @@ def test_bottom_contact_stops_the_hull_records_and_aborts_to_the_surface():
         f"at t={sim.t:.1f}"
     )
     assert sum("Bottom contact at" in t for t in texts) <= len(contacts), "want no repeats"
+    told = [n.t for n in notices if n.text.startswith("Bottom contact")]
+    assert told[:2] == [onset, onset], (
+        f"want the contact's notices at its time {onset:.2f} s got {told[:2]}"
+    )
 
 
 def test_sensors_make_an_estimate_that_is_not_the_truth_and_a_seed_repeats_it():
