@@ -240,21 +240,20 @@ def put_row(rows, i, s, st):  # type: ignore[no-untyped-def]
 
 
 @kernel
-def _copy(src, dst):  # type: ignore[no-untyped-def]
-    """dst[:] = src for 1-D arrays of one length, as a plain loop.
+def copy_n(src, dst, n):  # type: ignore[no-untyped-def]
+    """dst[:n] = src[:n] as a plain loop.
 
     Numba's slice assignment goes through its general broadcasting path: about 1 us per
     vehicle step for these 15 and 22 floats.
     """
-    for i in range(src.shape[0]):
-        dst[i] = src[i]
+    for j in range(n):
+        dst[j] = src[j]
 
 
 @kernel
-def copy_n(src, dst, n):  # type: ignore[no-untyped-def]
-    """dst[:n] = src[:n] as a plain loop (numba's slice assignment is slower)."""
-    for j in range(n):
-        dst[j] = src[j]
+def _copy(src, dst):  # type: ignore[no-untyped-def]
+    """dst[:] = src for 1-D arrays of one length (``copy_n`` of the whole length)."""
+    copy_n(src, dst, src.shape[0])
 
 
 #: ``new_work`` compiled, for scratch made inside compiled loops (one per thread).

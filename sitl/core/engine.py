@@ -62,6 +62,7 @@ from sitl.vehicle.modes import Mode
 from sitl.vehicle.pilot import Pilot
 from sitl.vehicle.settings import Settings
 from sitl.vehicle.surftrak import SurfaceTracker
+from sitl.vehicle.ticks import next_tick
 
 log = logging.getLogger(__name__)
 
@@ -227,10 +228,10 @@ class Engine(Reactions):
             return 0
         k, run = self.k, self.ocean_run
         slow, arrows = self._slow_divisor, self._current_divisor
-        end = min(k + n, -(-k // slow) * slow, self.guided.quiet_until(k),
+        end = min(k + n, next_tick(k, slow), self.guided.quiet_until(k),
                   self.auto.quiet_until(k))  # fmt: skip
         if arrows:
-            end = min(end, -(-k // arrows) * arrows)
+            end = min(end, next_tick(k, arrows))
         recorder, rows, block, n0 = self.recorder, self._rows, self._no_rows, -1
         if type(recorder) is not NullRecorder:
             if rows is None or recorder is not self._rows_of:

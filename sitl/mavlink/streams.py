@@ -13,6 +13,8 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from typing import Any
 
+from sitl.vehicle.ticks import next_tick
+
 #: MAV_DATA_STREAM id -> (ArduSub default rate Hz, message ids in the group).
 GROUPS: Mapping[int, tuple[float, tuple[int, ...]]] = {
     # RAW_SENSORS: RAW_IMU, SCALED_IMU2, SCALED_PRESSURE, SCALED_PRESSURE2 (depth sensor)
@@ -86,7 +88,7 @@ class StreamTable:
         old = self._next_steps() if old is None else old
         cohorts: dict[tuple[int, int], list[int]] = {}
         for m, i in self._interval.items():
-            cohorts.setdefault((old.get(m, -(-now // i) * i), i), []).append(m)
+            cohorts.setdefault((old.get(m, next_tick(now, i)), i), []).append(m)
         self._cohorts = [[when, i, ids] for (when, i), ids in cohorts.items()]
         self._next_any = min((c[0] for c in self._cohorts), default=1 << 62)
 

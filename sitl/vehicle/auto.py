@@ -38,6 +38,7 @@ from sitl.vehicle.channels import ModeLogic
 from sitl.vehicle.events import Event, ItemReached, MissionCurrent, Notice, Severity
 from sitl.vehicle.inputs import Outcome
 from sitl.vehicle.modes import Mode
+from sitl.vehicle.ticks import next_tick
 
 #: The executor's period (s): 10 Hz, whatever the physics step.
 EXECUTOR_PERIOD_S = 0.1
@@ -120,7 +121,7 @@ class AutoRunner:
         if (not self.is_active or mission.version != self._version
                 or mission.current_version != self._current_version):  # fmt: skip
             return k
-        return -(-k // self._divisor) * self._divisor
+        return next_tick(k, self._divisor)
 
     def update(self, k: int, s: np.ndarray, t: float) -> None:
         """Once per physics step ``k`` (state ``s``, time ``t`` s): follow the mode, run if due."""

@@ -29,6 +29,7 @@ from sitl.vehicle.auto import EXECUTOR_PERIOD_S, QUIET
 from sitl.vehicle.channels import ModeLogic
 from sitl.vehicle.events import Event, Notice
 from sitl.vehicle.modes import Mode
+from sitl.vehicle.ticks import next_tick
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -112,7 +113,7 @@ class GuidedGoto:
             return QUIET
         if self._logic.mode is not Mode.GUIDED:
             return k
-        return -(-k // self._divisor) * self._divisor
+        return next_tick(k, self._divisor)
 
     def update(self, k: int, s: np.ndarray, t: float) -> None:
         """Once per physics step: end outside GUIDED, else run when due (10 Hz)."""
