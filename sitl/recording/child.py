@@ -5,7 +5,8 @@ Reads frames from its standard input (``process.frame``, ``process.rows_frame``)
 ``("send", name, args, kwargs)`` in the order the SITL made them, until ``("close",)`` or the
 end of the pipe (the SITL was killed); then it writes what it holds and the file's end. Its
 log records go back as frames on its standard output; anything else printed goes to
-standard error.
+standard error. If rerun cannot open the file, it says why in one logged line and ends at
+once with ``process.OFF_EXIT``: the SITL then stops handing it rows.
 
 A thread reads the pipe from the start, before the writer and rerun load (about a second on
 a slow machine), so that a SITL at ``--speedup max`` does not wait on a full pipe meanwhile.
@@ -23,7 +24,7 @@ import threading
 from pathlib import Path
 from typing import Any, BinaryIO
 
-from sitl.recording.process import CLOSING_SIGNALS, HEADER, frame, rows_block
+from sitl.recording.process import CLOSING_SIGNALS, HEADER, OFF_EXIT, frame, rows_block
 
 
 class _Relay(logging.Handler):
@@ -73,19 +74,31 @@ def _reader(inp: BinaryIO, out: queue.SimpleQueue[Any]) -> None:
     out.put(None)
 
 
-def serve(take: Any) -> int:
-    """Write the recording the messages ``take()`` gives describe; the exit code."""
+#: Put in the queue of frames when rerun could not open the file (``serve`` ends).
+_OFF = (b"", b"")
+
+
+def serve(messages: queue.SimpleQueue[Any]) -> int:
+    """Write the recording the frames in ``messages`` describe; the exit code.
+
+    ``OFF_EXIT`` as soon as rerun could not open the file (it said why).
+    """
     from sitl.recording.writer import SENDS, Writer  # the columns, then rerun (on a thread)
 
     writer: Writer | None = None
     try:
-        while (got := take()) is not None and (msg := decode(*got))[0] != "close":
+        while (got := messages.get()) is not None:
+            if got is _OFF:
+                return OFF_EXIT
+            msg = decode(*got)
             kind = msg[0]
+            if kind == "close":
+                break
             if kind == "open":
                 _, path, config, rec_id, metadata, w0_ns = msg
                 writer = Writer(Path(path), config=config, rec_id=rec_id, metadata=metadata,
                                 w0_ns=w0_ns)  # fmt: skip
-                writer.open_soon()
+                writer.open_soon(on_fail=lambda: messages.put(_OFF))
             elif writer is None:
                 raise ValueError(f"recording process: {kind!r} before 'open'")
             elif kind == "rows":
@@ -123,7 +136,7 @@ def main() -> int:
     messages: queue.SimpleQueue[Any] = queue.SimpleQueue()
     threading.Thread(target=_reader, args=(inp, messages), name="pipe", daemon=True).start()
     try:
-        return serve(messages.get)
+        return serve(messages)
     except Exception:
         logging.getLogger("sitl.recording").exception("recording process failed")
         return 1

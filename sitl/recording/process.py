@@ -17,7 +17,9 @@ the SITL, which closes the recording itself. If the
 SITL is killed (SIGKILL), the child sees its pipe close and writes everything it was handed:
 a hard kill loses at most the rows of the last ``HANDOFF_WALL_S`` and what still waited in the
 backlog (the child starting; an inline recording: up to ``FILE_WALL_S``). If the child
-dies, the recording goes off with one logged line and the run goes on.
+dies, the recording goes off with one logged line and the run goes on; so does one whose
+rerun cannot open the file (it says why and ends, ``OFF_EXIT``), and nothing more is
+handed over.
 
 Frames on both pipes: two 8-byte little-endian lengths (the pickle's, the raw part's), a
 pickle (protocol 5), then the raw part. A block of rows is its pickled head (``("rows", n,
@@ -57,6 +59,10 @@ logger = logging.getLogger("sitl.recording")
 HANDOFF_WALL_S = 0.25
 #: Wall seconds ``close`` waits for the child to write the file's end.
 CLOSE_WAIT_S = 300.0
+#: The child's exit code when rerun could not open the file (its logged line says why).
+OFF_EXIT = 3
+#: Wall seconds a child whose pipe broke has to be gone (it is ending: a bound).
+ENDED_WAIT_S = 5.0
 #: Pipe to the child (bytes; Linux, best effort).
 PIPE_BYTES = 1 << 20
 #: Frames the pipe could not take wait in memory up to this (bytes; about 26 000 rows, the
@@ -203,7 +209,7 @@ class ProcessWriter:
         if self._proc.poll() is None:
             logger.error("recording: the recording process did not finish %s in %.0f s; "
                          "left running", self._path, CLOSE_WAIT_S)  # fmt: skip
-        elif self._proc.returncode != 0:
+        elif self._proc.returncode not in (0, OFF_EXIT):  # OFF_EXIT: it said why
             logger.error("recording: the recording process ended with exit code %d; %s may "
                          "be incomplete", self._proc.returncode, self._path)  # fmt: skip
         with contextlib.suppress(OSError):
@@ -236,11 +242,14 @@ class ProcessWriter:
         except OSError as e:  # the child ended: the run goes on without the recording
             self.closed = True
             self._backlog.clear()
+            with contextlib.suppress(subprocess.TimeoutExpired):
+                self._proc.wait(ENDED_WAIT_S)
             code = self._proc.poll()
             self._relay()
-            logger.error("recording off: the recording process ended (%s); %s keeps what it "
-                         "was handed", e if code is None else f"exit code {code}",
-                         self._path)  # fmt: skip
+            if code != OFF_EXIT:  # OFF_EXIT: its relayed line said why
+                logger.error("recording off: the recording process ended (%s); %s keeps what "
+                             "it was handed", e if code is None else f"exit code {code}",
+                             self._path)  # fmt: skip
         finally:
             if hold:
                 signal.pthread_sigmask(signal.SIG_SETMASK, old)

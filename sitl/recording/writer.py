@@ -19,7 +19,7 @@ from __future__ import annotations
 import logging
 import threading
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -56,8 +56,8 @@ class Writer:
             block over by then.
     """
 
-    __slots__ = ("_buf", "_config", "_file_due_ns", "_full_n", "_meta", "_opener", "_path",
-                 "_pose_hz", "_queued", "_rec_id", "_stream", "_w0", "closed",
+    __slots__ = ("_buf", "_config", "_file_due_ns", "_full_n", "_meta", "_on_fail", "_opener",
+                 "_path", "_pose_hz", "_queued", "_rec_id", "_stream", "_w0", "closed",
                  "due_ns")  # fmt: skip
 
     def __init__(
@@ -68,6 +68,7 @@ class Writer:
         self._path, self._config, self._rec_id, self._meta = path, config, rec_id, metadata
         self._stream: Any = None  # ``stream.Stream`` once open
         self._opener: threading.Thread | None = None
+        self._on_fail: Callable[[], None] | None = None  # ``open_soon``
         #: Sends asked for before the stream was open, in order: (name, args, kwargs).
         self._queued: list[tuple[str, tuple[Any, ...], dict[str, Any]]] = []
         every = stride(config.record_hz, config.dt)
@@ -84,8 +85,12 @@ class Writer:
         """Open the rerun side now (a live view starts with the SITL); raises ``RecordingError``."""
         self._stream = self._new_stream()
 
-    def open_soon(self) -> None:
-        """Start opening the rerun side on a thread (a recording process, as it starts)."""
+    def open_soon(self, on_fail: Callable[[], None] | None = None) -> None:
+        """Start opening the rerun side on a thread (a recording process, as it starts).
+
+        ``on_fail`` is called on that thread, after the one logged line, if it cannot open.
+        """
+        self._on_fail = on_fail
         self._start_opener()
 
     def add_block(
@@ -158,6 +163,8 @@ class Writer:
         except Exception as e:
             logger.error("recording off: %s", e)  # one line: the run goes on
             self.closed = True
+            if self._on_fail is not None:
+                self._on_fail()
 
     def _new_stream(self) -> Any:
         """The open rerun side (``stream.Stream``); raises ``RecordingError``."""

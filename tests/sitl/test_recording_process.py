@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 
 from sitl.recording import Recorder, RecorderConfig
-from sitl.recording.process import frame, frames
+from sitl.recording.process import OFF_EXIT, frame, frames
 from tests.sitl.recorded_flight import fly, same_rows
 from tests.sitl.rrd_read import read_scalar
 from tests.sitl.sim_harness import Harness
@@ -164,12 +164,24 @@ def test_a_recording_process_that_cannot_write_says_so_and_the_run_goes_on(
         h.core.recorder = rec
         for _ in range(1000):
             h.sim.step()
+        proc = rec._back._proc  # type: ignore[union-attr]
+        try:  # it ends once rerun has failed: a bound, not a measurement
+            code = proc.wait(timeout=FINISH_BOUND_S)
+        except subprocess.TimeoutExpired:
+            pytest.fail(f"want the recording process ended within {FINISH_BOUND_S:.0f} s of "
+                        f"rerun failing; still running at t={h.sim.t:.2f}")  # fmt: skip
+        for _ in range(1000):  # the next hand-over finds it gone
+            h.sim.step()
+        handed = rec.step_rows()
         rec.close()
     errors = [r.getMessage() for r in caplog.records if r.levelno >= logging.ERROR]
-    assert any("recording off: cannot record to" in e for e in errors), (
-        f"want the recording process's reason logged here got {errors}"
+    assert len(errors) == 1, f"want one line logged here got {errors}"
+    assert "recording off: cannot record to" in errors[0], (
+        f"want the recording process's reason got {errors}"
     )
-    assert h.sim.t == pytest.approx(10.0), f"want the run to go on: want t 10 s got {h.sim.t}"
+    assert code == OFF_EXIT, f"want exit code {OFF_EXIT} (rerun could not open) got {code}"
+    assert handed is None, f"want no rows handed over any more at t={h.sim.t:.2f}"
+    assert h.sim.t == pytest.approx(20.0), f"want the run to go on: want t 20 s got {h.sim.t}"
 
 
 def test_a_recording_process_that_dies_turns_the_recording_off(
