@@ -144,6 +144,20 @@ def measured_vehicle_step(s, x, sp, g, st, ci, cp, vc, dt, dt_ctl, work):  # typ
     if code != FAULT_NONE:
         return code
     cmd = (st_new[A_DELTA_S_CMD], st_new[A_DELTA_R_CMD], st_new[A_N_CMD])
+    code = _plant_step(s, cmd, cp, vc, dt, s_new, rk4)
+    if code != FAULT_NONE:
+        return code
+    _copy(st_new, st)
+    return FAULT_NONE
+
+
+@kernel
+def _plant_step(s, cmd, cp, vc, dt, s_new, rk4):  # type: ignore[no-untyped-def]
+    """The RK4 step of ``s`` under ``cmd`` into ``s`` (through ``s_new``), unless it faults.
+
+    The checks after ``VehicleModel.step``'s integration: a non-finite state, the pitch
+    guard. On a fault ``s`` is unchanged.
+    """
     total = rk4_work(s, cmd, cp, vc, dt, s_new, rk4)
     if not math.isfinite(total):
         return FAULT_NONFINITE
@@ -151,7 +165,6 @@ def measured_vehicle_step(s, x, sp, g, st, ci, cp, vc, dt, dt_ctl, work):  # typ
     if code != FAULT_NONE:
         return code
     _copy(s_new, s)
-    _copy(st_new, st)
     return FAULT_NONE
 
 
@@ -169,14 +182,40 @@ def measured_vehicle_step_row(s, x, sp, g, st, ci, cp, vc, dt, dt_ctl, work, row
 
 
 @kernel
-def steady_steps(s, x, sp, g, st, ci, cp, vc, dt, every, k0, m, work, rows, n0):  # type: ignore[no-untyped-def]
-    """Up to ``m`` armed steps in place with one setpoint, from step ``k0``; steps run.
+def drift_step(s, cp, vc, dt, work):  # type: ignore[no-untyped-def]
+    """One RK4 step of the plant alone with no command, in place: a disarmed vehicle.
+
+    What ``VehicleModel.step(s, (0, 0, 0), dt, vc)`` gives, with its faults as codes (the
+    pitch guard before and after, a non-finite state); on a fault ``s`` is unchanged.
+    """
+    _, s_new, _, rk4 = work
+    code = pitch_fault(s[I_THETA])
+    if code != FAULT_NONE:
+        return code
+    return _plant_step(s, (0.0, 0.0, 0.0), cp, vc, dt, s_new, rk4)
+
+
+@kernel
+def held_step(s, x, sp, g, st, ci, cp, vc, dt, dt_ctl, work, armed):  # type: ignore[no-untyped-def]
+    """A steady step: ``measured_vehicle_step`` when ``armed``, else ``drift_step``.
+
+    Disarmed, the controller state ``st`` is left as it is (the engine drives no command).
+    """
+    if armed:
+        return measured_vehicle_step(s, x, sp, g, st, ci, cp, vc, dt, dt_ctl, work)
+    return drift_step(s, cp, vc, dt, work)
+
+
+@kernel
+def steady_steps(s, x, sp, g, st, ci, cp, vc, dt, every, k0, m, work, rows, n0, armed):  # type: ignore[no-untyped-def]
+    """Up to ``m`` steps in place with one setpoint, from step ``k0``; steps run.
 
     The steps ``Engine`` would run one by one while nothing but the plant and the autopilot
-    changes (``Engine._steady``): each is ``measured_vehicle_step`` with the vehicle
-    measuring the true state (``x``, scratch of 15, takes the state before each step, as the
-    engine's step reads it), the autopilot running on the steps k with k % every == 0 with
-    dt * every, and, for ``n0`` >= 0, row ``n0 + j`` of ``rows`` written after step j
+    changes (``Engine._steady``): armed (``armed`` nonzero), each is ``measured_vehicle_step``
+    with the vehicle measuring the true state (``x``, scratch of 15, takes the state before
+    each step, as the engine's step reads it), the autopilot running on the steps k with
+    k % every == 0 with dt * every; disarmed, the plant alone with no command
+    (``drift_step``). For ``n0`` >= 0, row ``n0 + j`` of ``rows`` is written after step j
     (``measured_vehicle_step_row``). It stops before a step that faults, which leaves ``s``
     and ``st`` as they were before it: the engine runs that step itself and reports it.
 
@@ -187,7 +226,7 @@ def steady_steps(s, x, sp, g, st, ci, cp, vc, dt, every, k0, m, work, rows, n0):
         k = k0 + j
         dt_ctl = dt * every if k % every == 0 else 0.0
         _copy(s, x)
-        if measured_vehicle_step(s, x, sp, g, st, ci, cp, vc, dt, dt_ctl, work) != FAULT_NONE:
+        if held_step(s, x, sp, g, st, ci, cp, vc, dt, dt_ctl, work, armed) != FAULT_NONE:
             return j
         if n0 >= 0:
             put_row(rows, n0 + j, s, st)
@@ -195,7 +234,7 @@ def steady_steps(s, x, sp, g, st, ci, cp, vc, dt, every, k0, m, work, rows, n0):
 
 
 @kernel
-def steady_ocean_steps(s, sp, g, st, ci, cp, dt, every, k0, m, work, rows, n0, sea, out):  # type: ignore[no-untyped-def]
+def steady_ocean_steps(s, sp, g, st, ci, cp, dt, every, k0, m, work, rows, n0, sea, out, armed):  # type: ignore[no-untyped-def]
     """``steady_steps`` in an ocean: each step the vehicle step, then ``ocean_step``.
 
     The arguments are ``steady_steps``'s but for ``sea`` = (ps, world, noise, est, x, vc,
@@ -220,7 +259,7 @@ def steady_ocean_steps(s, sp, g, st, ci, cp, dt, every, k0, m, work, rows, n0, s
         dt_ctl = dt * every if k % every == 0 else 0.0
         copy_n(est, x, N_STATE)
         copy_n(world[W_CURRENT:], vc, 3)
-        if measured_vehicle_step(s, x, sp, g, st, ci, cp, vc, dt, dt_ctl, work) != FAULT_NONE:
+        if held_step(s, x, sp, g, st, ci, cp, vc, dt, dt_ctl, work, armed) != FAULT_NONE:
             return j
         mask = ocean_step(ps, world, s, ko0 + j + 1, noise, est)
         if mask != 0 or int(est[E_EVENTS]) & V_CONTACT_ONSET:

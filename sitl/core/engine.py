@@ -211,11 +211,12 @@ class Engine(Reactions):
     def _steady(self, n: int) -> int:
         """Up to ``n`` steady steps in one compiled call (``steady_steps``); the steps run.
 
-        Steady: armed, no motor test, not SURFTRAK, the mode logic's setpoint steady
+        Steady: no motor test, not SURFTRAK, the mode logic's setpoint steady
         (``ModeLogic.is_steady``), and neither the goto nor AUTO's executor nor the 10 Hz
         checks nor the recording's current arrows due before the last of the steps; the
         recording, if any, takes every step into the engine's block (``step_rows``). Then
-        each step is the autopilot and the plant alone, and in an ocean its step
+        each step is the autopilot and the plant alone (disarmed: the plant alone with no
+        command), and in an ocean its step
         (``steady_ocean_steps``, which hands back a step that needs fresh noise or touched the
         seafloor for this method to finish). The call gives the same states, controller
         states, ocean, events and recorded rows, bit for bit, as ``_step`` one by one (the
@@ -223,8 +224,8 @@ class Engine(Reactions):
         one would be.
         """
         logic = self.logic
-        if (n < 2 or not logic.armed or self.motor_testing is not None
-                or logic.mode is Mode.SURFTRAK or not logic.is_steady):  # fmt: skip
+        if (n < 2 or self.motor_testing is not None or logic.mode is Mode.SURFTRAK
+                or not logic.is_steady):  # fmt: skip
             return 0
         k, run = self.k, self.ocean_run
         slow, arrows = self._slow_divisor, self._current_divisor
@@ -248,30 +249,34 @@ class Engine(Reactions):
         s, st, out = self.s.copy(), self._st.copy(), self._steady_out
         args = (self._sp_packed, self.gains.vector, st, self.inversion_model.coeffs,
                 self.model.coeffs)  # fmt: skip
-        div = self.config.autopilot_divisor
+        div, armed = self.config.autopilot_divisor, logic.armed
         if run is None:
             ran: int = steady_steps(s, self._x_scratch, *args, self._still, self.dt, div, k, m,
-                                    self._work, block, n0)  # fmt: skip
+                                    self._work, block, n0, int(armed))  # fmt: skip
         else:
             sea = (run.ocean.ps, run.world, run.noise.z, run.estimate, self._x_scratch,
                    self._vc_scratch, run.k)  # fmt: skip
             ran = steady_ocean_steps(s, *args, self.dt, div, k, m, self._work, block, n0, sea,
-                                     out)  # fmt: skip
+                                     out, int(armed))  # fmt: skip
         if not ran:
             return 0
         # the last step's ocean asks for noise or met the seafloor: finished below
         finish = run is not None and bool(out[1])
         done = ran - 1 if finish else ran
-        self.s, self._st, self._ap_state = s, st, None
-        self._command = self._packed_cmd = None  # decoded from st when read (``command``)
+        if armed:
+            self.s, self._st, self._ap_state = s, st, None
+            self._command = self._packed_cmd = None  # decoded from st when read (``command``)
+        else:  # the controller state as it was; no command drives the plant
+            self.s, self.command = s, ZERO_CMD
         self.k = k + done
         if run is not None:
             run.k += ran
             run.state = s
         if rows is not None and n0 >= 0 and done:
             dt = self.dt
-            rows.put_run([j * dt for j in range(k + 1, k + done + 1)], None, sp, logic.mode,
-                         True)  # fmt: skip
+            rows.put_run([j * dt for j in range(k + 1, k + done + 1)],
+                         None if armed else ZERO_CMD, sp if armed else None, logic.mode,
+                         armed)  # fmt: skip
             if run is not None and self.k % slow == 0:
                 self._record_navigation()
         if finish and run is not None:  # the rest of that step, as ``_step`` does it
@@ -426,13 +431,13 @@ class Engine(Reactions):
                 self.model.coeffs)  # fmt: skip
         div = self.config.autopilot_divisor
         steady_steps(s, self._x_scratch, *args, self._still, self.dt, div, 0, 1, self._work,
-                     self._no_rows, -1)  # fmt: skip
+                     self._no_rows, -1, 1)  # fmt: skip
         run = self.ocean_run
         if run is not None:  # on copies of the ocean's state and estimate
             sea = (run.ocean.ps, run.world.copy(), run.noise.z, run.estimate.copy(),
                    self._x_scratch, self._vc_scratch, run.k)  # fmt: skip
             steady_ocean_steps(s, *args, self.dt, div, 0, 1, self._work, self._no_rows, -1, sea,
-                               np.zeros(2, dtype=np.int64))  # fmt: skip
+                               np.zeros(2, dtype=np.int64), 1)  # fmt: skip
 
     def reboot(self) -> None:
         """Restart the vehicle's computer (see the module docstring for what stays)."""

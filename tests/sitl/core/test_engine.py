@@ -137,6 +137,10 @@ def _flight(
     leg(7500)
     sim.disarm()
     leg(55)
+    leg(2345)  # disarmed: the plant alone, rising to the surface on its buoyancy
+    sim.set_mode("ALT_HOLD")
+    sim.manual(ManualInput(forward=0.0, vertical=-0.8, yaw=0.0))  # a stick, disarmed
+    leg(123)
     return trace
 
 
@@ -186,8 +190,9 @@ def test_steady_steps_equal_single_steps(
         assert len(contact) == 1, f"want one bottom contact in the ocean got {contact}"
 
 
+@pytest.mark.parametrize("armed", [True, False], ids=["armed", "disarmed"])
 def test_a_fault_inside_steady_steps_is_reported_at_its_step(
-    monkeypatch: pytest.MonkeyPatch,
+    monkeypatch: pytest.MonkeyPatch, armed: bool
 ) -> None:
     """The plant's pitch guard trips inside a block: the same step and notice as one by one."""
     s0 = np.zeros(15)
@@ -198,10 +203,29 @@ def test_a_fault_inside_steady_steps_is_reported_at_its_step(
         if step is not _one_by_one:
             calls = _count_steady(monkeypatch)
         sim = simulation(initial_state=s0)
-        sim.arm()
+        if armed:
+            sim.arm()
         sim.set_mode("MANUAL")
         events = step(sim, 300)
         out.append((sim.k, sim.s.tobytes(), [repr(e) for e in events]))
     assert any("guard" in e for e in out[0][2]), f"want the pitch guard to trip got {out[0][2]}"
     assert out[1] == out[0], f"want the fault at the same step: {out[0][2]} got {out[1][2]}"
     assert any(ran < asked for asked, ran in calls), f"want a block cut short got {calls}"
+
+
+def test_a_disarmed_vehicle_drifts_in_steady_steps(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Disarmed, the steps between the 10 Hz instants run in blocks, no command, st kept."""
+    sim = simulation()
+    sim.arm()
+    sim.set_mode("GUIDED")
+    sim.set_rpm(1500)
+    sim.set_depth(5.0)
+    sim.step(1500)
+    sim.disarm()
+    st = sim._st.copy()
+    calls = _count_steady(monkeypatch)
+    sim.step(1000)
+    steady = sum(ran for _, ran in calls)
+    assert steady >= 850, f"want 9 of 10 disarmed steps steady got {steady} of 1000"
+    assert sim.command.n == 0.0, f"want no propeller command got {sim.command.n} at t={sim.t}"
+    assert sim._st.tobytes() == st.tobytes(), f"want the controller state kept at t={sim.t}"
