@@ -132,12 +132,20 @@ class TelemetryTracker:
         self, *, target_system: int, target_component: int, max_rpm: float | None = None
     ) -> None:
         self._target = (target_system, target_component)
-        self._values: dict[str, Any] = {"_max_rpm": max_rpm}
+        #: The state's fields as reported so far (``Telemetry``'s names only: ``snapshot``
+        #: passes them as they are, at every message of a lock-step run).
+        self._values: dict[str, Any] = {}
+        #: What the handlers remember besides the state.
+        self._max_rpm = max_rpm
+        self._has_vfr_hud = self._has_rpm = False
 
     def copy(self) -> TelemetryTracker:
         """An independent tracker with the same state (a journal folds on from here)."""
         twin = TelemetryTracker(target_system=self._target[0], target_component=self._target[1])
         twin._values = dict(self._values)
+        twin._max_rpm, twin._has_vfr_hud, twin._has_rpm = (
+            self._max_rpm, self._has_vfr_hud, self._has_rpm,
+        )  # fmt: skip
         return twin
 
     def folds(self, msg: Any) -> bool:
@@ -165,7 +173,7 @@ class TelemetryTracker:
 
     def snapshot(self) -> Telemetry:
         """Return the current state."""
-        return Telemetry(**{k: x for k, x in self._values.items() if not k.startswith("_")})
+        return Telemetry(**self._values)
 
     @staticmethod
     def _on_HEARTBEAT(msg: Any, v: dict[str, Any]) -> None:
@@ -182,32 +190,28 @@ class TelemetryTracker:
         v["pitch_rate_deg_s"] = math.degrees(msg.pitchspeed)
         v["yaw_rate_deg_s"] = math.degrees(msg.yawspeed)
 
-    @staticmethod
-    def _on_GLOBAL_POSITION_INT(msg: Any, v: dict[str, Any]) -> None:
+    def _on_GLOBAL_POSITION_INT(self, msg: Any, v: dict[str, Any]) -> None:
         v["altitude_rel_m"] = msg.relative_alt / 1000.0
         v["depth_m"] = -msg.relative_alt / 1000.0
         v["lat_deg"] = msg.lat * 1e-7
         v["lon_deg"] = msg.lon * 1e-7
         v["ground_speed_m_s"] = math.hypot(msg.vx, msg.vy) / 100.0
-        if "speed_m_s" not in v or not v.get("_has_vfr_hud"):
+        if "speed_m_s" not in v or not self._has_vfr_hud:
             v["speed_m_s"] = math.sqrt(msg.vx**2 + msg.vy**2 + msg.vz**2) / 100.0
         v["climb_m_s"] = -msg.vz / 100.0
 
-    @staticmethod
-    def _on_VFR_HUD(msg: Any, v: dict[str, Any]) -> None:
+    def _on_VFR_HUD(self, msg: Any, v: dict[str, Any]) -> None:
         v["throttle_pct"] = float(msg.throttle)
-        if v.get("_max_rpm") and not v.get("_has_rpm"):
-            v["rpm"] = msg.throttle / 100.0 * v["_max_rpm"]
+        if self._max_rpm and not self._has_rpm:
+            v["rpm"] = msg.throttle / 100.0 * self._max_rpm
         v["speed_m_s"] = float(msg.airspeed)
-        v["_has_vfr_hud"] = True
+        self._has_vfr_hud = True
 
-    @staticmethod
-    def _on_RPM(msg: Any, v: dict[str, Any]) -> None:
-        v["rpm"], v["_has_rpm"] = float(msg.rpm1), True
+    def _on_RPM(self, msg: Any, v: dict[str, Any]) -> None:
+        v["rpm"], self._has_rpm = float(msg.rpm1), True
 
-    @staticmethod
-    def _on_ESC_TELEMETRY_1_TO_4(msg: Any, v: dict[str, Any]) -> None:
-        v["rpm"], v["_has_rpm"] = float(msg.rpm[0]), True
+    def _on_ESC_TELEMETRY_1_TO_4(self, msg: Any, v: dict[str, Any]) -> None:
+        v["rpm"], self._has_rpm = float(msg.rpm[0]), True
 
     @staticmethod
     def _on_POSITION_TARGET_GLOBAL_INT(msg: Any, v: dict[str, Any]) -> None:
