@@ -37,6 +37,9 @@ RECEIVE_POLL_S = 0.02
 HEARTBEAT_FLOOR_S = 1.0
 #: Before the client first writes (it is waiting for a HEARTBEAT), this often (wall s).
 CONNECT_HEARTBEAT_S = 0.01
+#: Steps the vehicle may run as one block (remus-sitl's at ``--speedup max``): each block
+#: still ends at every probe instant, lock-step budget and event (``CampaignVehicle.step``).
+BLOCK_STEPS = 50
 
 
 class MemoryEndpoint(UdpEndpoint):
@@ -87,7 +90,7 @@ class InProcessConnection:
             v.wall_now = time.monotonic()
             v.service()
             while v.pacing.runnable:
-                v.step()
+                v.step(BLOCK_STEPS)
 
     def recv_match(self, *, blocking: bool = True, timeout: float | None = None) -> Any:
         """The next message from the vehicle, or None after ``timeout`` wall seconds."""
