@@ -22,7 +22,6 @@ here depends on the wall clock but the bounds of a wait for an answer.
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from collections import deque
 from typing import Any
@@ -31,8 +30,8 @@ from pymavlink import mavutil
 
 from ground.commands import Context, param_name, request_message
 from ground.errors import CommandDenied, GroundError, LinkLostError, TelemetryLost, WaitTimeout
-from ground.telemetry import Telemetry, TelemetryTracker
-from ground.waits import LINK_TIMEOUT_S, ms
+from ground.telemetry import Fields, Telemetry, TelemetryTracker
+from ground.waits import LINK_TIMEOUT_S, to_ms
 
 ML = mavutil.mavlink
 DT_MS = 10  # remus-sitl's physics step (ms of simulated time)
@@ -50,6 +49,11 @@ SEED_IDS = (
     ML.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, ML.MAVLINK_MSG_ID_VFR_HUD,
 )  # fmt: skip
 _TOKEN_BASE = 0x4C53_0000_0000  # TIMESYNC ts1 values of ours ("LS"), never 0
+
+
+def _ms(sample: Fields) -> int:
+    """``waits.ms`` of the sample these fields make (``Telemetry.time_boot_s`` is 0.0 unset)."""
+    return to_ms(sample.get("time_boot_s", 0.0))
 
 
 def chunk_steps(chunk_s: float) -> int:
@@ -77,7 +81,9 @@ class LockStep:
         self._tracker = TelemetryTracker(**ids, max_rpm=max_rpm)
         self._journal = ctx.link.open_subscription(None)
         self._inbox: deque[Any] = deque()
-        self._pending: deque[Telemetry] = deque()
+        #: The samples not read yet, as the tracker's fields (``Telemetry`` built when read:
+        #: most are passed over by ``advance_to`` and ``current``).
+        self._pending: deque[Fields] = deque()
         self._solicited: set[int] = set()
         self._token = 0
         self._seen_ms = -1
@@ -92,7 +98,7 @@ class LockStep:
             self.close()
             raise
         self.now_ms = self.vehicle_ms
-        self._last = self._tracker.snapshot()
+        self._last: Fields = self._tracker.fields()  # the last sample read
         self._pending.clear()
 
     def close(self) -> None:
@@ -112,9 +118,9 @@ class LockStep:
         Includes what arrived for that time since (replies to commands sent there).
         """
         self._fold()
-        while self._pending and ms(self._pending[0]) <= self.now_ms:
+        while self._pending and _ms(self._pending[0]) <= self.now_ms:
             self._last = self._pending.popleft()
-        return dataclasses.replace(self._last, time_boot_s=self.now_ms / 1000.0)
+        return Telemetry(**{**self._last, "time_boot_s": self.now_ms / 1000.0})
 
     def catch_up(self) -> None:
         """Move the reader to the vehicle's time (before a command: it lands there).
@@ -138,6 +144,11 @@ class LockStep:
         The vehicle never runs past ``limit_ms`` (rounded up to a whole step); None once every
         sample up to it has been read.
         """
+        head = self._next_fields(limit_ms)
+        return None if head is None else Telemetry(**head)
+
+    def _next_fields(self, limit_ms: int) -> Fields | None:
+        """``next`` as the tracker's fields (no ``Telemetry`` built)."""
         while not self._pending:
             if self.vehicle_ms >= limit_ms:
                 self.now_ms = max(self.now_ms, limit_ms)
@@ -145,16 +156,16 @@ class LockStep:
             steps = -(-(limit_ms - self.vehicle_ms) // DT_MS)
             self._chunk(min(self.chunk_steps, steps))
         head = self._pending[0]
-        if ms(head) > limit_ms:
+        if _ms(head) > limit_ms:
             self.now_ms = max(self.now_ms, limit_ms)
             return None
         self._last = self._pending.popleft()
-        self.now_ms = max(self.now_ms, ms(head))
+        self.now_ms = max(self.now_ms, _ms(head))
         return head
 
     def advance_to(self, t_ms: int) -> None:
         """Read every sample up to ``t_ms``; the vehicle then stands at ``t_ms`` (if not past)."""
-        while self.next(t_ms) is not None:
+        while self._next_fields(t_ms) is not None:
             pass
 
     def refresh_mode(self) -> Telemetry:
@@ -262,5 +273,5 @@ class LockStep:
                 continue
             if self._tracker.folds(msg):
                 self._tracker.update(msg)
-                self._pending.append(self._tracker.snapshot())
+                self._pending.append(self._tracker.fields())
         self._solicited.clear()

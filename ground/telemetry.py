@@ -48,6 +48,10 @@ def wrap_360(angle_deg: float) -> float:
     return angle_deg % 360.0
 
 
+#: Some of ``Telemetry``'s fields by name (the rest at their defaults).
+Fields = dict[str, Any]
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Telemetry:
     """The latest state reported by the vehicle (None: not reported yet).
@@ -174,6 +178,13 @@ class TelemetryTracker:
     def snapshot(self) -> Telemetry:
         """Return the current state."""
         return Telemetry(**self._values)
+
+    def fields(self) -> Fields:
+        """The current state as ``Telemetry``'s fields reported so far (a copy).
+
+        ``Telemetry(**fields)`` is ``snapshot()``; a copy costs a tenth of that.
+        """
+        return dict(self._values)
 
     @staticmethod
     def _on_HEARTBEAT(msg: Any, v: dict[str, Any]) -> None:

@@ -30,7 +30,12 @@ _FAR_MS = 1 << 62
 
 def ms(tel: Telemetry) -> int:
     """A sample's time in whole milliseconds (exact: it came from ``time_boot_ms``)."""
-    return round(tel.time_boot_s * 1000.0)
+    return to_ms(tel.time_boot_s)
+
+
+def to_ms(t_s: float) -> int:
+    """A reported time (s, from ``time_boot_ms``) in whole milliseconds, exactly."""
+    return round(t_s * 1000.0)
 
 
 class Samples(Protocol):
