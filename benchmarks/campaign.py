@@ -1,6 +1,7 @@
 """Campaign throughput: runs per minute on 1 and 2 workers, real-time factor, Dask's cost.
 
     python benchmarks/campaign.py [--runs 8] [--rounds 2] [--campaign FILE] [--no-dask]
+                                  [--headless-runs 5]
 
 Rows (wall time: the workers run in parallel; best of ``--rounds``, the configurations
 interleaved in every round so a load change on a shared machine hits them alike):
@@ -12,7 +13,8 @@ interleaved in every round so a load change on a shared machine hits them alike)
   of 2: (wall(Dask) - wall(pool)) / runs;
 * the real-time factor per core (simulated s per CPU s of one process): the simulation core
   alone flying the paper's 5000 rpm GUIDED steps, and a whole headless campaign run (core +
-  remus-sitl's MAVLink vehicle + the ground client in one process).
+  remus-sitl's MAVLink vehicle + the ground client in one process), flown
+  ``--headless-runs`` times: its best and median CPU seconds.
 
 The load average before and after is printed: measure on a quiet machine.
 """
@@ -22,6 +24,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import statistics
 import sys
 import time
 from pathlib import Path
@@ -67,15 +70,22 @@ def _core_rtf() -> float:
     return CORE_SIM_S / (time.process_time() - start)
 
 
-def _run_rtf(path: Path) -> tuple[float, float]:
-    """(simulated s per CPU s, per wall s) of one headless campaign run in this process."""
+def _run_rtf(path: Path, n: int) -> tuple[float, float, float, float]:
+    """One headless campaign run flown ``n`` times in this process (the same draw).
+
+    Returns:
+        (simulated s per CPU s, per wall s) of the best, and the best and median CPU s.
+    """
     campaign = campaign_of(bundle_of(load_campaign(path)))
     fly_headless(campaign, draw_run(campaign, 0))  # warm: kernels loaded
-    wall, cpu = time.perf_counter(), time.process_time()
-    flight = fly_headless(campaign, draw_run(campaign, 1))
-    wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
-    sim_s = float(flight.samples.t_s[-1] - flight.t0_s)
-    return sim_s / cpu, sim_s / wall
+    cpus, walls, sim_s = [], [], 0.0
+    for _ in range(n):
+        wall, cpu = time.perf_counter(), time.process_time()
+        flight = fly_headless(campaign, draw_run(campaign, 1))
+        walls.append(time.perf_counter() - wall)
+        cpus.append(time.process_time() - cpu)
+        sim_s = float(flight.samples.t_s[-1] - flight.t0_s)
+    return sim_s / min(cpus), sim_s / min(walls), min(cpus), statistics.median(cpus)
 
 
 def main() -> None:
@@ -84,6 +94,8 @@ def main() -> None:
     ap.add_argument("--runs", type=int, default=8, help="runs per measurement")
     ap.add_argument("--rounds", type=int, default=2)
     ap.add_argument("--no-dask", action="store_true")
+    ap.add_argument("--headless-runs", type=int, default=5,
+                    help="times the headless run is flown for its real-time factor")  # fmt: skip
     args = ap.parse_args()
     print(f"machine: {machine_figure()}  (python -m timeit 'sum(range(1000))')")
     print(f"cores: {os.cpu_count()}, load average before: {os.getloadavg()}")
@@ -114,10 +126,11 @@ def main() -> None:
             f"Dask's cost per run over the local pool (2 workers): {extra:+.0f} ms "
             f"({100 * extra / 1000 / (best['pool 2'] / args.runs * 2):+.1f} % of a run)"
         )
-    cpu_rtf, wall_rtf = _run_rtf(args.campaign)
+    cpu_rtf, wall_rtf, best_cpu, median_cpu = _run_rtf(args.campaign, args.headless_runs)
     print(
         f"real-time factor per core: core alone {_core_rtf():.0f}x, a headless campaign run "
-        f"{cpu_rtf:.0f}x per CPU s ({wall_rtf:.0f}x per wall s)"
+        f"{cpu_rtf:.0f}x per CPU s ({wall_rtf:.0f}x per wall s); that run's CPU s: best "
+        f"{best_cpu:.3f}, median {median_cpu:.3f} of {args.headless_runs}"
     )
     print(f"load average after: {os.getloadavg()}")
     sys.stdout.flush()
