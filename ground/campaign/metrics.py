@@ -30,6 +30,7 @@ from ground.conditions import Near, NearAngle
 from ground.link import Link
 from ground.scenario import Scenario, Step
 from ground.telemetry import TelemetryTracker
+from ground.waits import to_ms
 
 #: Scenario action -> the telemetry field it moves (they share the name).
 CHANNELS = ("depth_m", "pitch_deg", "heading_deg", "yaw_rate_deg_s", "speed_m_s")
@@ -64,9 +65,9 @@ class SampleLog:
             self._tracker.update(msg)
             if not self._tracker.has_time:
                 continue
-            tel = self._tracker.snapshot()
-            values = (getattr(tel, name) for name in CHANNELS)
-            self._rows[round(tel.time_boot_s * 1000)] = tuple(
+            fields = self._tracker.fields()  # the snapshot's values, no Telemetry built
+            values = (fields.get(name) for name in CHANNELS)  # unset: None, as in Telemetry
+            self._rows[to_ms(fields["time_boot_s"])] = tuple(
                 math.nan if v is None else float(v) for v in values
             )
         self._link.close_subscription(self._journal)
