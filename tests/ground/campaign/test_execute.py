@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 
 from ground.campaign import execute as ex
+from ground.campaign import inprocess
 from ground.campaign.bundle import bundle_of
 from ground.campaign.spec import load_campaign
 from tests.ground.campaign.helpers import row_differences
@@ -49,3 +50,17 @@ def test_headless_runs_repeat_bit_for_bit() -> None:
     assert not row_differences(second, first)
     assert first["passed"] is True
     assert first["wall_s"] > 0.0
+
+
+@pytest.mark.parametrize("name", ["small.toml", "sensors.toml"])
+def test_a_headless_row_does_not_depend_on_the_hosts_block_size(
+    monkeypatch: pytest.MonkeyPatch, name: str
+) -> None:
+    """The host runs blocks of steps (as remus-sitl at max speed): the row of single steps."""
+    bundle = bundle_of(load_campaign(DATA / name))
+    blocks = ex.execute(bundle, 1)
+    monkeypatch.setattr(inprocess, "BLOCK_STEPS", 1)
+    single = ex.execute(bundle, 1)
+    assert inprocess.BLOCK_STEPS == 1
+    assert not row_differences(blocks, single), f"{name}: want the rows of single steps"
+    assert blocks["passed"] == single["passed"]
