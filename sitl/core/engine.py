@@ -181,11 +181,7 @@ class Engine(Reactions):
     def step(self, n: int = 1) -> list[Event]:
         """Run ``n`` physics steps; returns the events since the last ``take_events``."""
         while n > 0:
-            ran = self._steady(n)
-            if not ran:
-                self._step()
-                ran = 1
-            n -= ran
+            n -= self._advance(n)
         return self.take_events()
 
     def step_until_event(self, n: int) -> list[Event]:
@@ -198,15 +194,17 @@ class Engine(Reactions):
         if self._events and n > 0:
             self._step()
             return self.take_events()
-        while n > 0:
-            ran = self._steady(n)
-            if not ran:
-                self._step()
-                ran = 1
-            if self._events:
-                break
-            n -= ran
+        while n > 0 and not self._events:
+            n -= self._advance(n)
         return self.take_events()
+
+    def _advance(self, n: int) -> int:
+        """At most ``n`` (> 0) steps: a block of steady steps, else one step; the steps run."""
+        ran = self._steady(n)
+        if not ran:
+            self._step()
+            ran = 1
+        return ran
 
     def _steady(self, n: int) -> int:
         """Up to ``n`` steady steps in one compiled call (``steady_steps``); the steps run.
