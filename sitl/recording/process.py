@@ -74,7 +74,7 @@ CLOSING_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 #: The child's command: ``CLOSING_SIGNALS`` ignored first, before any import (the rest of
 #: its start-up is about 0.1 s), then ``sitl.recording.child``.
 CHILD_BOOT = (
-    "import signal\nfor s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):\n"
+    f"import signal\nfor s in {tuple(int(s) for s in CLOSING_SIGNALS)}:\n"
     "    signal.signal(s, signal.SIG_IGN)\nimport runpy\n"
     "runpy.run_module('sitl.recording.child', run_name='__main__', alter_sys=True)\n"
 )
