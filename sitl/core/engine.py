@@ -8,11 +8,12 @@ contact, plant faults), and ``Engine`` here builds the parts and runs the step.
 the mode logic builds the autopilot's setpoint, the autopilot runs (every
 ``autopilot_divisor`` steps; a motor test overrides its command), the plant is integrated,
 and every ``SLOW_PERIOD_S`` the battery, the pilot's channels and failsafe and the motor
-test's timeout are checked (10 Hz, phase-locked to k = 0, like ArduPilot's 10 Hz tasks).
-Between those instants, steps that run only the autopilot, the plant and the ocean with one
-setpoint (``_steady``) run several at a time in one compiled call, with the same results as
-one by one. ``sitl.core.simulation.Simulation`` adds the commands. Nothing here touches a
-socket or a clock.
+test's timeout are checked (10 Hz, phase-locked to k = 0, like ArduPilot's 10 Hz tasks): at
+t = k * dt, once the step to t has ended, on the state at t. Steps that run only the
+autopilot, the plant and the ocean with one setpoint (``_steady``) run several at a time in
+one compiled call, up to the next of those instants, with the same results as one by one.
+``sitl.core.simulation.Simulation`` adds the commands. Nothing here touches a socket or a
+clock.
 
 A reboot (MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN) restarts the vehicle's computer, not the ocean:
 the plant keeps its state (the vehicle stays where it is in the water), the battery its
@@ -210,8 +211,9 @@ class Engine(Reactions):
         """Up to ``n`` steady steps in one compiled call (``steady_steps``); the steps run.
 
         Steady: no motor test, not SURFTRAK, the mode logic's setpoint steady
-        (``ModeLogic.is_steady``), and neither the goto nor AUTO's executor nor the 10 Hz
-        checks nor the recording's current arrows due before the last of the steps; the
+        (``ModeLogic.is_steady``), and neither the goto nor AUTO's executor nor the
+        recording's current arrows due before the last of the steps, which ends at the next
+        10 Hz instant at the latest (the checks run after it, as after a single step); the
         recording, if any, takes every step into the engine's block (``step_rows``). Then
         each step is the autopilot and the plant alone (disarmed: the plant alone with no
         command), and in an ocean its step
@@ -227,7 +229,7 @@ class Engine(Reactions):
             return 0
         k, run = self.k, self.ocean_run
         slow, arrows = self._slow_divisor, self._current_divisor
-        end = min(k + n, next_tick(k, slow), self.guided.quiet_until(k),
+        end = min(k + n, next_tick(k + 1, slow), self.guided.quiet_until(k),
                   self.auto.quiet_until(k))  # fmt: skip
         if arrows:
             end = min(end, next_tick(k, arrows))
@@ -284,6 +286,8 @@ class Engine(Reactions):
                 self._bottom_contact()
             self.k += 1
             self._record()
+        if self.k % slow == 0:
+            self._slow_checks()
         return ran
 
     def _step(self) -> None:
@@ -311,12 +315,10 @@ class Engine(Reactions):
                 self.recorder.environment((k + 1) * self.dt, current=run.current_ned.copy())
             if int(run.estimate[E_EVENTS]) & V_CONTACT_ONSET:  # raw bits: no enum per step
                 self._bottom_contact()
-        if k % self._slow_divisor == 0:
-            self._battery_tick()
-            self._pilot_tick()
-            self._motor_test_tick()
         self.k = k + 1
         self._record()
+        if self.k % self._slow_divisor == 0:
+            self._slow_checks()
 
     def _surftrak_step(self, x: np.ndarray) -> None:
         """SURFTRAK: the depth target follows the seafloor (``sitl.vehicle.surftrak``)."""

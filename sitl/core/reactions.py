@@ -78,6 +78,16 @@ class Reactions(ReadOuts):
         else:
             self.failsafes.discard(name)
 
+    def _slow_checks(self) -> None:
+        """The 10 Hz checks at t = k * dt, k a multiple of the period: once the step to t ended.
+
+        They read the state at t, after that step's row was recorded; what they change (a
+        failsafe's mode, a disarm) takes effect from the next step on.
+        """
+        self._battery_tick()
+        self._pilot_tick()
+        self._motor_test_tick()
+
     def _battery_tick(self) -> None:
         """Draw the period's energy; apply a battery failsafe's action (ArduSub's handler)."""
         s = self.s

@@ -38,7 +38,10 @@ DEPTH_TOL_M = 0.5
 SPEED_M_S, SPEED_TOL_M_S = 1.5, 0.1
 SURFACE_DEPTH_M = 0.5
 MISSION_SIM_S = 450.0  # budget for the whole survey (it takes about 340 s)
-TRANSFER_SIM_S = 20.0
+#: A reply's window (simulated s from the latest time the client has read). The client reads
+#: behind the vehicle when it is starved of CPU: at ~1500x real time a 20 s window is 13 ms
+#: of wall time, which a loaded 2-core machine can take from it. A reply comes at once.
+TRANSFER_SIM_S = 600.0
 
 
 @dataclass(frozen=True, slots=True)

@@ -214,7 +214,7 @@ def test_a_fault_inside_steady_steps_is_reported_at_its_step(
 
 
 def test_a_disarmed_vehicle_drifts_in_steady_steps(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Disarmed, the steps between the 10 Hz instants run in blocks, no command, st kept."""
+    """Disarmed, every step runs in blocks (to each 10 Hz instant), no command, st kept."""
     sim = simulation()
     sim.arm()
     sim.set_mode("GUIDED")
@@ -226,6 +226,36 @@ def test_a_disarmed_vehicle_drifts_in_steady_steps(monkeypatch: pytest.MonkeyPat
     calls = _count_steady(monkeypatch)
     sim.step(1000)
     steady = sum(ran for _, ran in calls)
-    assert steady >= 850, f"want 9 of 10 disarmed steps steady got {steady} of 1000"
+    assert steady >= 990, f"want every disarmed step steady got {steady} of 1000"
     assert sim.command.n == 0.0, f"want no propeller command got {sim.command.n} at t={sim.t}"
     assert sim._st.tobytes() == st.tobytes(), f"want the controller state kept at t={sim.t}"
+
+
+@pytest.mark.parametrize("stepper", ["one by one", *STEPPERS])
+def test_the_10_hz_checks_read_the_state_at_their_instant(
+    stepper: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """At t = k * dt, k a multiple of 10, after the step to t: the same with blocks of steps."""
+    seen: list[tuple[int, bytes]] = []
+    real = engine_module.Engine._slow_checks
+
+    def spy(self: Any) -> None:
+        seen.append((self.k, self.s.tobytes()))
+        real(self)
+
+    monkeypatch.setattr(engine_module.Engine, "_slow_checks", spy)
+    sim = simulation()
+    sim.arm()
+    sim.set_mode("GUIDED")
+    sim.set_rpm(1500)
+    sim.set_depth(5.0)
+    step = _one_by_one if stepper == "one by one" else STEPPERS[stepper]
+    states = {0: sim.s.tobytes()}
+    for _ in range(9):  # the state kept where the checks should see it
+        step(sim, 10)
+        states[sim.k] = sim.s.tobytes()
+    step(sim, 5)
+    ks = [k for k, _ in seen]
+    assert ks == list(range(10, 100, 10)), f"want the checks at k = 10, 20, .., 90 got {ks}"
+    for k, s in seen:
+        assert s == states[k], f"want the checks to read the state at t={k * sim.dt:.2f}"
