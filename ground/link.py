@@ -26,6 +26,7 @@ from typing import Any
 from pymavlink import mavutil
 
 from ground.errors import ConnectError
+from ground.parse import parse_datagram
 from ground.telemetry import TelemetryTracker
 
 _log = logging.getLogger(__name__)
@@ -207,7 +208,8 @@ class Link:
         """Every message of the next datagram (UDP), about 3x cheaper than ``recv_match``.
 
         mavutil's own ``recv`` reads it (and keeps the peer's address, where replies go) and
-        its parser decodes it (signatures checked, as ``recv_match`` does); what is skipped is
+        its parser decodes it (``ground.parse``: pymavlink's messages, unsigned telemetry
+        read faster; signatures checked, as ``recv_match`` does); what is skipped is
         mavutil's per-message bookkeeping (its message table, flight mode, sequence counts),
         which nothing here reads. A client of a SITL at ``--speedup max`` keeps up longer.
         """
@@ -218,8 +220,7 @@ class Link:
             return []
         if conn.first_byte:
             conn.auto_mavlink_version(data)
-        msgs: list[Any] = conn.mav.parse_buffer(data) or []
-        return msgs
+        return parse_datagram(conn.mav, data)
 
     def _dispatch(self, msg: Any) -> None:
         with self.cond:

@@ -25,6 +25,7 @@ from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from ground.parse import parse_datagram
 from ground.vehicle import Vehicle
 from sitl.mavlink.endpoints import Address, EndpointSpec, UdpEndpoint
 from sitl.mavlink.vehicle import MavlinkVehicle
@@ -102,7 +103,7 @@ class InProcessConnection:
         except queue.Empty:
             self._heartbeat_floor()
             return None
-        msgs = [m for m in self._parser.parse_buffer(data) or []
+        msgs = [m for m in parse_datagram(self._parser, data)
                 if not isinstance(m, mavlink.MAVLink_bad_data)]  # fmt: skip
         self._pending.extend(msgs[1:])
         return msgs[0] if msgs else None
