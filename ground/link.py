@@ -111,6 +111,9 @@ class Link:
         self.last_rx_wall = time.monotonic()
         self.lost = 0  # vehicle messages missing from the sequence numbers, ever
         self._last_seq: int | None = None
+        #: Messages the receive thread could not read or handle (``_failed``), ever.
+        self.rx_errors = 0
+        self._rx_error_kinds: set[tuple[str, str]] = set()
         self._grow_receive_buffer()
         self._send_lock = threading.Lock()
         self._subs: list[Subscription] = []
@@ -195,9 +198,28 @@ class Link:
                     return
                 _log.debug("receive error: %s", exc)
                 continue
+            except Exception as exc:  # the thread must outlive any input
+                self._failed("reading a datagram", exc)
+                continue
             for msg in msgs:
                 if msg.get_type() != "BAD_DATA":
-                    self._dispatch(msg)
+                    try:
+                        self._dispatch(msg)
+                    except Exception as exc:  # as above
+                        self._failed(f"handling a {msg.get_type()}", exc)
+
+    def _failed(self, what: str, exc: Exception) -> None:
+        """A message the receive thread could not take: said once per kind, then it goes on.
+
+        Without this the thread would end and every wait run into its timeout, blaming a
+        silent vehicle.
+        """
+        key = (what, type(exc).__name__)
+        self.rx_errors += 1
+        if key not in self._rx_error_kinds:
+            self._rx_error_kinds.add(key)
+            _log.error("%s on %s failed, skipped (the link goes on): %s: %s", what, self.url,
+                       type(exc).__name__, exc, exc_info=exc)  # fmt: skip
 
     def _read_one(self) -> list[Any]:
         """The next message, through pymavlink's ``recv_match`` (any connection)."""

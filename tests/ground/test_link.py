@@ -43,3 +43,32 @@ def test_every_frame_of_a_datagram_arrives_in_order_and_replies_go_back():
     finally:
         link.close()
         peer.close()
+
+
+def test_a_message_the_client_cannot_handle_is_skipped_and_the_link_goes_on(monkeypatch, caplog):
+    link = Link("udpin:127.0.0.1:0", source_system=255, source_component=190)
+    peer = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    peer.bind(("127.0.0.1", 0))
+    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    real = Link._dispatch
+
+    def dispatch(self, msg):
+        if msg.get_type() == "ATTITUDE" and msg.time_boot_ms % 2:
+            raise KeyError("odd")  # a handler that trips on some messages
+        real(self, msg)
+
+    monkeypatch.setattr(Link, "_dispatch", dispatch)
+    try:
+        with link.subscribe({"ATTITUDE"}) as sub:
+            for _ in range(2):
+                peer.sendto(_frames(mav, 6), ("127.0.0.1", link.local_port))
+            got = [sub.get(WAIT_S) for _ in range(6)]
+        times = [None if m is None else m.time_boot_ms for m in got]
+        assert times == [0, 2, 4, 0, 2, 4], f"want the even ATTITUDEs of both datagrams got {times}"
+        assert link.rx_errors == 6, f"want 6 skipped messages counted got {link.rx_errors}"
+        said = [r for r in caplog.records if "handling a ATTITUDE" in r.getMessage()]
+        assert len(said) == 1, f"want the failure said once got {len(said)}"
+        assert "KeyError: 'odd'" in said[0].getMessage(), said[0].getMessage()
+    finally:
+        link.close()
+        peer.close()
