@@ -58,6 +58,7 @@ def build(args: argparse.Namespace, *, command_line: str = "") -> App:
     config = SimConfig(home=args.home)
     script = load_script(args.script, dt=config.dt, target=(ids.sysid, ids.compid)) if (
         args.script) else ()  # fmt: skip
+    store = _store(args)  # before any socket or file: a bad parameter file leaves nothing
     endpoints: list[UdpEndpoint] = []
     try:
         for spec in specs:
@@ -70,7 +71,6 @@ def build(args: argparse.Namespace, *, command_line: str = "") -> App:
             ep.close()
         raise
     try:
-        store = _store(args)
         sim = Simulation(config, model=model, gains=gains, recorder=recorder, battery=battery,
                          environment=environment, seed=args.seed)  # fmt: skip
         vehicle = MavlinkVehicle(sim, links=links, ids=ids, boot_unix_s=time.time(),
@@ -78,12 +78,10 @@ def build(args: argparse.Namespace, *, command_line: str = "") -> App:
                                  script=script, store=store)  # fmt: skip
         vehicle.load_params()
     except ParamFileError:
-        recorder.close()
-        links.close()
+        _abandon(recorder, links)
         raise
     except (ValueError, ArithmeticError) as exc:  # e.g. a vehicle file with X_uu > 0
-        recorder.close()
-        links.close()
+        _abandon(recorder, links)
         raise VehicleFileError(
             f"{model.params.source}: vehicle model unusable ({type(exc).__name__}: {exc})"
         ) from None
@@ -97,6 +95,20 @@ def build(args: argparse.Namespace, *, command_line: str = "") -> App:
              ", MAVLink 2 signing on" if args.signing_key else "")  # fmt: skip
     steps = None if args.duration is None else round(args.duration / config.dt)
     return App(vehicle=vehicle, duration_steps=steps)
+
+
+def _abandon(recorder: Any, links: LinkSet) -> None:
+    """A start that failed once the recording was open: close both, and drop the recording.
+
+    The run never started, so its file (the metadata alone) would only be a stray one.
+    """
+    try:
+        recorder.close()
+    finally:
+        links.close()
+        path = getattr(recorder, "path", None)
+        if path is not None:
+            Path(path).unlink(missing_ok=True)
 
 
 def _store(args: argparse.Namespace) -> ParamStore:

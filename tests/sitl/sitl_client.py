@@ -21,10 +21,14 @@ WALL_TIMEOUT_S = 30.0
 DRAIN_MAX = 4000
 
 
-def startup_error(*args: str, cwd: Path) -> str:
-    """The one-line start-up error of ``python -m sitl ARGS`` (which must exit 1, no traceback)."""
+def startup_error(*args: str, cwd: Path, record: Path | None = None) -> str:
+    """The one-line start-up error of ``python -m sitl ARGS`` (which must exit 1, no traceback).
+
+    ``record``: the recording file to give (default ``--no-record``).
+    """
+    rec = ["--record", str(record)] if record is not None else ["--no-record"]
     done = subprocess.run(
-        [sys.executable, "-m", "sitl", "--no-record", "--duration", "0", *args,
+        [sys.executable, "-m", "sitl", *rec, "--duration", "0", *args,
          "--out", "udpout:127.0.0.1:9"],
         cwd=cwd, env=dict(os.environ, PYTHONPATH=str(REPO)), capture_output=True, text=True,
         timeout=60,

@@ -104,5 +104,7 @@ def test_a_bad_parameter_file_is_one_line_at_start(tmp_path: Path, content, wher
     path = tmp_path / where
     if content is not None:
         path.write_text(content)
-    last = startup_error("--params", str(path), cwd=tmp_path)
+    rrd = tmp_path / "run.rrd"
+    last = startup_error("--params", str(path), cwd=tmp_path, record=rrd)
     assert message in last
+    assert not rrd.exists(), "want no recording opened for a run that cannot start"

@@ -99,7 +99,9 @@ def _vehicle_file(tmp_path, key: str, value: str) -> str:
     ids=["missing", "not-toml", "nan-weight", "thrusting-drag"],
 )
 def test_bad_vehicle_file(tmp_path, make, needle):
-    _one_line_error(_start("--no-record", "--vehicle", make(tmp_path)), needle)
+    rrd = tmp_path / "run.rrd"
+    _one_line_error(_start("--record", str(rrd), "--vehicle", make(tmp_path)), needle)
+    assert not rrd.exists(), "want no recording of a run that never started"
 
 
 def test_unwritable_recording_path(tmp_path):
