@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from ground.connection import signing_key
-from ground.errors import GroundError
+from ground.errors import GroundError, MissionError
 from ground.telemetry import Telemetry
 from ground.vehicle import Vehicle
 
@@ -49,6 +49,13 @@ def _number(text: str) -> float:
     return value
 
 
+def _positive(text: str) -> float:
+    value = _number(text)
+    if value <= 0.0:
+        raise argparse.ArgumentTypeError(f"want a number > 0, got {text!r}")
+    return value
+
+
 def _speedup(text: str) -> str:
     if text == "max":
         return text
@@ -63,7 +70,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="remus-ground", description="Ground control for ArduSub-compatible vehicles."
     )
     ap.add_argument("--url", default=DEFAULT_URL, help=f"pymavlink URL (default {DEFAULT_URL})")
-    ap.add_argument("--timeout", type=_number, default=10.0, metavar="S",
+    ap.add_argument("--timeout", type=_positive, default=10.0, metavar="S",
                     help="seconds to wait for the vehicle (default 10)")  # fmt: skip
     ap.add_argument("--signing-key", type=signing_key, metavar="KEY",
                     help="MAVLink 2 signing key: 64 hex digits or a passphrase")  # fmt: skip
@@ -71,7 +78,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
     sub.add_parser("status", help="print the vehicle's telemetry once")
     watch = sub.add_parser("watch", help="live telemetry view (Ctrl-C ends)")
-    watch.add_argument("--for", dest="for_s", type=_number, metavar="S",
+    watch.add_argument("--for", dest="for_s", type=_positive, metavar="S",
                        help="stop after S wall seconds")  # fmt: skip
     for name in ("arm", "disarm"):
         p = sub.add_parser(name, help=f"{name} the vehicle")
@@ -218,7 +225,25 @@ def _watch(vehicle: Vehicle, for_s: float | None) -> int:
     return 0
 
 
+def _check_files(args: argparse.Namespace) -> None:
+    """A mission file read, or the folder it goes to, before waiting for a vehicle.
+
+    Raises:
+        MissionError: The file to upload is not a mission, or the download has nowhere to go.
+    """
+    if args.command != "mission":
+        return
+    from ground import mission
+
+    if args.mission_command == "upload":
+        mission.load_file(args.file)
+    elif args.mission_command == "download" and not args.file.parent.is_dir():
+        raise MissionError(f"cannot download to {args.file}: directory "
+                           f"{args.file.parent} does not exist")  # fmt: skip
+
+
 def _command(args: argparse.Namespace) -> int:
+    _check_files(args)
     vehicle = _connect(args)
     with vehicle:
         cmd = args.command

@@ -121,3 +121,31 @@ def test_mission_commands(url, capsys, tmp_path):
     code, _, err = run(capsys, "--url", url, "mission", "upload", str(tmp_path / "missing"))
     assert code == 1
     assert "No such file" in err
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (("mission", "upload", "{d}/missing"),
+         "{d}/missing: [Errno 2] No such file or directory: '{d}/missing'"),
+        (("mission", "upload", "{d}/junk"),
+         "{d}/junk: Unsupported waypoint format 'not a mission'"),
+        (("mission", "download", "{d}/no/x.waypoints"),
+         "cannot download to {d}/no/x.waypoints: directory {d}/no does not exist"),
+    ],
+)  # fmt: skip
+def test_a_bad_mission_file_fails_before_waiting_for_a_vehicle(capsys, tmp_path, argv, message):
+    (tmp_path / "junk").write_text("not a mission\n")
+    port = _free_udp_port()  # nobody sends there: a wait would take the whole --timeout
+    argv = tuple(a.format(d=tmp_path) for a in argv)
+    code, _, err = run(capsys, "--url", f"udpin:127.0.0.1:{port}", "--timeout", "600", *argv)
+    assert code == 1
+    assert err == f"remus-ground: error: {message.format(d=tmp_path)}\n"
+
+
+@pytest.mark.parametrize("argv", [("--timeout", "-1", "status"), ("watch", "--for", "0")])
+def test_a_wait_that_is_not_positive_is_a_usage_error(capsys, argv):
+    with pytest.raises(SystemExit) as exc:
+        main(list(argv))
+    assert exc.value.code == 2
+    assert "want a number > 0, got" in capsys.readouterr().err
