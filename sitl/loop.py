@@ -23,6 +23,7 @@ from __future__ import annotations
 import gc
 import logging
 import math
+import select
 import time
 from dataclasses import dataclass
 from typing import Protocol
@@ -37,8 +38,9 @@ RTF_LOG_S = 10.0
 FAILSAFE_CHECK_S = 0.1
 #: Longest single sleep, so stop requests and the heartbeat floor stay responsive (s).
 MAX_SLEEP_S = 0.1
-#: How often a paused vehicle looks at the network (s).
-PAUSE_POLL_S = 0.002
+#: Longest a paused vehicle waits for input before its heartbeat floor, GCS failsafe and
+#: stop request are looked at again (s); input itself is answered as it arrives.
+PAUSE_WAIT_S = 0.02
 #: Kernel loading slower than this (s) was a compile (first run after an install): say so.
 COMPILE_NOTE_S = 1.0
 #: Behind schedule by more than this (s): re-anchor rather than run a catch-up burst.
@@ -161,7 +163,19 @@ def _idle_paused(sim: MavlinkVehicle, stop: StopFlag) -> None:
         if now - fs_wall >= FAILSAFE_CHECK_S:
             fs_wall = now
             sim.check_failsafes()
-        time.sleep(PAUSE_POLL_S)
+        wait_for_input(sim.links.filenos(), PAUSE_WAIT_S)
+
+
+def wait_for_input(fds: list[int], timeout_s: float) -> None:
+    """Until a datagram (or a socket error) arrives on one of ``fds``, or ``timeout_s`` passed.
+
+    A lock-step client's next SIM_STEP or TIMESYNC is answered as soon as it arrives: its
+    round trips, several per chunk of simulated time, bound how fast lock-step runs.
+    """
+    if not fds:
+        time.sleep(timeout_s)
+        return
+    select.select(fds, [], [], timeout_s)
 
 
 def _sleep(sim: MavlinkVehicle, delay: float, stop: StopFlag) -> None:

@@ -115,6 +115,10 @@ class UdpEndpoint:
             out.append((data, addr))
         return out
 
+    def fileno(self) -> int:
+        """The socket's file descriptor (-1 once closed), for a wait on input (``sitl.loop``)."""
+        return self.sock.fileno()
+
     def send(self, data: bytes, addr: Address) -> None:
         """Send one datagram; a full buffer or an absent listener drops it (UDP semantics)."""
         with contextlib.suppress(OSError):

@@ -308,6 +308,10 @@ class LinkSet:
                 out.extend((link, m) for m in link.parse(data))
         return out
 
+    def filenos(self) -> list[int]:
+        """The open endpoints' file descriptors (what input arrives on)."""
+        return [fd for ep in self.endpoints if (fd := ep.fileno()) >= 0]
+
     def broadcast(self, msg: Any) -> None:
         """Send one message on every link."""
         for link in self.links:
