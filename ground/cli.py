@@ -304,7 +304,7 @@ def _run(args: argparse.Namespace) -> int:
         else:
             print(FREE_RUNNING_NOTE, file=sys.stderr, flush=True)
         try:
-            report = runner.Runner(vehicle, plan, out=sys.stdout).run()
+            report = runner.Runner(vehicle, plan, out=sys.stdout, progress=sys.stderr).run()
         finally:
             if args.lockstep:
                 vehicle.resume()
@@ -340,7 +340,7 @@ def _run_spawned(
                            module=module)  # fmt: skip
     print(f"SITL pid {sim.process.pid}: {' '.join(sim.command[1:])}", flush=True)
     try:
-        report = runner.Runner(sim.vehicle, plan, out=sys.stdout).run()
+        report = runner.Runner(sim.vehicle, plan, out=sys.stdout, progress=sys.stderr).run()
     finally:
         code = sim.stop()
     print("\n" + runner.summary_table(report))

@@ -21,7 +21,7 @@ from pymavlink import mavutil
 
 from ground.errors import CommandDenied
 from ground.link import Link, Subscription
-from ground.telemetry import SubMode
+from ground.telemetry import SubMode, mode_number
 
 ML = mavutil.mavlink
 _REASON_GRACE_S = 0.3  # wall seconds to wait for a STATUSTEXT after a refusal
@@ -197,19 +197,12 @@ def arm(ctx: Context, *, armed: bool, force: bool) -> None:
 
 def set_mode(ctx: Context, name: str) -> int:
     """Request an ArduSub mode by name with MAV_CMD_DO_SET_MODE; return its number."""
-    key = name.strip().upper().replace("-", "_")
-    if key == "DEPTH_HOLD":
-        key = "ALT_HOLD"
-    try:
-        number = SubMode[key].value
-    except KeyError:
-        known = ", ".join(m.name for m in SubMode)
-        raise ValueError(f"unknown mode {name!r} (known: {known})") from None
+    number = mode_number(name)
     command_long(
         ctx,
         ML.MAV_CMD_DO_SET_MODE,
         (ML.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, number),
-        what=f"mode {key}",
+        what=f"mode {SubMode(number).name}",
     )
     return number
 

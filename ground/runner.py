@@ -14,6 +14,7 @@ next step's ``at_s``, so the same file gives the same lines and the same table o
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, TextIO
@@ -23,6 +24,12 @@ from ground.errors import GroundError, LinkLostError, WaitTimeout
 from ground.scenario import Expect, Scenario, Step
 from ground.telemetry import Telemetry
 from ground.vehicle import Vehicle
+
+#: With ``progress``, the wait for a step's start goes in pieces of this much simulated time
+#: (s), so that a long one (a typo in ``at_s``, a mission of hours) can say how far it is.
+SLEEP_PIECE_S = 300.0
+#: Wall seconds between two progress lines.
+PROGRESS_EVERY_S = 10.0
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -76,10 +83,19 @@ def _apply(vehicle: Vehicle, key: str, value: Any) -> tuple[str, Confirmation | 
 
 
 class Runner:
-    """Runs one scenario, printing progress to ``out``."""
+    """Runs one scenario, printing its lines to ``out``.
 
-    def __init__(self, vehicle: Vehicle, scenario: Scenario, *, out: TextIO) -> None:
+    ``progress`` (the CLI's stderr) also hears, every ``progress_every_s`` wall seconds, how
+    far a long wait for a step's start has come. Those lines depend on the machine's speed,
+    so they never go to ``out``; the vehicle stops at the same simulated instants either way.
+    """
+
+    def __init__(
+        self, vehicle: Vehicle, scenario: Scenario, *, out: TextIO,
+        progress: TextIO | None = None, progress_every_s: float = PROGRESS_EVERY_S,
+    ) -> None:  # fmt: skip
         self.vehicle, self.scenario, self.out = vehicle, scenario, out
+        self.progress, self.progress_every_s = progress, progress_every_s
         self.t0 = 0.0
         self.results: list[Result] = []
 
@@ -114,9 +130,27 @@ class Runner:
                 break
         return Report(scenario=self.scenario.name, results=tuple(self.results))
 
+    def _sleep_until(self, step: Step) -> None:
+        """Let simulated time pass to the step's ``at_s`` (with ``progress``: in pieces)."""
+        end = self.t0 + step.at_s
+        if self.progress is None:
+            self.vehicle.sleep_until(end)
+            return
+        said = time.monotonic()
+        while True:
+            until = min(end, self.vehicle.time_boot_s + SLEEP_PIECE_S)
+            self.vehicle.sleep_until(until)
+            if until >= end:
+                return
+            if time.monotonic() - said >= self.progress_every_s:
+                said = time.monotonic()
+                print(f"remus-ground: {self.scenario.name}: t={self._now():.0f} s of "
+                      f"{step.at_s:g} s before {step.name!r}", file=self.progress,
+                      flush=True)  # fmt: skip
+
     def _step(self, step: Step) -> None:
         if step.at_s > self._now():
-            self.vehicle.sleep_until(self.t0 + step.at_s)
+            self._sleep_until(step)
         self._say(f"{step.name} (at_s={step.at_s:g})")
         start = self._now()  # checks count from when the actions went out
         for key, value in step.actions:

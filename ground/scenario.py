@@ -43,8 +43,9 @@ from pathlib import Path
 from typing import Any
 
 from ground.conditions import Above, Below, Condition, Equals, Near, NearAngle
-from ground.errors import ScenarioError
-from ground.telemetry import Telemetry
+from ground.errors import MissionError, ScenarioError
+from ground.mission import load_file
+from ground.telemetry import Telemetry, mode_number
 
 ACTIONS = (
     "arm", "mode", "rpm", "speed_m_s", "depth_m", "pitch_deg", "heading_deg",
@@ -167,7 +168,18 @@ def _action(key: str, value: Any, where: str, base: Path) -> Any:
         return value
     if not isinstance(value, str) or not value:
         raise ScenarioError(f"{where}: want a non-empty string, got {value!r}")
-    return str((base / value).resolve()) if key == "mission_upload" else value
+    if key == "mode":
+        try:
+            mode_number(value)
+        except ValueError as exc:
+            raise ScenarioError(f"{where}: {exc}") from None
+        return value
+    path = (base / value).resolve()
+    try:
+        load_file(path)  # read now: a missing or malformed file fails before any flight
+    except MissionError as exc:
+        raise ScenarioError(f"{where}: {exc}") from None
+    return str(path)
 
 
 def _step(raw: Any, index: int, base: Path) -> Step:

@@ -35,6 +35,22 @@ class SubMode(enum.IntEnum):
     SURFTRAK = 21
 
 
+def mode_number(name: str) -> int:
+    """The custom mode number of an ArduSub mode name (any case; DEPTH_HOLD is ALT_HOLD).
+
+    Raises:
+        ValueError: No such mode (the message lists the known ones).
+    """
+    key = name.strip().upper().replace("-", "_")
+    if key == "DEPTH_HOLD":
+        key = "ALT_HOLD"
+    try:
+        return SubMode[key].value
+    except KeyError:
+        known = ", ".join(m.name for m in SubMode)
+        raise ValueError(f"unknown mode {name!r} (known: {known})") from None
+
+
 def mode_name(custom_mode: int) -> str:
     """Return the ArduSub name of a custom mode number (``MODE(n)`` if unknown)."""
     try:

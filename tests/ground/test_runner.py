@@ -6,10 +6,12 @@ import re
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
 
+from ground.commands import ACKED, Confirmation
 from ground.runner import Runner, summary_table
 from ground.scenario import parse
 from sitl.recording import SERIES
@@ -132,3 +134,38 @@ def _first_difference(want: np.ndarray, got: np.ndarray) -> str:
         if not np.array_equal(a, b, equal_nan=a.dtype != object):
             return f"first at row {i}: want {a} got {b}"
     return "none found"
+
+
+class _Clockwork:
+    """A vehicle whose simulated time moves only when asked (lock-step), and which arms."""
+
+    def __init__(self) -> None:
+        self.time_boot_s = 0.0
+        self.sleeps: list[float] = []
+
+    def sleep_until(self, t_s: float) -> None:
+        self.sleeps.append(t_s)
+        self.time_boot_s = t_s
+
+    def arm(self, *, force: bool = False) -> Confirmation:
+        return ACKED
+
+    def __getattr__(self, name: str) -> Any:  # the other actions: not in this plan
+        return lambda *args, **kwargs: pytest.fail(f"unexpected {name}{args}")
+
+
+def test_a_long_wait_for_a_step_says_how_far_it_is_on_progress_only(tmp_path):
+    plan = parse({"scenario": {"name": "long"}, "step": [{"at_s": 1000.0, "arm": True}]},
+                 tmp_path / "t.toml")  # fmt: skip
+    quiet, told = _Clockwork(), _Clockwork()
+    out_quiet, out_told, progress = io.StringIO(), io.StringIO(), io.StringIO()
+    Runner(quiet, plan, out=out_quiet).run()  # type: ignore[arg-type]
+    Runner(told, plan, out=out_told, progress=progress,  # type: ignore[arg-type]
+           progress_every_s=0.0).run()  # fmt: skip
+    assert quiet.sleeps == [1000.0], f"want one wait without progress got {quiet.sleeps}"
+    assert told.sleeps == [300.0, 600.0, 900.0, 1000.0], f"got {told.sleeps}"
+    assert progress.getvalue().splitlines() == [
+        f"remus-ground: long: t={t} s of 1000 s before 'step 0'" for t in (300, 600, 900)
+    ]
+    assert out_told.getvalue() == out_quiet.getvalue(), "want the same lines on out either way"
+    assert "ok   arm" in out_told.getvalue()

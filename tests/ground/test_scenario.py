@@ -97,6 +97,18 @@ def test_good_file_and_angle_fields(tmp_path):
         (("near = 2\n", "near = 2\n  above = 1\n"), r"exactly one of near / above"),
         (('name = "t"', ""), r"scenario\.name: required"),
         (("arm = true", "arm = 1"), r"step\[0\]\.arm: want true or false"),
+        (
+            ('mode = "GUIDED"', 'mode = "GUIDE"'),
+            r"step\[0\]\.mode: unknown mode 'GUIDE' \(known: STABILIZE, .*GUIDED",
+        ),
+        (
+            ("arm = true", 'arm = true\nmission_upload = "none.waypoints"'),
+            r"step\[0\]\.mission_upload: .*none\.waypoints: \[Errno 2\] No such file",
+        ),
+        (
+            ("arm = true", 'arm = true\nmission_upload = "s.toml"'),
+            r"step\[0\]\.mission_upload: .*s\.toml: Unsupported waypoint format",
+        ),
     ],
 )
 def test_errors_name_the_key_path(tmp_path, edit, message):
@@ -105,6 +117,19 @@ def test_errors_name_the_key_path(tmp_path, edit, message):
     path = write(tmp_path, GOOD.replace(old, new, 1))
     with pytest.raises(ScenarioError, match=message):
         load(path)
+
+
+def test_mode_names_and_mission_files_that_load(tmp_path):
+    (tmp_path / "m.waypoints").write_text(
+        "QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t33.81\t-118.39\t0\t1\n"
+    )
+    path = write(
+        tmp_path,
+        GOOD.replace('mode = "GUIDED"', 'mode = "depth-hold"\nmission_upload = "m.waypoints"'),
+    )
+    actions = dict(load(path).steps[0].actions)
+    assert actions["mode"] == "depth-hold", "want the name kept as written (the vehicle's echo)"
+    assert actions["mission_upload"] == str(tmp_path / "m.waypoints")
 
 
 def test_toml_syntax_and_missing_file(tmp_path):
