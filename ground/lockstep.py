@@ -38,7 +38,11 @@ DT_MS = 10  # remus-sitl's physics step (ms of simulated time)
 #: Default chunk of simulated time per SIM_STEP (s): ~60 telemetry messages at the default
 #: rates, far below what a UDP receive buffer holds while this process is descheduled.
 DEFAULT_CHUNK_S = 1.0
-#: Wall seconds between TIMESYNC questions while a chunk runs and no message has shown its end.
+#: Wall seconds before the next TIMESYNC question while a chunk runs and no message has shown
+#: its end: the first wait, doubled after each question up to the longest. A chunk that ends
+#: between two telemetry instants (any end off the 10 Hz grid) shows its end only by a
+#: question, so a fixed long wait would cost every such chunk that wait.
+FIRST_POLL_S = 0.0005
 POLL_S = 0.05
 #: Wall seconds simulated time may stand still while stepping before that is an error
 #: (generous: progress, not speed, is what is checked, so slow machines and speed-ups pass).
@@ -214,6 +218,7 @@ class LockStep:
     def _reach(self, target_ms: int) -> None:
         """Return once the vehicle's time is ``target_ms`` and everything before it is in."""
         progress_ms, progress_wall = self.vehicle_ms, time.monotonic()
+        poll_s = FIRST_POLL_S
         while (t := self._timesync()) != target_ms:
             if t > target_ms:
                 raise GroundError(
@@ -228,7 +233,8 @@ class LockStep:
                     f"want t={target_ms / 1000:.2f} s got t={t / 1000:.2f} s: simulated time "
                     f"has not moved for {STALL_S:g} s (paused by another client?)"
                 )
-            deadline = now + POLL_S
+            deadline = now + poll_s
+            poll_s = min(2.0 * poll_s, POLL_S)
             while self._seen_ms < target_ms and (left := deadline - time.monotonic()) > 0:
                 self._pull(left)  # the chunk's last telemetry ends this early
 
