@@ -62,6 +62,10 @@ class MemoryEndpoint(UdpEndpoint):
         """Queue one datagram for the client."""
         self.outbox.put(data)
 
+    def fileno(self) -> int:
+        """No socket (-1, as a closed one): nothing for a run loop to wait on."""
+        return -1
+
     def close(self) -> None:
         """Nothing to close."""
 

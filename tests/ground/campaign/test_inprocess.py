@@ -43,6 +43,7 @@ def test_the_client_steps_the_in_process_vehicle_exactly() -> None:
         assert client.telemetry.armed
         assert client.telemetry.mode == "GUIDED"
         assert conn.vehicle.k == round((t0 + 1.5) / 0.01), "commands take no simulated time"
+        assert conn.vehicle.links.filenos() == [], "want no socket for a run loop to wait on"
     finally:
         client.close()
         conn.vehicle.close()
