@@ -26,6 +26,10 @@ from sitl.mavlink.parameters import REAL32, ParamTable
 from sitl.vehicle import Severity
 
 log = logging.getLogger(__name__)
+#: Parameters whose sets are not recorded as events: SIM_STEP is the lock-step clock, one set
+#: per chunk of simulated time (150 in a paper run), which would bury the events a reader of
+#: the recording looks for (the recording's timeline shows where time went).
+UNRECORDED_PARAMS = frozenset({"SIM_STEP"})
 
 
 class Dispatcher:
@@ -206,7 +210,8 @@ class Dispatcher:
             self._flush()  # the reason first: a client waiting for the echo then has it
             link.send(self._param_value(index))  # the old value, so the client sees it
             return
-        sim.recorder.event(sim.t, f"param {name} = {result.value:g}")
+        if name not in UNRECORDED_PARAMS:
+            sim.recorder.event(sim.t, f"param {name} = {result.value:g}")
         self.links.broadcast(self._param_value(index))
         if params.entry(index)[0].persist:
             self.save_params()

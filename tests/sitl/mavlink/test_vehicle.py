@@ -33,6 +33,20 @@ def test_param_set_applies_gain_to_next_step():
     assert pv.param_value == pytest.approx(old * 2.0, rel=1e-6)
 
 
+def test_param_sets_are_recorded_as_events_but_the_lock_step_clock_is_not():
+    h = Harness()
+    events: list[str] = []
+
+    class Events(type(h.core.recorder)):  # type: ignore[misc]
+        def event(self, t: float, text: str, *, level: str = "INFO") -> None:
+            events.append(text)
+
+    h.core.recorder = Events()
+    for name, value in ((b"SIM_PAUSE", 1.0), (b"SIM_STEP", 100.0), (b"FS_GCS_ENABLE", 0.0)):
+        h.feed(mavlink.MAVLink_param_set_message(1, 1, name, value, 9))
+    assert events == ["param SIM_PAUSE = 1", "param FS_GCS_ENABLE = 0"], f"got {events}"
+
+
 def test_bad_param_set_echoes_old_value_and_explains():
     h = Harness()
     h.feed(mavlink.MAVLink_param_set_message(1, 1, b"FS_GCS_ENABLE", 9.0, 2))
