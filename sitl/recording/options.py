@@ -115,7 +115,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="write the recording in a process of its own: the loop no longer pauses for each "
         "file chunk and a killed SITL loses at most its last 0.25 s; costs a second Python "
-        "(about 170 MiB) and, at --speedup max, more CPU per simulated second",
+        "(about 110 MiB) and, at --speedup max, more CPU per simulated second",
     )
 
 

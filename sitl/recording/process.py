@@ -95,8 +95,13 @@ def frame(msg: Any, raw_bytes: int = 0) -> bytes:
 def rows_frame(
     n: int, t: list[float], wall: list[int], values: Any, cmds: list[Any], changes: list[Any]
 ) -> list[bytes]:
-    """A block of rows (``StepRows.take``) as a frame, in parts (for ``os.writev``)."""
+    """A block of rows (``StepRows.take``) as a frame, in parts (for ``os.writev``).
+
+    Modes go as their names (all the recording keeps of them): a pickled ``Mode`` would make
+    the child import the vehicle's package, and with it the plant and numba.
+    """
     width = values.shape[1]
+    changes = [(i, sp, getattr(mode, "name", mode), armed) for i, sp, mode, armed in changes]
     return [frame(("rows", n, width, cmds, changes), rows_size(n, width)),
             np.asarray(t, dtype="<f8").tobytes(), np.asarray(wall, dtype="<i8").tobytes(),
             np.ascontiguousarray(values, dtype="<f8").tobytes()]  # fmt: skip

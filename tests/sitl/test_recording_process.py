@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 
 from sitl.recording import Recorder, RecorderConfig
-from sitl.recording.process import OFF_EXIT, frame, frames
+from sitl.recording.process import HEADER, OFF_EXIT, child_env, frame, frames, rows_frame
 from tests.sitl.recorded_flight import fly, same_rows
 from tests.sitl.rrd_read import read_scalar
 from tests.sitl.sim_harness import Harness
@@ -80,6 +80,33 @@ def test_frames_round_trip_and_wait_for_their_end() -> None:
     np.testing.assert_array_equal(whole[0][3], msgs[0][3])
     assert whole[1] == ("close",), f"want both frames got {whole}"
     assert not buf, f"want nothing left got {len(buf)} bytes"
+
+
+#: What the recording process does with a block of rows, up to handing it to its writer.
+CHILD_READS = textwrap.dedent("""
+    import pickle, sys
+    from sitl.recording import child  # noqa: F401 (the recording process's own imports)
+    from sitl.recording.writer import Writer  # noqa: F401
+    head = pickle.loads(sys.stdin.buffer.read())
+    print("numba" in sys.modules, "sitl.vehicle" in sys.modules, head[4][0][2])
+""")
+
+
+def test_the_recording_process_reads_a_block_without_numba_or_the_vehicle() -> None:
+    h = Harness()
+    h.command(400, 1)  # armed: a setpoint and a command in force
+    sim = h.core
+    changes = [(0, sim.logic.current_setpoint(), sim.mode, True)]
+    parts = rows_frame(1, [0.0], [0], np.zeros((1, 3)), [(0, sim.command)], changes)
+    pickled = parts[0][HEADER.size :]
+    done = subprocess.run([sys.executable, "-c", CHILD_READS], input=pickled,
+                          capture_output=True, timeout=SUBPROCESS_TIMEOUT_S,
+                          env=child_env())  # fmt: skip
+    assert done.returncode == 0, done.stderr.decode()
+    assert done.stdout.decode().split() == ["False", "False", sim.mode.name], (
+        "want the block read without numba (0.3 s, 50 MiB) or sitl.vehicle, its mode by name; "
+        f"got {done.stdout.decode()!r}"
+    )
 
 
 KILLED = textwrap.dedent("""
