@@ -150,8 +150,22 @@ def _request_message(ctx: Context, link: Link, a: Args) -> Ack:
     else:
         reply = ctx.message_now(msgid)
     if reply is None:  # ArduPilot: FAILED for a message it has no sender for
-        return Ack(FAILED, f"REQUEST_MESSAGE: message {msgid} not available")
+        return Ack(FAILED, _not_sent(ctx, msgid))
     return Ack(ACCEPTED, then=reply if isinstance(reply, tuple) else (reply,))
+
+
+def _not_sent(ctx: Context, msgid: int) -> str:
+    """Why REQUEST_MESSAGE gets nothing (at most 50 characters: one STATUSTEXT).
+
+    A message the vehicle streams may have nothing to say now: the target echoes in MANUAL
+    (the usual case: a setpoint sent before GUIDED), a range without bottom lock.
+    """
+    cls = mavlink.mavlink_map.get(msgid)
+    if cls is None:
+        return f"No message {msgid} (not in the dialect)"
+    if ctx.is_streamed(msgid):
+        return f"No {cls.msgname} now (in {ctx.sim.mode.name})"
+    return f"No {cls.msgname} from this vehicle"
 
 
 def _capabilities(ctx: Context, link: Link, a: Args) -> Ack:

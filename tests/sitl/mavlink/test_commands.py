@@ -118,6 +118,21 @@ def test_request_message_autopilot_version_and_home(h):
     assert h.command(512, 9999).result == FAILED  # as ArduPilot: no sender for it
 
 
+@pytest.mark.parametrize(
+    ("msgid", "want"),
+    [
+        (87, "No POSITION_TARGET_GLOBAL_INT now (in MANUAL)"),  # a setpoint before GUIDED
+        (241, "No VIBRATION from this vehicle"),
+        (9999, "No message 9999 (not in the dialect)"),
+    ],
+)
+def test_request_message_says_why_there_is_nothing(h, msgid, want):
+    assert h.command(512, msgid).result == FAILED
+    texts = [t.text for t in h.take("STATUSTEXT")]
+    assert texts == [want], f"want one STATUSTEXT {want!r} got {texts}"
+    assert len(want) <= 50, "want it in one STATUSTEXT"
+
+
 def test_get_message_interval(h):
     assert h.command(510, 30).result == ACCEPTED
     (mi,) = h.take("MESSAGE_INTERVAL")
