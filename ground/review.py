@@ -22,9 +22,11 @@ final values are reported below the table (``ground.review_nav``).
 from __future__ import annotations
 
 import argparse
+import logging
 import math
 import subprocess
 import sys
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,6 +37,8 @@ import pyarrow as pa
 import pyarrow.compute as pc
 
 from ground.review_nav import ERROR_ENTITY, NavErrorSummary, nav_summary, render_nav
+
+_log = logging.getLogger(__name__)
 
 Vec = npt.NDArray[np.float64]
 
@@ -142,7 +146,13 @@ def read_series(path: Path, entities: Sequence[str]) -> dict[str, Series]:
     ts: dict[str, list[Vec]] = {e: [] for e in wanted}
     vs: dict[str, list[Vec]] = {e: [] for e in wanted}
     try:
-        for ch in RrdReader(path).stream():
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            reader = RrdReader(path)
+        if any("no footer" in str(w.message) for w in caught):
+            _log.warning("%s: the recording has no end (its SITL was killed?): read in full",
+                         path)  # fmt: skip
+        for ch in reader.stream():
             if ch.entity_path not in wanted or ch.is_static:
                 continue
             rb = ch.to_record_batch()

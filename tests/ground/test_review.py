@@ -147,3 +147,17 @@ def test_bad_file_is_one_clear_line(
     assert err.startswith("remus-ground review: error:"), f"got {err!r}"
     assert str(path) in err, f"path missing from {err!r}"
     assert "Traceback" not in err
+
+
+def test_a_recording_without_its_end_is_read_in_full_with_one_warning(
+    recording: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str],
+    caplog: pytest.LogCaptureFixture,
+) -> None:  # fmt: skip
+    cut = tmp_path / "killed.rrd"  # a SITL killed before it wrote the file's end (its footer)
+    cut.write_bytes(recording.read_bytes()[:-16])
+    assert rv.main_review([str(cut)]) == 0
+    out = capsys.readouterr()
+    assert "2.00 -> 5.00 m" in out.out, f"want the table of the whole file got {out.out!r}"
+    assert "RerunWarning" not in out.err, f"want no library warning got {out.err!r}"
+    notes = [r.getMessage() for r in caplog.records if r.name == "ground.review"]
+    assert notes == [f"{cut}: the recording has no end (its SITL was killed?): read in full"]
