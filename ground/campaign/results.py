@@ -91,9 +91,12 @@ def open_output(out: Path, manifest: Mapping[str, Any], *, resume: bool) -> set[
             raise ResultsError(f"{out} already holds {len(done)} run(s) of this campaign: "
                                "add --resume to continue it, or use another --out")  # fmt: skip
         return done_runs(out)
-    (out / ROWS).mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{MANIFEST}.tmp")
-    tmp.write_text(json.dumps(manifest, indent=1))
+    try:
+        (out / ROWS).mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f".{MANIFEST}.tmp")
+        tmp.write_text(json.dumps(manifest, indent=1))
+    except OSError as exc:
+        raise ResultsError(f"cannot keep results in {out}: {exc.strerror or exc}") from None
     os.replace(tmp, path)
     return set()
 

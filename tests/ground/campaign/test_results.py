@@ -54,3 +54,11 @@ def test_a_folder_with_results_needs_resume_and_the_same_campaign(tmp_path: Path
         results.open_output(tmp_path, other, resume=True)
     with pytest.raises(results.ResultsError, match="no results"):
         results.read_rows(tmp_path / "elsewhere")
+
+
+def test_a_folder_that_cannot_be_made_is_one_clear_error(tmp_path: Path) -> None:
+    manifest, _ = _manifest()
+    (tmp_path / "file").write_text("not a folder")
+    with pytest.raises(results.ResultsError,
+                       match=r"cannot keep results in .*file/out: Not a directory"):  # fmt: skip
+        results.open_output(tmp_path / "file" / "out", manifest, resume=False)
