@@ -73,10 +73,6 @@ class Context(Protocol):
         """One message as it would be streamed now; None if there is none."""
         ...
 
-    def is_streamed(self, msgid: int) -> bool:
-        """Whether the vehicle has telemetry of this message (``message_now`` may give it)."""
-        ...
-
     def save_params(self) -> None:
         """Keep the parameter file current (after a calibration)."""
         ...

@@ -150,11 +150,11 @@ def _request_message(ctx: Context, link: Link, a: Args) -> Ack:
     else:
         reply = ctx.message_now(msgid)
     if reply is None:  # ArduPilot: FAILED for a message it has no sender for
-        return Ack(FAILED, _not_sent(ctx, msgid))
+        return Ack(FAILED, _not_sent(ctx, link, msgid))
     return Ack(ACCEPTED, then=reply if isinstance(reply, tuple) else (reply,))
 
 
-def _not_sent(ctx: Context, msgid: int) -> str:
+def _not_sent(ctx: Context, link: Link, msgid: int) -> str:
     """Why REQUEST_MESSAGE gets nothing (at most 50 characters: one STATUSTEXT).
 
     A message the vehicle streams may have nothing to say now: the target echoes in MANUAL
@@ -163,7 +163,7 @@ def _not_sent(ctx: Context, msgid: int) -> str:
     cls = mavlink.mavlink_map.get(msgid)
     if cls is None:
         return f"No message {msgid} (not in the dialect)"
-    if ctx.is_streamed(msgid):
+    if msgid in link.streams.available:  # what SET_MESSAGE_INTERVAL accepts
         return f"No {cls.msgname} now (in {ctx.sim.mode.name})"
     return f"No {cls.msgname} from this vehicle"
 

@@ -92,10 +92,6 @@ class Dispatcher:
             self.sim.notify(f"{msg.get_type()} rejected: malformed", Severity.WARNING,
                             key=msg.get_type())  # fmt: skip
 
-    def is_streamed(self, msgid: int) -> bool:
-        """Whether the vehicle has telemetry of this message (``message_now`` may give it)."""
-        return msgid in self.links.available
-
     def for_us(self, msg: Any, *, component: bool = True) -> bool:
         """Addressed to this vehicle (or broadcast; component 0 counts as all)."""
         return is_for_us(msg, self.ids, component=component)
