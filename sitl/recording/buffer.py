@@ -64,8 +64,7 @@ class RowBuffer:
                 self.cmd = cmd
         for i, sp, mode, armed in changes:
             if i < n:
-                self.changes.append((base + i, sp, mode if isinstance(mode, str) else mode.name,
-                                     armed))  # fmt: skip
+                self.changes.append((base + i, sp, mode, armed))
                 self.sp = sp
         self.n = base + n
 

@@ -97,11 +97,10 @@ def rows_frame(
 ) -> list[bytes]:
     """A block of rows (``StepRows.take``) as a frame, in parts (for ``os.writev``).
 
-    Modes go as their names (all the recording keeps of them): a pickled ``Mode`` would make
-    the child import the vehicle's package, and with it the plant and numba.
+    Its modes are names (``StepRows``): a pickled ``Mode`` would make the child import the
+    vehicle's package, and with it the plant and numba.
     """
     width = values.shape[1]
-    changes = [(i, sp, getattr(mode, "name", mode), armed) for i, sp, mode, armed in changes]
     return [frame(("rows", n, width, cmds, changes), rows_size(n, width)),
             np.asarray(t, dtype="<f8").tobytes(), np.asarray(wall, dtype="<i8").tobytes(),
             np.ascontiguousarray(values, dtype="<f8").tobytes()]  # fmt: skip

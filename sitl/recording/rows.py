@@ -47,7 +47,8 @@ class StepRows:
         t: Each row's simulated time (s). wall: Each row's wall clock (ns).
         cmds: (row, command) where the command changed: an ``ActuatorCommand``, or None for
             the one the row's controller state holds.
-        changes: (row, setpoint or None when disarmed, mode, armed) where one of them changed.
+        changes: (row, setpoint or None when disarmed, mode name, armed) where one of them
+            changed.
         cmd, sp, mode, armed: The values of the latest row (what a change is measured from).
     """
 
@@ -61,7 +62,7 @@ class StepRows:
         self.t: list[float] = []
         self.wall: list[int] = []
         self.cmds: list[tuple[int, Any]] = []
-        self.changes: list[tuple[int, Any, Any, bool]] = []
+        self.changes: list[tuple[int, Any, str, bool]] = []
         self.cmd: Any = None
         self.sp: Any = None
         self.mode: Any = None
@@ -114,7 +115,8 @@ class StepRows:
             self.cmds.append((i, cmd))
             self.cmd = cmd
         if sp is not self.sp or mode is not self.mode or armed is not self.armed:
-            self.changes.append((i, sp, mode, armed))
+            # the mode's name: all a recording keeps (and no vehicle import for the child)
+            self.changes.append((i, sp, getattr(mode, "name", mode), armed))
             self.sp, self.mode, self.armed = sp, mode, armed
 
     def take(self) -> tuple[int, list[float], list[int], npt.NDArray[np.float64], list[Any],

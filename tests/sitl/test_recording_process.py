@@ -25,6 +25,7 @@ import pytest
 
 from sitl.recording import Recorder, RecorderConfig
 from sitl.recording.process import HEADER, OFF_EXIT, child_env, frame, frames, rows_frame
+from sitl.recording.rows import StepRows
 from tests.sitl.recorded_flight import fly, same_rows
 from tests.sitl.rrd_read import read_scalar
 from tests.sitl.sim_harness import Harness
@@ -96,8 +97,9 @@ def test_the_recording_process_reads_a_block_without_numba_or_the_vehicle() -> N
     h = Harness()
     h.command(400, 1)  # armed: a setpoint and a command in force
     sim = h.core
-    changes = [(0, sim.logic.current_setpoint(), sim.mode, True)]
-    parts = rows_frame(1, [0.0], [0], np.zeros((1, 3)), [(0, sim.command)], changes)
+    block = StepRows(lambda: None)  # the engine's block, as the SITL hands it over
+    block.put(0.0, sim.command, sim.logic.current_setpoint(), sim.mode, True, wall_ns=0)
+    parts = rows_frame(*block.take())
     pickled = parts[0][HEADER.size :]
     done = subprocess.run([sys.executable, "-c", CHILD_READS], input=pickled,
                           capture_output=True, timeout=SUBPROCESS_TIMEOUT_S,
