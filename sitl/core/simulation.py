@@ -17,7 +17,8 @@ from dataclasses import replace
 
 import autopilot as ap
 from autopilot import mission_executor as mx
-from autopilot.state import I_Z
+from autopilot.guidance import Point
+from autopilot.state import I_PSI, I_X, I_Y, I_Z
 from sitl.core.engine import Engine
 from sitl.geo import ned_of
 from sitl.recording.plan import mission_path  # i20 (no rerun)
@@ -112,7 +113,18 @@ class Simulation(Engine):
         """Apply the channels a setpoint carries; each ignored part is a notice (and returned).
 
         During a guided goto a depth or speed changes the goto's; a heading or yaw rate ends it.
+        A setpoint with a horizontal goal (``SetpointInput.goal``) is a goto there in GUIDED
+        (``_goal_setpoint``), as ArduSub's ``guided_set_destination``; in another mode the goal
+        is ignored (a notice) and the rest applies.
         """
+        if setpoint.goal is not None:
+            if self.logic.mode is Mode.GUIDED:
+                notes = self._goal_setpoint(setpoint)
+                for note in notes:
+                    self.notify(note, Severity.WARNING, key=note)
+                return notes
+            why = f"position ignored in {self.logic.mode.name} (GUIDED only)"
+            setpoint = replace(setpoint, goal=None, ignored=(*setpoint.ignored, why))
         notes = self.logic.apply_setpoint(setpoint, self.measurement)
         if self.guided.is_active and self.logic.mode is Mode.GUIDED:
             if setpoint.heading is not None or setpoint.yaw_rate is not None:
@@ -125,6 +137,49 @@ class Simulation(Engine):
         for note in notes:
             self.notify(note, Severity.WARNING, key=note)
         return notes
+
+    def _goal_setpoint(self, sp: SetpointInput) -> list[str]:
+        """A setpoint with a goal, in GUIDED: a goto there; the reasons for what was not used.
+
+        The point is measured from what the vehicle knows of its position (and heading, in
+        the body frame); the depth is the setpoint's, else the one held (``held_depth``);
+        a body-frame speed is the goto's speed. Its yaw is not used: the goto steers. The same
+        goal again (a client streaming it) leaves the goto as it is.
+        """
+        assert sp.goal is not None
+        notes = [f"{sp.source}: {why}" for why in sp.ignored]
+        if sp.heading is not None or sp.yaw_rate is not None:
+            notes.append(f"{sp.source}: yaw ignored (the goto steers)")
+        a, b = sp.goal
+        if sp.goal_frame != "ned":
+            x = self.measurement
+            if sp.goal_frame == "body":  # forward, right -> north, east
+                c, s = math.cos(float(x[I_PSI])), math.sin(float(x[I_PSI]))
+                a, b = a * c - b * s, a * s + b * c
+            a, b = float(x[I_X]) + a, float(x[I_Y]) + b
+        if sp.depth is None:
+            depth = self.held_depth()
+        else:
+            depth = sp.depth + (float(self.s[I_Z]) if sp.depth_is_offset else 0.0)
+        target = GotoTarget(position=Point(north=a, east=b), depth=depth, speed_m_s=sp.speed)
+        if target != self.guided.target:
+            out = self.goto(target)
+            if out.ok:
+                self.notify(out.text, key="goal setpoint")
+            else:
+                notes.append(f"{sp.source}: {out.text}")
+        return notes
+
+    def held_depth(self) -> float:
+        """The depth (m) a new goto keeps when it is given none: the goto's, else the target's.
+
+        The depth target in force, else the vehicle's depth now.
+        """
+        goal = self.guided.target
+        if goal is not None:
+            return goal.depth
+        depth = self.targets().depth
+        return float(self.s[I_Z]) if depth is None else depth
 
     def setpoint_depth(self, setpoint: SetpointInput) -> float | None:
         """The depth (m) a setpoint asks for, if it carries an acceptable one."""

@@ -13,7 +13,8 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from sitl.vehicle.inputs import ManualInput, SetpointInput
+from sitl.geo import GeoPoint, Home, ned_of
+from sitl.vehicle.inputs import GoalFrame, ManualInput, SetpointInput
 from sitl.vehicle.rc import N_CHANNELS as N_RC_CHANNELS
 from sitl.vehicle.rc import PWM_VALID
 
@@ -33,6 +34,10 @@ _ABSOLUTE_ALT = (FRAME_GLOBAL, FRAME_GLOBAL_INT)
 _LOCAL = (FRAME_LOCAL_NED, FRAME_LOCAL_OFFSET_NED, FRAME_BODY_NED, FRAME_BODY_OFFSET_NED,
           FRAME_BODY_FRD)  # fmt: skip
 _BODY = (FRAME_BODY_NED, FRAME_BODY_OFFSET_NED, FRAME_BODY_FRD)
+_GOAL_FRAME: dict[int, GoalFrame] = {FRAME_LOCAL_NED: "ned", FRAME_LOCAL_OFFSET_NED: "offset",
+                                     FRAME_BODY_NED: "body", FRAME_BODY_OFFSET_NED: "body",
+                                     FRAME_BODY_FRD: "body"}  # fmt: skip
+DEG_E7 = 1e-7
 
 
 def _finite(*values: float) -> bool:
@@ -56,15 +61,27 @@ def _yaw_fields(msg: Any, notes: list[str]) -> dict[str, float]:
     return out
 
 
-def global_int_setpoint(msg: Any, home_alt_m: float) -> SetpointInput:
-    """SET_POSITION_TARGET_GLOBAL_INT (86): depth = -alt (relative frames), yaw, yaw rate.
+def _xy_used(mask: int, notes: list[str]) -> bool:
+    """Whether the X and Y bits both say "use" (one alone is noted: a goal needs both)."""
+    if mask & X_IGNORE and mask & Y_IGNORE:
+        return False
+    if mask & X_IGNORE or mask & Y_IGNORE:
+        notes.append(f"position ignored: type_mask 0x{mask:04X} has only one of X_IGNORE and "
+                     "Y_IGNORE (bits 0, 1) set")  # fmt: skip
+        return False
+    return True
+
+
+def global_int_setpoint(msg: Any, home_alt_m: float, *, origin: Home | GeoPoint) -> SetpointInput:
+    """SET_POSITION_TARGET_GLOBAL_INT (86): lat/lon goal, depth = -alt (relative frames), yaw.
 
     Args:
         msg: The decoded pymavlink message.
         home_alt_m: AMSL altitude of home = the water surface (m), for absolute frames.
+        origin: The NED origin a lat/lon goal is projected about.
 
     Returns:
-        The typed setpoint; lat/lon goals and velocities are listed as ignored.
+        The typed setpoint; velocities are listed as ignored.
     """
     notes: list[str] = []
     fields: dict[str, Any] = {}
@@ -81,8 +98,13 @@ def global_int_setpoint(msg: Any, home_alt_m: float) -> SetpointInput:
         fields["depth"] = home_alt_m - float(msg.alt)
     else:
         notes.append(f"depth ignored: frame {frame} not supported (use 6, GLOBAL_RELATIVE_ALT_INT)")
-    if not (mask & X_IGNORE and mask & Y_IGNORE):
-        notes.append("lat/lon goal ignored (goto not supported yet)")
+    if _xy_used(mask, notes) and (msg.lat_int, msg.lon_int) != (0, 0):
+        lat, lon = msg.lat_int * DEG_E7, msg.lon_int * DEG_E7
+        if abs(lat) <= 90.0 and abs(lon) <= 180.0:
+            p = ned_of(lat, lon, origin=origin)
+            fields["goal"] = (p.north, p.east)
+        else:
+            notes.append(f"bad location {lat:.7f}, {lon:.7f}")
     if (mask & (VX_IGNORE | VY_IGNORE | VZ_IGNORE)) != (VX_IGNORE | VY_IGNORE | VZ_IGNORE):
         notes.append("velocity ignored")
     fields.update(_yaw_fields(msg, notes))
@@ -90,7 +112,7 @@ def global_int_setpoint(msg: Any, home_alt_m: float) -> SetpointInput:
 
 
 def local_ned_setpoint(msg: Any) -> SetpointInput:
-    """SET_POSITION_TARGET_LOCAL_NED (84): z = depth, yaw = heading, yaw_rate, body vx = speed."""
+    """SET_POSITION_TARGET_LOCAL_NED (84): x/y goal, z = depth, yaw, yaw_rate, body vx = speed."""
     notes: list[str] = []
     fields: dict[str, Any] = {}
     mask, frame = msg.type_mask, msg.coordinate_frame
@@ -106,8 +128,11 @@ def local_ned_setpoint(msg: Any) -> SetpointInput:
         notes.append("z is not finite")
     else:
         fields["depth"], fields["depth_is_offset"] = float(msg.z), offset
-    if not (mask & X_IGNORE and mask & Y_IGNORE):
-        notes.append("x/y goal ignored (goto not supported yet)")
+    if _xy_used(mask, notes) and (msg.x, msg.y) != (0.0, 0.0):
+        if _finite(msg.x, msg.y):
+            fields["goal"], fields["goal_frame"] = (float(msg.x), float(msg.y)), _GOAL_FRAME[frame]
+        else:
+            notes.append("x/y is not finite")
     if not mask & VX_IGNORE and frame in _BODY and _finite(msg.vx):
         fields["speed"] = float(msg.vx)
     elif (mask & (VX_IGNORE | VY_IGNORE | VZ_IGNORE)) != (VX_IGNORE | VY_IGNORE | VZ_IGNORE):

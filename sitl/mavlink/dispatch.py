@@ -132,7 +132,7 @@ class Dispatcher:
         sim = self.sim
         kind = msg.get_type()
         if kind == "SET_POSITION_TARGET_GLOBAL_INT":
-            sp = decode.global_int_setpoint(msg, sim.home.alt_m)
+            sp = decode.global_int_setpoint(msg, sim.home.alt_m, origin=sim.origin)
         elif kind == "SET_POSITION_TARGET_LOCAL_NED":
             sp = decode.local_ned_setpoint(msg)
         else:

@@ -23,7 +23,6 @@ from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from autopilot.state import I_Z
 from sitl.geo import ned_of
 from sitl.mavlink.command_types import ACCEPTED, DENIED, FAILED, Ack, Args, Context, Handler
 from sitl.mavlink.link import Link
@@ -84,8 +83,7 @@ def _reposition(ctx: Context, link: Link, a: Args) -> Ack:
     speed, flags, radius, yaw = a.p[0], int(a.p[1]), a.p[2], a.p[3]
     lat, lon = (a.p[4] * 1e-7, a.p[5] * 1e-7) if a.is_int else (a.p[4], a.p[5])
     if math.isnan(a.p[6]):  # keep the depth target: the goto's, else the vehicle's
-        goal = sim.guided.target
-        depth: float | str = goal.depth if goal else sim.targets().depth or float(sim.s[I_Z])
+        depth: float | str = sim.held_depth()
     else:
         depth = _depth(a.frame, a.p[6], sim.home.alt_m)
     if isinstance(depth, str):

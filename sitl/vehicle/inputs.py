@@ -8,6 +8,11 @@ type masks. ``None`` means "this message did not set the field".
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
+
+#: How a setpoint's horizontal goal is measured: north/east from the NED origin, north/east
+#: from the vehicle, or forward/right from the vehicle (its heading).
+GoalFrame = Literal["ned", "offset", "body"]
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -23,6 +28,10 @@ class SetpointInput:
         yaw_rate: Body yaw-rate target (rad/s); with a heading it limits the turn rate.
         pitch: Pitch target (rad, nose up positive).
         speed: Surge-speed target (m/s, body).
+        goal: A point to go to (m; a guided goto there, GUIDED only), measured as
+            ``goal_frame`` says: (north, east) from the NED origin ("ned") or from the vehicle
+            ("offset"), or (forward, right) from the vehicle ("body").
+        goal_frame: How ``goal`` is measured.
         ignored: Human-readable reasons for fields that were present but not used.
     """
 
@@ -34,6 +43,8 @@ class SetpointInput:
     yaw_rate: float | None = None
     pitch: float | None = None
     speed: float | None = None
+    goal: tuple[float, float] | None = None
+    goal_frame: GoalFrame = "ned"
     ignored: tuple[str, ...] = ()
 
 

@@ -85,3 +85,65 @@ def test_reposition_switches_to_guided_with_the_change_mode_flag():
         assert hb is not None, "want GUIDED"
         pt = v.wait("POSITION_TARGET_GLOBAL_INT", sim_s=2.0)
         assert (pt.lat_int, pt.lon_int) == (lat, lon)
+
+
+#: ArduSub's "position only" type_mask: velocities, accelerations, yaw and yaw rate ignored.
+POSITION_ONLY_MASK = 0x0DF8
+WP_DIST_TOL_M = 2.0
+CLOSING_SIM_S = 20.0
+MIN_CLOSING_M = 10.0  # at least 0.5 m/s toward the point over 20 s
+
+
+def _ahead(here, metres):
+    """(lat, lon) degE7 of the point ``metres`` ahead of a GLOBAL_POSITION_INT, on its heading."""
+    heading = math.radians(here.hdg / 100.0)
+    lat = here.lat + metres * math.cos(heading) * E7_PER_M
+    lon = here.lon + metres * math.sin(heading) * E7_PER_M / math.cos(math.radians(here.lat * 1e-7))
+    return round(lat), round(lon)
+
+
+def _armed_in_guided(v):
+    """Arm in GUIDED; the vehicle's GLOBAL_POSITION_INT then (a fresh start: nothing queued)."""
+    v.heartbeat()
+    assert v.set_mode(MODE_GUIDED) == 0
+    assert v.arm() == 0
+    here = v.wait("GLOBAL_POSITION_INT", sim_s=2.0)
+    v.drain()
+    return here
+
+
+def test_set_position_target_global_int_with_lat_lon_goes_there():
+    with vehicle(speedup=SPEEDUP) as v:
+        here = _armed_in_guided(v)
+        lat, lon = _ahead(here, NORTH_M)  # ahead: the test times the approach, not a turn
+        v.mav.set_position_target_global_int_send(
+            0, v.conn.target_system, 1, mavutil.mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+            POSITION_ONLY_MASK, lat, lon, -DEPTH_M, 0, 0, 0, 0, 0, 0, 0, 0,
+        )  # fmt: skip
+        pt = v.wait("POSITION_TARGET_GLOBAL_INT", lambda m: m.type_mask & 0b11 == 0, sim_s=2.0)
+        assert pt is not None, f"want the goal echoed with x/y valid by t={v.t:.1f} s"
+        assert (pt.lat_int, pt.lon_int) == (lat, lon), "want the point echoed"
+        assert pt.alt == pytest.approx(-DEPTH_M)
+        first = v.wait("NAV_CONTROLLER_OUTPUT", sim_s=2.0)
+        assert first.wp_dist == pytest.approx(NORTH_M, abs=WP_DIST_TOL_M), (
+            f"want {NORTH_M} (± {WP_DIST_TOL_M}) m to go got {first.wp_dist} at t={v.t:.1f} s"
+        )
+        v.sample("NAV_CONTROLLER_OUTPUT", CLOSING_SIM_S)
+        later = v.wait("NAV_CONTROLLER_OUTPUT", sim_s=2.0)
+        closed = first.wp_dist - later.wp_dist
+        assert closed >= MIN_CLOSING_M, (
+            f"want >= {MIN_CLOSING_M} m closed in {CLOSING_SIM_S:.0f} s got {closed} at "
+            f"t={v.t:.1f} s")  # fmt: skip
+
+
+def test_set_position_target_local_ned_body_offset_is_ahead_of_the_vehicle():
+    with vehicle(speedup=SPEEDUP) as v:
+        here = _armed_in_guided(v)
+        v.mav.set_position_target_local_ned_send(
+            0, v.conn.target_system, 1, mavutil.mavlink.MAV_FRAME_BODY_OFFSET_NED,
+            POSITION_ONLY_MASK, 30.0, 0.0, 0.0, 0, 0, 0, 0, 0, 0, 0, 0,
+        )  # fmt: skip
+        pt = v.wait("POSITION_TARGET_GLOBAL_INT", lambda m: m.type_mask & 0b11 == 0, sim_s=2.0)
+        assert pt is not None, f"want the goal echoed with x/y valid by t={v.t:.1f} s"
+        got = _distance_m(pt.lat_int, pt.lon_int, *_ahead(here, 30.0))
+        assert got < 1.0, f"want the point 30 m ahead (± 1 m) got {got:.2f} m off at t={v.t:.1f} s"

@@ -16,12 +16,13 @@ import numpy as np
 import pytest
 
 from autopilot.mission_executor import Surface, Waypoint
-from autopilot.state import I_PSI, I_THETA, I_Z
+from autopilot.state import I_PSI, I_THETA, I_X, I_Y, I_Z
 from sitl.core import (
     HomeMoved,
     ItemReached,
     Mode,
     Notice,
+    SetpointInput,
     Severity,
     Simulation,
     simulation,
@@ -241,3 +242,81 @@ def test_initial_state_starts_the_run_there_and_bad_states_are_refused():
 
 
 NAV_START_TOL_M = 0.5  # the depth sensor's bias and noise (0.10 + 3 x 0.03 m)
+
+
+GOAL_TOL_M = 1e-9
+
+
+def _guided_at(sim, *, north, east, heading_deg):
+    """Armed GUIDED with the vehicle placed at a position and heading (its estimate too)."""
+    sim.s = sim.s.copy()
+    sim.s[I_X], sim.s[I_Y], sim.s[I_PSI] = north, east, math.radians(heading_deg)
+    assert sim.arm().ok
+    assert sim.set_mode("GUIDED").ok
+
+
+@pytest.mark.parametrize(("frame", "goal", "want"), [
+    ("ned", (40.0, -10.0), (40.0, -10.0)),
+    ("offset", (40.0, -10.0), (140.0, 40.0)),
+    ("body", (40.0, -10.0), (110.0, 90.0)),  # heading 90 deg: forward is east, right south
+])  # fmt: skip
+def test_a_goal_setpoint_starts_a_goto_to_the_point_in_its_frame(sim, frame, goal, want):
+    _guided_at(sim, north=100.0, east=50.0, heading_deg=90.0)
+    notes = sim.apply_setpoint(SetpointInput(source="test", goal=goal, goal_frame=frame,
+                                             depth=4.0))  # fmt: skip
+    assert notes == []
+    target = sim.guided.target
+    assert target is not None, f"want a goto for a {frame} goal"
+    got = (target.position.north, target.position.east)
+    assert got == pytest.approx(want, abs=GOAL_TOL_M), f"{frame}: want {want} got {got}"
+    assert target.depth == 4.0
+    ref = sim.auto_reference()
+    assert ref is not None, "want the goal as the reference"
+    assert ref.target == target.position
+
+
+def test_a_goal_without_depth_keeps_the_depth_target_and_yaw_is_not_used(sim):
+    _guided_at(sim, north=0.0, east=0.0, heading_deg=0.0)
+    assert sim.set_depth(6.0) == []
+    notes = sim.apply_setpoint(SetpointInput(source="test", goal=(30.0, 0.0), heading=1.0))
+    assert notes == ["test: yaw ignored (the goto steers)"]
+    target = sim.guided.target
+    assert target is not None
+    assert target.depth == 6.0, f"want the 6 m target kept got {target.depth}"
+    assert sim.guided.is_active, "want the goal's yaw not to end its own goto"
+
+
+def test_the_same_goal_again_leaves_the_goto_flying(sim):
+    _guided_at(sim, north=0.0, east=0.0, heading_deg=0.0)
+    goal = SetpointInput(source="test", goal=(60.0, 0.0), depth=3.0)
+    sim.apply_setpoint(goal)
+    sim.step(round(20.0 / DT_S))
+    progress = sim.guided._state
+    sim.apply_setpoint(goal)  # a client streaming its setpoint
+    assert sim.guided._state is progress, "want the goto not restarted by the same goal"
+    sim.apply_setpoint(SetpointInput(source="test", goal=(60.0, 5.0), depth=3.0))
+    assert sim.guided._state is not progress, "want a new goal to start a new goto"
+
+
+def test_a_goal_outside_guided_is_noted_and_the_rest_applies(sim):
+    assert sim.arm().ok
+    assert sim.set_mode("ALT_HOLD").ok
+    notes = sim.apply_setpoint(SetpointInput(source="test", goal=(30.0, 0.0), depth=5.0))
+    assert notes == ["test: position ignored in ALT_HOLD (GUIDED only)"]
+    assert not sim.guided.is_active
+    assert sim.targets().depth == 5.0, "want the depth applied in ALT_HOLD"
+
+
+def test_a_goal_the_goto_refuses_says_why(sim):
+    _guided_at(sim, north=0.0, east=0.0, heading_deg=0.0)
+    notes = sim.apply_setpoint(SetpointInput(source="test", goal=(9e4, 0.0), depth=5.0))
+    assert notes == ["test: Goto refused: more than 50 km away"], notes
+    assert not sim.guided.is_active
+
+
+def test_held_depth_keeps_a_surface_target(sim):
+    _guided_at(sim, north=0.0, east=0.0, heading_deg=0.0)
+    sim.s = sim.s.copy()
+    sim.s[I_Z] = 3.0
+    assert sim.set_depth(0.0) == []
+    assert sim.held_depth() == 0.0, "want the 0 m target kept, not the depth now"

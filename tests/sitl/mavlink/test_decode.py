@@ -7,10 +7,13 @@ import math
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from sitl.geo import GeoPoint, ned_of
 from sitl.mavlink import decode
 
 ANGLE_TOL_RAD = 1e-6
 DEPTH_TOL_M = 1e-6
+GOAL_TOL_M = 0.02  # degE7 steps are 1.1 cm
+ORIGIN = GeoPoint(lat_deg=33.81, lon_deg=-118.39)
 
 
 def wire(msg):
@@ -19,39 +22,43 @@ def wire(msg):
     return mavlink.MAVLink(None).parse_buffer(msg.pack(tx))[0]
 
 
-def global_int(mask, alt, frame=6, yaw=0.0, yaw_rate=0.0):
+def global_int(mask, alt, frame=6, yaw=0.0, yaw_rate=0.0, lat_e7=0, lon_e7=0):
     return wire(
         mavlink.MAVLink_set_position_target_global_int_message(
-            0, 1, 1, frame, mask, 0, 0, alt, 0, 0, 0, 0, 0, 0, yaw, yaw_rate
+            0, 1, 1, frame, mask, lat_e7, lon_e7, alt, 0, 0, 0, 0, 0, 0, yaw, yaw_rate
         )
     )
 
 
+def global_setpoint(msg, home_alt_m=0.0):
+    return decode.global_int_setpoint(msg, home_alt_m, origin=ORIGIN)
+
+
 @pytest.mark.parametrize("mask", [0x0DFB, 0xFFF8, 0x0DF8])
 def test_global_int_depth_masks_give_depth(mask):
-    sp = decode.global_int_setpoint(global_int(mask, -10.0), 0.0)
+    sp = global_setpoint(global_int(mask, -10.0))
     assert sp.depth == pytest.approx(10.0, abs=DEPTH_TOL_M), f"want 10 m got {sp.depth}"
 
 
 def test_global_int_0xdfe_ignores_depth_and_says_why():
-    sp = decode.global_int_setpoint(global_int(0x0DFE, -10.0), 0.0)
+    sp = global_setpoint(global_int(0x0DFE, -10.0))
     assert sp.depth is None
     assert any("Z_IGNORE" in n for n in sp.ignored), sp.ignored
 
 
 def test_global_int_absolute_frame_uses_surface_datum():
-    sp = decode.global_int_setpoint(global_int(0x0DFB, 95.0, frame=5), 100.0)
+    sp = global_setpoint(global_int(0x0DFB, 95.0, frame=5), 100.0)
     assert sp.depth == pytest.approx(5.0, abs=DEPTH_TOL_M)
 
 
 def test_global_int_terrain_frame_is_ignored():
-    sp = decode.global_int_setpoint(global_int(0x0DFB, -3.0, frame=11), 0.0)
+    sp = global_setpoint(global_int(0x0DFB, -3.0, frame=11))
     assert sp.depth is None
     assert sp.ignored
 
 
 def test_global_int_yaw_fields_when_unmasked():
-    sp = decode.global_int_setpoint(global_int(0x09FB, -2.0, yaw=1.0), 0.0)
+    sp = global_setpoint(global_int(0x09FB, -2.0, yaw=1.0))
     assert sp.heading == pytest.approx(1.0, abs=ANGLE_TOL_RAD)
     assert sp.yaw_rate is None
 
@@ -83,10 +90,61 @@ def test_local_ned_body_vx_is_speed():
     assert sp.speed == pytest.approx(1.2, abs=1e-6)
 
 
-def test_mavsdk_offboard_mask_reports_xy_ignored():
+@pytest.mark.parametrize("mask", [0x0DF8, 0xFFF8])
+def test_global_int_lat_lon_is_a_goal_about_the_origin(mask):
+    lat, lon = 338_150_000, -1_183_870_000
+    sp = global_setpoint(global_int(mask, -4.0, lat_e7=lat, lon_e7=lon))
+    want = ned_of(lat * 1e-7, lon * 1e-7, origin=ORIGIN)
+    assert sp.goal == pytest.approx((want.north, want.east), abs=GOAL_TOL_M), (
+        f"want ({want.north:.2f}, {want.east:.2f}) m got {sp.goal}")  # fmt: skip
+    assert sp.goal_frame == "ned"
+    assert sp.depth == pytest.approx(4.0, abs=DEPTH_TOL_M)
+    assert not sp.ignored, sp.ignored
+
+
+def test_global_int_zero_lat_lon_is_no_goal():
+    sp = global_setpoint(global_int(0x0DF8, -4.0))
+    assert sp.goal is None
+    assert sp.depth == pytest.approx(4.0, abs=DEPTH_TOL_M)
+    assert not sp.ignored, sp.ignored
+
+
+def test_global_int_goal_needs_both_x_and_y():
+    sp = global_setpoint(global_int(0x0DF9, -4.0, lat_e7=338_150_000, lon_e7=-1_183_870_000))
+    assert sp.goal is None
+    assert any("only one of X_IGNORE and Y_IGNORE" in n for n in sp.ignored), sp.ignored
+    assert sp.depth == pytest.approx(4.0, abs=DEPTH_TOL_M)
+
+
+def test_global_int_bad_location_is_noted():
+    sp = global_setpoint(global_int(0x0DF8, -4.0, lat_e7=950_000_000, lon_e7=1))
+    assert sp.goal is None
+    assert any("bad location 95.0000000" in n for n in sp.ignored), sp.ignored
+
+
+@pytest.mark.parametrize(("frame", "want"), [(1, "ned"), (7, "offset"), (8, "body"),
+                                              (9, "body"), (12, "body")])  # fmt: skip
+def test_local_ned_x_y_is_a_goal_in_its_frame(frame, want):
+    msg = local(0x0DF8, z=3.0, frame=frame)
+    msg.x, msg.y = 40.0, -12.5
+    sp = decode.local_ned_setpoint(wire(msg))
+    assert sp.goal == pytest.approx((40.0, -12.5), abs=1e-5)
+    assert sp.goal_frame == want, f"frame {frame}: want {want} got {sp.goal_frame}"
+
+
+def test_mavsdk_offboard_mask_with_zero_x_y_is_depth_and_heading():
     sp = decode.local_ned_setpoint(local(0x09F8, z=3.0, yaw=0.5))
+    assert sp.goal is None
     assert sp.depth == pytest.approx(3.0)
-    assert any("x/y" in n for n in sp.ignored)
+    assert sp.heading == pytest.approx(0.5, abs=ANGLE_TOL_RAD)
+
+
+def test_local_ned_non_finite_x_y_is_noted():
+    msg = local(0x0DF8, z=3.0)
+    msg.x, msg.y = float("nan"), 1.0
+    sp = decode.local_ned_setpoint(wire(msg))
+    assert sp.goal is None
+    assert any("x/y is not finite" in n for n in sp.ignored), sp.ignored
 
 
 def quat(roll, pitch, yaw):
@@ -127,7 +185,7 @@ def test_attitude_ignore_bit_drops_everything():
 
 
 def test_nan_depth_is_rejected_with_a_note():
-    sp = decode.global_int_setpoint(global_int(0x0DFB, float("nan")), 0.0)
+    sp = global_setpoint(global_int(0x0DFB, float("nan")))
     assert sp.depth is None
     assert any("finite" in n for n in sp.ignored)
 
