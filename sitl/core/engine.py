@@ -170,6 +170,8 @@ class Engine(Reactions):
         self._axes = NEUTRAL
         #: The motor test running: (propeller command rpm, time of its last command s).
         self.motor_testing = None
+        #: A velocity setpoint in force: (the time it times out s, its speed m/s).
+        self.velocity_hold = None
         #: SURFTRAK's wanted altitude and seafloor filter; the pilot moving its depth target.
         self.surftrak = SurfaceTracker(self.dt)
         self._pilot_moved_depth = False

@@ -31,6 +31,9 @@ log = logging.getLogger("sitl.core.engine")
 
 #: Keyed notices (an ignored setpoint a client re-sends) at most this often, simulated time.
 NOTICE_REPEAT_S = 2.0
+#: A velocity setpoint holds this long (s of simulated time) without a new one: then the
+#: propeller stops (ArduSub's GUIDED_POSVEL_TIMEOUT_MS, 3 s).
+VELOCITY_TIMEOUT_S = 3.0
 #: Period of the battery, pilot-input and motor-test checks (s of simulated time).
 SLOW_PERIOD_S = BATTERY_PERIOD_S
 #: A motor test ends this long after its last DO_MOTOR_TEST (s): ArduSub's 2 Hz rule.
@@ -87,6 +90,23 @@ class Reactions(ReadOuts):
         self._battery_tick()
         self._pilot_tick()
         self._motor_test_tick()
+        self._velocity_tick()
+
+    def _velocity_tick(self) -> None:
+        """A velocity setpoint not renewed for ``VELOCITY_TIMEOUT_S``: the propeller stops.
+
+        Only while GUIDED still holds that velocity's speed (another command since has
+        replaced it, and nothing is stopped).
+        """
+        hold = self.velocity_hold
+        if hold is None or self.t < hold[0]:
+            return
+        self.velocity_hold = None
+        logic = self.logic
+        if logic.mode is Mode.GUIDED and self.targets().speed == hold[1]:
+            logic.set_rpm(0.0)
+            self.notify(f"Velocity setpoint timed out ({VELOCITY_TIMEOUT_S:g} s): propeller "
+                        "stopped", Severity.WARNING)  # fmt: skip
 
     def _battery_tick(self) -> None:
         """Draw the period's energy; apply a battery failsafe's action (ArduSub's handler)."""

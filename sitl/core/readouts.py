@@ -70,6 +70,7 @@ class ReadOuts:
     energy: Energy
     ocean_run: OceanRun | None
     motor_testing: tuple[float, float] | None
+    velocity_hold: tuple[float, float] | None
     faults: int
     failsafes: set[str]
     _st: np.ndarray

@@ -20,6 +20,7 @@ from autopilot import mission_executor as mx
 from autopilot.guidance import Point
 from autopilot.state import I_PSI, I_X, I_Y, I_Z
 from sitl.core.engine import Engine
+from sitl.core.reactions import VELOCITY_TIMEOUT_S
 from sitl.geo import ned_of
 from sitl.recording.plan import mission_path  # i20 (no rerun)
 from sitl.vehicle.events import HomeMoved, MissionCurrent, Severity
@@ -34,6 +35,8 @@ from sitl.vehicle.settings import Settings
 MAX_HOME_MOVE_M = 50_000.0
 #: The vehicle's one motor (DO_MOTOR_TEST): the propeller.
 PROPELLER_MOTOR = 1
+#: A velocity setpoint slower than this (m/s) stops the propeller (no course to hold).
+STOP_SPEED_M_S = 0.05
 
 
 class Simulation(Engine):
@@ -79,6 +82,7 @@ class Simulation(Engine):
             self.surftrak.disengage()
         if out.ok:
             self.guided.stop()
+            self.velocity_hold = None
             self._axes = None  # the new mode reads the sticks as they are (ArduSub: every loop)
         return out
 
@@ -96,6 +100,7 @@ class Simulation(Engine):
 
     def set_speed(self, speed_m_s: float) -> Outcome:
         """Surge speed through the water (m/s); in AUTO the mission speed, in a goto its speed."""
+        self.velocity_hold = None  # a speed of its own: no velocity's timeout stops it
         out = self.logic.set_speed(speed_m_s)
         if out.ok and self.logic.mode is Mode.AUTO:
             self.auto.set_speed(speed_m_s, self.measurement, self.t)
@@ -107,6 +112,7 @@ class Simulation(Engine):
         """Propeller command (rpm, negative astern); refused during a guided goto."""
         if self.guided.is_active:
             return Outcome(False, "Rpm refused during a guided goto: set a speed instead")
+        self.velocity_hold = None
         return self.logic.set_rpm(rpm)
 
     def apply_setpoint(self, setpoint: SetpointInput) -> list[str]:
@@ -114,17 +120,24 @@ class Simulation(Engine):
 
         During a guided goto a depth or speed changes the goto's; a heading or yaw rate ends it.
         A setpoint with a horizontal goal (``SetpointInput.goal``) is a goto there in GUIDED
-        (``_goal_setpoint``), as ArduSub's ``guided_set_destination``; in another mode the goal
-        is ignored (a notice) and the rest applies.
+        (``_goal_setpoint``), as ArduSub's ``guided_set_destination``, and one with a velocity
+        a course and speed (``_velocity_setpoint``), as its ``guided_set_velocity``; in another
+        mode they are ignored (a notice) and the rest applies.
         """
-        if setpoint.goal is not None:
+        if setpoint.goal is not None or setpoint.velocity is not None:
             if self.logic.mode is Mode.GUIDED:
-                notes = self._goal_setpoint(setpoint)
+                if setpoint.goal is not None:
+                    notes = self._goal_setpoint(setpoint)
+                else:
+                    notes = self._velocity_setpoint(setpoint)
                 for note in notes:
                     self.notify(note, Severity.WARNING, key=note)
                 return notes
-            why = f"position ignored in {self.logic.mode.name} (GUIDED only)"
-            setpoint = replace(setpoint, goal=None, ignored=(*setpoint.ignored, why))
+            what = "position" if setpoint.goal is not None else "velocity"
+            why = f"{what} ignored in {self.logic.mode.name} (GUIDED only)"
+            setpoint = replace(setpoint, goal=None, velocity=None,
+                               ignored=(*setpoint.ignored, why))  # fmt: skip
+        self.velocity_hold = None  # another setpoint: no velocity's timeout applies
         notes = self.logic.apply_setpoint(setpoint, self.measurement)
         if self.guided.is_active and self.logic.mode is Mode.GUIDED:
             if setpoint.heading is not None or setpoint.yaw_rate is not None:
@@ -143,8 +156,8 @@ class Simulation(Engine):
 
         The point is measured from what the vehicle knows of its position (and heading, in
         the body frame); the depth is the setpoint's, else the one held (``held_depth``);
-        a body-frame speed is the goto's speed. Its yaw is not used: the goto steers. The same
-        goal again (a client streaming it) leaves the goto as it is.
+        a body-frame speed or the velocity's speed is the goto's speed. Its yaw is not used:
+        the goto steers. The same goal again (a client streaming it) leaves the goto as it is.
         """
         assert sp.goal is not None
         notes = [f"{sp.source}: {why}" for why in sp.ignored]
@@ -161,13 +174,48 @@ class Simulation(Engine):
             depth = self.held_depth()
         else:
             depth = sp.depth + (float(self.s[I_Z]) if sp.depth_is_offset else 0.0)
-        target = GotoTarget(position=Point(north=a, east=b), depth=depth, speed_m_s=sp.speed)
+        speed = sp.speed
+        if speed is None and sp.velocity is not None and math.hypot(*sp.velocity) > 0.0:
+            speed = math.hypot(*sp.velocity)
+        target = GotoTarget(position=Point(north=a, east=b), depth=depth, speed_m_s=speed)
         if target != self.guided.target:
             out = self.goto(target)
             if out.ok:
                 self.notify(out.text, key="goal setpoint")
             else:
                 notes.append(f"{sp.source}: {out.text}")
+        return notes
+
+    def _velocity_setpoint(self, sp: SetpointInput) -> list[str]:
+        """A velocity over ground, in GUIDED: its course as the heading, its speed as the speed.
+
+        The speed is limited to the vehicle's; below ``STOP_SPEED_M_S`` the propeller stops
+        (the heading is kept). It holds for ``VELOCITY_TIMEOUT_S`` of simulated time: a client
+        streams it (``_velocity_tick`` stops the propeller when it stops, as ArduSub). Its yaw
+        is not used: the velocity steers. Depth applies as in any setpoint.
+        """
+        assert sp.velocity is not None
+        vn, ve = sp.velocity
+        speed = math.hypot(vn, ve)
+        notes: list[str] = []
+        if sp.heading is not None or sp.yaw_rate is not None:
+            notes.append(f"{sp.source}: yaw ignored (the velocity steers)")
+        limit = self.logic.limits.speed_max
+        if speed > limit:
+            notes.append(f"{sp.source}: speed {speed:.2f} m/s limited to {limit:.2f}")
+            speed = limit
+        if speed < STOP_SPEED_M_S:
+            rest = replace(sp, velocity=None, heading=None, yaw_rate=None, speed=None)
+            notes += self.logic.apply_setpoint(rest, self.measurement)
+            self._end_goto(sp.source)
+            self.logic.set_rpm(0.0)
+            self.velocity_hold = None
+            return notes
+        course = replace(sp, velocity=None, heading=math.atan2(ve, vn), heading_is_offset=False,
+                         yaw_rate=None, speed=speed)  # fmt: skip
+        notes += self.logic.apply_setpoint(course, self.measurement)
+        self._end_goto(sp.source)
+        self.velocity_hold = (self.t + VELOCITY_TIMEOUT_S, speed)
         return notes
 
     def held_depth(self) -> float:
@@ -256,6 +304,7 @@ class Simulation(Engine):
         if not 0.0 < speed <= lim.speed_max:
             why = f"speed {speed:.2f} m/s outside 0..{lim.speed_max:.2f}"
             return Outcome(False, f"Goto refused: {why}")
+        self.velocity_hold = None  # the goto holds its own speed
         self.guided.start(target, self.measurement, self.t, speed_m_s=speed)
         here = f"{target.depth:.1f} m"
         return Outcome(True, f"Going to {p.north:.1f} m N, {p.east:.1f} m E at {here}")

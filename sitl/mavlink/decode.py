@@ -72,8 +72,26 @@ def _xy_used(mask: int, notes: list[str]) -> bool:
     return True
 
 
+def _ned_velocity(msg: Any, notes: list[str]) -> dict[str, Any]:
+    """The NED velocity of a SET_POSITION_TARGET_* (vx, vy m/s) as ``velocity``; vz noted."""
+    mask, out = msg.type_mask, {}
+    if not mask & VX_IGNORE and not mask & VY_IGNORE:
+        if _finite(msg.vx, msg.vy):
+            out["velocity"] = (float(msg.vx), float(msg.vy))
+        else:
+            notes.append("vx/vy is not finite")
+    elif bool(mask & VX_IGNORE) != bool(mask & VY_IGNORE):
+        notes.append(f"velocity ignored: type_mask 0x{mask:04X} has only one of VX_IGNORE and "
+                     "VY_IGNORE (bits 3, 4) set")  # fmt: skip
+    if not mask & VZ_IGNORE and msg.vz != 0.0:
+        notes.append("vz ignored (set a depth instead)")
+    return out
+
+
 def global_int_setpoint(msg: Any, home_alt_m: float, *, origin: Home | GeoPoint) -> SetpointInput:
-    """SET_POSITION_TARGET_GLOBAL_INT (86): lat/lon goal, depth = -alt (relative frames), yaw.
+    """SET_POSITION_TARGET_GLOBAL_INT (86): lat/lon goal, depth, NED velocity, yaw, yaw rate.
+
+    Depth is -alt in the relative frames, home alt - alt in the absolute ones.
 
     Args:
         msg: The decoded pymavlink message.
@@ -81,15 +99,15 @@ def global_int_setpoint(msg: Any, home_alt_m: float, *, origin: Home | GeoPoint)
         origin: The NED origin a lat/lon goal is projected about.
 
     Returns:
-        The typed setpoint; velocities are listed as ignored.
+        The typed setpoint.
     """
     notes: list[str] = []
     fields: dict[str, Any] = {}
     mask, frame = msg.type_mask, msg.coordinate_frame
     if mask & Z_IGNORE:
-        notes.append(
-            f"depth ignored: type_mask 0x{mask:04X} has Z_IGNORE (bit 2) set (depth only is 0x0DFB)"
-        )
+        if mask & (VX_IGNORE | VY_IGNORE):  # not a velocity: was a depth meant (0x0DFE)?
+            notes.append(f"depth ignored: type_mask 0x{mask:04X} has Z_IGNORE (bit 2) set "
+                         "(depth only is 0x0DFB)")  # fmt: skip
     elif not _finite(msg.alt):
         notes.append("alt is not finite")
     elif frame in _RELATIVE_ALT:
@@ -105,14 +123,17 @@ def global_int_setpoint(msg: Any, home_alt_m: float, *, origin: Home | GeoPoint)
             fields["goal"] = (p.north, p.east)
         else:
             notes.append(f"bad location {lat:.7f}, {lon:.7f}")
-    if (mask & (VX_IGNORE | VY_IGNORE | VZ_IGNORE)) != (VX_IGNORE | VY_IGNORE | VZ_IGNORE):
-        notes.append("velocity ignored")
+    fields.update(_ned_velocity(msg, notes))
     fields.update(_yaw_fields(msg, notes))
     return SetpointInput(source="GLOBAL_INT target", ignored=tuple(notes), **fields)
 
 
 def local_ned_setpoint(msg: Any) -> SetpointInput:
-    """SET_POSITION_TARGET_LOCAL_NED (84): x/y goal, z = depth, yaw, yaw_rate, body vx = speed."""
+    """SET_POSITION_TARGET_LOCAL_NED (84): x/y goal, z = depth, velocity, yaw, yaw_rate.
+
+    The velocity is NED (vx, vy: ``velocity``) in the LOCAL frames; in the BODY frames only
+    vx, as the speed.
+    """
     notes: list[str] = []
     fields: dict[str, Any] = {}
     mask, frame = msg.type_mask, msg.coordinate_frame
@@ -133,10 +154,12 @@ def local_ned_setpoint(msg: Any) -> SetpointInput:
             fields["goal"], fields["goal_frame"] = (float(msg.x), float(msg.y)), _GOAL_FRAME[frame]
         else:
             notes.append("x/y is not finite")
-    if not mask & VX_IGNORE and frame in _BODY and _finite(msg.vx):
+    if frame not in _BODY:
+        fields.update(_ned_velocity(msg, notes))
+    elif not mask & VX_IGNORE and _finite(msg.vx):
         fields["speed"] = float(msg.vx)
     elif (mask & (VX_IGNORE | VY_IGNORE | VZ_IGNORE)) != (VX_IGNORE | VY_IGNORE | VZ_IGNORE):
-        notes.append("velocity ignored (only body-frame vx = speed is used)")
+        notes.append("velocity ignored (in a body frame only vx = speed is used)")
     fields.update(_yaw_fields(msg, notes))
     if "heading" in fields and frame == FRAME_BODY_OFFSET_NED:
         fields["heading_is_offset"] = True

@@ -32,6 +32,9 @@ class SetpointInput:
             ``goal_frame`` says: (north, east) from the NED origin ("ned") or from the vehicle
             ("offset"), or (forward, right) from the vehicle ("body").
         goal_frame: How ``goal`` is measured.
+        velocity: A course and speed as a velocity over ground, (north, east) m/s: the
+            heading and speed to hold (GUIDED only; it times out, as ArduSub's), or with a
+            goal the goto's speed.
         ignored: Human-readable reasons for fields that were present but not used.
     """
 
@@ -45,6 +48,7 @@ class SetpointInput:
     speed: float | None = None
     goal: tuple[float, float] | None = None
     goal_frame: GoalFrame = "ned"
+    velocity: tuple[float, float] | None = None
     ignored: tuple[str, ...] = ()
 
 

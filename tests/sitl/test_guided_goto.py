@@ -147,3 +147,29 @@ def test_set_position_target_local_ned_body_offset_is_ahead_of_the_vehicle():
         assert pt is not None, f"want the goal echoed with x/y valid by t={v.t:.1f} s"
         got = _distance_m(pt.lat_int, pt.lon_int, *_ahead(here, 30.0))
         assert got < 1.0, f"want the point 30 m ahead (± 1 m) got {got:.2f} m off at t={v.t:.1f} s"
+
+
+#: MAVSDK's offboard velocity NED: position, accelerations and yaw rate ignored, yaw used.
+VELOCITY_MASK = 0x09C7
+HEADING_TOL_DEG = 2.0
+
+
+def test_a_streamed_ned_velocity_steers_and_times_out_when_it_stops():
+    with vehicle(speedup=SPEEDUP) as v:
+        _armed_in_guided(v)
+        east = math.radians(90.0)
+        for _ in range(3):  # a client streaming its velocity (1 Hz here)
+            v.mav.set_position_target_local_ned_send(
+                0, v.conn.target_system, 1, mavutil.mavlink.MAV_FRAME_LOCAL_NED,
+                VELOCITY_MASK, 0, 0, 0, 0.0, 1.2, 0.0, 0, 0, 0, east, 0,
+            )  # fmt: skip
+            pt = v.wait("POSITION_TARGET_GLOBAL_INT", sim_s=1.0)
+        assert pt is not None, f"want the targets echoed by t={v.t:.1f} s"
+        got = math.degrees(pt.yaw)
+        assert abs(got - 90.0) < HEADING_TOL_DEG, (
+            f"want the course east (90 ± {HEADING_TOL_DEG} deg) got {got:.1f} at t={v.t:.1f} s"
+        )
+        text = v.statustext_containing("Velocity setpoint timed out", sim_s=5.0)
+        assert text is not None, f"want the velocity timed out 3 s after the last by t={v.t:.1f} s"
+        vfr = v.wait("VFR_HUD", lambda m: m.throttle == 0, sim_s=5.0)
+        assert vfr is not None, f"want the propeller stopped (throttle 0) by t={v.t:.1f} s"

@@ -15,6 +15,7 @@ from collections.abc import Callable
 import numpy as np
 import pytest
 
+from autopilot.guidance import Point
 from autopilot.mission_executor import Surface, Waypoint
 from autopilot.state import I_PSI, I_THETA, I_X, I_Y, I_Z
 from sitl.core import (
@@ -27,8 +28,10 @@ from sitl.core import (
     Simulation,
     simulation,
 )
+from sitl.core.reactions import VELOCITY_TIMEOUT_S
 from sitl.geo import DEFAULT_HOME, geo_of
 from sitl.recording import SERIES, Recorder
+from sitl.vehicle.guided import GotoTarget
 from tests.sitl.rrd_read import read_scalars
 from tests.sitl.sitl_client import REPO
 
@@ -320,3 +323,62 @@ def test_held_depth_keeps_a_surface_target(sim):
     sim.s[I_Z] = 3.0
     assert sim.set_depth(0.0) == []
     assert sim.held_depth() == 0.0, "want the 0 m target kept, not the depth now"
+
+
+def _velocity(vn, ve, **kw):
+    return SetpointInput(source="test", velocity=(vn, ve), **kw)
+
+
+def test_a_velocity_is_a_course_and_speed_and_ends_a_goto(sim):
+    _guided_at(sim, north=0.0, east=0.0, heading_deg=0.0)
+    assert sim.goto(GotoTarget(position=Point(north=50.0, east=0.0), depth=2.0)).ok
+    notes = sim.apply_setpoint(_velocity(0.0, 1.2, heading=0.3))
+    assert notes == ["test: yaw ignored (the velocity steers)"]
+    t = sim.targets()
+    assert t.heading == pytest.approx(math.pi / 2), f"want east (90 deg) got {t.heading} rad"
+    assert t.speed == pytest.approx(1.2)
+    assert not sim.guided.is_active, "want the velocity to end the goto"
+
+
+def test_a_velocity_not_renewed_stops_the_propeller_after_its_timeout(sim):
+    _guided_at(sim, north=0.0, east=0.0, heading_deg=0.0)
+    for _ in range(10):  # renewed every simulated second: it holds
+        sim.apply_setpoint(_velocity(1.0, 0.0))
+        sim.step(100)
+    assert sim.targets().speed == pytest.approx(1.0), f"want 1 m/s held at t={sim.t:.1f} s"
+    sim.apply_setpoint(_velocity(1.0, 0.0))  # the last one
+    events = sim.step(round((VELOCITY_TIMEOUT_S - 0.1) / DT_S))
+    assert sim.targets().speed == pytest.approx(1.0), f"want 1 m/s still at t={sim.t:.1f} s"
+    events = sim.step(20)
+    texts = [e.text for e in events if isinstance(e, Notice)]
+    assert "Velocity setpoint timed out (3 s): propeller stopped" in texts, texts
+    assert sim.targets().speed is None
+    assert sim.rpm_command == 0.0, f"want the propeller stopped got {sim.rpm_command} rpm"
+
+
+def test_a_speed_command_after_a_velocity_is_not_timed_out(sim):
+    _guided_at(sim, north=0.0, east=0.0, heading_deg=0.0)
+    sim.apply_setpoint(_velocity(1.0, 0.0))
+    assert sim.set_speed(1.0).ok
+    sim.step(round(2 * VELOCITY_TIMEOUT_S / DT_S))
+    assert sim.targets().speed == pytest.approx(1.0), f"want 1 m/s kept at t={sim.t:.1f} s"
+
+
+def test_a_velocity_is_limited_and_zero_stops(sim):
+    _guided_at(sim, north=0.0, east=0.0, heading_deg=0.0)
+    limit = sim.logic.limits.speed_max
+    notes = sim.apply_setpoint(_velocity(10.0, 0.0))
+    assert notes == [f"test: speed 10.00 m/s limited to {limit:.2f}"]
+    assert sim.targets().speed == pytest.approx(limit)
+    assert sim.apply_setpoint(_velocity(0.0, 0.0, depth=4.0)) == []
+    assert sim.targets().speed is None
+    assert sim.rpm_command == 0.0
+    assert sim.targets().depth == 4.0, "want the depth of a stopping velocity applied"
+
+
+def test_a_velocity_outside_guided_is_noted(sim):
+    assert sim.arm().ok
+    assert sim.set_mode("ALT_HOLD").ok
+    notes = sim.apply_setpoint(_velocity(1.0, 0.0, depth=5.0))
+    assert notes == ["test: velocity ignored in ALT_HOLD (GUIDED only)"]
+    assert sim.targets().depth == 5.0

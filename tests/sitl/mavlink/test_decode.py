@@ -132,6 +132,35 @@ def test_local_ned_x_y_is_a_goal_in_its_frame(frame, want):
     assert sp.goal_frame == want, f"frame {frame}: want {want} got {sp.goal_frame}"
 
 
+#: Velocity only (ArduSub's guided_set_velocity): position, acceleration and yaw rate ignored.
+VELOCITY_MASK = 0x09C7
+
+
+@pytest.mark.parametrize("frame", [1, 7])
+def test_local_ned_velocity_in_a_local_frame_is_a_velocity(frame):
+    msg = local(VELOCITY_MASK, frame=frame, vx=0.8)
+    msg.vy = -0.6
+    sp = decode.local_ned_setpoint(wire(msg))
+    assert sp.velocity == pytest.approx((0.8, -0.6), abs=1e-6)
+    assert sp.goal is None
+    assert sp.speed is None, "want NED vx as part of the velocity, not the speed"
+    assert not sp.ignored, sp.ignored
+
+
+def test_global_int_velocity_is_a_velocity_and_vz_is_noted():
+    msg = global_int(VELOCITY_MASK, 0.0)
+    msg.vx, msg.vy, msg.vz = 1.0, 0.5, 0.2
+    sp = global_setpoint(wire(msg))
+    assert sp.velocity == pytest.approx((1.0, 0.5), abs=1e-6)
+    assert sp.ignored == ("vz ignored (set a depth instead)",)
+
+
+def test_one_velocity_axis_alone_is_noted():
+    sp = decode.local_ned_setpoint(local(VELOCITY_MASK | 0x10, vx=1.0))
+    assert sp.velocity is None
+    assert any("only one of VX_IGNORE and VY_IGNORE" in n for n in sp.ignored), sp.ignored
+
+
 def test_mavsdk_offboard_mask_with_zero_x_y_is_depth_and_heading():
     sp = decode.local_ned_setpoint(local(0x09F8, z=3.0, yaw=0.5))
     assert sp.goal is None
