@@ -69,6 +69,7 @@ class Dispatcher:
             "FILE_TRANSFER_PROTOCOL": self._ftp,
             "TIMESYNC": self._timesync,
             "SET_HOME_POSITION": self._set_home_position,
+            "SET_GPS_GLOBAL_ORIGIN": self._set_origin,
             "MISSION_SET_CURRENT": self._mission_set_current,
             "LOG_REQUEST_LIST": self._log_list,
             "LOG_REQUEST_DATA": self._log_data,
@@ -298,6 +299,24 @@ class Dispatcher:
         ack = set_home(self, link, Args(mavlink.MAV_CMD_DO_SET_HOME, p, True))
         if ack.result != mavlink.MAV_RESULT_ACCEPTED:
             self.sim.notify(ack.text, Severity.WARNING)
+
+    def _set_origin(self, link: Link, msg: Any) -> None:
+        """SET_GPS_GLOBAL_ORIGIN: answered with GPS_GLOBAL_ORIGIN, the origin in force.
+
+        The NED origin is fixed at start (``--home``): the plant's state, the mission, the
+        seafloor and the navigation are all measured from it. The same origin is accepted;
+        another is refused with a STATUSTEXT. Either way the answer tells the client the one
+        its local frame is in (ArduPilot sends GPS_GLOBAL_ORIGIN when its origin is set).
+        """
+        if not self.for_us(msg, component=False):
+            return
+        o = self.sim.origin
+        if (msg.latitude, msg.longitude) != (round(o.lat_deg * 1e7), round(o.lon_deg * 1e7)):
+            self.sim.notify(f"SET_GPS_GLOBAL_ORIGIN refused: the origin is fixed at start "
+                            f"({o.lat_deg:.7f}, {o.lon_deg:.7f}; --home)", Severity.WARNING,
+                            key="set-origin")  # fmt: skip
+            self._flush()
+        self.links.broadcast(self.message_now(mavlink.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN))
 
     def _timesync(self, link: Link, msg: Any) -> None:
         """TIMESYNC request (tc1 = 0): answer with the simulated clock (ns)."""

@@ -191,6 +191,13 @@ def home_position(sn: Snapshot) -> Values:
     )  # fmt: skip
 
 
+def gps_global_origin(sn: Snapshot) -> Values:
+    """GPS_GLOBAL_ORIGIN: the NED origin the local frame is measured from (alt: the surface)."""
+    o = sn.origin if sn.origin is not None else sn.home
+    return (round(o.lat_deg * 1e7), round(o.lon_deg * 1e7), round(o.alt_m * 1000.0),
+            sn.time_boot_ms * 1000)  # fmt: skip
+
+
 def rpm(sn: Snapshot) -> Values:
     """RPM (ardupilotmega): rpm1 = propeller speed, rpm2 = propeller command (rpm, signed)."""
     return rpm_values(sn.state, float(sn.cmd[2]))
@@ -242,6 +249,7 @@ ENCODERS: dict[int, Callable[[Snapshot], Encoded]] = {
     _ID.MAVLINK_MSG_ID_EKF_STATUS_REPORT: ekf_status_report,
     _ID.MAVLINK_MSG_ID_RPM: rpm,
     _ID.MAVLINK_MSG_ID_HOME_POSITION: home_position,
+    _ID.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN: gps_global_origin,
     _ID.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: extended_sys_state,
     _ID.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT: lambda sn: named_values(sn) + nav_tm.nav_named_values(sn),
     _ID.MAVLINK_MSG_ID_DISTANCE_SENSOR: nav_tm.distance_sensor,

@@ -128,6 +128,7 @@ FIELDS: dict[str, Callable[[Any], Any]] = {
     "mission": _mission,
     "auto": _auto_target,
     "home_ned": lambda sn: sn._vehicle.sim.home_ned(),
+    "origin": lambda sn: sn._vehicle.sim.origin,
     "sysid": lambda sn: sn._vehicle.ids.sysid,
     "battery": _battery,
     "rc": _rc,

@@ -131,6 +131,7 @@ class Snapshot:
     mission: MissionStatus
     auto: AutoTarget | None = None  # set while AUTO runs
     home_ned: tuple[float, float] = (0.0, 0.0)  # home north/east of the NED origin (m)
+    origin: Home | None = None  # the NED origin (GPS_GLOBAL_ORIGIN); None: home's
     sysid: int = 1
     battery: BatteryView | None = None  # None: no battery modelled (BATT_MONITOR 0)
     rc: tuple[int, ...] = ()  # RC channels 1..18 as the vehicle reads them (us)

@@ -99,6 +99,35 @@ def test_timesync_reply_carries_sim_clock():
     assert ts.tc1 == round(1.0e9)
 
 
+def _origin_e7(h):
+    o = h.core.origin
+    return round(o.lat_deg * 1e7), round(o.lon_deg * 1e7)
+
+
+def test_gps_global_origin_is_sent_on_request():
+    h = Harness()
+    h.run(1.0)
+    h.feed(mavlink.MAVLink_command_long_message(1, 1, 512, 0, 49, 0, 0, 0, 0, 0, 0))
+    (origin,) = h.take("GPS_GLOBAL_ORIGIN")
+    assert (origin.latitude, origin.longitude) == _origin_e7(h)
+    assert origin.altitude == round(h.core.origin.alt_m * 1000.0)
+    assert origin.time_usec == 1_000_000, "want the simulated clock (us since boot)"
+
+
+def test_set_gps_global_origin_is_answered_with_the_origin_in_force():
+    h = Harness()
+    lat, lon = _origin_e7(h)
+    h.feed(mavlink.MAVLink_set_gps_global_origin_message(1, lat, lon, 0, 0))
+    (origin,) = h.take("GPS_GLOBAL_ORIGIN")
+    assert (origin.latitude, origin.longitude) == (lat, lon)
+    assert not h.take("STATUSTEXT"), "want the same origin accepted quietly"
+    h.feed(mavlink.MAVLink_set_gps_global_origin_message(1, lat + 10_000, lon, 0, 0))
+    (origin,) = h.take("GPS_GLOBAL_ORIGIN")
+    assert (origin.latitude, origin.longitude) == (lat, lon), "want the origin unchanged"
+    texts = "".join(t.text for t in h.take("STATUSTEXT"))  # its 50-character chunks
+    assert "SET_GPS_GLOBAL_ORIGIN refused: the origin is fixed at start" in texts, texts
+
+
 def test_scaled_pressure2_consistent_with_depth():
     h = Harness()
     h.core.s[8] = 10.0
