@@ -36,7 +36,13 @@ C = mavlink  # MAV_CMD_* names
 FORCE_ARM, FORCE_DISARM = 2989.0, 21196.0
 #: AUTOPILOT_VERSION: ArduSub-compatible 4.5.0 official; the git-hash slot names us.
 FLIGHT_SW_VERSION = (4 << 24) | (5 << 16) | (0 << 8) | 255
-CAPABILITIES = 1 | 4 | 8 | 64 | 128 | 256 | 2048 | 8192 | 16384 | 32768
+_CAP = "MAV_PROTOCOL_CAPABILITY_"
+#: What AUTOPILOT_VERSION says this vehicle does (no FTP: MAVFTP is answered with a NAK).
+CAPABILITIES = sum(getattr(mavlink, _CAP + name) for name in (
+    "MISSION_FLOAT", "MISSION_INT", "COMMAND_INT", "SET_ATTITUDE_TARGET",
+    "SET_POSITION_TARGET_LOCAL_NED", "SET_POSITION_TARGET_GLOBAL_INT", "FLIGHT_TERMINATION",
+    "MAVLINK2", "MISSION_FENCE", "MISSION_RALLY",
+))  # fmt: skip
 
 
 def _args(msg: Any) -> Args:
@@ -124,7 +130,7 @@ def _message_interval(ctx: Context, link: Link, a: Args) -> Ack:
     if interval < -1.0:
         return Ack(DENIED, f"SET_MESSAGE_INTERVAL: interval {interval:g} us invalid")
     if not link.streams.set_interval(msgid, interval):
-        return Ack(DENIED, f"SET_MESSAGE_INTERVAL: message {msgid} not available")
+        return Ack(DENIED, _not_sent(ctx, link, msgid))
     return Ack(ACCEPTED)
 
 
@@ -155,10 +161,12 @@ def _request_message(ctx: Context, link: Link, a: Args) -> Ack:
 
 
 def _not_sent(ctx: Context, link: Link, msgid: int) -> str:
-    """Why REQUEST_MESSAGE gets nothing (at most 50 characters: one STATUSTEXT).
+    """Why REQUEST_MESSAGE or SET_MESSAGE_INTERVAL gets nothing (at most 50 characters).
 
     A message the vehicle streams may have nothing to say now: the target echoes in MANUAL
-    (the usual case: a setpoint sent before GUIDED), a range without bottom lock.
+    (the usual case: a setpoint sent before GUIDED), a range without bottom lock. One the
+    vehicle never sends, or one not in the dialect, says so (what SET_MESSAGE_INTERVAL
+    refuses).
     """
     cls = mavlink.mavlink_map.get(msgid)
     if cls is None:

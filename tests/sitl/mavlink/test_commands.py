@@ -133,6 +133,16 @@ def test_request_message_says_why_there_is_nothing(h, msgid, want):
     assert len(want) <= 50, "want it in one STATUSTEXT"
 
 
+@pytest.mark.parametrize(
+    ("msgid", "want"),
+    [(241, "No VIBRATION from this vehicle"), (9999, "No message 9999 (not in the dialect)")],
+)
+def test_set_message_interval_says_why_it_refuses(h, msgid, want):
+    assert h.command(511, msgid, 100000).result == DENIED
+    texts = [t.text for t in h.take("STATUSTEXT")]
+    assert texts == [want], f"want one STATUSTEXT {want!r} got {texts}"
+
+
 def test_get_message_interval(h):
     assert h.command(510, 30).result == ACCEPTED
     (mi,) = h.take("MESSAGE_INTERVAL")
