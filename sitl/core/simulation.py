@@ -17,6 +17,7 @@ from dataclasses import replace
 
 import autopilot as ap
 from autopilot import mission_executor as mx
+from autopilot.angles import ssa
 from autopilot.guidance import Point
 from autopilot.state import I_PSI, I_X, I_Y, I_Z
 from sitl.core.engine import Engine
@@ -37,6 +38,8 @@ MAX_HOME_MOVE_M = 50_000.0
 PROPELLER_MOTOR = 1
 #: A velocity setpoint slower than this (m/s) stops the propeller (no course to hold).
 STOP_SPEED_M_S = 0.05
+#: A velocity setpoint's yaw this close to its course (rad) is the course (MAVSDK sends both).
+YAW_AGREES_RAD = math.radians(10.0)
 
 
 class Simulation(Engine):
@@ -156,13 +159,13 @@ class Simulation(Engine):
 
         The point is measured from what the vehicle knows of its position (and heading, in
         the body frame); the depth is the setpoint's, else the one held (``held_depth``);
-        a body-frame speed or the velocity's speed is the goto's speed. Its yaw is not used:
-        the goto steers. The same goal again (a client streaming it) leaves the goto as it is.
+        a body-frame speed or the velocity's speed is the goto's speed. Its yaw is not used
+        (the goto steers), silently as in ArduSub: clients send one with every position
+        (MAVSDK's ``PositionNedYaw``). The same goal again (a client streaming it) leaves the
+        goto as it is.
         """
         assert sp.goal is not None
         notes = [f"{sp.source}: {why}" for why in sp.ignored]
-        if sp.heading is not None or sp.yaw_rate is not None:
-            notes.append(f"{sp.source}: yaw ignored (the goto steers)")
         a, b = sp.goal
         if sp.goal_frame != "ned":
             x = self.measurement
@@ -191,14 +194,16 @@ class Simulation(Engine):
 
         The speed is limited to the vehicle's; below ``STOP_SPEED_M_S`` the propeller stops
         (the heading is kept). It holds for ``VELOCITY_TIMEOUT_S`` of simulated time: a client
-        streams it (``_velocity_tick`` stops the propeller when it stops, as ArduSub). Its yaw
-        is not used: the velocity steers. Depth applies as in any setpoint.
+        streams it (``_velocity_tick`` stops the propeller when it stops, as ArduSub). The
+        velocity steers: a yaw more than ``YAW_AGREES_RAD`` off its course, or a yaw rate, is
+        noted as not used (a torpedo cannot crab). Depth applies as in any setpoint.
         """
         assert sp.velocity is not None
         vn, ve = sp.velocity
-        speed = math.hypot(vn, ve)
+        speed, course = math.hypot(vn, ve), math.atan2(ve, vn)
         notes: list[str] = []
-        if sp.heading is not None or sp.yaw_rate is not None:
+        off_course = sp.heading is not None and abs(ssa(sp.heading - course)) > YAW_AGREES_RAD
+        if off_course or (sp.yaw_rate is not None and sp.yaw_rate != 0.0):
             notes.append(f"{sp.source}: yaw ignored (the velocity steers)")
         limit = self.logic.limits.speed_max
         if speed > limit:
@@ -211,9 +216,9 @@ class Simulation(Engine):
             self.logic.set_rpm(0.0)
             self.velocity_hold = None
             return notes
-        course = replace(sp, velocity=None, heading=math.atan2(ve, vn), heading_is_offset=False,
-                         yaw_rate=None, speed=speed)  # fmt: skip
-        notes += self.logic.apply_setpoint(course, self.measurement)
+        course_sp = replace(sp, velocity=None, heading=course, heading_is_offset=False,
+                            yaw_rate=None, speed=speed)  # fmt: skip
+        notes += self.logic.apply_setpoint(course_sp, self.measurement)
         self._end_goto(sp.source)
         self.velocity_hold = (self.t + VELOCITY_TIMEOUT_S, speed)
         return notes

@@ -24,6 +24,7 @@ from mavsdk.plugins.action import Action
 from mavsdk.plugins.info import Info
 from mavsdk.plugins.mavlink_direct import MavlinkDirect, MavlinkMessage
 from mavsdk.plugins.mission_raw import MissionItem, MissionRaw
+from mavsdk.plugins.offboard import Offboard, VelocityNedYaw
 from mavsdk.plugins.param import Param
 from mavsdk.plugins.telemetry import Telemetry
 
@@ -32,6 +33,9 @@ CONNECT_TIMEOUT_S = 60.0
 TELEMETRY_TIMEOUT_S = 20.0
 POLL_S = 0.05
 DIVE_TIMEOUT_S = 60.0
+#: Offboard's velocity stream (wall s): 32 s of simulated time at the tests' speed-up of 4,
+#: twice what the turn onto the course takes.
+VELOCITY_STREAM_S = 8.0
 #: ArduSub mode numbers (DO_SET_MODE param2).
 ALT_HOLD, GUIDED, STABILIZE, MANUAL = 2, 4, 0, 19
 
@@ -106,8 +110,11 @@ class Client:
         self.info = Info(system)
         self.mission = MissionRaw(system)
         self.direct = MavlinkDirect(system)
+        self.offboard = Offboard(system)
         self.modes: list[str] = []
+        self.texts: list[str] = []
         self.tel.subscribe_flight_mode(lambda m, ud=None: self.modes.append(m.name))
+        self.tel.subscribe_status_text(lambda s, ud=None: self.texts.append(s.text))
 
     def identity(self) -> dict[str, Any]:
         return {
@@ -249,6 +256,23 @@ class Client:
             "ned_down_m": ned.down_m,
         }
 
+    def velocity(self, east_m_s: float, stream_s: float) -> dict[str, Any]:
+        """Offboard's velocity NED (due east, yaw east), sent every 0.25 s for ``stream_s``.
+
+        In GUIDED, set through MavlinkDirect: MAVSDK's ``Offboard.start`` has no ArduPilot
+        mode for a submarine, but ``set_velocity_ned`` sends its SET_POSITION_TARGET_LOCAL_NED.
+        """
+        n0 = len(self.texts)
+        heading = []
+        end = time.monotonic() + stream_s
+        while time.monotonic() < end:
+            self.offboard.set_velocity_ned(VelocityNedYaw(0.0, east_m_s, 0.0, 90.0))
+            time.sleep(0.25)
+            heading.append(self.tel.heading().heading_deg)
+        vel = self.tel.velocity_ned()
+        return {"heading_deg": heading[-1], "east_m_s": vel.east_m_s, "north_m_s": vel.north_m_s,
+                "texts": self.texts[n0:]}  # fmt: skip
+
     def set_mode(self, mode: int) -> dict[str, Any]:
         ack_fields = self.command_long(176, 1, mode)
         n0 = len(self.modes)
@@ -286,6 +310,7 @@ def main() -> int:
         run_step(f"mode_{mode}", lambda m=mode: c.set_mode(m))
     run_step("dive", lambda: c.dive(args.depth, args.speed))
     run_step("telemetry_submerged", c.telemetry)
+    run_step("velocity", lambda: c.velocity(args.speed, VELOCITY_STREAM_S))
     run_step(f"mode_{STABILIZE}", lambda: c.set_mode(STABILIZE))
     run_step("disarm", lambda: c.arm(False))
     run_step("mode_seen", lambda: {"modes": sorted(set(c.modes))})

@@ -29,6 +29,9 @@ DEPTH_M = 2.0
 DEPTH_TOL_M = 0.3
 REL_ALT_VS_NED_TOL_M = 0.05  # relative altitude and NED down come from two messages
 HEADING_TOL_DEG = 1.0
+COURSE_TOL_DEG = 3.0
+SPEED_M_S = 1.5  # the client's --speed default: the dive's, then the velocity's
+SPEED_TOL_M_S = 0.3
 LEVEL_TOL_DEG = 3.0
 HOME_TOL_DEG = 1e-6
 GCS_IDS = (245, 190)  # MAVSDK's own sysid/compid: replies must be addressed to them
@@ -132,4 +135,18 @@ def test_mode_change_through_mavlink_direct(run: JsonRun, mode: int) -> None:
     assert (ack["target_system"], ack["target_component"]) == GCS_IDS, ack
     assert got["flight_mode"] == MAVSDK_MODE_NAMES[mode], (
         f"want MAVSDK flight mode {MAVSDK_MODE_NAMES[mode]} after mode {mode} got {got}"
+    )
+
+
+@pytest.mark.timeout(TEST_BOUND_S)
+def test_offboard_velocity_ned_steers_the_course_without_warnings(run: JsonRun) -> None:
+    got = run.step("velocity")
+    assert "error" not in got, got
+    assert abs(got["heading_deg"] - 90.0) < COURSE_TOL_DEG, (
+        f"want heading east (90 ± {COURSE_TOL_DEG} deg) after the stream got {got}"
+    )
+    assert got["east_m_s"] == pytest.approx(SPEED_M_S, abs=SPEED_TOL_M_S), got
+    assert abs(got["north_m_s"]) < SPEED_TOL_M_S, got
+    assert not [t for t in got["texts"] if "ignored" in t], (
+        f"want the yaw on its course taken without a warning got {got['texts']}"
     )

@@ -282,7 +282,7 @@ def test_a_goal_without_depth_keeps_the_depth_target_and_yaw_is_not_used(sim):
     _guided_at(sim, north=0.0, east=0.0, heading_deg=0.0)
     assert sim.set_depth(6.0) == []
     notes = sim.apply_setpoint(SetpointInput(source="test", goal=(30.0, 0.0), heading=1.0))
-    assert notes == ["test: yaw ignored (the goto steers)"]
+    assert notes == [], "want a position's yaw unused without a word, as ArduSub"
     target = sim.guided.target
     assert target is not None
     assert target.depth == 6.0, f"want the 6 m target kept got {target.depth}"
@@ -333,7 +333,7 @@ def test_a_velocity_is_a_course_and_speed_and_ends_a_goto(sim):
     _guided_at(sim, north=0.0, east=0.0, heading_deg=0.0)
     assert sim.goto(GotoTarget(position=Point(north=50.0, east=0.0), depth=2.0)).ok
     notes = sim.apply_setpoint(_velocity(0.0, 1.2, heading=0.3))
-    assert notes == ["test: yaw ignored (the velocity steers)"]
+    assert notes == ["test: yaw ignored (the velocity steers)"], "want a yaw off course noted"
     t = sim.targets()
     assert t.heading == pytest.approx(math.pi / 2), f"want east (90 deg) got {t.heading} rad"
     assert t.speed == pytest.approx(1.2)
@@ -382,3 +382,10 @@ def test_a_velocity_outside_guided_is_noted(sim):
     notes = sim.apply_setpoint(_velocity(1.0, 0.0, depth=5.0))
     assert notes == ["test: velocity ignored in ALT_HOLD (GUIDED only)"]
     assert sim.targets().depth == 5.0
+
+
+def test_a_velocity_yaw_on_its_course_is_not_noted(sim):
+    _guided_at(sim, north=0.0, east=0.0, heading_deg=0.0)
+    assert sim.apply_setpoint(_velocity(0.0, 1.2, heading=math.radians(95.0))) == []
+    assert sim.apply_setpoint(_velocity(-1.0, 0.0, heading=math.radians(-178.0))) == []
+    assert abs(sim.targets().heading) == pytest.approx(math.pi), "want the course, not the yaw"
