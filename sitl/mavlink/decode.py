@@ -142,7 +142,9 @@ def local_ned_setpoint(msg: Any) -> SetpointInput:
             source="LOCAL_NED target",
             ignored=(f"frame {frame} not supported (use 1, LOCAL_NED)",),
         )
-    offset = frame in (FRAME_LOCAL_OFFSET_NED, FRAME_BODY_OFFSET_NED, FRAME_BODY_FRD)
+    # ArduSub measures every frame but LOCAL_NED from the vehicle (BODY_NED too, unlike
+    # MAVLink's definition of it: MAVProxy's "guided forward" relies on that).
+    offset = frame != FRAME_LOCAL_NED
     if mask & Z_IGNORE:
         pass
     elif not _finite(msg.z):

@@ -7,6 +7,7 @@ against a fresh real-time SITL; each test sends its commands and waits for MAVPr
 from __future__ import annotations
 
 import contextlib
+import math
 import re
 import subprocess
 import sys
@@ -48,6 +49,11 @@ SERVO_FULL_AHEAD = 1900  # us: rc 5 1900 passes straight through in MANUAL
 GUIDED_TARGET = (41.5243, -70.671)
 GUIDED_DEPTH_M = 5.0
 GUIDED_DISTANCE_M = 33.4
+FORWARD_M = 30.0
+#: The vehicle moves and turns between the position MAVProxy prints and the command: 3 m is
+#: 6 deg of heading at 30 m (a wrong frame is 30 m or 60 m off).
+FORWARD_TOL_M = 3.0
+M_PER_DEG = 111_319.5  # ArduPilot's metres per degree of latitude
 KEPT, KEPT_VALUE = "FS_GCS_TIMEOUT", 8.5
 
 
@@ -243,6 +249,30 @@ def test_guided_goes_to_the_point_and_echoes_it(mavproxy: Proc) -> None:
     time.sleep(4.0)  # real time: about 5 m closer at 1.5 m/s
     later = int(command(mavproxy, "status NAV_CONTROLLER_OUTPUT", r"wp_dist : (\d+)").group(1))
     assert later < first, f"want the vehicle closing on the point: {first} m then {later} m"
+    command(mavproxy, "disarm", r"COMPONENT_ARM_DISARM: ACCEPTED")
+
+
+@pytest.mark.timeout(60)
+def test_guided_forward_goes_to_the_point_ahead_at_the_depth_held(mavproxy: Proc) -> None:
+    arm_in(mavproxy, "GUIDED")
+    pos = command(mavproxy, "status GLOBAL_POSITION_INT",
+                  r"lat : (-?\d+), lon : (-?\d+).*relative_alt : (-?\d+).*hdg : (\d+)")  # fmt: skip
+    lat, lon, rel_alt_mm, hdg_cdeg = (int(g) for g in pos.groups())
+    # SET_POSITION_TARGET_LOCAL_NED in BODY_NED, x = 30 m: ArduSub measures it from the bow
+    mavproxy.send(f"guided forward {FORWARD_M}")
+    time.sleep(1.0)  # one EXT_STAT period and a bit: the echo
+    pt = command(mavproxy, "status POSITION_TARGET_GLOBAL_INT",
+                 r"lat_int : (-?\d+), lon_int : (-?\d+), alt : (-?[\d.]+)")  # fmt: skip
+    heading = math.radians(hdg_cdeg / 100.0)
+    dn = (int(pt.group(1)) - lat) * 1e-7 * M_PER_DEG
+    de = (int(pt.group(2)) - lon) * 1e-7 * M_PER_DEG * math.cos(math.radians(lat * 1e-7))
+    ahead = dn * math.cos(heading) + de * math.sin(heading)
+    aside = -dn * math.sin(heading) + de * math.cos(heading)
+    assert ahead == pytest.approx(FORWARD_M, abs=FORWARD_TOL_M), (dn, de, mavproxy.tail())
+    assert abs(aside) < FORWARD_TOL_M, (dn, de)
+    assert float(pt.group(3)) == pytest.approx(rel_alt_mm / 1000.0, abs=0.1), (
+        "want the depth held (z = 0 is an offset in BODY_NED), not the surface"
+    )
     command(mavproxy, "disarm", r"COMPONENT_ARM_DISARM: ACCEPTED")
 
 

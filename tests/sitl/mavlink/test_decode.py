@@ -78,6 +78,14 @@ def test_local_ned_z_is_depth_and_yaw_is_heading():
     assert sp.heading == pytest.approx(-2.0, abs=ANGLE_TOL_RAD)
 
 
+@pytest.mark.parametrize(("frame", "offset"), [(1, False), (7, True), (8, True), (9, True),
+                                               (12, True)])  # fmt: skip
+def test_local_ned_z_is_an_offset_in_every_frame_but_local_ned(frame, offset):
+    sp = decode.local_ned_setpoint(local(0x0DFB, z=2.0, frame=frame))
+    assert sp.depth == pytest.approx(2.0)
+    assert sp.depth_is_offset is offset, f"frame {frame}: want offset {offset} as ArduSub"
+
+
 def test_local_ned_yaw_rate_only_when_yaw_ignored():
     sp = decode.local_ned_setpoint(local(0x05FF, yaw_rate=0.1))
     assert sp.heading is None
