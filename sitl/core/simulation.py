@@ -127,32 +127,36 @@ class Simulation(Engine):
         a course and speed (``_velocity_setpoint``), as its ``guided_set_velocity``; in another
         mode they are ignored (a notice) and the rest applies.
         """
-        if setpoint.goal is not None or setpoint.velocity is not None:
-            if self.logic.mode is Mode.GUIDED:
-                if setpoint.goal is not None:
-                    notes = self._goal_setpoint(setpoint)
-                else:
-                    notes = self._velocity_setpoint(setpoint)
-                for note in notes:
-                    self.notify(note, Severity.WARNING, key=note)
-                return notes
-            what = "position" if setpoint.goal is not None else "velocity"
-            why = f"{what} ignored in {self.logic.mode.name} (GUIDED only)"
-            setpoint = replace(setpoint, goal=None, velocity=None,
-                               ignored=(*setpoint.ignored, why))  # fmt: skip
-        self.velocity_hold = None  # another setpoint: no velocity's timeout applies
-        notes = self.logic.apply_setpoint(setpoint, self.measurement)
-        if self.guided.is_active and self.logic.mode is Mode.GUIDED:
-            if setpoint.heading is not None or setpoint.yaw_rate is not None:
-                self._end_goto(setpoint.source)
-            sp = self.setpoint_depth(setpoint)
-            if sp is not None:
-                self.guided.set_depth(sp)
-            if setpoint.speed is not None and 0.0 < setpoint.speed <= self.logic.limits.speed_max:
-                self.guided.set_speed(setpoint.speed)
+        guided = self.logic.mode is Mode.GUIDED
+        if guided and setpoint.goal is not None:
+            notes = self._goal_setpoint(setpoint)
+        elif guided and setpoint.velocity is not None:
+            notes = self._velocity_setpoint(setpoint)
+        else:
+            if setpoint.goal is not None or setpoint.velocity is not None:
+                what = "position" if setpoint.goal is not None else "velocity"
+                why = f"{what} ignored in {self.logic.mode.name} (GUIDED only)"
+                setpoint = replace(setpoint, goal=None, velocity=None,
+                                   ignored=(*setpoint.ignored, why))  # fmt: skip
+            if setpoint.speed is not None:  # a speed of its own: no velocity's timeout
+                self.velocity_hold = None
+            notes = self.logic.apply_setpoint(setpoint, self.measurement)
+            self._steer_goto(setpoint)
         for note in notes:
             self.notify(note, Severity.WARNING, key=note)
         return notes
+
+    def _steer_goto(self, setpoint: SetpointInput) -> None:
+        """A setpoint during a goto: its depth or speed changes the goto's; a heading ends it."""
+        if not (self.guided.is_active and self.logic.mode is Mode.GUIDED):
+            return
+        if setpoint.heading is not None or setpoint.yaw_rate is not None:
+            self._end_goto(setpoint.source)
+        sp = self.setpoint_depth(setpoint)
+        if sp is not None:
+            self.guided.set_depth(sp)
+        if setpoint.speed is not None and 0.0 < setpoint.speed <= self.logic.limits.speed_max:
+            self.guided.set_speed(setpoint.speed)
 
     def _goal_setpoint(self, sp: SetpointInput) -> list[str]:
         """A setpoint with a goal, in GUIDED: a goto there; the reasons for what was not used.

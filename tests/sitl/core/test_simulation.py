@@ -389,3 +389,12 @@ def test_a_velocity_yaw_on_its_course_is_not_noted(sim):
     assert sim.apply_setpoint(_velocity(0.0, 1.2, heading=math.radians(95.0))) == []
     assert sim.apply_setpoint(_velocity(-1.0, 0.0, heading=math.radians(-178.0))) == []
     assert abs(sim.targets().heading) == pytest.approx(math.pi), "want the course, not the yaw"
+
+
+def test_a_depth_setpoint_during_a_velocity_keeps_its_timeout(sim):
+    _guided_at(sim, north=0.0, east=0.0, heading_deg=0.0)
+    sim.apply_setpoint(_velocity(1.0, 0.0))
+    assert sim.set_depth(3.0) == []
+    sim.step(round((VELOCITY_TIMEOUT_S + 0.2) / DT_S))
+    assert sim.targets().speed is None, f"want the velocity timed out at t={sim.t:.1f} s"
+    assert sim.targets().depth == 3.0
