@@ -87,6 +87,16 @@ def build_parser() -> argparse.ArgumentParser:
     for name, (_, metavar, text, _fmt) in _SETTERS.items():
         sub.add_parser(name, help=f"set the {text}").add_argument("value", type=_number,
                                                                    metavar=metavar)  # fmt: skip
+    goto = sub.add_parser("goto", help="go to a point at a depth (GUIDED: DO_REPOSITION)")
+    goto.add_argument("a", type=_number, metavar="LAT", help="latitude (deg), or north (m)")
+    goto.add_argument("b", type=_number, metavar="LON", help="longitude (deg), or east (m)")
+    goto.add_argument("depth", type=_number, metavar="DEPTH", help="depth (m, positive down)")
+    goto.add_argument("--of-home", action="store_true",
+                      help="LAT LON are metres north and east of home")  # fmt: skip
+    goto.add_argument("--speed", type=_positive, metavar="M_S",
+                      help="speed on the way (m/s; default: the one in force)")  # fmt: skip
+    goto.add_argument("--radius", type=_positive, metavar="M",
+                      help="radius of the circle there (m; default: the vehicle's)")  # fmt: skip
     run = sub.add_parser("run", help="run a scenario file (exit 0: all checks passed)")
     run.add_argument("scenario", type=Path)
     run.add_argument(
@@ -262,6 +272,12 @@ def _command(args: argparse.Namespace) -> int:
             done = getattr(vehicle, method)(args.value)
             what = fmt.format(args.value)
             print(f"{what} accepted" if done.confirmed else f"{what} {done}")
+        elif cmd == "goto":
+            go = vehicle.goto_offset if args.of_home else vehicle.goto
+            go(args.a, args.b, args.depth, speed_m_s=args.speed, radius_m=args.radius)
+            where = (f"{args.a:g} m N, {args.b:g} m E of home" if args.of_home
+                     else f"{args.a:.7f}, {args.b:.7f}")  # fmt: skip
+            print(f"going to {where} at {args.depth:g} m")
         elif cmd == "param" and args.param_command == "get":
             print(f"{args.name} = {vehicle.get_param(args.name):g}")
         elif cmd == "param":

@@ -91,19 +91,43 @@ def _reason(sub: Subscription, grace_s: float) -> str | None:
     return reason
 
 
-def _exchange(
-    ctx: Context, sub: Subscription, command: int, params: Sequence[float]
-) -> tuple[Any | None, list[Any]]:
-    """Send COMMAND_LONG (retrying) and return its final ACK plus the other messages seen.
+@dataclass(frozen=True, slots=True)
+class Position:
+    """COMMAND_INT's position fields: lat/lon (degE7) and alt (m) in a MAV_FRAME."""
 
+    frame: int
+    x: int
+    y: int
+    z: float
+
+
+def _send_command(
+    ctx: Context, command: int, padded: Sequence[float], attempt: int, at: Position | None
+) -> None:
+    """One COMMAND_LONG (``confirmation`` = attempt), or COMMAND_INT when it has a position."""
+    if at is None:
+        ctx.link.send("command_long", **ctx.target(), command=command, confirmation=attempt,
+                      **{f"param{i + 1}": p for i, p in enumerate(padded)})  # fmt: skip
+        return
+    ctx.link.send("command_int", **ctx.target(), frame=at.frame, command=command, current=0,
+                  autocontinue=0, param1=padded[0], param2=padded[1], param3=padded[2],
+                  param4=padded[3], x=at.x, y=at.y, z=at.z)  # fmt: skip
+
+
+def _exchange(
+    ctx: Context, sub: Subscription, command: int, params: Sequence[float],
+    at: Position | None = None,
+) -> tuple[Any | None, list[Any]]:  # fmt: skip
+    """Send the command (retrying) and return its final ACK plus the other messages seen.
+
+    COMMAND_LONG, or COMMAND_INT with ``at`` (its first four params, then the position).
     ``sub`` must deliver COMMAND_ACK; everything else it delivers before the ACK is returned
     in arrival order (STATUSTEXT reasons, an early copy of a requested message).
     """
     padded = [float(p) for p in params] + [0.0] * (7 - len(params))
     seen: list[Any] = []
-    for confirmation in range(_TRIES):
-        ctx.link.send("command_long", **ctx.target(), command=command, confirmation=confirmation,
-                      **{f"param{i + 1}": p for i, p in enumerate(padded)})  # fmt: skip
+    for attempt in range(_TRIES):
+        _send_command(ctx, command, padded, attempt, at)
         deadline = time.monotonic() + ctx.ack_timeout_s / _TRIES
         while (left := deadline - time.monotonic()) > 0:
             msg = sub.get(left)
@@ -117,14 +141,16 @@ def _exchange(
     return None, seen
 
 
-def command_long(ctx: Context, command: int, params: Sequence[float], *, what: str) -> None:
-    """Send COMMAND_LONG and require COMMAND_ACK ACCEPTED.
+def command_long(
+    ctx: Context, command: int, params: Sequence[float], *, what: str, at: Position | None = None
+) -> None:
+    """Send COMMAND_LONG (COMMAND_INT with ``at``) and require COMMAND_ACK ACCEPTED.
 
     Raises:
         CommandDenied: the ACK result was not ACCEPTED, or no ACK came in three attempts.
     """
     with ctx.link.subscribe({"COMMAND_ACK", "STATUSTEXT"}) as sub:
-        ack, seen = _exchange(ctx, sub, command, params)
+        ack, seen = _exchange(ctx, sub, command, params, at)
         _require_accepted(ctx, sub, ack, seen, what=what)
 
 
@@ -236,3 +262,29 @@ def set_rpm(ctx: Context, rpm: float, *, max_rpm: float) -> None:
     if throttle_pct == -1.0:  # -1 means "no change" on the wire
         throttle_pct = -1.0001
     command_long(ctx, ML.MAV_CMD_DO_CHANGE_SPEED, (1.0, -1.0, throttle_pct, 0.0), what=f"rpm {n:g}")
+
+
+def goto(
+    ctx: Context, lat_deg: float, lon_deg: float, depth_m: float, *,
+    speed_m_s: float | None = None, radius_m: float | None = None,
+) -> None:  # fmt: skip
+    """Guided goto: MAV_CMD_DO_REPOSITION as COMMAND_INT (what QGC's "go to location" sends).
+
+    GUIDED only (no CHANGE_MODE flag); alt = -depth in the relative-altitude frame; param1
+    the speed (-1: the one in force), param3 the loiter radius (0: the vehicle's default).
+    """
+    lat, lon = finite(lat_deg, "lat_deg"), finite(lon_deg, "lon_deg")
+    depth = finite(depth_m, "depth_m")
+    if not (abs(lat) <= 90.0 and abs(lon) <= 180.0):
+        raise ValueError(f"goto: lat/lon {lat:g}, {lon:g} outside +-90 / +-180 deg")
+    if depth < 0.0:
+        raise ValueError(f"goto: depth_m must be >= 0 (positive down), got {depth:g}")
+    speed = -1.0 if speed_m_s is None else finite(speed_m_s, "speed_m_s")
+    radius = 0.0 if radius_m is None else finite(radius_m, "radius_m")
+    if speed_m_s is not None and speed <= 0.0:
+        raise ValueError(f"goto: speed_m_s must be > 0, got {speed:g}")
+    if radius < 0.0:
+        raise ValueError(f"goto: radius_m must be >= 0, got {radius:g}")
+    at = Position(ML.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, round(lat * 1e7), round(lon * 1e7), -depth)
+    command_long(ctx, ML.MAV_CMD_DO_REPOSITION, (speed, 0.0, radius, math.nan), at=at,
+                 what=f"goto {lat:.7f}, {lon:.7f} at {depth:g} m")  # fmt: skip

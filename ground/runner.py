@@ -21,7 +21,7 @@ from typing import Any, TextIO
 
 from ground.commands import Confirmation
 from ground.errors import GroundError, LinkLostError, WaitTimeout
-from ground.scenario import Expect, Scenario, Step
+from ground.scenario import Expect, Goto, Scenario, Step
 from ground.telemetry import Telemetry
 from ground.vehicle import Vehicle
 
@@ -77,9 +77,17 @@ def _apply(vehicle: Vehicle, key: str, value: Any) -> tuple[str, Confirmation | 
         return ("arm" if value else "disarm"), (vehicle.arm if value else vehicle.disarm)()
     if key == "mission_start":
         return "mission start", vehicle.start_mission() if value else None
+    if key == "goto":
+        return value.describe(), _goto(vehicle, value)
     setter, text = setters[key]
     done = setter(value)
     return text.format(value), done if isinstance(done, Confirmation) else None
+
+
+def _goto(vehicle: Vehicle, goto: Goto) -> Confirmation:
+    """A step's goto, at lat/lon or north/east of home."""
+    go = vehicle.goto_offset if goto.of_home else vehicle.goto
+    return go(*goto.point, goto.depth_m, speed_m_s=goto.speed_m_s, radius_m=goto.radius_m)
 
 
 class Runner:

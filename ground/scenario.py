@@ -19,6 +19,9 @@ Schema (TOML; every time is simulated seconds since the scenario started)::
     pitch_deg = 10.0                # pitch, nose up positive
     heading_deg = 90.0              # heading, clockwise from north
     yaw_rate_deg_s = 5.0            # yaw rate, + to starboard
+    goto = { north_m = 40.0, east_m = 0.0, depth_m = 5.0 }   # GUIDED goto (DO_REPOSITION):
+                                    # north/east of home (m), or lat_deg/lon_deg; optional
+                                    # speed_m_s and radius_m (the circle there)
     mission_upload = "survey.waypoints"   # QGC WPL 110 file, relative to this file
     mission_start = true
 
@@ -49,11 +52,31 @@ from ground.telemetry import Telemetry, mode_number
 
 ACTIONS = (
     "arm", "mode", "rpm", "speed_m_s", "depth_m", "pitch_deg", "heading_deg",
-    "yaw_rate_deg_s", "mission_upload", "mission_start",
+    "yaw_rate_deg_s", "goto", "mission_upload", "mission_start",
 )  # fmt: skip
 _NUMERIC_ACTIONS = {"rpm", "speed_m_s", "depth_m", "pitch_deg", "heading_deg", "yaw_rate_deg_s"}
 _ANGLE_FIELDS = {"heading_deg", "heading_target_deg"}
 _EXPECT_KEYS = {"field", "near", "tol", "above", "below", "equals", "within_s", "hold_s", "name"}
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Goto:
+    """A step's goto: a point at a depth (m), its speed and circle radius if given.
+
+    ``point`` is (lat_deg, lon_deg), or with ``of_home`` (north_m, east_m) of home.
+    """
+
+    point: tuple[float, float]
+    of_home: bool
+    depth_m: float
+    speed_m_s: float | None = None
+    radius_m: float | None = None
+
+    def describe(self) -> str:
+        """E.g. ``goto 40 m N, 0 m E of home at 5 m``."""
+        a, b = self.point
+        where = f"{a:g} m N, {b:g} m E of home" if self.of_home else f"{a:.7f}, {b:.7f}"
+        return f"goto {where} at {self.depth_m:g} m"
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -159,9 +182,33 @@ def _expect(raw: Any, where: str) -> Expect:
     )
 
 
+def _goto(value: Any, where: str) -> Goto:
+    table = _table(value, where)
+    _unknown(table, {"lat_deg", "lon_deg", "north_m", "east_m", "depth_m", "speed_m_s",
+                     "radius_m"}, where)  # fmt: skip
+    numbers = {k: _number(v, f"{where}.{k}") for k, v in table.items()}
+    if "depth_m" not in numbers:
+        raise ScenarioError(f"{where}.depth_m: required (m, positive down)")
+    geo, ned = {"lat_deg", "lon_deg"} & set(numbers), {"north_m", "east_m"} & set(numbers)
+    if not ((len(geo) == 2 and not ned) or (len(ned) == 2 and not geo)):
+        raise ScenarioError(f"{where}: want lat_deg and lon_deg, or north_m and east_m (of home)")
+    if geo and not (abs(numbers["lat_deg"]) <= 90.0 and abs(numbers["lon_deg"]) <= 180.0):
+        raise ScenarioError(f"{where}: lat/lon outside +-90 / +-180 deg")
+    for key, low in (("depth_m", 0.0), ("radius_m", 0.0)):
+        if key in numbers and numbers[key] < low:
+            raise ScenarioError(f"{where}.{key}: want >= 0, got {numbers[key]:g}")
+    if "speed_m_s" in numbers and numbers["speed_m_s"] <= 0.0:
+        raise ScenarioError(f"{where}.speed_m_s: want > 0, got {numbers['speed_m_s']:g}")
+    a, b = ("north_m", "east_m") if ned else ("lat_deg", "lon_deg")
+    return Goto(point=(numbers[a], numbers[b]), of_home=bool(ned), depth_m=numbers["depth_m"],
+                speed_m_s=numbers.get("speed_m_s"), radius_m=numbers.get("radius_m"))  # fmt: skip
+
+
 def _action(key: str, value: Any, where: str, base: Path) -> Any:
     if key in _NUMERIC_ACTIONS:
         return _number(value, where)
+    if key == "goto":
+        return _goto(value, where)
     if key in ("arm", "mission_start"):
         if not isinstance(value, bool):
             raise ScenarioError(f"{where}: want true or false, got {value!r}")

@@ -81,7 +81,10 @@ class Telemetry:
     ``nav_pitch_deg`` / ``nav_bearing_deg`` / ``alt_error_m`` are NAV_CONTROLLER_OUTPUT: the
     controller's pitch demand and heading target (ArduSub: the attitude controller's targets)
     and depth - target depth (m; ArduPilot's target altitude - altitude), which is how a
-    vehicle that does not echo its setpoints shows that it took one.
+    vehicle that does not echo its setpoints shows that it took one; ``wp_dist_m`` its
+    distance to the goto's point or the mission's waypoint (m, whole metres).
+    ``target_lat_deg`` / ``target_lon_deg`` are that point as POSITION_TARGET_GLOBAL_INT
+    echoes it (x/y valid: a goto or AUTO's waypoint).
     ``altitude_m`` is a downward DISTANCE_SENSOR (orientation 25, ArduSub's rangefinder; on
     remus-sitl the DVL altitude above the seafloor). ``nav_error_m`` is remus-sitl's debug
     NAMED_VALUE_FLOAT ``NavErr``: the horizontal distance between the vehicle's navigation
@@ -114,6 +117,9 @@ class Telemetry:
     nav_pitch_deg: float | None = None
     nav_bearing_deg: float | None = None
     alt_error_m: float | None = None
+    wp_dist_m: float | None = None
+    target_lat_deg: float | None = None
+    target_lon_deg: float | None = None
     mission_seq: int | None = None
     last_statustext: str | None = None
     altitude_m: float | None = None
@@ -244,6 +250,10 @@ class TelemetryTracker:
     def _on_POSITION_TARGET_GLOBAL_INT(msg: Any, v: dict[str, Any]) -> None:
         if not msg.type_mask & 0x4:
             v["depth_target_m"] = -float(msg.alt)
+        if not msg.type_mask & 0x3:  # x/y valid: a point to go to
+            v["target_lat_deg"], v["target_lon_deg"] = msg.lat_int * 1e-7, msg.lon_int * 1e-7
+        else:
+            v["target_lat_deg"] = v["target_lon_deg"] = None
 
     @staticmethod
     def _on_POSITION_TARGET_LOCAL_NED(msg: Any, v: dict[str, Any]) -> None:
@@ -262,6 +272,7 @@ class TelemetryTracker:
         v["nav_pitch_deg"] = float(msg.nav_pitch)
         v["nav_bearing_deg"] = wrap_360(float(msg.nav_bearing))
         v["alt_error_m"] = float(msg.alt_error)
+        v["wp_dist_m"] = float(msg.wp_dist)
 
     @staticmethod
     def _on_MISSION_CURRENT(msg: Any, v: dict[str, Any]) -> None:

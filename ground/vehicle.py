@@ -22,6 +22,7 @@ the same results on any machine, under any load, at any speed-up.
 from __future__ import annotations
 
 import contextlib
+import math
 from collections.abc import Callable
 from pathlib import Path
 from types import TracebackType
@@ -41,6 +42,8 @@ from ground.waits import LiveSamples, wait_for
 
 __all__ = ["REMUS_MAX_RPM", "RPM_MAX_READ_S", "Vehicle"]
 ML = mavutil.mavlink
+#: Metres per degree of latitude, ArduPilot's flat-earth scaling (LOCATION_SCALING_FACTOR).
+M_PER_DEG = 0.011131884502145034 * 1e7
 _STATE_CONFIRMED = Confirmation(confirmed=True, by="COMMAND_ACK and HEARTBEAT")
 
 
@@ -186,6 +189,42 @@ class Vehicle(Connection):
         """Command a speed through the water (m/s) with MAV_CMD_DO_CHANGE_SPEED."""
         commands.set_speed(self._ctx(), speed_m_s)
         return ACKED
+
+    def goto(
+        self, lat_deg: float, lon_deg: float, depth_m: float, *,
+        speed_m_s: float | None = None, radius_m: float | None = None,
+    ) -> Confirmation:  # fmt: skip
+        """Go to a point at a depth in GUIDED (MAV_CMD_DO_REPOSITION, as QGC's "go to location").
+
+        remus-sitl flies there by LOS guidance and circles it (``radius_m``, default 15 m):
+        a torpedo cannot hover. Watch ``wp_dist_m`` for the distance left.
+
+        Args:
+            lat_deg: Latitude of the point (deg).
+            lon_deg: Longitude (deg).
+            depth_m: Depth there (m, positive down).
+            speed_m_s: Speed through the water on the way (m/s); None keeps the one in force.
+            radius_m: Radius of the circle there (m); None is the vehicle's default.
+        """
+        commands.goto(self._ctx(), lat_deg, lon_deg, depth_m, speed_m_s=speed_m_s,
+                      radius_m=radius_m)  # fmt: skip
+        return ACKED
+
+    def goto_offset(
+        self, north_m: float, east_m: float, depth_m: float, *,
+        speed_m_s: float | None = None, radius_m: float | None = None,
+    ) -> Confirmation:  # fmt: skip
+        """``goto`` the point ``north_m`` / ``east_m`` (m) of home, as HOME_POSITION gives it.
+
+        Home is asked for now (REQUEST_MESSAGE); the offset is projected as ArduPilot projects
+        one (flat earth about home), so a scenario's point is the same on any home.
+        """
+        north, east = commands.finite(north_m, "north_m"), commands.finite(east_m, "east_m")
+        home = self.request_message(ML.MAVLINK_MSG_ID_HOME_POSITION)
+        lat0, lon0 = home.latitude * 1e-7, home.longitude * 1e-7
+        lat = lat0 + north / M_PER_DEG
+        lon = lon0 + east / (M_PER_DEG * math.cos(math.radians(lat0)))
+        return self.goto(lat, lon, depth_m, speed_m_s=speed_m_s, radius_m=radius_m)
 
     def set_rpm(self, rpm: float) -> Confirmation:
         """Command the propeller directly (rev/min, negative astern, |rpm| <= max_rpm)."""

@@ -57,6 +57,7 @@ class FakeVehicle:
         self.heading_ref: float | None = None
         self.disturbance: tuple[float, float, float] | None = None  # (from_s, to_s, depth_m)
         self.targets: dict[str, Any] = {}
+        self.goto: Any = None  # the last DO_REPOSITION accepted
         self.mission: list[Any] = []
         self.received: list[Any] = []
         self._upload: list[Any] | None = None
@@ -253,6 +254,15 @@ class FakeVehicle:
             self._ack(m, acc if ok else ML.MAV_RESULT_FAILED, "" if ok else "Cannot start")
         else:
             self._ack(m, ML.MAV_RESULT_UNSUPPORTED, f"Command {m.command} unsupported")
+
+    def _on_COMMAND_INT(self, m: Any) -> None:
+        if m.command != ML.MAV_CMD_DO_REPOSITION:
+            self._ack(m, ML.MAV_RESULT_UNSUPPORTED, f"Command {m.command} unsupported")
+        elif self.mode != 4:  # ArduSub: DENIED outside GUIDED without CHANGE_MODE
+            self._ack(m, ML.MAV_RESULT_DENIED, "DO_REPOSITION refused: GUIDED only")
+        else:
+            self.goto = m
+            self._ack(m, ML.MAV_RESULT_ACCEPTED)
 
     def _guided_only(self, what: str, *, ardusub_mode: int = 4) -> bool:
         if self.flavour == "ardusub":

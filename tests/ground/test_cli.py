@@ -21,11 +21,21 @@ def _free_udp_port() -> int:
 
 
 @pytest.fixture(scope="module")
-def url() -> Iterator[str]:
+def served() -> Iterator[tuple[str, FakeVehicle]]:
     """A fake vehicle sending to a free port; the CLI listens there (udpin)."""
     port = _free_udp_port()
-    with FakeVehicle(port):
-        yield f"udpin:127.0.0.1:{port}"
+    with FakeVehicle(port) as fv:
+        yield f"udpin:127.0.0.1:{port}", fv
+
+
+@pytest.fixture
+def url(served: tuple[str, FakeVehicle]) -> str:
+    return served[0]
+
+
+@pytest.fixture
+def fake_vehicle(served: tuple[str, FakeVehicle]) -> FakeVehicle:
+    return served[1]
 
 
 def run(capsys, *argv: str) -> tuple[int, str, str]:
@@ -149,3 +159,28 @@ def test_a_wait_that_is_not_positive_is_a_usage_error(capsys, argv):
         main(list(argv))
     assert exc.value.code == 2
     assert "want a number > 0, got" in capsys.readouterr().err
+
+
+def test_goto_sends_do_reposition_and_says_where(url, capsys, fake_vehicle):
+    assert run(capsys, "--url", url, "mode", "manual")[0] == 0
+    code, _, err = run(capsys, "--url", url, "goto", "41.5243", "-70.671", "5")
+    assert code == 1
+    assert err.strip() == ("remus-ground: error: goto 41.5243000, -70.6710000 at 5 m refused "
+                           "(DENIED): DO_REPOSITION refused: GUIDED only"), err  # fmt: skip
+    assert run(capsys, "--url", url, "mode", "guided")[0] == 0
+    code, out, err = run(capsys, "--url", url, "goto", "41.5243", "-70.671", "5", "--speed", "1.2")
+    assert code == 0, err
+    assert out.strip() == "going to 41.5243000, -70.6710000 at 5 m"
+    m = fake_vehicle.goto
+    assert (m.frame, m.x, m.y, m.z) == (6, 415243000, -706710000, -5.0), m
+    assert (m.param1, m.param2, m.param3) == pytest.approx((1.2, 0.0, 0.0)), m  # float32
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (("goto", "95", "0", "5"), "goto: lat/lon 95, 0 outside +-90 / +-180 deg"),
+    (("goto", "41", "-70", "-1"), "goto: depth_m must be >= 0 (positive down), got -1"),
+])  # fmt: skip
+def test_goto_refuses_a_bad_point_in_one_line(url, capsys, argv, message):
+    code, _, err = run(capsys, "--url", url, *argv)
+    assert code == 1
+    assert err.strip() == f"remus-ground: error: {message}", err

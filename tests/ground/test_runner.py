@@ -14,6 +14,8 @@ import pytest
 from ground.commands import ACKED, Confirmation
 from ground.runner import Runner, summary_table
 from ground.scenario import parse
+from ground.spawn import spawn_sitl
+from ground.vehicle import M_PER_DEG
 from sitl.recording import SERIES
 from tests.ground.test_cli import ROOT
 from tests.sitl.rrd_read import read_column, read_scalars
@@ -169,3 +171,34 @@ def test_a_long_wait_for_a_step_says_how_far_it_is_on_progress_only(tmp_path):
     ]
     assert out_told.getvalue() == out_quiet.getvalue(), "want the same lines on out either way"
     assert "ok   arm" in out_told.getvalue()
+
+
+GOTO_NORTH_M = 40.0
+GOTO_DEPTH_M = 3.0
+
+
+@pytest.mark.integration
+def test_a_goto_step_flies_to_the_point_north_of_home(tmp_path):
+    plan = parse({"scenario": {"name": "goto"}, "step": [
+        {"at_s": 0.0, "arm": True, "mode": "GUIDED", "speed_m_s": 1.5,
+         "goto": {"north_m": GOTO_NORTH_M, "east_m": 0.0, "depth_m": GOTO_DEPTH_M},
+         "expect": [{"field": "wp_dist_m", "near": GOTO_NORTH_M, "tol": 2.0, "within_s": 1.0},
+                    {"field": "depth_target_m", "near": GOTO_DEPTH_M, "tol": 0.01,
+                     "within_s": 1.0}]},
+        {"at_s": 2.0, "expect": [{"field": "wp_dist_m", "below": 25.0, "within_s": 40.0}]},
+    ]}, tmp_path / "goto.toml")  # fmt: skip
+    sim = spawn_sitl(lockstep=True)
+    try:
+        home = sim.vehicle.request_message(242)  # HOME_POSITION
+        out = io.StringIO()
+        report = Runner(sim.vehicle, plan, out=out).run()
+        tel = sim.vehicle.telemetry
+    finally:
+        sim.stop()
+    assert report.passed, out.getvalue()
+    assert "goto 40 m N, 0 m E of home at 3 m" in out.getvalue(), out.getvalue()
+    want_lat = home.latitude * 1e-7 + GOTO_NORTH_M / M_PER_DEG
+    assert tel.target_lat_deg == pytest.approx(want_lat, abs=2e-7), (
+        f"want the point {GOTO_NORTH_M} m north of home echoed got {tel.target_lat_deg}"
+    )
+    assert tel.target_lon_deg == pytest.approx(home.longitude * 1e-7, abs=2e-7)

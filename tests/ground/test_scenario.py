@@ -7,7 +7,7 @@ import pytest
 
 from ground.conditions import Below, Near, NearAngle
 from ground.errors import ScenarioError
-from ground.scenario import load
+from ground.scenario import load, parse
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -137,3 +137,38 @@ def test_toml_syntax_and_missing_file(tmp_path):
         load(write(tmp_path, "[scenario\nname="))
     with pytest.raises(ScenarioError, match=r"nope\.toml: No such file"):
         load(tmp_path / "nope.toml")
+
+
+def _goto_plan(goto: dict) -> dict:
+    return {"scenario": {"name": "g"}, "step": [{"at_s": 0.0, "goto": goto}]}
+
+
+def test_goto_of_home_and_at_lat_lon(tmp_path):
+    plan = parse(_goto_plan({"north_m": 40, "east_m": -5, "depth_m": 3, "radius_m": 20}),
+                 tmp_path / "g.toml")  # fmt: skip
+    ((key, goto),) = plan.steps[0].actions
+    assert key == "goto"
+    assert (goto.point, goto.of_home, goto.depth_m, goto.radius_m) == ((40.0, -5.0), True, 3.0,
+                                                                       20.0)  # fmt: skip
+    assert goto.describe() == "goto 40 m N, -5 m E of home at 3 m"
+    plan = parse(_goto_plan({"lat_deg": 33.8, "lon_deg": -118.4, "depth_m": 0, "speed_m_s": 1}),
+                 tmp_path / "g.toml")  # fmt: skip
+    ((_, goto),) = plan.steps[0].actions
+    assert (goto.point, goto.of_home, goto.speed_m_s) == ((33.8, -118.4), False, 1.0)
+
+
+@pytest.mark.parametrize(("goto", "message"), [
+    ({"north_m": 1, "east_m": 1}, r"step\[0\]\.goto\.depth_m: required"),
+    ({"north_m": 1, "depth_m": 1}, r"step\[0\]\.goto: want lat_deg and lon_deg, or north_m"),
+    ({"north_m": 1, "east_m": 1, "lat_deg": 1, "lon_deg": 1, "depth_m": 1},
+     r"step\[0\]\.goto: want lat_deg and lon_deg, or north_m"),
+    ({"lat_deg": 91, "lon_deg": 1, "depth_m": 1}, r"step\[0\]\.goto: lat/lon outside"),
+    ({"north_m": 1, "east_m": 1, "depth_m": -1}, r"step\[0\]\.goto\.depth_m: want >= 0"),
+    ({"north_m": 1, "east_m": 1, "depth_m": 1, "speed_m_s": 0},
+     r"step\[0\]\.goto\.speed_m_s: want > 0"),
+    ({"north_m": "x", "east_m": 1, "depth_m": 1}, r"step\[0\]\.goto\.north_m: want a finite"),
+    ({"north": 1, "east_m": 1, "depth_m": 1}, r"step\[0\]\.goto\.north: unknown key"),
+])  # fmt: skip
+def test_goto_errors_name_the_key_path(tmp_path, goto, message):
+    with pytest.raises(ScenarioError, match=message):
+        parse(_goto_plan(goto), tmp_path / "g.toml")
