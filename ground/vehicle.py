@@ -197,7 +197,10 @@ class Vehicle(Connection):
         """Go to a point at a depth in GUIDED (MAV_CMD_DO_REPOSITION, as QGC's "go to location").
 
         remus-sitl flies there by LOS guidance and circles it (``radius_m``, default 15 m):
-        a torpedo cannot hover. Watch ``wp_dist_m`` for the distance left.
+        a torpedo cannot hover. Watch ``wp_dist_m`` for the distance left. On a vehicle that
+        echoes its targets the point is confirmed by POSITION_TARGET_GLOBAL_INT, and
+        NAV_CONTROLLER_OUTPUT is asked for too, so ``telemetry`` (and the next wait) starts
+        from the new ``wp_dist_m``, not from the 0 of before the goto.
 
         Args:
             lat_deg: Latitude of the point (deg).
@@ -206,9 +209,21 @@ class Vehicle(Connection):
             speed_m_s: Speed through the water on the way (m/s); None keeps the one in force.
             radius_m: Radius of the circle there (m); None is the vehicle's default.
         """
-        commands.goto(self._ctx(), lat_deg, lon_deg, depth_m, speed_m_s=speed_m_s,
-                      radius_m=radius_m)  # fmt: skip
-        return ACKED
+        ctx = self._ctx()
+        commands.goto(ctx, lat_deg, lon_deg, depth_m, speed_m_s=speed_m_s, radius_m=radius_m)
+        if not self.echoes_setpoints:
+            return ACKED
+        echo = commands.request_message(ctx, ML.MAVLINK_MSG_ID_POSITION_TARGET_GLOBAL_INT)
+        want = (round(lat_deg * 1e7), round(lon_deg * 1e7))
+        if (
+            echo.type_mask & 0x3
+            or abs(echo.lat_int - want[0]) > 1
+            or abs(echo.lon_int - want[1]) > 1
+        ):
+            raise WaitTimeout(f"goto accepted but the echo shows another point: "
+                              f"{echo.lat_int * 1e-7:.7f}, {echo.lon_int * 1e-7:.7f}")  # fmt: skip
+        commands.request_message(ctx, ML.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT)
+        return Confirmation(confirmed=True, by="POSITION_TARGET_GLOBAL_INT")
 
     def goto_offset(
         self, north_m: float, east_m: float, depth_m: float, *,

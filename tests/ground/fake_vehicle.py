@@ -165,6 +165,11 @@ class FakeVehicle:
 
     def _echo(self, msgid: int) -> Any | None:
         tg = self.targets
+        if msgid == 87 and self.goto is not None:  # x/y valid: the goto's point
+            g = self.goto
+            return ML.MAVLink_position_target_global_int_message(
+                self.ms, 6, 0x0DF8, g.x, g.y, g.z, 0, 0, 0, 0, 0, 0, 0, 0
+            )
         if msgid == 87 and "depth" in tg:
             return ML.MAVLink_position_target_global_int_message(
                 self.ms, 6, 0x0DFB, 0, 0, -tg["depth"], 0, 0, 0, 0, 0, 0, 0, 0
@@ -195,6 +200,8 @@ class FakeVehicle:
             return acc, self._heartbeat_msg()
         if msgid in (2, 30, 33):  # SYSTEM_TIME, ATTITUDE, GLOBAL_POSITION_INT
             return acc, self._fast_msgs()[(2, 30, 33).index(msgid)]
+        if msgid == 62:
+            return acc, self._nav_controller_output()
         if msgid in (83, 85, 87):
             if self.flavour == "ardusub":  # GCS_MAVLINK_Sub never sends these
                 return acc, None

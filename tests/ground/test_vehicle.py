@@ -9,6 +9,7 @@ import pytest
 
 from ground.conditions import Near, NearAngle
 from ground.errors import CommandDenied, ConnectError, WaitTimeout
+from ground.spawn import spawn_sitl
 from ground.vehicle import REMUS_MAX_RPM, Vehicle
 from tests.ground.fake_vehicle import FakeVehicle
 
@@ -214,3 +215,22 @@ def test_a_break_after_the_budget_fails_and_says_when_it_was_lost(fake):
         WaitTimeout, match=r"want depth_m 10 \(± 0\.2\) got .* at t=.* \(held from t="
     ):
         vehicle.wait_until(depth_m=Near(10.0, tol=0.2), timeout_s=4.0, hold_s=5.0)
+
+
+@pytest.mark.integration
+def test_goto_is_confirmed_by_its_echo_and_telemetry_starts_from_the_new_distance():
+    sim = spawn_sitl(lockstep=True)
+    try:
+        v = sim.vehicle
+        v.arm()
+        v.set_mode("GUIDED")
+        assert v.telemetry.wp_dist_m in (None, 0.0), "want no distance before a goto"
+        done = v.goto_offset(40.0, 0.0, 3.0)
+        tel = v.telemetry
+    finally:
+        sim.stop()
+    assert done.confirmed, done
+    assert done.by == "POSITION_TARGET_GLOBAL_INT"
+    assert tel.wp_dist_m == pytest.approx(40.0, abs=2.0), (
+        f"want 40 (± 2) m to go right after the goto got {tel.wp_dist_m} at t={tel.time_boot_s} s"
+    )
