@@ -273,11 +273,13 @@ def _command(args: argparse.Namespace) -> int:
             what = fmt.format(args.value)
             print(f"{what} accepted" if done.confirmed else f"{what} {done}")
         elif cmd == "goto":
-            go = vehicle.goto_offset if args.of_home else vehicle.goto
-            go(args.a, args.b, args.depth, speed_m_s=args.speed, radius_m=args.radius)
-            where = (f"{args.a:g} m N, {args.b:g} m E of home" if args.of_home
-                     else f"{args.a:.7f}, {args.b:.7f}")  # fmt: skip
-            print(f"going to {where} at {args.depth:g} m")
+            from ground.runner import fly_to
+            from ground.scenario import Goto
+
+            goto = Goto(point=(args.a, args.b), of_home=args.of_home, depth_m=args.depth,
+                        speed_m_s=args.speed, radius_m=args.radius)  # fmt: skip
+            done = fly_to(vehicle, goto)
+            print(f"{goto.describe()} {'accepted' if done.confirmed else done}")
         elif cmd == "param" and args.param_command == "get":
             print(f"{args.name} = {vehicle.get_param(args.name):g}")
         elif cmd == "param":

@@ -275,16 +275,28 @@ def goto(
     """
     lat, lon = finite(lat_deg, "lat_deg"), finite(lon_deg, "lon_deg")
     depth = finite(depth_m, "depth_m")
-    if not (abs(lat) <= 90.0 and abs(lon) <= 180.0):
-        raise ValueError(f"goto: lat/lon {lat:g}, {lon:g} outside +-90 / +-180 deg")
-    if depth < 0.0:
-        raise ValueError(f"goto: depth_m must be >= 0 (positive down), got {depth:g}")
-    speed = -1.0 if speed_m_s is None else finite(speed_m_s, "speed_m_s")
-    radius = 0.0 if radius_m is None else finite(radius_m, "radius_m")
-    if speed_m_s is not None and speed <= 0.0:
-        raise ValueError(f"goto: speed_m_s must be > 0, got {speed:g}")
-    if radius < 0.0:
-        raise ValueError(f"goto: radius_m must be >= 0, got {radius:g}")
+    problem = goto_problem(depth_m=depth, lat_lon=(lat, lon), speed_m_s=speed_m_s,
+                           radius_m=radius_m)  # fmt: skip
+    if problem is not None:
+        raise ValueError(f"goto: {problem}")
+    speed = -1.0 if speed_m_s is None else float(speed_m_s)
+    radius = 0.0 if radius_m is None else float(radius_m)
     at = Position(ML.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, round(lat * 1e7), round(lon * 1e7), -depth)
     command_long(ctx, ML.MAV_CMD_DO_REPOSITION, (speed, 0.0, radius, math.nan), at=at,
                  what=f"goto {lat:.7f}, {lon:.7f} at {depth:g} m")  # fmt: skip
+
+
+def goto_problem(
+    *, depth_m: float, lat_lon: tuple[float, float] | None = None,
+    speed_m_s: float | None = None, radius_m: float | None = None,
+) -> str | None:  # fmt: skip
+    """What is wrong with a goto's values (finite numbers), or None: one rule for all callers."""
+    if lat_lon is not None and not (abs(lat_lon[0]) <= 90.0 and abs(lat_lon[1]) <= 180.0):
+        return f"lat/lon {lat_lon[0]:g}, {lat_lon[1]:g} outside +-90 / +-180 deg"
+    if depth_m < 0.0:
+        return f"depth_m must be >= 0 (positive down), got {depth_m:g}"
+    if speed_m_s is not None and not (math.isfinite(speed_m_s) and speed_m_s > 0.0):
+        return f"speed_m_s must be > 0, got {speed_m_s:g}"
+    if radius_m is not None and not (math.isfinite(radius_m) and radius_m >= 0.0):
+        return f"radius_m must be >= 0, got {radius_m:g}"
+    return None

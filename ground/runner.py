@@ -78,14 +78,14 @@ def _apply(vehicle: Vehicle, key: str, value: Any) -> tuple[str, Confirmation | 
     if key == "mission_start":
         return "mission start", vehicle.start_mission() if value else None
     if key == "goto":
-        return value.describe(), _goto(vehicle, value)
+        return value.describe(), fly_to(vehicle, value)
     setter, text = setters[key]
     done = setter(value)
     return text.format(value), done if isinstance(done, Confirmation) else None
 
 
-def _goto(vehicle: Vehicle, goto: Goto) -> Confirmation:
-    """A step's goto, at lat/lon or north/east of home."""
+def fly_to(vehicle: Vehicle, goto: Goto) -> Confirmation:
+    """Send a goto (a scenario step's, or the CLI's): at lat/lon or north/east of home."""
     go = vehicle.goto_offset if goto.of_home else vehicle.goto
     return go(*goto.point, goto.depth_m, speed_m_s=goto.speed_m_s, radius_m=goto.radius_m)
 

@@ -45,6 +45,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ground.commands import goto_problem
 from ground.conditions import Above, Below, Condition, Equals, Near, NearAngle
 from ground.errors import MissionError, ScenarioError
 from ground.mission import load_file
@@ -192,16 +193,14 @@ def _goto(value: Any, where: str) -> Goto:
     geo, ned = {"lat_deg", "lon_deg"} & set(numbers), {"north_m", "east_m"} & set(numbers)
     if not ((len(geo) == 2 and not ned) or (len(ned) == 2 and not geo)):
         raise ScenarioError(f"{where}: want lat_deg and lon_deg, or north_m and east_m (of home)")
-    if geo and not (abs(numbers["lat_deg"]) <= 90.0 and abs(numbers["lon_deg"]) <= 180.0):
-        raise ScenarioError(f"{where}: lat/lon outside +-90 / +-180 deg")
-    for key, low in (("depth_m", 0.0), ("radius_m", 0.0)):
-        if key in numbers and numbers[key] < low:
-            raise ScenarioError(f"{where}.{key}: want >= 0, got {numbers[key]:g}")
-    if "speed_m_s" in numbers and numbers["speed_m_s"] <= 0.0:
-        raise ScenarioError(f"{where}.speed_m_s: want > 0, got {numbers['speed_m_s']:g}")
     a, b = ("north_m", "east_m") if ned else ("lat_deg", "lon_deg")
-    return Goto(point=(numbers[a], numbers[b]), of_home=bool(ned), depth_m=numbers["depth_m"],
+    goto = Goto(point=(numbers[a], numbers[b]), of_home=bool(ned), depth_m=numbers["depth_m"],
                 speed_m_s=numbers.get("speed_m_s"), radius_m=numbers.get("radius_m"))  # fmt: skip
+    problem = goto_problem(depth_m=goto.depth_m, lat_lon=None if ned else goto.point,
+                           speed_m_s=goto.speed_m_s, radius_m=goto.radius_m)  # fmt: skip
+    if problem is not None:
+        raise ScenarioError(f"{where}: {problem}")
+    return goto
 
 
 def _action(key: str, value: Any, where: str, base: Path) -> Any:

@@ -170,7 +170,7 @@ def test_goto_sends_do_reposition_and_says_where(url, capsys, fake_vehicle):
     assert run(capsys, "--url", url, "mode", "guided")[0] == 0
     code, out, err = run(capsys, "--url", url, "goto", "41.5243", "-70.671", "5", "--speed", "1.2")
     assert code == 0, err
-    assert out.strip() == "going to 41.5243000, -70.6710000 at 5 m"
+    assert out.strip() == "goto 41.5243000, -70.6710000 at 5 m accepted"
     m = fake_vehicle.goto
     assert (m.frame, m.x, m.y, m.z) == (6, 415243000, -706710000, -5.0), m
     assert (m.param1, m.param2, m.param3) == pytest.approx((1.2, 0.0, 0.0)), m  # float32
