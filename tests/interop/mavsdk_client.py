@@ -24,7 +24,7 @@ from mavsdk.plugins.action import Action
 from mavsdk.plugins.info import Info
 from mavsdk.plugins.mavlink_direct import MavlinkDirect, MavlinkMessage
 from mavsdk.plugins.mission_raw import MissionItem, MissionRaw
-from mavsdk.plugins.offboard import Offboard, VelocityNedYaw
+from mavsdk.plugins.offboard import Offboard, PositionNedYaw, VelocityNedYaw
 from mavsdk.plugins.param import Param
 from mavsdk.plugins.telemetry import Telemetry
 
@@ -36,6 +36,8 @@ DIVE_TIMEOUT_S = 60.0
 #: Offboard's velocity stream (wall s): 32 s of simulated time at the tests' speed-up of 4,
 #: twice what the turn onto the course takes.
 VELOCITY_STREAM_S = 8.0
+#: Offboard's position NED: a point this far north of the vehicle (m).
+POSITION_NORTH_M = 40.0
 #: ArduSub mode numbers (DO_SET_MODE param2).
 ALT_HOLD, GUIDED, STABILIZE, MANUAL = 2, 4, 0, 19
 
@@ -273,6 +275,26 @@ class Client:
         return {"heading_deg": heading[-1], "east_m_s": vel.east_m_s, "north_m_s": vel.north_m_s,
                 "texts": self.texts[n0:]}  # fmt: skip
 
+    def position(self, north_m: float, depth_m: float, stream_s: float) -> dict[str, Any]:
+        """Offboard's position NED: ``north_m`` north of where the vehicle is, for ``stream_s``.
+
+        The same point every 0.25 s (a client streaming it); the distance left at the start
+        and the end, and the vehicle's texts.
+        """
+        n0 = len(self.texts)
+        here = self.tel.position_velocity_ned().position
+        goal_n, goal_e = here.north_m + north_m, here.east_m
+
+        def left() -> float:
+            p = self.tel.position_velocity_ned().position
+            return math.hypot(p.north_m - goal_n, p.east_m - goal_e)
+
+        start, end = left(), time.monotonic() + stream_s
+        while time.monotonic() < end:
+            self.offboard.set_position_ned(PositionNedYaw(goal_n, goal_e, depth_m, 0.0))
+            time.sleep(0.25)
+        return {"start_m": start, "end_m": left(), "texts": self.texts[n0:]}
+
     def set_mode(self, mode: int) -> dict[str, Any]:
         ack_fields = self.command_long(176, 1, mode)
         n0 = len(self.modes)
@@ -311,6 +333,7 @@ def main() -> int:
     run_step("dive", lambda: c.dive(args.depth, args.speed))
     run_step("telemetry_submerged", c.telemetry)
     run_step("velocity", lambda: c.velocity(args.speed, VELOCITY_STREAM_S))
+    run_step("position", lambda: c.position(POSITION_NORTH_M, args.depth, VELOCITY_STREAM_S))
     run_step(f"mode_{STABILIZE}", lambda: c.set_mode(STABILIZE))
     run_step("disarm", lambda: c.arm(False))
     run_step("mode_seen", lambda: {"modes": sorted(set(c.modes))})

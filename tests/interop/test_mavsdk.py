@@ -32,6 +32,9 @@ HEADING_TOL_DEG = 1.0
 COURSE_TOL_DEG = 3.0
 SPEED_M_S = 1.5  # the client's --speed default: the dive's, then the velocity's
 SPEED_TOL_M_S = 0.3
+#: In the 32 simulated seconds of the stream, starting across the course: a turn, then about
+#: 1.5 m/s toward the point.
+MIN_CLOSED_M = 10.0
 LEVEL_TOL_DEG = 3.0
 HOME_TOL_DEG = 1e-6
 GCS_IDS = (245, 190)  # MAVSDK's own sysid/compid: replies must be addressed to them
@@ -150,3 +153,15 @@ def test_offboard_velocity_ned_steers_the_course_without_warnings(run: JsonRun) 
     assert not [t for t in got["texts"] if "ignored" in t], (
         f"want the yaw on its course taken without a warning got {got['texts']}"
     )
+
+
+@pytest.mark.timeout(TEST_BOUND_S)
+def test_offboard_position_ned_is_a_goto_there(run: JsonRun) -> None:
+    got = run.step("position")
+    assert "error" not in got, got
+    closed = got["start_m"] - got["end_m"]
+    assert closed > MIN_CLOSED_M, (
+        f"want the vehicle > {MIN_CLOSED_M} m closer to the point after the stream got {got}"
+    )
+    assert any(t.startswith("Going to ") for t in got["texts"]), got["texts"]
+    assert not [t for t in got["texts"] if "ignored" in t], got["texts"]
