@@ -61,28 +61,33 @@ def _yaw_fields(msg: Any, notes: list[str]) -> dict[str, float]:
     return out
 
 
+def _pair_used(mask: int, pair: tuple[int, int], kind: str, names: str, notes: list[str]) -> bool:
+    """Whether both ignore bits of a horizontal pair say "use"; one alone is noted.
+
+    A point or a velocity needs both axes: ``kind`` ("position") names what is ignored then,
+    ``names`` the pair's bits.
+    """
+    first, second = (bool(mask & bit) for bit in pair)
+    if first != second:
+        notes.append(f"{kind} ignored: type_mask 0x{mask:04X} has only one of {names} set")
+    return not first and not second
+
+
 def _xy_used(mask: int, notes: list[str]) -> bool:
     """Whether the X and Y bits both say "use" (one alone is noted: a goal needs both)."""
-    if mask & X_IGNORE and mask & Y_IGNORE:
-        return False
-    if mask & X_IGNORE or mask & Y_IGNORE:
-        notes.append(f"position ignored: type_mask 0x{mask:04X} has only one of X_IGNORE and "
-                     "Y_IGNORE (bits 0, 1) set")  # fmt: skip
-        return False
-    return True
+    return _pair_used(mask, (X_IGNORE, Y_IGNORE), "position", "X_IGNORE and Y_IGNORE (bits 0, 1)",
+                      notes)  # fmt: skip
 
 
 def _ned_velocity(msg: Any, notes: list[str]) -> dict[str, Any]:
     """The NED velocity of a SET_POSITION_TARGET_* (vx, vy m/s) as ``velocity``; vz noted."""
     mask, out = msg.type_mask, {}
-    if not mask & VX_IGNORE and not mask & VY_IGNORE:
+    if _pair_used(mask, (VX_IGNORE, VY_IGNORE), "velocity", "VX_IGNORE and VY_IGNORE (bits 3, 4)",
+                  notes):  # fmt: skip
         if _finite(msg.vx, msg.vy):
             out["velocity"] = (float(msg.vx), float(msg.vy))
         else:
             notes.append("vx/vy is not finite")
-    elif bool(mask & VX_IGNORE) != bool(mask & VY_IGNORE):
-        notes.append(f"velocity ignored: type_mask 0x{mask:04X} has only one of VX_IGNORE and "
-                     "VY_IGNORE (bits 3, 4) set")  # fmt: skip
     if not mask & VZ_IGNORE and msg.vz != 0.0:
         notes.append("vz ignored (set a depth instead)")
     return out

@@ -310,13 +310,14 @@ class Dispatcher:
         """
         if not self.for_us(msg, component=False):
             return
-        o = self.sim.origin
-        if (msg.latitude, msg.longitude) != (round(o.lat_deg * 1e7), round(o.lon_deg * 1e7)):
+        origin = self.message_now(mavlink.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN)
+        if (msg.latitude, msg.longitude) != (origin.latitude, origin.longitude):
+            o = self.sim.origin
             self.sim.notify(f"SET_GPS_GLOBAL_ORIGIN refused: the origin is fixed at start "
                             f"({o.lat_deg:.7f}, {o.lon_deg:.7f}; --home)", Severity.WARNING,
                             key="set-origin")  # fmt: skip
             self._flush()
-        self.links.broadcast(self.message_now(mavlink.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN))
+        self.links.broadcast(origin)
 
     def _timesync(self, link: Link, msg: Any) -> None:
         """TIMESYNC request (tc1 = 0): answer with the simulated clock (ns)."""
