@@ -5,8 +5,9 @@ the depth/heading/speed loops and the items reached during the step. It never im
 ``sitl.mavlink.mission_items`` converts MAVLink items into the dataclasses of
 ``autopilot.mission_items`` (item 0 is always ``Home``).
 
-The item types and their semantics (Waypoint, Loiter, ChangeSpeed, ChangeHeading, Surface)
-are documented in ``autopilot.mission_items`` and re-exported here.
+The item types and their semantics (Waypoint, Loiter, ChangeSpeed, ChangeHeading, Surface,
+ReturnHome, Delay, Condition, Jump, SetHome) are documented in ``autopilot.mission_items`` and
+re-exported here.
 
 Waypoint legs are flown with integral LOS (``autopilot.guidance``), so a steady cross-current
 is compensated by a crab angle instead of a standing cross-track error. The integral state
@@ -41,9 +42,14 @@ from autopilot.mission_items import (
     NAV_ITEMS,
     ChangeHeading,
     ChangeSpeed,
+    Condition,
+    Delay,
     Home,
+    Jump,
     Loiter,
     MissionItem,
+    ReturnHome,
+    SetHome,
     Surface,
     Waypoint,
 )
@@ -53,15 +59,20 @@ __all__ = [
     "NAV_ITEMS",
     "ChangeHeading",
     "ChangeSpeed",
+    "Condition",
+    "Delay",
     "ExecutorParams",
     "ExecutorState",
     "ExecutorStep",
     "Home",
+    "Jump",
     "Loiter",
     "MissionItem",
     "MissionReference",
     "NavInput",
     "Reached",
+    "ReturnHome",
+    "SetHome",
     "Surface",
     "Waypoint",
     "nav_from_state",
@@ -125,6 +136,9 @@ class ExecutorState:
 
     ``y_int`` is the integral-LOS state (m) for a leg of path angle ``y_int_angle`` (rad, None
     before the first leg); ``t_prev_s`` the time of the previous executor step (s).
+    ``jumps`` counts the jumps taken so far (DO_JUMP seq, times); ``gate`` is the condition
+    whose items wait while navigation item ``gate_nav`` is flown, since ``gate_start_s``;
+    ``delay_center`` the circle of a delay in progress (it began at ``loiter_start_s``).
     """
 
     current: int
@@ -140,6 +154,11 @@ class ExecutorState:
     y_int: float = 0.0
     y_int_angle: float | None = None
     t_prev_s: float | None = None
+    jumps: tuple[tuple[int, int], ...] = ()
+    gate: int | None = None
+    gate_nav: int = 0
+    gate_start_s: float = 0.0
+    delay_center: Point | None = None
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -174,11 +193,17 @@ class MissionReference:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class ExecutorStep:
-    """Result of ``step``: the next state, the references and the items reached (in order)."""
+    """Result of ``step``: the next state, the references and the items reached (in order).
+
+    ``home``: where a DO_SET_HOME of this step puts home (NED, m), None without one; ``notes``:
+    what the vehicle says of the items begun (a delay's length, as ArduSub says it).
+    """
 
     state: ExecutorState
     reference: MissionReference
     reached: tuple[Reached, ...] = ()
+    home: Point | None = None
+    notes: tuple[str, ...] = ()
 
 
 def start(
@@ -210,6 +235,8 @@ def set_current(
         hold_depth=nav.depth,
         hold_heading=nav.heading,
         is_complete=first >= len(items),
+        gate=None,
+        delay_center=None,
     )
 
 
@@ -234,29 +261,61 @@ def step(
         The next state, the references and the items reached in this step (in order).
     """
     reached: list[Reached] = []
-    for _ in range(len(items) + 1):  # bounded: each pass completes at most one item
+    home: Point | None = None
+    notes: list[str] = []
+    taken: set[int] = set()  # the jumps taken in this step
+
+    def result(state: ExecutorState, reference: MissionReference) -> ExecutorStep:
+        return ExecutorStep(state=replace(state, t_prev_s=t_s), reference=reference,
+                            reached=tuple(reached), home=home, notes=tuple(notes))  # fmt: skip
+
+    # Each pass completes at most one item or takes one jump, each jump once a step: bounded.
+    passes = (len(items) + 1) * (1 + sum(isinstance(item, Jump) for item in items))
+    for _ in range(passes):
         if state.is_complete or state.current >= len(items):
-            state = replace(state, is_complete=True, t_prev_s=t_s)
-            return ExecutorStep(
-                state=state, reference=_finished(state, nav, params), reached=tuple(reached)
-            )
+            state = replace(state, is_complete=True)
+            return result(state, _finished(state, nav, params))
         item = items[state.current]
-        out = _item_step(state, item, nav=nav, t_s=t_s, params=params)
+        if isinstance(item, Jump):
+            if state.current in taken:  # round a loop with nothing flown: on at the next step
+                return result(state, _holding(state))
+            taken.add(state.current)
+            state = _jump(state, item)
+            continue
+        out = _item_step(state, item, items=items, nav=nav, t_s=t_s, params=params)
         reached.extend(out.reached)
-        if out.state.current == state.current and not out.state.is_complete:
-            done = replace(out.state, t_prev_s=t_s)
-            return ExecutorStep(state=done, reference=out.reference, reached=tuple(reached))
-        state = out.state
+        notes.extend(out.notes)
+        home = out.home if out.home is not None else home
+        nxt = out.state
+        if nxt.gate is not None and nxt.current != nxt.gate_nav:  # its navigation item is over
+            nxt = replace(nxt, gate=None)
+        if nxt.current == state.current and not nxt.is_complete:
+            if nxt.gate is not None and _gate_opens(nxt, items, out.reference, t_s):
+                state = replace(nxt, current=nxt.gate + 1, gate=None)  # the waiting items now
+                continue
+            return result(nxt, out.reference)
+        state = nxt
     raise AssertionError("mission executor did not settle")  # unreachable by construction
 
 
 def _item_step(
-    state: ExecutorState, item: MissionItem, *, nav: NavInput, t_s: float, params: ExecutorParams
-) -> ExecutorStep:
+    state: ExecutorState, item: MissionItem, *, items: Sequence[MissionItem], nav: NavInput,
+    t_s: float, params: ExecutorParams,
+) -> ExecutorStep:  # fmt: skip
     if isinstance(item, Waypoint):
         return _waypoint(state, item, nav=nav, t_s=t_s, params=params)
+    if isinstance(item, ReturnHome):
+        home = items[0]
+        at = home.position if isinstance(home, Home) else nav.position
+        here = Waypoint(position=at, depth=state.hold_depth)
+        return _waypoint(state, here, nav=nav, t_s=t_s, params=params)
     if isinstance(item, Loiter):
         return _loiter(state, item, nav=nav, t_s=t_s, params=params)
+    if isinstance(item, Delay):
+        return _delay(state, item, nav=nav, t_s=t_s, params=params)
+    if isinstance(item, Condition):
+        return _condition(state, items=items, nav=nav, t_s=t_s, params=params)
+    new_home = None
     if isinstance(item, ChangeSpeed):
         speed = state.speed_m_s if item.speed_m_s is None else item.speed_m_s
         speed = params.cruise_speed_m_s if item.is_reset else speed
@@ -269,9 +328,91 @@ def _item_step(
             done = replace(state, is_complete=True)
             return ExecutorStep(state=done, reference=ref, reached=(Reached(seq=state.current),))
         return ExecutorStep(state=state, reference=ref)
+    elif isinstance(item, SetHome):
+        new_home = item.location if item.location is not None else nav.position
     # Home and immediate do-items complete at once; ``step`` then runs the next item.
     nxt = replace(state, current=state.current + 1, hold_heading=nav.heading)
+    return ExecutorStep(state=nxt, reference=_finished(nxt, nav, params), home=new_home)
+
+
+def _holding(state: ExecutorState) -> MissionReference:
+    """Hold the depth, heading and speed (nothing to fly in this step)."""
+    return MissionReference(heading=state.hold_heading, depth=state.hold_depth,
+                            speed=state.speed_m_s)  # fmt: skip
+
+
+def _jump(state: ExecutorState, item: Jump) -> ExecutorState:
+    """DO_JUMP at ``state.current``: to its target while it has repeats left, else past it."""
+    seq = state.current
+    counts = dict(state.jumps)
+    done = counts.get(seq, 0)
+    if 0 <= item.repeat <= done:
+        return replace(state, current=seq + 1)
+    counts[seq] = done + 1
+    return replace(state, current=item.target, jumps=tuple(sorted(counts.items())),
+                   gate=None, loiter_start_s=None, delay_center=None,
+                   heading_target=None)  # fmt: skip
+
+
+def _next_nav(items: Sequence[MissionItem], start: int) -> int:
+    """The first navigation item from ``start`` (``len(items)``: none)."""
+    return next((i for i in range(start, len(items)) if isinstance(items[i], NAV_ITEMS)),
+                len(items))  # fmt: skip
+
+
+def _condition(
+    state: ExecutorState, *, items: Sequence[MissionItem], nav: NavInput, t_s: float,
+    params: ExecutorParams,
+) -> ExecutorStep:  # fmt: skip
+    """A condition: on to the next navigation item, the items before it waiting for it."""
+    seq = state.current
+    at = _next_nav(items, seq + 1)
+    if at == seq + 1:  # nothing waits for it
+        nxt = replace(state, current=at)
+    else:
+        nxt = replace(state, current=at, gate=seq, gate_nav=at, gate_start_s=t_s)
     return ExecutorStep(state=nxt, reference=_finished(nxt, nav, params))
+
+
+def _gate_opens(
+    state: ExecutorState, items: Sequence[MissionItem], ref: MissionReference, t_s: float
+) -> bool:
+    """Whether the condition ``state.gate`` is met now (ArduSub's strict comparisons)."""
+    cond = items[state.gate] if state.gate is not None else None
+    if not isinstance(cond, Condition):
+        return True
+    if cond.seconds is not None:
+        return t_s - state.gate_start_s > cond.seconds
+    return cond.distance_m is not None and ref.wp_dist < cond.distance_m
+
+
+def _delay(
+    state: ExecutorState, item: Delay, *, nav: NavInput, t_s: float, params: ExecutorParams
+) -> ExecutorStep:
+    """NAV_DELAY: circle from where it began (centre to starboard) until the time is up."""
+    radius = params.default_loiter_radius_m
+    notes: tuple[str, ...] = ()
+    center, begun = state.delay_center, state.loiter_start_s
+    if center is None or begun is None:
+        psi = nav.heading
+        center = Point(north=nav.north - radius * math.sin(psi),
+                       east=nav.east + radius * math.cos(psi))  # fmt: skip
+        begun = t_s
+        state = replace(state, delay_center=center, loiter_start_s=begun)
+        notes = (f"Delaying {item.seconds:g} s",)
+    circ = circle_heading(center, nav.position, radius_m=radius, clockwise=True,
+                          lookahead_m=params.lookahead_m)  # fmt: skip
+    ref = MissionReference(
+        heading=circ.heading, depth=state.hold_depth, speed=state.speed_m_s, target=center,
+        wp_dist=distance(nav.position, center), target_bearing=bearing(nav.position, center),
+        cross_track=circ.radial_error,
+    )  # fmt: skip
+    if t_s - begun <= item.seconds:
+        return ExecutorStep(state=state, reference=ref, notes=notes)
+    nxt = replace(state, current=state.current + 1, leg_start=nav.position, loiter_start_s=None,
+                  delay_center=None, hold_heading=nav.heading)  # fmt: skip
+    return ExecutorStep(state=nxt, reference=ref, reached=(Reached(seq=state.current),),
+                        notes=notes)  # fmt: skip
 
 
 def _ilos(
@@ -379,8 +520,10 @@ def _loiter_progress(
     start_s = state.loiter_start_s if state.loiter_start_s is not None else t_s
     if item.turns is not None:
         is_done = swept >= 2.0 * math.pi * item.turns
-    else:
-        is_done = t_s - start_s >= (item.duration_s or 0.0)
+    elif item.duration_s is not None:
+        is_done = t_s - start_s >= item.duration_s
+    else:  # NAV_LOITER_UNLIM
+        is_done = False
     if not is_done:
         return state
     return replace(

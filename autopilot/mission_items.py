@@ -11,10 +11,24 @@ Item semantics (a torpedo cannot hover):
   radius, or passed the perpendicular plane; a pass is reported with ``is_missed``).
 * ``Loiter``: circle at depth. Reached (event) when the vehicle gets onto the circle (radial error
   within ``loiter_capture_m``); the item then completes after ``turns`` full turns or
-  ``duration_s`` seconds on the circle, as ArduPilot does.
+  ``duration_s`` seconds on the circle, as ArduPilot does, or never (NAV_LOITER_UNLIM: neither).
+* ``ReturnHome`` (NAV_RETURN_TO_LAUNCH): a waypoint at home (item 0, where home is when the item
+  is flown) at the depth held; the end of the mission then surfaces there. ArduSub climbs to
+  home's altitude, the surface, on the way; a torpedo cannot steer at the surface (this one,
+  0.04 m deep, makes 0.35 m/s and circles), so it comes back submerged.
+* ``Delay`` (NAV_DELAY): ``seconds`` circling where the delay starts (the circle's centre to
+  starboard, so the vehicle is on it at once) at the depth held; reached when the time is up.
 * ``ChangeSpeed``: immediate; sets the speed reference (or resets it to the cruise speed).
 * ``ChangeHeading`` (CONDITION_YAW): turns to the heading at the current target depth and
   completes once the heading error is within ``heading_tolerance_rad``.
+* ``Condition`` (CONDITION_DELAY, CONDITION_DISTANCE): as ArduPilot's mission library runs
+  conditions, the vehicle flies on to the next navigation item at once while the items between
+  the condition and it wait: they run when ``seconds`` have passed since the condition began,
+  or once the distance to that item's target is below ``distance_m``; if the navigation item
+  completes first they are skipped.
+* ``Jump`` (DO_JUMP): go on at item ``target``, ``repeat`` times (-1: for ever); then past it.
+  The counts start afresh when the mission starts again.
+* ``SetHome`` (DO_SET_HOME): home moves to ``location``, or to where the vehicle is (None).
 * ``Surface`` (NAV_LAND): depth reference 0 holding the current heading; reached when the depth
   is within ``surface_depth_m``. The mission is then complete.
 
@@ -47,9 +61,10 @@ class Waypoint:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Loiter:
-    """NAV_LOITER_TURNS (``turns``) or NAV_LOITER_TIME (``duration_s``): a circle at depth.
+    """NAV_LOITER_TURNS (``turns``), NAV_LOITER_TIME (``duration_s``): a circle at depth.
 
-    ``radius_m`` None = default radius. Exactly one of ``turns`` / ``duration_s`` is set.
+    ``radius_m`` None = default radius. At most one of ``turns`` / ``duration_s`` is set;
+    neither is NAV_LOITER_UNLIM (a circle with no end).
     """
 
     center: Point
@@ -82,5 +97,45 @@ class Surface:
     """NAV_LAND: surface where the vehicle is, holding heading."""
 
 
-MissionItem = Home | Waypoint | Loiter | ChangeSpeed | ChangeHeading | Surface
-NAV_ITEMS = (Waypoint, Loiter, Surface)
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ReturnHome:
+    """NAV_RETURN_TO_LAUNCH: to home (item 0) at the depth held."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Delay:
+    """NAV_DELAY: ``seconds`` circling where the delay starts."""
+
+    seconds: float
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Condition:
+    """CONDITION_DELAY (``seconds``) or CONDITION_DISTANCE (``distance_m``, to the next target).
+
+    Exactly one is set; the items after it, up to the next navigation item, wait for it.
+    """
+
+    seconds: float | None = None
+    distance_m: float | None = None
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Jump:
+    """DO_JUMP: on at item ``target``, ``repeat`` times (-1: for ever)."""
+
+    target: int
+    repeat: int
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SetHome:
+    """DO_SET_HOME: home to ``location`` (NED, m), or None: to where the vehicle is."""
+
+    location: Point | None = None
+
+
+MissionItem = (Home | Waypoint | Loiter | ChangeSpeed | ChangeHeading | Surface | ReturnHome
+               | Delay | Condition | Jump | SetHome)  # fmt: skip
+#: The navigation items (ArduPilot's "nav commands"): the others are done on the way.
+NAV_ITEMS = (Waypoint, Loiter, Surface, ReturnHome, Delay)

@@ -12,10 +12,15 @@ from autopilot.guidance import Point, los_heading
 from autopilot.mission_executor import (
     ChangeHeading,
     ChangeSpeed,
+    Condition,
+    Delay,
     ExecutorParams,
     Home,
+    Jump,
     Loiter,
     NavInput,
+    ReturnHome,
+    SetHome,
     Surface,
     Waypoint,
     nav_from_state,
@@ -205,6 +210,145 @@ def test_nav_from_state_takes_position_depth_heading():
     s = [0.0] * 15
     s[6], s[7], s[8], s[11] = 1.0, 2.0, 3.0, 0.5
     assert nav_from_state(s) == NavInput(north=1.0, east=2.0, depth=3.0, heading=0.5)
+
+
+def reached_seqs(log) -> list[int]:
+    return [r.seq for _, _, out in log for r in out.reached]
+
+
+def test_loiter_unlimited_never_ends():
+    items = (Home(position=p(0, 0)), Loiter(center=p(60, 0), depth=5.0, radius_m=15.0),
+             Surface())  # fmt: skip
+    log = run(items, t_end_s=400.0)
+    assert reached_seqs(log) == [1], "reached once, at the circle"
+    t_cap = next(t for t, _, out in log if out.reached)
+    assert all(out.state.current == 1 for t, _, out in log if t >= t_cap)
+    radial = [abs(math.hypot(nav.north - 60, nav.east) - 15.0) for t, nav, _ in log
+              if t >= t_cap + 10]  # fmt: skip
+    assert max(radial) < 1.0, f"want on the circle +- 1 m got {max(radial):.2f} m"
+    assert log[-1][0] == pytest.approx(400.0 - DT_S), "want it still circling at the end"
+
+
+def test_return_home_goes_to_home_where_it_is_submerged_then_surfaces():
+    items = (Home(position=p(20, 40)), Waypoint(position=p(80, 0), depth=6.0), ReturnHome())
+    log = run(items, t_end_s=400.0)
+    assert reached_seqs(log) == [1, 2]
+    t_home, nav = next((t, nav) for t, nav, out in log if any(r.seq == 2 for r in out.reached))
+    d = math.hypot(nav.north - 20, nav.east - 40)
+    assert d <= PARAMS.default_acceptance_m, f"want home within 5 m got {d:.1f} m at t={t_home}"
+    leg = [out.reference for _, _, out in log if out.state.current == 2]
+    assert {(r.target, r.depth) for r in leg} == {(p(20, 40), 6.0)}, "want the depth held"
+    t_end, nav_end, out_end = log[-1]
+    assert out_end.state.is_complete
+    assert nav_end.depth <= PARAMS.surface_depth_m, f"want surfaced at t={t_end}"
+
+
+def test_delay_circles_where_it_began_for_its_time():
+    items = (Home(position=p(0, 0)), Waypoint(position=p(60, 0), depth=5.0), Delay(seconds=40.0),
+             Waypoint(position=p(60, 200), depth=5.0))  # fmt: skip
+    log = run(items, t_end_s=300.0, nav=NavInput(north=0.0, east=0.0, depth=5.0, heading=0.0))
+    t1, at = next((t, nav) for t, nav, out in log if any(r.seq == 1 for r in out.reached))
+    notes = [(t, n) for t, _, out in log for n in out.notes]
+    assert notes == [(t1, "Delaying 40 s")], "want one note when the delay begins"
+    t2 = next(t for t, _, out in log if any(r.seq == 2 for r in out.reached))
+    assert t2 - t1 == pytest.approx(40.0 + DT_S, abs=1e-6), "want done the tick after 40 s"
+    centre = log[next(i for i, (t, _, _) in enumerate(log) if t == t1)][2].state.delay_center
+    want = p(at.north, at.east + PARAMS.default_loiter_radius_m)  # heading north: to starboard
+    assert (centre.north, centre.east) == pytest.approx((want.north, want.east), abs=0.5)
+    during = [nav for t, nav, _ in log if t1 <= t < t2]
+    worst = max(abs(math.hypot(n.north - centre.north, n.east - centre.east) - 15.0)
+                for n in during)  # fmt: skip
+    assert worst < 2.0, f"want on the delay's circle +- 2 m got {worst:.2f} m"
+    assert all(abs(n.depth - 5.0) < 1e-6 for n in during), "want the depth held"
+    assert reached_seqs(log)[:3] == [1, 2, 3]
+
+
+def test_condition_delay_holds_the_next_do_items_not_the_vehicle():
+    items = (Home(position=p(0, 0)), Waypoint(position=p(50, 0), depth=5.0),
+             Condition(seconds=10.0), ChangeSpeed(speed_m_s=1.0),
+             Waypoint(position=p(400, 0), depth=5.0))  # fmt: skip
+    log = run(items, t_end_s=120.0, nav=NavInput(north=0.0, east=0.0, depth=5.0, heading=0.0))
+    t1 = next(t for t, _, out in log if any(r.seq == 1 for r in out.reached))
+    after = [(t, out) for t, _, out in log if t >= t1]
+    assert {out.state.current for _, out in after} == {4}, "want the next waypoint flown at once"
+    slow = next(t for t, out in after if out.reference.speed == 1.0)
+    assert slow - t1 == pytest.approx(10.0 + DT_S, abs=1e-6), f"want 10 s after t={t1} got {slow}"
+    assert all(out.reference.speed == 1.5 for t, out in after if t < slow)
+    assert all(out.reference.target == p(400, 0) for _, out in after)
+
+
+def test_condition_items_are_skipped_when_their_nav_item_ends_first():
+    items = (
+        Home(position=p(0, 0)),
+        Condition(seconds=1000.0),
+        ChangeSpeed(speed_m_s=1.0),
+        Waypoint(position=p(40, 0), depth=5.0),
+        Waypoint(position=p(200, 0), depth=5.0),
+    )
+    log = run(items, t_end_s=80.0, nav=NavInput(north=0.0, east=0.0, depth=5.0, heading=0.0))
+    assert 3 in reached_seqs(log)
+    assert all(out.reference.speed == 1.5 for _, _, out in log), "want the speed never changed"
+    assert all(out.state.gate is None for _, _, out in log if out.state.current == 4)
+
+
+def test_condition_distance_opens_near_the_target():
+    items = (Home(position=p(0, 0)), Condition(distance_m=30.0), ChangeSpeed(speed_m_s=1.0),
+             Waypoint(position=p(150, 0), depth=5.0))  # fmt: skip
+    log = run(items, t_end_s=120.0, nav=NavInput(north=0.0, east=0.0, depth=5.0, heading=0.0))
+    first_slow = next(i for i, (_, _, out) in enumerate(log) if out.reference.speed == 1.0)
+    _, _, out = log[first_slow]
+    _, _, before = log[first_slow - 1]
+    assert out.reference.wp_dist < 30.0 <= before.reference.wp_dist, (
+        f"want the speed changed at the first wp_dist < 30 m, got {out.reference.wp_dist:.2f} m"
+    )
+
+
+def test_jump_repeats_then_goes_on_and_counts_restart_with_the_mission():
+    items = (
+        Home(position=p(0, 0)),
+        Waypoint(position=p(50, 0), depth=5.0),
+        Waypoint(position=p(50, 50), depth=5.0),
+        Jump(target=1, repeat=2),
+        Surface(),
+    )
+    log = run(items, t_end_s=900.0, nav=NavInput(north=0.0, east=0.0, depth=5.0, heading=0.0))
+    assert reached_seqs(log) == [1, 2, 1, 2, 1, 2, 4]
+    assert log[-1][2].state.jumps == ((3, 2),)
+    again = start(items, nav=log[-1][1], params=PARAMS)
+    assert again.jumps == (), "want the counts afresh when the mission starts again"
+
+
+def test_jump_for_ever_and_a_loop_with_nothing_to_fly():
+    items = (
+        Home(position=p(0, 0)),
+        Waypoint(position=p(50, 0), depth=5.0),
+        Waypoint(position=p(50, 50), depth=5.0),
+        Jump(target=1, repeat=-1),
+    )
+    log = run(items, t_end_s=900.0, nav=NavInput(north=0.0, east=0.0, depth=5.0, heading=0.0))
+    seqs = reached_seqs(log)
+    assert len(seqs) >= 8, f"want the square flown over and over, got {seqs}"
+    assert seqs == [1, 2] * (len(seqs) // 2) + [1] * (len(seqs) % 2)
+    assert not log[-1][2].state.is_complete
+    idle = (Home(position=p(0, 0)), ChangeSpeed(speed_m_s=1.0), Jump(target=1, repeat=-1))
+    nav = NavInput(north=5.0, east=0.0, depth=3.0, heading=0.5)
+    out = step(start(idle, nav=nav, params=PARAMS), items=idle, nav=nav, t_s=0.0, params=PARAMS)
+    assert not out.state.is_complete
+    ref = out.reference
+    assert (ref.heading, ref.depth, ref.speed) == (0.5, 3.0, 1.0), "want depth and heading held"
+
+
+def test_set_home_gives_the_new_home():
+    nav = NavInput(north=7.0, east=-3.0, depth=4.0, heading=0.0)
+    for item, want in ((SetHome(), p(7.0, -3.0)), (SetHome(location=p(100, 20)), p(100, 20))):
+        items = (Home(position=p(0, 0)), item, Waypoint(position=p(200, 0), depth=5.0))
+        out = step(start(items, nav=nav, params=PARAMS), items=items, nav=nav, t_s=0.0,
+                   params=PARAMS)  # fmt: skip
+        assert out.home == want
+        assert out.state.current == 2
+    items = (Home(position=p(0, 0)), Waypoint(position=p(200, 0), depth=5.0))
+    out = step(start(items, nav=nav, params=PARAMS), items=items, nav=nav, t_s=0.0, params=PARAMS)
+    assert out.home is None
 
 
 # ----- closed loop: plant + NDI autopilot + executor flying ground/data/survey.waypoints -------
