@@ -26,11 +26,14 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import math
+from dataclasses import replace
 
 import numpy as np
 
 import autopilot as ap
 from autopilot import mission_executor as mx
+from autopilot.guidance import Point
 from autopilot.layout import N_SETPOINT, pack_setpoint, pack_state
 from autopilot.state import I_THETA, I_X, I_Y, I_Z, N_STATE
 from sitl.core.compiled import (
@@ -45,7 +48,7 @@ from sitl.core.compiled import (
 from sitl.core.fleet import plant_in
 from sitl.core.reactions import NEUTRAL, SLOW_PERIOD_S, ZERO_CMD, Reactions
 from sitl.core.types import Recorder, SimConfig
-from sitl.geo import ned_of
+from sitl.geo import geo_of, ned_of
 from sitl.ocean import Environment, Ocean, OceanRun
 from sitl.ocean.layout import E_EVENTS, E_POS_SD, V_CONTACT_ONSET
 from sitl.plant import PlantFault, VehicleModel
@@ -57,8 +60,9 @@ from sitl.vehicle.auto import AutoRunner, MissionState
 from sitl.vehicle.battery import BatteryParams
 from sitl.vehicle.channels import ModeLogic
 from sitl.vehicle.energy import Energy
-from sitl.vehicle.events import Event, Severity
+from sitl.vehicle.events import Event, HomeMoved, Notice, Severity
 from sitl.vehicle.guided import GuidedGoto
+from sitl.vehicle.inputs import Outcome
 from sitl.vehicle.modes import Mode
 from sitl.vehicle.pilot import Pilot
 from sitl.vehicle.settings import Settings
@@ -69,6 +73,9 @@ log = logging.getLogger(__name__)
 
 #: Period of the current arrows in the recording (s of simulated time; i20).
 CURRENT_DRAW_PERIOD_S = 1.0
+#: Largest home or goto distance from the NED origin (m): the flat-earth frame is good to a
+#: few mm there (ArduSub's EKF_ORIGIN_MAX_DIST_M is the same 50 km).
+MAX_HOME_MOVE_M = 50_000.0
 
 
 def _checked_state(s: np.ndarray) -> np.ndarray:
@@ -162,7 +169,8 @@ class Engine(Reactions):
         self.logic = ModeLogic(self.limits())
         self._apply_pilot_rates()
         self.setpoint = self.logic.setpoint(self.measurement, self.dt)
-        self.auto = AutoRunner(self.mission, self.logic, dt=self.dt, emit=self._emit)
+        self.auto = AutoRunner(self.mission, self.logic, dt=self.dt, emit=self._emit,
+                               set_home=self._mission_home)  # fmt: skip
         self.auto.cruise_speed_m_s = self.settings.cruise_speed_m_s
         self.guided = GuidedGoto(self.logic, dt=self.dt, emit=self._emit)
         self.pilot = Pilot(self.settings.pilot, say=self.notify)
@@ -440,6 +448,29 @@ class Engine(Reactions):
                    self._x_scratch, self._vc_scratch, run.k)  # fmt: skip
             steady_ocean_steps(s, *args, self.dt, div, 0, 1, self._work, self._no_rows, -1, sea,
                                np.zeros(2, dtype=np.int64), 1)  # fmt: skip
+
+    def set_home(self, lat_deg: float, lon_deg: float) -> Outcome:
+        """Move home (DO_SET_HOME) to lat/lon (deg); the surface altitude and the origin stay."""
+        if not (math.isfinite(lat_deg) and math.isfinite(lon_deg)
+                and abs(lat_deg) <= 90.0 and abs(lon_deg) <= 180.0):  # fmt: skip
+            return Outcome(False, f"DO_SET_HOME: bad location {lat_deg}, {lon_deg}")
+        p = ned_of(lat_deg, lon_deg, origin=self.origin)
+        if math.hypot(p.north, p.east) > MAX_HOME_MOVE_M:
+            return Outcome(
+                False, f"DO_SET_HOME: more than {MAX_HOME_MOVE_M / 1000:g} km from origin"
+            )
+        self.home = replace(self.home, lat_deg=lat_deg, lon_deg=lon_deg)
+        self.mission.set_home(mx.Home(position=p))
+        self._emit(HomeMoved(t=self.t, home=self.home))
+        self.notify(f"Home set to {lat_deg:.7f}, {lon_deg:.7f}")
+        return Outcome(True, "Home set")
+
+    def _mission_home(self, where: Point) -> None:
+        """A mission's DO_SET_HOME: home to ``where`` (NED, m); a refusal is a warning."""
+        at = geo_of(where, origin=self.origin)
+        out = self.set_home(at.lat_deg, at.lon_deg)
+        if not out.ok:
+            self._emit(Notice(t=self.t, text=out.text, severity=Severity.WARNING))
 
     def reboot(self) -> None:
         """Restart the vehicle's computer (see the module docstring for what stays)."""

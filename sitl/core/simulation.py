@@ -20,20 +20,16 @@ from autopilot import mission_executor as mx
 from autopilot.angles import ssa
 from autopilot.guidance import Point
 from autopilot.state import I_PSI, I_X, I_Y, I_Z
-from sitl.core.engine import Engine
+from sitl.core.engine import MAX_HOME_MOVE_M, Engine
 from sitl.core.reactions import VELOCITY_TIMEOUT_S
-from sitl.geo import ned_of
 from sitl.recording.plan import mission_path  # i20 (no rerun)
-from sitl.vehicle.events import HomeMoved, MissionCurrent, Severity
+from sitl.vehicle.events import MissionCurrent, Severity
 from sitl.vehicle.guided import GotoTarget
 from sitl.vehicle.inputs import ManualInput, Outcome, SetpointInput, TurnRequest
 from sitl.vehicle.joystick import ButtonRequest, Request, boot_gain
 from sitl.vehicle.modes import Mode
 from sitl.vehicle.settings import Settings
 
-#: Largest home or goto distance from the NED origin (m): the flat-earth frame is good to a
-#: few mm there (ArduSub's EKF_ORIGIN_MAX_DIST_M is the same 50 km).
-MAX_HOME_MOVE_M = 50_000.0
 #: The vehicle's one motor (DO_MOTOR_TEST): the propeller.
 PROPELLER_MOTOR = 1
 #: A velocity setpoint slower than this (m/s) stops the propeller (no course to hold).
@@ -400,19 +396,3 @@ class Simulation(Engine):
         if out.ok:
             self._emit(MissionCurrent(t=self.t, seq=self.mission.current_seq))
         return out
-
-    def set_home(self, lat_deg: float, lon_deg: float) -> Outcome:
-        """Move home (DO_SET_HOME) to lat/lon (deg); the surface altitude and the origin stay."""
-        if not (math.isfinite(lat_deg) and math.isfinite(lon_deg)
-                and abs(lat_deg) <= 90.0 and abs(lon_deg) <= 180.0):  # fmt: skip
-            return Outcome(False, f"DO_SET_HOME: bad location {lat_deg}, {lon_deg}")
-        p = ned_of(lat_deg, lon_deg, origin=self.origin)
-        if math.hypot(p.north, p.east) > MAX_HOME_MOVE_M:
-            return Outcome(
-                False, f"DO_SET_HOME: more than {MAX_HOME_MOVE_M / 1000:g} km from origin"
-            )
-        self.home = replace(self.home, lat_deg=lat_deg, lon_deg=lon_deg)
-        self.mission.set_home(mx.Home(position=p))
-        self._emit(HomeMoved(t=self.t, home=self.home))
-        self.notify(f"Home set to {lat_deg:.7f}, {lon_deg:.7f}")
-        return Outcome(True, "Home set")

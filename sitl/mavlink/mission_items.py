@@ -9,11 +9,19 @@ Supported mission items (mission_type 0):
 | command | use | frames |
 |---|---|---|
 | NAV_WAYPOINT 16 | waypoint at depth = -z; param2 acceptance radius m (0 = default) | 0, 3, 5, 6 |
-| NAV_LOITER_TURNS 18 | circle: param1 turns > 0, param3 radius m (< 0 CCW, 0 dflt) | 0, 3, 5, 6 |
+| NAV_LOITER_UNLIM 17 | circle for ever: param3 radius m (< 0 CCW, 0 dflt) | 0, 3, 5, 6 |
+| NAV_LOITER_TURNS 18 | circle: param1 turns > 0, param3 radius as above | 0, 3, 5, 6 |
 | NAV_LOITER_TIME 19 | circle: param1 s >= 0 on the circle, param3 radius as above | 0, 3, 5, 6 |
+| NAV_RETURN_TO_LAUNCH 20 | to home at the depth held (the mission's end surfaces) | any |
 | NAV_LAND 21 | surface where the vehicle is, holding heading (location ignored) | any |
-| DO_CHANGE_SPEED 178 | param2 speed m/s through water (-1 = no change, -2 = cruise) | any |
+| NAV_SPLINE_WAYPOINT 82 | a waypoint (default radius), flown as a straight leg | 0, 3, 5, 6 |
+| NAV_DELAY 93 | param1 s >= 0 circling where the delay starts (-1, a time of day: refused) | any |
+| CONDITION_DELAY 112 | param1 s >= 0: the items up to the next nav item wait that long | any |
+| CONDITION_DISTANCE 114 | param1 m >= 0: they wait until the next target is that near | any |
 | CONDITION_YAW 115 | param1 heading deg, param3 direction -1/0/1, param4 1 = relative | any |
+| DO_JUMP 177 | param1 item to go on at (not itself), param2 times (-1 = for ever) | any |
+| DO_CHANGE_SPEED 178 | param2 speed m/s through water (-1 = no change, -2 = cruise) | any |
+| DO_SET_HOME 179 | param1 1 = where the vehicle is, 0 = at x/y (none: here) | x/y: 0, 3, 5, 6 |
 
 Depth: relative frames (3, 6) give depth = -z; absolute frames (0, 5) give depth = home alt - z.
 NaN in a parameter an item uses is rejected (MAV_MISSION_INVALID_PARAMn); NaN in a parameter it
@@ -33,8 +41,13 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from autopilot.mission_executor import (
     ChangeHeading,
     ChangeSpeed,
+    Condition,
+    Delay,
+    Jump,
     Loiter,
     MissionItem,
+    ReturnHome,
+    SetHome,
     Surface,
     Waypoint,
 )
@@ -46,8 +59,18 @@ GLOBAL_FRAMES = frozenset({0, 3, 5, 6})
 RELATIVE_FRAMES = frozenset({3, 6})
 FENCE_COMMANDS = frozenset(range(5000, 5005))
 RALLY_COMMANDS = frozenset({5100})
-NAV_COMMANDS = frozenset({16, 18, 19})
-MISSION_COMMANDS = frozenset({16, 18, 19, 21, 115, 178})
+_C = mavlink
+#: Commands whose location is a place to go (a global frame, a position and a depth).
+NAV_COMMANDS = frozenset({_C.MAV_CMD_NAV_WAYPOINT, _C.MAV_CMD_NAV_LOITER_UNLIM,
+                          _C.MAV_CMD_NAV_LOITER_TURNS, _C.MAV_CMD_NAV_LOITER_TIME,
+                          _C.MAV_CMD_NAV_SPLINE_WAYPOINT})  # fmt: skip
+LOITER_COMMANDS = frozenset({_C.MAV_CMD_NAV_LOITER_UNLIM, _C.MAV_CMD_NAV_LOITER_TURNS,
+                             _C.MAV_CMD_NAV_LOITER_TIME})  # fmt: skip
+MISSION_COMMANDS = NAV_COMMANDS | {
+    _C.MAV_CMD_NAV_RETURN_TO_LAUNCH, _C.MAV_CMD_NAV_LAND, _C.MAV_CMD_NAV_DELAY,
+    _C.MAV_CMD_CONDITION_DELAY, _C.MAV_CMD_CONDITION_DISTANCE, _C.MAV_CMD_CONDITION_YAW,
+    _C.MAV_CMD_DO_JUMP, _C.MAV_CMD_DO_CHANGE_SPEED, _C.MAV_CMD_DO_SET_HOME,
+}  # fmt: skip
 
 
 class ItemError(ValueError):
@@ -139,9 +162,12 @@ def command_name(command: int) -> str:
 
 
 def validate(
-    item: WireItem, *, max_depth_m: float, max_speed_m_s: float, home_alt_m: float
-) -> None:
+    item: WireItem, *, max_depth_m: float, max_speed_m_s: float, home_alt_m: float,
+    count: int | None = None,
+) -> None:  # fmt: skip
     """Check one uploaded item (the protocol skips item 0 of a mission, which is home).
+
+    ``count``: the items of the mission being uploaded (a DO_JUMP's target must be one).
 
     Raises:
         ItemError: With the MAV_MISSION_RESULT and a reason naming the item.
@@ -153,7 +179,7 @@ def validate(
     try:
         if item.mission_type == 0:
             _validate_mission_item(item, max_depth_m=max_depth_m, max_speed_m_s=max_speed_m_s,
-                                   home_alt_m=home_alt_m)  # fmt: skip
+                                   home_alt_m=home_alt_m, count=count)  # fmt: skip
         else:
             _need_finite(item, (1, 2, 3, 4, 7))
     except ItemError as exc:
@@ -161,19 +187,20 @@ def validate(
 
 
 def _validate_mission_item(
-    item: WireItem, *, max_depth_m: float, max_speed_m_s: float, home_alt_m: float
-) -> None:
+    item: WireItem, *, max_depth_m: float, max_speed_m_s: float, home_alt_m: float,
+    count: int | None,
+) -> None:  # fmt: skip
     cmd = item.command
     if cmd in NAV_COMMANDS:
-        if item.frame not in GLOBAL_FRAMES:
-            raise ItemError(mavlink.MAV_MISSION_UNSUPPORTED_FRAME, f"frame {item.frame}")
-        _check_position(item)
+        _check_place(item)
         _check_depth(item, max_depth_m=max_depth_m, home_alt_m=home_alt_m)
     if cmd == mavlink.MAV_CMD_NAV_WAYPOINT:
         _need(item.param2 >= 0.0, 2, "acceptance radius must be >= 0 m")
-    elif cmd in (mavlink.MAV_CMD_NAV_LOITER_TURNS, mavlink.MAV_CMD_NAV_LOITER_TIME):
-        is_turns = cmd == mavlink.MAV_CMD_NAV_LOITER_TURNS
-        _need(item.param1 > 0.0 if is_turns else item.param1 >= 0.0, 1, "turns/time")
+    elif cmd in LOITER_COMMANDS:
+        if cmd == mavlink.MAV_CMD_NAV_LOITER_TURNS:
+            _need(item.param1 > 0.0, 1, "turns must be > 0")
+        elif cmd == mavlink.MAV_CMD_NAV_LOITER_TIME:
+            _need(item.param1 >= 0.0, 1, "time must be >= 0 s")
         radius = abs(item.param3)
         _need(radius == 0.0 or radius >= MIN_LOITER_RADIUS_M, 3,
               f"loiter radius must be 0 (default) or >= {MIN_LOITER_RADIUS_M} m")  # fmt: skip
@@ -185,6 +212,34 @@ def _validate_mission_item(
         _need(abs(item.param1) <= 360.0, 1, "heading must be within +-360 deg")
         _need(item.param3 in (-1.0, 0.0, 1.0), 3, "direction must be -1, 0 or 1")
         _need(item.param4 in (0.0, 1.0), 4, "relative flag must be 0 or 1")
+    elif cmd == mavlink.MAV_CMD_NAV_DELAY:
+        _need(item.param1 != -1.0, 1, "a delay to a time of day (-1) is not supported")
+        _need(0.0 <= item.param1 < math.inf, 1, "delay must be >= 0 s")
+    elif cmd == mavlink.MAV_CMD_CONDITION_DELAY:
+        _need(0.0 <= item.param1 < math.inf, 1, "delay must be >= 0 s")
+    elif cmd == mavlink.MAV_CMD_CONDITION_DISTANCE:
+        _need(0.0 <= item.param1 < math.inf, 1, "distance must be >= 0 m")
+    elif cmd == mavlink.MAV_CMD_DO_JUMP:
+        target, repeat = item.param1, item.param2
+        _need(_is_whole(target) and target >= 1.0, 1, "target must be an item >= 1")
+        _need(target != item.seq, 1, "a jump to itself")
+        _need(count is None or target < count, 1, f"target beyond the last item ({count} items)")
+        _need(_is_whole(repeat) and repeat >= -1.0, 2, "repeat must be -1 or a count >= 0")
+    elif cmd == mavlink.MAV_CMD_DO_SET_HOME:
+        _need(item.param1 in (0.0, 1.0), 1, "must be 1 (here) or 0 (at x/y)")
+        if item.param1 == 0.0 and (item.x or item.y):
+            _check_place(item)
+
+
+def _is_whole(value: float) -> bool:
+    return math.isfinite(value) and value == round(value)
+
+
+def _check_place(item: WireItem) -> None:
+    """A location in a global frame (x, y: 1e-7 deg)."""
+    if item.frame not in GLOBAL_FRAMES:
+        raise ItemError(mavlink.MAV_MISSION_UNSUPPORTED_FRAME, f"frame {item.frame}")
+    _check_position(item)
 
 
 _PARAM_RESULT = {1: mavlink.MAV_MISSION_INVALID_PARAM1, 2: mavlink.MAV_MISSION_INVALID_PARAM2,
@@ -242,13 +297,28 @@ def to_typed(item: WireItem, *, home: Home, origin: Home) -> MissionItem:
             heading=math.radians(item.param1), is_relative=item.param4 == 1.0,
             direction=-1 if item.param3 < 0.0 else 1,
         )  # fmt: skip
+    if cmd == mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH:
+        return ReturnHome()
+    if cmd == mavlink.MAV_CMD_NAV_DELAY:
+        return Delay(seconds=float(item.param1))
+    if cmd == mavlink.MAV_CMD_CONDITION_DELAY:
+        return Condition(seconds=float(item.param1))
+    if cmd == mavlink.MAV_CMD_CONDITION_DISTANCE:
+        return Condition(distance_m=float(item.param1))
+    if cmd == mavlink.MAV_CMD_DO_JUMP:
+        return Jump(target=round(item.param1), repeat=round(item.param2))
     position = ned_of(item.x * 1e-7, item.y * 1e-7, origin=origin)
+    if cmd == mavlink.MAV_CMD_DO_SET_HOME:
+        is_here = item.param1 == 1.0 or not (item.x or item.y)
+        return SetHome(location=None if is_here else position)
     depth = max(0.0, item_depth(item, home_alt_m=home.alt_m))
     if cmd == mavlink.MAV_CMD_NAV_WAYPOINT:
         return Waypoint(position=position, depth=depth, acceptance_m=item.param2 or None)
-    is_turns = cmd == mavlink.MAV_CMD_NAV_LOITER_TURNS
+    if cmd == mavlink.MAV_CMD_NAV_SPLINE_WAYPOINT:
+        return Waypoint(position=position, depth=depth)
+    turns = item.param1 if cmd == mavlink.MAV_CMD_NAV_LOITER_TURNS else None
+    duration = item.param1 if cmd == mavlink.MAV_CMD_NAV_LOITER_TIME else None
     return Loiter(
         center=position, depth=depth, radius_m=abs(item.param3) or None,
-        is_clockwise=item.param3 >= 0.0, turns=item.param1 if is_turns else None,
-        duration_s=None if is_turns else item.param1,
+        is_clockwise=item.param3 >= 0.0, turns=turns, duration_s=duration,
     )  # fmt: skip

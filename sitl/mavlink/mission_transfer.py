@@ -82,7 +82,7 @@ def receive_item(up: Upload, msg: Message, *, limits: ItemLimits) -> WireItem | 
         item = WireItem.from_message(msg)
         if not (up.mission_type == 0 and item.seq == 0):  # item 0 is home: not checked
             validate(item, max_depth_m=limits.max_depth_m, max_speed_m_s=limits.max_speed_m_s,
-                     home_alt_m=limits.home_alt_m)  # fmt: skip
+                     home_alt_m=limits.home_alt_m, count=up.count)  # fmt: skip
     except ItemError as exc:
         return Rejection(result=exc.result, reason=f"Mission {exc}")
     return item

@@ -17,7 +17,9 @@ Behaviour (ArduSub conventions where they exist):
   k = 0) and at once on entry, on a jump and on a new mission, so runs stay deterministic.
 * Each reached item: an ``ItemReached`` event and the notice "Reached command #N"; a waypoint
   passed outside its acceptance radius is "Missed waypoint #N by X m" (WARNING) instead. A
-  ``MissionCurrent`` event whenever the current item or the mission's state changes.
+  ``MissionCurrent`` event whenever the current item or the mission's state changes. What the
+  executor says of an item begun ("Delaying 30 s") is a notice too; a DO_SET_HOME moves home
+  through ``set_home`` (the core's, which says so).
 * Setting the current item in AUTO jumps there (a new leg from the vehicle). A mission
   replaced during AUTO restarts at item 1; a cleared mission (or one without navigation items)
   ends AUTO in SURFACE.
@@ -34,6 +36,7 @@ from dataclasses import replace
 import numpy as np
 
 from autopilot import mission_executor as mx
+from autopilot.guidance import Point
 from sitl.vehicle.channels import ModeLogic
 from sitl.vehicle.events import Event, ItemReached, MissionCurrent, Notice, Severity
 from sitl.vehicle.inputs import Outcome
@@ -90,9 +93,11 @@ class AutoRunner:
     """The executor of one vehicle, driven by its mode and its mission."""
 
     def __init__(
-        self, mission: MissionState, logic: ModeLogic, *, dt: float, emit: Callable[[Event], None]
-    ) -> None:
+        self, mission: MissionState, logic: ModeLogic, *, dt: float, emit: Callable[[Event], None],
+        set_home: Callable[[Point], None] | None = None,
+    ) -> None:  # fmt: skip
         self._mission, self._logic, self._emit = mission, logic, emit
+        self._set_home = set_home
         self._divisor = max(1, round(EXECUTOR_PERIOD_S / dt))
         self.state: mx.ExecutorState | None = None
         self.reference: mx.MissionReference | None = None
@@ -207,6 +212,10 @@ class AutoRunner:
             else:
                 text, sev = f"Reached command #{r.seq}", Severity.INFO
             self._emit(Notice(t=t, text=text, severity=sev))
+        if out.home is not None and self._set_home is not None:
+            self._set_home(out.home)
+        for note in out.notes:
+            self._emit(Notice(t=t, text=note))
         self.state, self.reference = out.state, out.reference
         ref = out.reference
         self._logic.auto_reference(heading=ref.heading, depth=ref.depth, speed=ref.speed)

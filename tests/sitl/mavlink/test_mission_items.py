@@ -8,7 +8,18 @@ import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from autopilot.guidance import Point
-from autopilot.mission_executor import ChangeHeading, ChangeSpeed, Loiter, Surface, Waypoint
+from autopilot.mission_executor import (
+    ChangeHeading,
+    ChangeSpeed,
+    Condition,
+    Delay,
+    Jump,
+    Loiter,
+    ReturnHome,
+    SetHome,
+    Surface,
+    Waypoint,
+)
 from sitl.geo import Home, geo_of, ned_of
 from sitl.mavlink.mission_items import ItemError, WireItem, to_mission, to_typed, validate
 
@@ -91,7 +102,23 @@ def test_do_items_and_land():
         ({"command": 178, "param2": math.nan}, mavlink.MAV_MISSION_INVALID_PARAM2),
         ({"command": 115, "param1": math.nan}, mavlink.MAV_MISSION_INVALID_PARAM1),
         ({"command": 115, "param3": 2.0}, mavlink.MAV_MISSION_INVALID_PARAM3),
+        ({"command": 17, "param3": -5.0}, mavlink.MAV_MISSION_INVALID_PARAM3),
+        ({"command": 17, "frame": 2}, mavlink.MAV_MISSION_UNSUPPORTED_FRAME),
+        ({"command": 82, "x": 0, "y": 0}, mavlink.MAV_MISSION_INVALID_PARAM5_X),
+        ({"command": 93, "param1": -1.0}, mavlink.MAV_MISSION_INVALID_PARAM1),
+        ({"command": 93, "param1": math.inf}, mavlink.MAV_MISSION_INVALID_PARAM1),
+        ({"command": 112, "param1": -2.0}, mavlink.MAV_MISSION_INVALID_PARAM1),
+        ({"command": 114, "param1": math.nan}, mavlink.MAV_MISSION_INVALID_PARAM1),
+        ({"command": 177, "param1": 1.0, "param2": 1.0}, mavlink.MAV_MISSION_INVALID_PARAM1),
+        ({"command": 177, "param1": 0.0, "param2": 1.0}, mavlink.MAV_MISSION_INVALID_PARAM1),
+        ({"command": 177, "param1": 2.5, "param2": 1.0}, mavlink.MAV_MISSION_INVALID_PARAM1),
+        ({"command": 177, "param1": math.nan, "param2": 1.0}, mavlink.MAV_MISSION_INVALID_PARAM1),
+        ({"command": 177, "param1": 2.0, "param2": -2.0}, mavlink.MAV_MISSION_INVALID_PARAM2),
+        ({"command": 177, "param1": 2.0, "param2": math.inf}, mavlink.MAV_MISSION_INVALID_PARAM2),
+        ({"command": 179, "param1": 2.0}, mavlink.MAV_MISSION_INVALID_PARAM1),
+        ({"command": 179, "frame": 2}, mavlink.MAV_MISSION_UNSUPPORTED_FRAME),
         ({"command": 183}, mavlink.MAV_MISSION_UNSUPPORTED),
+        ({"command": 201}, mavlink.MAV_MISSION_UNSUPPORTED),
         ({"mission_type": 1}, mavlink.MAV_MISSION_UNSUPPORTED),
     ],
 )
@@ -100,6 +127,51 @@ def test_validate_rejects_with_the_right_result(changes, want):
         validate(wp(**changes), **LIMITS)
     assert err.value.result == want, f"want {want} got {err.value.result}: {err.value}"
     assert "item 1" in str(err.value)
+
+
+def test_jump_target_must_be_an_item_of_the_upload():
+    jump = wp(seq=3, command=177, frame=2, x=0, y=0, z=0.0, param1=4.0, param2=1.0)
+    validate(jump, **LIMITS)  # the upload's size unknown: any item >= 1
+    validate(jump, **LIMITS, count=5)
+    with pytest.raises(ItemError) as err:
+        validate(jump, **LIMITS, count=4)
+    assert err.value.result == mavlink.MAV_MISSION_INVALID_PARAM1
+    assert "beyond the last item (4 items)" in str(err.value)
+
+
+def test_new_commands_are_accepted_as_planners_send_them():
+    """What QGC and MAVProxy write: no location where the command has none, frame 2 or 3."""
+    for item in (
+        wp(command=17, param3=-20.0), wp(command=82), wp(command=20, frame=2, x=0, y=0, z=0.0),
+        wp(command=93, frame=2, x=0, y=0, z=0.0, param1=30.0, param2=-1, param3=-1, param4=-1),
+        wp(command=112, frame=2, x=0, y=0, z=0.0, param1=5.0),
+        wp(command=114, frame=2, x=0, y=0, z=0.0, param1=25.0),
+        wp(seq=3, command=177, frame=2, x=0, y=0, z=0.0, param1=1.0, param2=-1.0),
+        wp(command=179, frame=2, x=0, y=0, z=0.0, param1=1.0),
+        wp(command=179, frame=0, param1=0.0),
+    ):  # fmt: skip
+        validate(item, **LIMITS)
+
+
+def test_new_commands_to_typed_items():
+    def typed(**kw):
+        return to_typed(wp(**kw), home=ORIGIN, origin=ORIGIN)
+
+    here = ned_of(41.525, -70.67, origin=ORIGIN)
+    assert typed(command=17, param3=-20.0) == Loiter(center=here, depth=12.0, radius_m=20.0,
+                                                     is_clockwise=False)  # fmt: skip
+    assert typed(command=82, param2=9.0) == Waypoint(position=here, depth=12.0)
+    assert typed(command=20, frame=2, x=0, y=0, z=0.0) == ReturnHome()
+    assert typed(command=93, frame=2, param1=30.0, param2=-1.0) == Delay(seconds=30.0)
+    assert typed(command=112, frame=2, param1=5.0) == Condition(seconds=5.0)
+    assert typed(command=114, frame=2, param1=25.0) == Condition(distance_m=25.0)
+    assert typed(command=177, frame=2, param1=2.0, param2=-1.0) == Jump(target=2, repeat=-1)
+    assert typed(command=179, param1=1.0) == SetHome(), "param1 1: where the vehicle is"
+    assert typed(command=179, frame=2, x=0, y=0, z=0.0) == SetHome(), "no location: here"
+    at = typed(command=179, frame=0, param1=0.0)
+    assert isinstance(at, SetHome)
+    assert at.location is not None
+    assert (at.location.north, at.location.east) == pytest.approx((here.north, here.east))
 
 
 def test_validate_accepts_surface_and_max_depth_waypoint():

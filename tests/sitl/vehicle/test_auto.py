@@ -13,7 +13,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from autopilot.guidance import Point
 from autopilot.types import PitchMode, SpeedMode, YawMode
-from sitl.geo import GeoPoint, geo_of
+from sitl.geo import GeoPoint, geo_of, ned_of
 from tests.sitl.sim_harness import HOME, Harness
 
 ACCEPTED, DENIED, FAILED = 0, 2, 4
@@ -240,3 +240,61 @@ def test_set_current_and_mission_current_states(h):
     assert not h.take("MISSION_CURRENT"), "want no MISSION_CURRENT for an out-of-range seq"
     assert any("out of range" in t.text for t in h.take("STATUSTEXT"))
     assert h.core.mission.current_seq == 3
+
+
+def test_set_home_delay_and_return_to_launch(h):
+    """DO_SET_HOME (here), NAV_DELAY, NAV_RETURN_TO_LAUNCH as QGC writes them."""
+    items = [wp(30, 0), {"frame": 2, "command": 179, "param1": 1.0}, wp(30, 80),
+             {"frame": 2, "command": 93, "param1": 5.0, "param2": -1.0, "param3": -1.0,
+              "param4": -1.0},
+             {"frame": 2, "command": 20}]  # fmt: skip
+    start(h, items)
+    msgs = run(h, 200.0, keep=("MISSION_ITEM_REACHED", "STATUSTEXT", "HOME_POSITION",
+                               "GLOBAL_POSITION_INT"))  # fmt: skip
+    assert [m.seq for m in msgs if m.get_type() == "MISSION_ITEM_REACHED"] == [1, 3, 4, 5]
+    said = texts(msgs)
+    assert said[0] == "Reached command #1"
+    assert said[1].startswith("Home set to "), f"want home set after #1, got {said}"
+    assert said[2:] == [
+        "Reached command #3",
+        "Delaying 5 s",
+        "Reached command #4",
+        "Reached command #5",
+        "Mission complete: holding at the surface",
+    ]
+    (hp,) = [m for m in msgs if m.get_type() == "HOME_POSITION"]
+    assert 25.0 - DIST_TOL_M <= hp.x <= 30.0 + DIST_TOL_M, f"want home ~30 m north got {hp.x:.1f}"
+    assert abs(hp.y) <= DIST_TOL_M, f"want home on the first leg got {hp.y:.1f} m east"
+    i_home = next(i for i, m in enumerate(msgs) if m.get_type() == "MISSION_ITEM_REACHED"
+                  and m.seq == 5)  # fmt: skip
+    fixes = [m for m in msgs if m.get_type() == "GLOBAL_POSITION_INT"]
+    at_home = [m for m in msgs[:i_home] if m.get_type() == "GLOBAL_POSITION_INT"][-1]
+    up = next(m for m in fixes if m.time_boot_ms > at_home.time_boot_ms
+              and m.relative_alt >= -SURFACE_M * 1000)  # fmt: skip
+    for fix, tol, what in ((at_home, 5.0, "reached"), (up, 5.0 + 15.0, "surfaced")):
+        at = ned_of(fix.lat * 1e-7, fix.lon * 1e-7, origin=ORIGIN)
+        d = math.hypot(at.north - hp.x, at.east - hp.y)
+        assert d <= tol, (
+            f"want {what} within {tol} m of home got {d:.1f} m at t={fix.time_boot_ms / 1000} s"
+        )
+    sim = h.core
+    assert sim.s[8] <= SURFACE_M, f"want surfaced got {sim.s[8]:.2f} m at t={sim.t:.1f}"
+    assert sim.mission.is_complete
+
+
+def test_jump_repeats_a_leg_over_mavlink(h):
+    items = [wp(30, 0), wp(30, 30), {"frame": 2, "command": 177, "param1": 1.0, "param2": 1.0},
+             LAND]  # fmt: skip
+    start(h, items)
+    msgs = run(h, 300.0, keep=("MISSION_ITEM_REACHED", "MISSION_CURRENT"))
+    assert [m.seq for m in msgs if m.get_type() == "MISSION_ITEM_REACHED"] == [1, 2, 1, 2, 4]
+    assert 3 not in {m.seq for m in msgs if m.get_type() == "MISSION_CURRENT"}, (
+        "a DO_JUMP is never the current item"
+    )
+
+
+def test_jump_beyond_the_mission_is_refused_at_upload(h):
+    items = [wp(30, 0), {"frame": 2, "command": 177, "param1": 3.0, "param2": 1.0}]
+    h.take()
+    assert upload(h, items) == mavlink.MAV_MISSION_INVALID_PARAM1
+    assert h.sim.missions.wire_items(0)[1:] == (), "want the previous (empty) mission kept"
