@@ -128,7 +128,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="with --spawn: recording (default runs/<name>-<time>.rrd)")  # fmt: skip
     rec.add_argument("--no-record", action="store_true", help="with --spawn: do not record")
     _live_flags(run)  # i20: passed to the spawned SITL as they are
-    mission = sub.add_parser("mission", help="mission transfer (QGC WPL 110 files)")
+    mission = sub.add_parser("mission", help="mission transfer (QGC WPL 110 or .plan files)")
     msub = mission.add_subparsers(dest="mission_command", required=True, metavar="ACTION")
     msub.add_parser("upload", help="upload FILE").add_argument("file", type=Path)
     msub.add_parser("download", help="download to FILE").add_argument("file", type=Path)

@@ -1,7 +1,8 @@
-"""Mission upload / download (MISSION_COUNT / REQUEST_INT / ITEM_INT / ACK) and QGC WPL files.
+"""Mission upload / download (MISSION_COUNT / REQUEST_INT / ITEM_INT / ACK) and mission files.
 
-Files are QGC WPL 110, read and written with :mod:`pymavlink.mavwp`; item 0 is home (the
-ArduPilot convention) and is transferred like every other item.
+Files are QGC WPL 110 (read and written with :mod:`pymavlink.mavwp`) or, by their ``.plan``
+suffix, QGroundControl plans (:mod:`ground.plan_file`); item 0 is home (the ArduPilot
+convention) and is transferred like every other item.
 """
 
 from __future__ import annotations
@@ -14,11 +15,14 @@ from pymavlink import mavutil, mavwp
 
 from ground.commands import Context
 from ground.errors import MissionError
+from ground.plan_file import read_plan, write_plan
 
 ML = mavutil.mavlink
 _RETRIES = 3
 _GLOBAL_FRAMES = {0, 3, 5, 6, 10, 11}  # lat/lon in x/y: degrees * 1e7 on the wire
 _LOCAL_FRAMES = {1, 4, 7, 8, 9, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21}  # metres * 1e4
+#: A mission file with this suffix is a QGroundControl plan (JSON); any other, QGC WPL.
+PLAN_SUFFIX = ".plan"
 
 
 def _scale(frame: int) -> float:
@@ -28,16 +32,20 @@ def _scale(frame: int) -> float:
 
 
 def load_file(path: Path) -> mavwp.MAVWPLoader:
-    """Read a QGC WPL file.
+    """Read a mission file: a QGC plan (``.plan``), else a QGC WPL file.
 
     Raises:
         MissionError: unreadable or malformed file (message names the file).
     """
     loader = mavwp.MAVWPLoader()
-    try:
-        loader.load(str(path))
-    except (OSError, ValueError, mavwp.MAVWPError) as exc:
-        raise MissionError(f"{path}: {getattr(exc, 'message', exc)}") from exc
+    if path.suffix.lower() == PLAN_SUFFIX:
+        for item in read_plan(path):
+            loader.add(item)
+    else:
+        try:
+            loader.load(str(path))
+        except (OSError, ValueError, mavwp.MAVWPError) as exc:
+            raise MissionError(f"{path}: {getattr(exc, 'message', exc)}") from exc
     if loader.count() == 0:
         raise MissionError(f"{path}: no mission items")
     return loader
@@ -105,7 +113,7 @@ def _request(ctx: Context, sub: Any, send: dict[str, Any], want: Any) -> Any:
 
 
 def download(ctx: Context, path: Path) -> int:
-    """Download the vehicle's mission into a QGC WPL 110 file; return the item count."""
+    """Download the vehicle's mission into a file (``load_file``'s kinds); return the count."""
     loader = mavwp.MAVWPLoader()
     with ctx.link.subscribe({"MISSION_COUNT", "MISSION_ITEM_INT"}) as sub:
         reply = _request(
@@ -142,6 +150,9 @@ def download(ctx: Context, path: Path) -> int:
                 )
             )
         ctx.link.send("mission_ack", **ctx.target(), type=ML.MAV_MISSION_ACCEPTED, mission_type=0)
+    if path.suffix.lower() == PLAN_SUFFIX:
+        write_plan(path, [loader.wp(i) for i in range(loader.count())])
+        return int(reply.count)
     try:
         loader.save(str(path))
     except OSError as exc:

@@ -22,7 +22,7 @@ Schema (TOML; every time is simulated seconds since the scenario started)::
     goto = { north_m = 40.0, east_m = 0.0, depth_m = 5.0 }   # GUIDED goto (DO_REPOSITION):
                                     # north/east of home (m), or lat_deg/lon_deg; optional
                                     # speed_m_s and radius_m (the circle there)
-    mission_upload = "survey.waypoints"   # QGC WPL 110 file, relative to this file
+    mission_upload = "survey.waypoints"   # QGC WPL 110 or .plan, relative to this file
     mission_start = true
 
     [[step.expect]]                 # zero or more checks, run in order after the actions

@@ -253,11 +253,11 @@ class Vehicle(Connection):
         return ACKED
 
     def upload_mission(self, path: str | Path) -> int:
-        """Upload a QGC WPL 110 file; return the number of items sent."""
+        """Upload a mission file (QGC WPL 110, or a QGC ``.plan``); return the items sent."""
         return mission.upload(self._ctx(), Path(path))
 
     def download_mission(self, path: str | Path) -> int:
-        """Download the vehicle's mission to a QGC WPL 110 file; return the item count."""
+        """Download the vehicle's mission to a file (``.plan``: a QGC plan); return the count."""
         return mission.download(self._ctx(), Path(path))
 
     def start_mission(self) -> Confirmation:

@@ -109,6 +109,10 @@ def test_good_file_and_angle_fields(tmp_path):
             ("arm = true", 'arm = true\nmission_upload = "s.toml"'),
             r"step\[0\]\.mission_upload: .*s\.toml: Unsupported waypoint format",
         ),
+        (
+            ("arm = true", 'arm = true\nmission_upload = "none.plan"'),
+            r"step\[0\]\.mission_upload: .*none\.plan: \[Errno 2\] No such file",
+        ),
     ],
 )
 def test_errors_name_the_key_path(tmp_path, edit, message):

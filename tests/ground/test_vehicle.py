@@ -130,6 +130,25 @@ def test_mission_upload_download_roundtrip(fake, tmp_path):
     vehicle.wait_until(mode="AUTO", timeout_s=5)
 
 
+def test_plan_files_upload_and_download(fake, tmp_path):
+    """A QGC plan goes up as QGC sends it and comes back as a plan (the suffix decides)."""
+    from pathlib import Path
+
+    from ground.plan_file import read_plan
+
+    vehicle, fv = fake
+    plan = Path(__file__).resolve().parents[2] / "ground" / "data" / "survey.plan"
+    assert vehicle.upload_mission(plan) == 8
+    assert [(m.seq, m.command) for m in fv.mission] == [
+        (0, 16), (1, 178), (2, 16), (3, 16), (4, 16), (5, 16), (6, 16), (7, 21)]  # fmt: skip
+    assert fv.mission[2].x == round(41.52489932 * 1e7)
+    out = tmp_path / "back.plan"
+    assert vehicle.download_mission(out) == 8
+    back = read_plan(out)
+    assert [(m.command, round(m.x * 1e7), m.z) for m in back] == [
+        (m.command, m.x, m.z) for m in fv.mission]  # fmt: skip
+
+
 def test_signing_key_signs_outgoing_packets():
     key = bytes(range(32))
     vehicle = Vehicle.listen("udpin:127.0.0.1:0", ack_timeout_s=1.5)
@@ -234,3 +253,38 @@ def test_goto_is_confirmed_by_its_echo_and_telemetry_starts_from_the_new_distanc
     assert tel.wp_dist_m == pytest.approx(40.0, abs=2.0), (
         f"want 40 (± 2) m to go right after the goto got {tel.wp_dist_m} at t={tel.time_boot_s} s"
     )
+
+
+@pytest.mark.integration
+def test_plan_with_ardusub_items_goes_to_the_sitl_and_back(tmp_path):
+    """A QGC plan using the items ArduSub flies beyond waypoints: accepted, read back the same."""
+    import json
+
+    from ground.plan_file import read_plan
+
+    def item(command: int, *params: float, frame: int = 2) -> dict[str, Any]:
+        return {"type": "SimpleItem", "command": command, "frame": frame, "autoContinue": True,
+                "doJumpId": 10 + command, "params": list(params)}  # fmt: skip
+
+    items = [item(178, 0, 1.2, -1, 0, 0, 0, 0),
+             item(16, 0, 0, 0, 0, 33.8105, -118.39, -4, frame=3),
+             item(93, 5, -1, -1, -1, 0, 0, 0), item(177, 16 + 10, 1, 0, 0, 0, 0, 0),
+             item(114, 20, 0, 0, 0, 0, 0, 0), item(179, 1, 0, 0, 0, 0, 0, 0),
+             item(82, 0, 0, 0, 0, 33.811, -118.39, -4, frame=3),
+             item(20, 0, 0, 0, 0, 0, 0, 0)]  # fmt: skip
+    doc = {"fileType": "Plan", "version": 1, "mission": {
+        "version": 2, "items": items, "plannedHomePosition": [33.81, -118.39, 0]}}  # fmt: skip
+    src = tmp_path / "dive.plan"
+    src.write_text(json.dumps(doc))
+    sim = spawn_sitl(lockstep=True)
+    try:
+        assert sim.vehicle.upload_mission(src) == 9
+        assert sim.vehicle.download_mission(tmp_path / "back.plan") == 9
+    finally:
+        sim.stop()
+    sent, back = read_plan(src), read_plan(tmp_path / "back.plan")
+    assert [m.command for m in back] == [16, 178, 16, 93, 177, 114, 179, 82, 20]
+    assert back[4].param1 == 2.0, "want DO_JUMP to item 2 (the waypoint)"
+    for a, b in zip(sent[1:], back[1:], strict=True):
+        assert (b.param1, b.param2, b.z) == pytest.approx((a.param1, a.param2, a.z)), a.seq
+        assert abs(a.x - b.x) < 1e-7, f"item {a.seq}: want lat {a.x} got {b.x}"
