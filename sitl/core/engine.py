@@ -61,7 +61,7 @@ from sitl.vehicle.battery import BatteryParams
 from sitl.vehicle.channels import ModeLogic
 from sitl.vehicle.energy import Energy
 from sitl.vehicle.events import Event, HomeMoved, Notice, Severity
-from sitl.vehicle.guided import GuidedGoto
+from sitl.vehicle.guided import CircleHold, GuidedGoto
 from sitl.vehicle.inputs import Outcome
 from sitl.vehicle.modes import Mode
 from sitl.vehicle.pilot import Pilot
@@ -173,6 +173,8 @@ class Engine(Reactions):
                                set_home=self._mission_home)  # fmt: skip
         self.auto.cruise_speed_m_s = self.settings.cruise_speed_m_s
         self.guided = GuidedGoto(self.logic, dt=self.dt, emit=self._emit)
+        #: CIRCLE's and POSHOLD's circle (``sitl.vehicle.guided.CircleHold``).
+        self.circle = CircleHold(self.logic, dt=self.dt, emit=self._emit)
         self.pilot = Pilot(self.settings.pilot, say=self.notify)
         #: The pilot axes the modes last read (None: hand them over again, e.g. a new mode).
         self._axes = NEUTRAL
@@ -240,7 +242,7 @@ class Engine(Reactions):
         k, run = self.k, self.ocean_run
         slow, arrows = self._slow_divisor, self._current_divisor
         end = min(k + n, next_tick(k + 1, slow), self.guided.quiet_until(k),
-                  self.auto.quiet_until(k))  # fmt: skip
+                  self.circle.quiet_until(k), self.auto.quiet_until(k))  # fmt: skip
         if arrows:
             end = min(end, next_tick(k, arrows))
         recorder, rows, block, n0 = self.recorder, self._rows, self._no_rows, -1
@@ -304,6 +306,7 @@ class Engine(Reactions):
         k, logic, s = self.k, self.logic, self.s
         x = self.measurement  # the vehicle steers by what it knows, not by the truth
         self.guided.update(k, x, self.t)
+        self.circle.update(k, x, self.t)
         self.auto.update(k, x, self.t)
         if logic.mode is Mode.SURFTRAK:
             self._surftrak_step(x)
@@ -475,6 +478,7 @@ class Engine(Reactions):
     def reboot(self) -> None:
         """Restart the vehicle's computer (see the module docstring for what stays)."""
         self.guided.stop()
+        self.circle.stop()
         self.mission.is_active = False
         self._boot()
         self.energy.reset_failsafe()

@@ -36,7 +36,7 @@ from sitl.vehicle.auto import AutoRunner, MissionState
 from sitl.vehicle.channels import ModeLogic
 from sitl.vehicle.energy import Energy
 from sitl.vehicle.events import Event
-from sitl.vehicle.guided import GuidedGoto
+from sitl.vehicle.guided import CircleHold, GuidedGoto
 from sitl.vehicle.inputs import PilotAxes
 from sitl.vehicle.modes import Limits, Mode
 from sitl.vehicle.pilot import Pilot
@@ -66,6 +66,7 @@ class ReadOuts:
     setpoint: ap.Setpoint
     auto: AutoRunner
     guided: GuidedGoto
+    circle: CircleHold
     pilot: Pilot
     energy: Energy
     ocean_run: OceanRun | None
@@ -203,9 +204,11 @@ class ReadOuts:
         )  # fmt: skip
 
     def auto_reference(self) -> mx.MissionReference | None:
-        """AUTO's (or a GUIDED goto's) guidance now (target, bearings, cross-track; NED)."""
+        """AUTO's (a goto's, a circle's) guidance now (target, bearings, cross-track; NED)."""
         if self.auto.is_active:
             return self.auto.reference
+        if self.circle.is_active:
+            return self.circle.reference
         return self.guided.reference if self.guided.is_active else None
 
     def imu(self) -> ImuSample | None:

@@ -23,6 +23,7 @@ from autopilot.state import I_PSI, I_X, I_Y, I_Z
 from sitl.core.engine import MAX_HOME_MOVE_M, Engine
 from sitl.core.reactions import VELOCITY_TIMEOUT_S
 from sitl.recording.plan import mission_path  # i20 (no rerun)
+from sitl.vehicle.channels import CIRCLE_MODES
 from sitl.vehicle.events import MissionCurrent, Severity
 from sitl.vehicle.guided import GotoTarget
 from sitl.vehicle.inputs import ManualInput, Outcome, SetpointInput, TurnRequest
@@ -83,7 +84,30 @@ class Simulation(Engine):
             self.guided.stop()
             self.velocity_hold = None
             self._axes = None  # the new mode reads the sticks as they are (ArduSub: every loop)
+            self._hold_circle()
         return out
+
+    def _hold_circle(self) -> None:
+        """A mode just entered: CIRCLE's or POSHOLD's circle starts, any other ends it.
+
+        POSHOLD circles the point where it began; CIRCLE (whose centre ArduSub puts ahead) a
+        centre abeam, on the side it turns to, so the vehicle is on the circle at once. Both
+        at CIRCLE_RADIUS in CIRCLE_RATE's direction and at the speed held (else WP_SPD).
+        """
+        self.circle.stop()
+        mode = self.logic.mode
+        if mode not in CIRCLE_MODES:
+            return
+        x, st = self.measurement, self.settings
+        r, psi = st.circle_radius_m, float(x[I_PSI])
+        center = Point(north=float(x[I_X]), east=float(x[I_Y]))
+        if mode is Mode.CIRCLE:
+            side = 1.0 if st.circle_clockwise else -1.0
+            center = Point(north=center.north - side * r * math.sin(psi),
+                           east=center.east + side * r * math.cos(psi))  # fmt: skip
+        speed = self.targets().speed or st.cruise_speed_m_s
+        self.circle.start(mode, center, x, self.t, radius_m=r, is_clockwise=st.circle_clockwise,
+                          speed_m_s=min(speed, self.logic.limits.speed_max))  # fmt: skip
 
     # ----------------------------------------------------------------- setpoints
     def turn(self, request: TurnRequest) -> Outcome:

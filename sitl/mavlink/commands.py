@@ -31,6 +31,7 @@ from sitl.mavlink.command_types import (
 )
 from sitl.mavlink.link import Link
 from sitl.vehicle import Severity, TurnRequest
+from sitl.vehicle.modes import Mode
 
 C = mavlink  # MAV_CMD_* names
 FORCE_ARM, FORCE_DISARM = 2989.0, 21196.0
@@ -188,6 +189,11 @@ def _land(ctx: Context, link: Link, a: Args) -> Ack:
     return ack_of(ctx.sim.surface(), FAILED)
 
 
+def _loiter_unlimited(ctx: Context, link: Link, a: Args) -> Ack:
+    """NAV_LOITER_UNLIM as a command: POSHOLD, as ArduSub (FAILED when the mode is refused)."""
+    return ack_of(ctx.sim.set_mode(Mode.POSHOLD), FAILED)
+
+
 def _terminate(ctx: Context, link: Link, a: Args) -> Ack:
     if a.p[0] > 0.5:
         ctx.sim.terminate()
@@ -236,6 +242,7 @@ HANDLERS: dict[int, Handler] = {
     C.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: _capabilities,
     C.MAV_CMD_GET_HOME_POSITION: _home,
     C.MAV_CMD_NAV_LAND: _land,
+    C.MAV_CMD_NAV_LOITER_UNLIM: _loiter_unlimited,
     C.MAV_CMD_DO_FLIGHTTERMINATION: _terminate,
     C.MAV_CMD_MISSION_START: _mission_start,
     C.MAV_CMD_DO_SET_MISSION_CURRENT: _set_mission_current,

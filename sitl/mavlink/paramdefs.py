@@ -16,6 +16,7 @@ import autopilot as ap
 from sitl.core import Simulation
 from sitl.mavlink.addressing import Ids
 from sitl.mavlink.link import LinkSet
+from sitl.mavlink.mission_items import MIN_LOITER_RADIUS_M
 from sitl.mavlink.param_hooks import setting
 from sitl.mavlink.parameters import INT8, INT16, INT32, REAL32, Param, ParamTable
 from sitl.mavlink.params_battery import battery_params
@@ -151,6 +152,15 @@ def build_params(
               lo=10.0, hi=600.0, unit="cm/s", doc="mission horizontal speed", apply=wp_speed),
         Param(name="WP_SPD", ptype=REAL32, default=sim.settings.cruise_speed_m_s, lo=0.1,
               hi=6.0, unit="m/s", doc="mission horizontal speed (newer name)", apply=wp_spd),
+        Param(name="CIRCLE_RADIUS", ptype=REAL32, default=sim.settings.circle_radius_m * 100.0,
+              lo=MIN_LOITER_RADIUS_M * 100.0, hi=200000.0, unit="cm",
+              doc="the circle CIRCLE and POSHOLD fly (no tighter than the turning circle); "
+              "taken when the mode is entered",
+              apply=setting(sim, ("circle_radius_m",), lambda v: v / 100.0)),
+        Param(name="CIRCLE_RATE", ptype=REAL32, default=20.0 if sim.settings.circle_clockwise
+              else -20.0, lo=-90.0, hi=90.0, unit="deg/s", doc="its sign: + clockwise, - "
+              "counter-clockwise (a torpedo turns at its speed over the radius)",
+              apply=setting(sim, ("circle_clockwise",), lambda v: v >= 0.0)),
         Param(name="FRAME_CONFIG", ptype=INT8, default=FRAME_CUSTOM, lo=0, hi=7, read_only=True,
               doc="7 Custom: a torpedo (one propeller, stern planes, rudders), none of "
               "ArduSub's thruster frames"),

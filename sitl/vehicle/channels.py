@@ -15,6 +15,9 @@ AUTO        3  missions: ``sitl.vehicle.auto`` feeds depth/heading/speed referen
 SURFACE     9  controlled ascent: depth 0, heading held, propulsion unchanged
 SURFTRAK   21  ALT_HOLD whose depth target follows the seafloor (``sitl.vehicle.surftrak``;
                refused when the caller names a reason, e.g. no bottom lock)
+CIRCLE      7  depth hold; ``sitl.vehicle.guided.CircleHold`` feeds heading and speed (a
+               circle abeam); the vertical stick moves the depth target
+POSHOLD    16  the same, the circle about the point where the mode began
 =========  ==  ==========================================================================
 
 Pilot channels (RC channels via RCMAP, ``sitl.vehicle.rc``; MANUAL_CONTROL reaches them through
@@ -40,8 +43,10 @@ from sitl.vehicle.modes import ARDUSUB_MODE_NAMES, Limits, Mode
 STICK_DEADBAND = 0.05
 #: Depth-target rate at full vertical stick in ALT_HOLD (m/s): PILOT_SPEED_UP/DN's default.
 DEPTH_NUDGE_RATE_M_S = 0.5
+#: The modes a circle flies (heading and speed from ``sitl.vehicle.guided.CircleHold``).
+CIRCLE_MODES = frozenset({Mode.CIRCLE, Mode.POSHOLD})
 #: The modes whose vertical stick moves the depth target.
-DEPTH_STICK_MODES = frozenset({Mode.ALT_HOLD, Mode.SURFTRAK})
+DEPTH_STICK_MODES = frozenset({Mode.ALT_HOLD, Mode.SURFTRAK}) | CIRCLE_MODES
 #: Turn rate used for a forced-direction turn when none is given (rad/s).
 DEFAULT_TURN_RATE_RAD_S = math.radians(10.0)
 #: Remaining turn (rad) below which a managed turn hands over to heading hold.
@@ -227,6 +232,14 @@ class ModeLogic:
             self._pilot_yaw(inp, s)
             if abs(inp.forward) > STICK_DEADBAND:
                 self._speed_mode, self._rpm = SpeedMode.RPM, inp.forward * lim.rpm_max
+        elif self.mode in CIRCLE_MODES:
+            self._stick = PilotAxes(vertical=inp.vertical)
+            axes = (("forward", inp.forward), ("yaw", inp.yaw), ("pitch", inp.pitch))
+            owned = [name for name, v in axes if abs(v) > STICK_DEADBAND]
+            self._dirty()
+            return [f"Pilot {name} input ignored (no actuator)" for name in moved] + [
+                f"Pilot {name} input ignored in {self.mode.name} (the circle steers)"
+                for name in owned]  # fmt: skip
         else:
             sticks = (inp.forward, inp.vertical, inp.yaw, inp.pitch, inp.roll, inp.lateral)
             if any(abs(v) > STICK_DEADBAND for v in sticks):

@@ -1,4 +1,4 @@
-"""GUIDED goto: fly to a point at a depth by LOS guidance, then loiter on a circle (pure of I/O).
+"""GUIDED goto and the circling holds (CIRCLE, POSHOLD): executor-flown guidance (pure of I/O).
 
 A torpedo cannot hover, so "go to" (MAVProxy's ``guided``: MISSION_ITEM_INT with current = 2;
 QGC's "go to location": MAV_CMD_DO_REPOSITION) is a two-item mission flown by the AUTO
@@ -13,11 +13,14 @@ owns the horizontal channel, the depth and the speed while it runs:
 
 Events: "Reached command #1" style is the mission's; a goto says "Guided: reached target,
 loitering" once on the circle's capture.
+
+``CircleHold`` is the same machinery for ArduSub's CIRCLE and POSHOLD, which a torpedo flies
+as an endless circle (NAV_LOITER_UNLIM) at the depth target of the mode, whose vertical stick
+still moves it: the runner owns heading and speed only, and ends when the mode does.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
@@ -52,17 +55,77 @@ class GotoTarget:
     is_clockwise: bool = True
 
 
-class GuidedGoto:
-    """The goto of one vehicle in GUIDED."""
+class _Flown:
+    """Items the executor flies at 10 Hz while the mode logic stays in one mode."""
 
     def __init__(self, logic: ModeLogic, *, dt: float, emit: Callable[[Event], None]) -> None:
         self._logic, self._emit = logic, emit
         self._divisor = max(1, round(EXECUTOR_PERIOD_S / dt))
-        self.target: GotoTarget | None = None
         self.reference: mx.MissionReference | None = None
         self._items: tuple[mx.MissionItem, ...] = ()
         self._state: mx.ExecutorState | None = None
         self._params = mx.ExecutorParams()
+        self._mode: Mode | None = None  # the mode it flies in (None: not flying)
+
+    def _fly(self, items: tuple[mx.MissionItem, ...], mode: Mode, s: np.ndarray, t: float, *,
+             speed_m_s: float) -> None:  # fmt: skip
+        """Fly ``items`` (item 0 unused) from state ``s`` at time ``t`` while in ``mode``."""
+        self._items, self._mode = items, mode
+        self._params = mx.ExecutorParams(cruise_speed_m_s=speed_m_s)
+        self._state = mx.start(self._items, nav=mx.nav_from_state(s), params=self._params)
+        self._tick(s, t)
+
+    def stop(self) -> None:
+        """End it (the channels keep their last references)."""
+        self.reference, self._state, self._mode = None, None, None
+
+    def set_speed(self, speed_m_s: float) -> None:
+        """A speed setpoint while it flies (m/s)."""
+        if self._state is not None:
+            self._state = replace(self._state, speed_m_s=speed_m_s)
+
+    def quiet_until(self, k: int) -> int:
+        """The first step from ``k`` at which ``update`` may do something (``k``: now)."""
+        if self._mode is None:
+            return QUIET
+        if self._logic.mode is not self._mode:
+            return k
+        return next_tick(k, self._divisor)
+
+    def update(self, k: int, s: np.ndarray, t: float) -> None:
+        """Once per physics step: end outside its mode, else run when due (10 Hz)."""
+        if self._mode is None:
+            return
+        if self._logic.mode is not self._mode:
+            self.stop()
+            return
+        if k % self._divisor == 0:
+            self._tick(s, t)
+
+    def _depth(self, ref: mx.MissionReference) -> float:
+        """The depth the vertical channel holds: the reference's."""
+        return ref.depth
+
+    def _tick(self, s: np.ndarray, t: float) -> None:
+        state = self._state
+        assert state is not None
+        out = mx.step(state, items=self._items, nav=mx.nav_from_state(s), t_s=t,
+                      params=self._params)  # fmt: skip
+        self._reached(out.reached, t)
+        self._state, self.reference = out.state, out.reference
+        ref = out.reference
+        self._logic.auto_reference(heading=ref.heading, depth=self._depth(ref), speed=ref.speed)
+
+    def _reached(self, reached: tuple[mx.Reached, ...], t: float) -> None:
+        """What the items reached in a step say (nothing, unless a subclass speaks)."""
+
+
+class GuidedGoto(_Flown):
+    """The goto of one vehicle in GUIDED."""
+
+    def __init__(self, logic: ModeLogic, *, dt: float, emit: Callable[[Event], None]) -> None:
+        super().__init__(logic, dt=dt, emit=emit)
+        self.target: GotoTarget | None = None
 
     @property
     def is_active(self) -> bool:
@@ -77,20 +140,19 @@ class GuidedGoto:
     def start(self, target: GotoTarget, s: np.ndarray, t: float, *, speed_m_s: float) -> None:
         """Fly to ``target`` from state ``s`` at time ``t`` (s), at ``speed_m_s`` (m/s)."""
         here = Point(north=0.0, east=0.0)  # item 0 is never flown; its position is unused
-        self._items = (
+        items = (
             mx.Home(position=here),
             mx.Waypoint(position=target.position, depth=target.depth),
             mx.Loiter(center=target.position, depth=target.depth, radius_m=target.radius_m,
-                      is_clockwise=target.is_clockwise, turns=math.inf),
+                      is_clockwise=target.is_clockwise),
         )  # fmt: skip
-        self._params = mx.ExecutorParams(cruise_speed_m_s=speed_m_s)
         self.target = target
-        self._state = mx.start(self._items, nav=mx.nav_from_state(s), params=self._params)
-        self._tick(s, t)
+        self._fly(items, Mode.GUIDED, s, t, speed_m_s=speed_m_s)
 
     def stop(self) -> None:
         """End the goto (the channels keep their last references)."""
-        self.target, self.reference, self._state = None, None, None
+        super().stop()
+        self.target = None
 
     def set_depth(self, depth_m: float) -> None:
         """A depth setpoint during the goto: the new depth for the point and the circle."""
@@ -102,36 +164,33 @@ class GuidedGoto:
             for item in self._items
         )
 
-    def set_speed(self, speed_m_s: float) -> None:
-        """A speed setpoint during the goto (m/s)."""
-        if self._state is not None:
-            self._state = replace(self._state, speed_m_s=speed_m_s)
-
-    def quiet_until(self, k: int) -> int:
-        """The first step from ``k`` at which ``update`` may do something (``k``: now)."""
-        if self.target is None:
-            return QUIET
-        if self._logic.mode is not Mode.GUIDED:
-            return k
-        return next_tick(k, self._divisor)
-
-    def update(self, k: int, s: np.ndarray, t: float) -> None:
-        """Once per physics step: end outside GUIDED, else run when due (10 Hz)."""
-        if self.target is None:
-            return
-        if self._logic.mode is not Mode.GUIDED:
-            self.stop()
-            return
-        if k % self._divisor == 0:
-            self._tick(s, t)
-
-    def _tick(self, s: np.ndarray, t: float) -> None:
-        state = self._state
-        assert state is not None
-        out = mx.step(state, items=self._items, nav=mx.nav_from_state(s), t_s=t,
-                      params=self._params)  # fmt: skip
-        if any(r.seq == 2 for r in out.reached):
+    def _reached(self, reached: tuple[mx.Reached, ...], t: float) -> None:
+        if any(r.seq == 2 for r in reached):
             self._emit(Notice(t=t, text="Guided: reached target, loitering"))
-        self._state, self.reference = out.state, out.reference
-        ref = out.reference
-        self._logic.auto_reference(heading=ref.heading, depth=ref.depth, speed=ref.speed)
+
+
+class CircleHold(_Flown):
+    """CIRCLE and POSHOLD of one vehicle: an endless circle at the mode's depth target."""
+
+    @property
+    def is_active(self) -> bool:
+        """Whether a hold is being flown."""
+        return self._mode is not None
+
+    @property
+    def mode(self) -> Mode | None:
+        """The mode it holds in (None: none)."""
+        return self._mode
+
+    def start(self, mode: Mode, center: Point, s: np.ndarray, t: float, *, radius_m: float,
+              is_clockwise: bool, speed_m_s: float) -> None:  # fmt: skip
+        """Circle ``center`` (NED, m) at ``radius_m`` from state ``s`` while in ``mode``."""
+        items = (
+            mx.Home(position=Point(north=0.0, east=0.0)),
+            mx.Loiter(center=center, depth=self._logic.depth_target, radius_m=radius_m,
+                      is_clockwise=is_clockwise),
+        )  # fmt: skip
+        self._fly(items, mode, s, t, speed_m_s=speed_m_s)
+
+    def _depth(self, ref: mx.MissionReference) -> float:
+        return self._logic.depth_target  # the mode's: the vertical stick moves it

@@ -13,7 +13,9 @@ class Mode(enum.IntEnum):
     ALT_HOLD = 2
     AUTO = 3
     GUIDED = 4
+    CIRCLE = 7
     SURFACE = 9
+    POSHOLD = 16
     MANUAL = 19
     SURFTRAK = 21
 

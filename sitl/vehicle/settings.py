@@ -28,6 +28,9 @@ class Settings:
             (FS_BOTTOM_ENABLE: record, warn, or abort to the surface as a REMUS does).
         surftrak_ceiling_m: SURFTRAK never holds shallower than this depth (m; SURFTRAK_DEPTH,
             ArduSub's -50 cm).
+        circle_radius_m: The circle CIRCLE and POSHOLD fly (m; CIRCLE_RADIUS, ArduSub's
+            10 m; no less than the vehicle's turning circle).
+        circle_clockwise: Their direction seen from above (the sign of CIRCLE_RATE).
     """
 
     cruise_speed_m_s: float = DEFAULT_CRUISE_SPEED_M_S
@@ -37,3 +40,5 @@ class Settings:
     surface_depth_m: float = 0.5
     on_bottom_contact: ContactAction = ContactAction.SURFACE
     surftrak_ceiling_m: float = 0.5
+    circle_radius_m: float = 10.0
+    circle_clockwise: bool = True

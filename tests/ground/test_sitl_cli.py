@@ -92,11 +92,11 @@ def test_every_setter_is_confirmed(url, capsys):
 
 
 def test_vehicle_refusals_are_one_line_with_reason(url, capsys):
-    code, _, err = run(capsys, url, "mode", "CIRCLE")
+    code, _, err = run(capsys, url, "mode", "ACRO")
     assert code == 1
     assert err.count("\n") == 1
-    assert err.startswith("remus-ground: error: mode CIRCLE refused (DENIED): ")
-    assert "CIRCLE" in err.split("DENIED")[1]
+    assert err.startswith("remus-ground: error: mode ACRO refused (DENIED): ")
+    assert "ACRO" in err.split("DENIED")[1]
     code, _, err = run(capsys, url, "speed", "50")
     assert code == 1
     assert "speed 50 m/s refused (DENIED): " in err

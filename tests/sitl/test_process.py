@@ -125,8 +125,8 @@ def test_mode_changes_and_ignored_setpoints_are_explained():
         assert v.statustext_containing("Z_IGNORE") is not None
         v.depth(-3.0)  # above the surface
         assert v.statustext_containing("outside") is not None
-        assert v.set_mode(16) == 2
-        assert v.statustext_containing("POSHOLD") is not None
+        assert v.set_mode(1) == 2
+        assert v.statustext_containing("ACRO") is not None
         for mode in (0, 9, 19, 4):
             assert v.set_mode(mode) == 0
             assert v.wait("HEARTBEAT", lambda m, mode=mode: m.custom_mode == mode, sim_s=3)

@@ -59,9 +59,9 @@ def test_guided_depth_and_heading_without_mavlink(sim):
 
 
 def test_refusals_are_outcomes_and_notices_with_reasons(sim):
-    out = sim.set_mode(7)  # CIRCLE: an ArduSub mode this AUV does not fly
+    out = sim.set_mode(1)  # ACRO: an ArduSub mode this AUV does not fly
     assert not out.ok
-    assert "CIRCLE" in out.text
+    assert "ACRO" in out.text
     assert not sim.set_mode("AUTO").ok, "want AUTO refused without a mission"
     notes = sim.set_depth(5.0)  # MANUAL: setpoints are ignored, with a reason
     assert notes

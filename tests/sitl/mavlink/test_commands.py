@@ -51,8 +51,10 @@ def test_bad_arm_param_denied_with_statustext(h):
         (0, ACCEPTED),
         (9, ACCEPTED),
         (19, ACCEPTED),
-        (16, DENIED),
-        (7, DENIED),
+        (16, ACCEPTED),
+        (7, ACCEPTED),
+        (1, DENIED),
+        (20, DENIED),
         (55, DENIED),
         (3, DENIED),
     ],
@@ -153,13 +155,23 @@ def test_mission_start_needs_arming(h):
     assert h.command(300).result == FAILED
 
 
+def test_nav_loiter_unlim_is_poshold_as_ardusub(h):
+    assert h.command(17).result == ACCEPTED
+    assert h.core.mode.value == 16
+    assert h.core.circle.is_active
+    h.run(1.0)
+    beats = [m for m in h.take() if m.get_type() == "HEARTBEAT"]
+    assert beats, "want a HEARTBEAT in a simulated second"
+    assert beats[-1].custom_mode == 16
+
+
 def test_nav_land_is_surface(h):
     assert h.command(21).result == ACCEPTED
     assert h.core.mode.value == 9
 
 
 def test_every_command_gets_exactly_one_ack(h):
-    for cmd in (400, 176, 115, 178, 511, 510, 512, 520, 410, 21, 185, 300, 1, 246):
+    for cmd in (400, 176, 115, 178, 511, 510, 512, 520, 410, 21, 17, 185, 300, 1, 246):
         h.take()
         h.feed(mavlink.MAVLink_command_long_message(1, 0, cmd, 0, 1, 0, 0, 0, 0, 0, 0))
         assert len(h.take("COMMAND_ACK")) == 1, f"command {cmd}"

@@ -45,6 +45,19 @@ def _set(h: Harness, name: str, value: float) -> tuple[float, list[str]]:
     return echo.param_value, [m.text for m in h.take("STATUSTEXT")]
 
 
+def test_circle_radius_and_rate_set_the_holds_circle():
+    h = Harness()
+    value, said = _set(h, "CIRCLE_RADIUS", 500.0)
+    assert value == 1000.0, "want the old value echoed: 5 m is inside the turning circle"
+    assert said
+    assert _set(h, "CIRCLE_RADIUS", 2500.0)[0] == 2500.0
+    assert _set(h, "CIRCLE_RATE", -15.0)[0] == -15.0
+    assert (h.core.settings.circle_radius_m, h.core.settings.circle_clockwise) == (25.0, False)
+    assert h.command(176, 1, 7).result == 0  # CIRCLE
+    item = h.core.circle._items[1]
+    assert (item.radius_m, item.is_clockwise) == (25.0, False)
+
+
 def _shallow_floor(tmp_path: Path) -> str:
     path = tmp_path / "shallow.toml"
     path.write_text(f"[seafloor]\ndepth_m = {FLOOR_M}\n")

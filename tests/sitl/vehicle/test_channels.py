@@ -144,7 +144,7 @@ def test_throttle_and_pitch_share_the_stern_plane_and_roll_has_no_actuator():
     assert v.manual(PilotAxes(yaw=0.3), state()) == ["Pilot input ignored in GUIDED"]
 
 
-@pytest.mark.parametrize("number", [1, 7, 16, 20, 99])  # 21 SURFTRAK: test_surftrak.py
+@pytest.mark.parametrize("number", [1, 20, 99])  # 21 SURFTRAK: test_surftrak.py; 7, 16 fly
 def test_unsupported_modes_refused_with_name(number):
     out = ModeLogic(LIMITS).set_mode(number, state())
     assert not out.ok
@@ -170,3 +170,18 @@ def test_set_actuators_is_manual_only_and_clamps_to_the_limits():
     bad = logic.set_actuators(math.nan, 0.0, 0.0)
     assert not bad.ok
     assert "finite" in bad.text, bad.text
+
+
+def test_circle_modes_hold_depth_and_heading_and_take_only_the_vertical_stick():
+    logic = ModeLogic(LIMITS)
+    s = state(depth=4.0)
+    for mode in (7, 16):
+        assert logic.set_mode(mode, s).ok
+        sp = logic.setpoint(s, 0.01)
+        assert (sp.pitch_mode, sp.depth) == (PitchMode.DEPTH, 4.0)
+        notes = logic.manual(PilotAxes(vertical=1.0, yaw=0.5, forward=0.4), s)
+        assert notes == [f"Pilot forward input ignored in {logic.mode.name} (the circle steers)",
+                         f"Pilot yaw input ignored in {logic.mode.name} (the circle steers)"]
+        assert logic.pilot_moves_depth
+        assert logic.setpoint(s, 1.0).depth == pytest.approx(3.5), "want 0.5 m/s up"
+        assert logic.setpoint(s, 0.01).yaw_mode is YawMode.HEADING, "want the yaw stick ignored"
