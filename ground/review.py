@@ -24,8 +24,10 @@ from __future__ import annotations
 import argparse
 import logging
 import math
+import struct
 import subprocess
 import sys
+import tempfile
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -131,46 +133,91 @@ class Series:
     v: Vec  # n x number of series
 
 
+#: The RRD framing a recording is made of (rerun 0.41): a file header, then messages of a
+#: header (kind, byte length: little-endian u64) and that many bytes.
+RRD_MAGIC, RRD_FILE_HEADER_BYTES = b"RRF2", 12
+_RRD_MESSAGE = struct.Struct("<QQ")
+
+
+def whole_messages(data: bytes) -> int:
+    """The length of the longest prefix of an RRD file's bytes made of whole messages."""
+    pos = RRD_FILE_HEADER_BYTES
+    while pos + _RRD_MESSAGE.size <= len(data):
+        _, length = _RRD_MESSAGE.unpack_from(data, pos)
+        end = pos + _RRD_MESSAGE.size + length
+        if end > len(data):
+            break
+        pos = end
+    return pos
+
+
 def read_series(path: Path, entities: Sequence[str]) -> dict[str, Series]:
     """Read the temporal scalar series of ``entities`` (one pass over the file).
+
+    A recording cut inside a message (its SITL killed, or its disk full, while writing) is
+    read up to that message, with one warning.
 
     Raises:
         ReviewError: the file does not exist or cannot be read as a recording.
     """
-    from rerun.chunk import RrdReader
-
     path = Path(path)
     if not path.is_file():
         raise ReviewError(f"{path}: no such file")
-    wanted = set(entities)
-    ts: dict[str, list[Vec]] = {e: [] for e in wanted}
-    vs: dict[str, list[Vec]] = {e: [] for e in wanted}
     try:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            reader = RrdReader(path)
-        if any("no footer" in str(w.message) for w in caught):
+        out, ended = _series(path, set(entities))
+        if not ended:
             _log.warning("%s: the recording has no end (its SITL was killed?): read in full",
                          path)  # fmt: skip
-        for ch in reader.stream():
-            if ch.entity_path not in wanted or ch.is_static:
-                continue
-            rb = ch.to_record_batch()
-            if "Scalars:scalars" not in rb.schema.names or "sim_time" not in rb.schema.names:
-                continue
-            ts[ch.entity_path].append(rb.column("sim_time").cast(pa.int64()).to_numpy() / 1e9)
-            col = rb.column("Scalars:scalars")
-            width = len(col[0]) if len(col) else 1
-            vs[ch.entity_path].append(np.asarray(pc.list_flatten(col)).reshape(-1, width))
+        return out
     except Exception as e:  # the reader raises plain exceptions for foreign/corrupt files
-        raise ReviewError(f"{path}: not a readable rerun recording ({e})") from None
+        error = ReviewError(f"{path}: not a readable rerun recording ({e})")
+    data = path.read_bytes()
+    whole = whole_messages(data) if data.startswith(RRD_MAGIC) else 0
+    if not RRD_FILE_HEADER_BYTES < whole < len(data):
+        raise error
+    with tempfile.TemporaryDirectory(prefix="remus-review-") as tmp:
+        head = Path(tmp) / path.name
+        head.write_bytes(data[:whole])
+        try:
+            out, _ = _series(head, set(entities))
+        except Exception:
+            raise error from None
+    _log.warning("%s: the recording is cut inside a message (its SITL was killed while "
+                 "writing?): read the %d of %d bytes before it", path, whole,
+                 len(data))  # fmt: skip
+    return out
+
+
+def _series(path: Path, wanted: set[str]) -> tuple[dict[str, Series], bool]:
+    """``read_series`` of a file the reader takes whole, and whether it has its end (footer).
+
+    Raises what the reader raises.
+    """
+    from rerun.chunk import RrdReader
+
+    ts: dict[str, list[Vec]] = {e: [] for e in wanted}
+    vs: dict[str, list[Vec]] = {e: [] for e in wanted}
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        reader = RrdReader(path)
+    ended = not any("no footer" in str(w.message) for w in caught)
+    for ch in reader.stream():
+        if ch.entity_path not in wanted or ch.is_static:
+            continue
+        rb = ch.to_record_batch()
+        if "Scalars:scalars" not in rb.schema.names or "sim_time" not in rb.schema.names:
+            continue
+        ts[ch.entity_path].append(rb.column("sim_time").cast(pa.int64()).to_numpy() / 1e9)
+        col = rb.column("Scalars:scalars")
+        width = len(col[0]) if len(col) else 1
+        vs[ch.entity_path].append(np.asarray(pc.list_flatten(col)).reshape(-1, width))
     out: dict[str, Series] = {}
     for name in wanted:
         if ts[name]:
             t, v = np.concatenate(ts[name]), np.concatenate(vs[name]).astype(np.float64)
             order = np.argsort(t, kind="stable")
             out[name] = Series(t[order], v[order])
-    return out
+    return out, ended
 
 
 def _changes(sp: Vec, ch: Channel) -> list[int]:

@@ -161,3 +161,26 @@ def test_a_recording_without_its_end_is_read_in_full_with_one_warning(
     assert "RerunWarning" not in out.err, f"want no library warning got {out.err!r}"
     notes = [r.getMessage() for r in caplog.records if r.name == "ground.review"]
     assert notes == [f"{cut}: the recording has no end (its SITL was killed?): read in full"]
+
+
+def test_a_recording_cut_inside_a_message_is_read_up_to_it_with_one_warning(
+    recording: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str],
+    caplog: pytest.LogCaptureFixture,
+) -> None:  # fmt: skip
+    data = recording.read_bytes()
+    assert rv.whole_messages(data) > 0.99 * len(data), "want a whole file's messages (+ footer)"
+    cut = tmp_path / "cut.rrd"  # killed while writing a message: its end is missing
+    cut.write_bytes(data[: int(len(data) * 0.6)])
+    assert rv.whole_messages(cut.read_bytes()) < len(cut.read_bytes())
+    assert rv.main_review([str(cut)]) == 0
+    out = capsys.readouterr()
+    assert "2.00 -> 5.00 m" in out.out, f"want the depth step, before the cut, got {out.out!r}"
+    notes = [r.getMessage() for r in caplog.records if r.name == "ground.review"]
+    assert len(notes) == 1, notes
+    assert notes[0].startswith(f"{cut}: the recording is cut inside a message")
+    names = [ch.entity for ch in rv.CHANNELS]
+    got, full = rv.read_series(cut, names), rv.read_series(recording, names)
+    assert "/control/depth_m" in got
+    for name, series in got.items():
+        n = len(series.t)
+        assert np.array_equal(series.v, full[name].v[:n], equal_nan=True), f"{name}: want the file"
