@@ -269,8 +269,12 @@ def step(
         return ExecutorStep(state=replace(state, t_prev_s=t_s), reference=reference,
                             reached=tuple(reached), home=home, notes=tuple(notes))  # fmt: skip
 
-    # Each pass completes at most one item or takes one jump, each jump once a step: bounded.
-    passes = (len(items) + 1) * (1 + sum(isinstance(item, Jump) for item in items))
+    # Each pass completes at most one item, takes a jump (each once a step) or opens a gate
+    # (its items and navigation item then run again): bounded. A walk that has not settled
+    # then (gates opening again behind jumps) holds and goes on at the next step.
+    jumps = sum(isinstance(item, Jump) for item in items)
+    conditions = sum(isinstance(item, Condition) for item in items)
+    passes = (len(items) + 1) * (1 + jumps) * (1 + conditions)
     for _ in range(passes):
         if state.is_complete or state.current >= len(items):
             state = replace(state, is_complete=True)
@@ -295,7 +299,7 @@ def step(
                 continue
             return result(nxt, out.reference)
         state = nxt
-    raise AssertionError("mission executor did not settle")  # unreachable by construction
+    return result(state, _holding(state))
 
 
 def _item_step(

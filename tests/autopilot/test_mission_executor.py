@@ -303,6 +303,18 @@ def test_condition_distance_opens_near_the_target():
     )
 
 
+def test_conditions_met_at_once_run_their_items_in_one_step():
+    conds = [item for _ in range(4) for item in (Condition(distance_m=1000.0),
+                                                   ChangeSpeed(speed_m_s=1.0))]  # fmt: skip
+    items = (Home(position=p(0, 0)), *conds, ChangeSpeed(speed_m_s=1.2),
+             Waypoint(position=p(100, 0), depth=5.0))  # fmt: skip
+    nav = NavInput(north=0.0, east=0.0, depth=5.0, heading=0.0)
+    out = step(start(items, nav=nav, params=PARAMS), items=items, nav=nav, t_s=0.0, params=PARAMS)
+    assert out.state.current == len(items) - 1
+    assert out.reference.speed == 1.2, "want every waiting item run, in order"
+    assert out.state.gate is None
+
+
 def test_jump_repeats_then_goes_on_and_counts_restart_with_the_mission():
     items = (
         Home(position=p(0, 0)),
@@ -336,6 +348,49 @@ def test_jump_for_ever_and_a_loop_with_nothing_to_fly():
     assert not out.state.is_complete
     ref = out.reference
     assert (ref.heading, ref.depth, ref.speed) == (0.5, 3.0, 1.0), "want depth and heading held"
+
+
+def test_any_mission_steps_without_raising_and_stays_in_range():
+    """Seeded random missions of every item kind (jumps back over conditions included)."""
+    import numpy as np
+
+    rng = np.random.default_rng(np.random.SeedSequence(20261224))
+
+    def item(n: int):
+        kind = rng.integers(9)
+        where = p(*rng.uniform(-80, 80, 2))
+        if kind == 0:
+            return Waypoint(position=where, depth=float(rng.uniform(0, 20)))
+        if kind == 1:
+            return Loiter(center=where, depth=5.0, turns=float(rng.uniform(0.1, 2)))
+        if kind == 2:
+            return Condition(seconds=float(rng.uniform(0, 5)))
+        if kind == 3:
+            return Condition(distance_m=float(rng.uniform(0, 300)))
+        if kind == 4:
+            return Jump(target=int(rng.integers(1, n)), repeat=int(rng.integers(-1, 3)))
+        if kind == 5:
+            return Delay(seconds=float(rng.uniform(0, 3)))
+        if kind == 6:
+            return ChangeSpeed(speed_m_s=float(rng.uniform(0.5, 2)))
+        if kind == 7:
+            return SetHome()
+        return ReturnHome()
+
+    for _ in range(150):
+        n = int(rng.integers(2, 12))
+        items = (Home(position=p(0, 0)), *(item(n) for _ in range(n - 1)))
+        items = tuple(i if not isinstance(i, Jump) or i.target != k else Surface()
+                      for k, i in enumerate(items))  # fmt: skip
+        nav = NavInput(north=0.0, east=0.0, depth=3.0, heading=0.0)
+        state = start(items, nav=nav, params=PARAMS)
+        for k in range(60):
+            nav = NavInput(north=float(rng.uniform(-80, 80)), east=float(rng.uniform(-80, 80)),
+                           depth=3.0, heading=float(rng.uniform(-3, 3)))  # fmt: skip
+            out = step(state, items=items, nav=nav, t_s=k * 0.5, params=PARAMS)
+            state = out.state
+            assert 1 <= state.current <= len(items), f"{items}: current {state.current}"
+            assert math.isfinite(out.reference.heading)
 
 
 def test_set_home_gives_the_new_home():

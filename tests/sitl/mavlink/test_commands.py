@@ -156,13 +156,20 @@ def test_mission_start_needs_arming(h):
 
 
 def test_nav_loiter_unlim_is_poshold_as_ardusub(h):
+    here = h.sim.snapshot()
     assert h.command(17).result == ACCEPTED
     assert h.core.mode.value == 16
     assert h.core.circle.is_active
     h.run(1.0)
-    beats = [m for m in h.take() if m.get_type() == "HEARTBEAT"]
+    msgs = h.take()
+    beats = [m for m in msgs if m.get_type() == "HEARTBEAT"]
     assert beats, "want a HEARTBEAT in a simulated second"
     assert beats[-1].custom_mode == 16
+    (*_, pt) = [m for m in msgs if m.get_type() == "POSITION_TARGET_GLOBAL_INT"]
+    assert (pt.lat_int, pt.lon_int) == (here.lat_e7, here.lon_e7), "want the circle's centre"
+    assert pt.type_mask & 3 == 0, "want x/y valid"
+    (*_, nco) = [m for m in msgs if m.get_type() == "NAV_CONTROLLER_OUTPUT"]
+    assert nco.wp_dist <= 1, f"want the centre where the vehicle stands, got {nco.wp_dist} m"
 
 
 def test_nav_land_is_surface(h):
