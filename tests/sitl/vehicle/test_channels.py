@@ -180,8 +180,10 @@ def test_circle_modes_hold_depth_and_heading_and_take_only_the_vertical_stick():
         sp = logic.setpoint(s, 0.01)
         assert (sp.pitch_mode, sp.depth) == (PitchMode.DEPTH, 4.0)
         notes = logic.manual(PilotAxes(vertical=1.0, yaw=0.5, forward=0.4), s)
-        assert notes == [f"Pilot forward input ignored in {logic.mode.name} (the circle steers)",
-                         f"Pilot yaw input ignored in {logic.mode.name} (the circle steers)"]
+        assert notes == [
+            f"Pilot forward input ignored in {logic.mode.name} (the circle steers)",
+            f"Pilot yaw input ignored in {logic.mode.name} (the circle steers)",
+        ]
         assert logic.pilot_moves_depth
         assert logic.setpoint(s, 1.0).depth == pytest.approx(3.5), "want 0.5 m/s up"
         assert logic.setpoint(s, 0.01).yaw_mode is YawMode.HEADING, "want the yaw stick ignored"
