@@ -61,6 +61,7 @@ from sitl.vehicle.battery import BatteryParams
 from sitl.vehicle.channels import ModeLogic
 from sitl.vehicle.energy import Energy
 from sitl.vehicle.events import Event, HomeMoved, Notice, Severity
+from sitl.vehicle.fence import FenceWatch
 from sitl.vehicle.guided import CircleHold, GuidedGoto
 from sitl.vehicle.inputs import Outcome
 from sitl.vehicle.modes import Mode
@@ -139,6 +140,8 @@ class Engine(Reactions):
         self.mission = MissionState(mx.Home(position=ned_of(self.home.lat_deg, self.home.lon_deg,
                                                             origin=self.origin)))  # fmt: skip
         self.faults = 0
+        #: The geofence's zones and breaches (``sitl.vehicle.fence``); checked at 10 Hz.
+        self.fence = FenceWatch()
         #: Failsafes in force now ("gcs", "battery", "pilot"); the vehicle reports CRITICAL.
         self.failsafes = set()
         self._events = []
@@ -480,6 +483,8 @@ class Engine(Reactions):
         self.guided.stop()
         self.circle.stop()
         self.mission.is_active = False
+        zones, self.fence = self.fence.zones, FenceWatch()  # the fence is kept, not its breaches
+        self.fence.zones = zones
         self._boot()
         self.energy.reset_failsafe()
         self.failsafes.clear()

@@ -3,7 +3,8 @@
 ``Reactions`` is the second layer of ``sitl.core.engine.Engine`` (over ``ReadOuts``): the
 events the engine reports (``notify``, ``take_events``), the failsafes in force, and what the
 vehicle does on its own: every ``SLOW_PERIOD_S`` the battery's draw and failsafe, the pilot's
-channels and their failsafe, the motor test's time-out (ArduPilot's 10 Hz tasks); the hull
+channels and their failsafe, the motor test's time-out, the geofence (ArduPilot's 10 Hz
+tasks; ArduSub checks its fence at 1 Hz, which 10 Hz only answers sooner); the hull
 reaching the seafloor; a plant fault (reset floating at the surface, disarmed).
 """
 
@@ -15,6 +16,7 @@ import math
 import numpy as np
 
 import autopilot as ap
+from autopilot.guidance import Point
 from autopilot.layout import command_of
 from autopilot.state import I_N, I_PSI, I_X, I_Y, I_Z
 from sitl.core.compiled import FAULT_TEXT
@@ -24,6 +26,7 @@ from sitl.plant import PlantFault
 from sitl.vehicle.energy import BATTERY_PERIOD_S
 from sitl.vehicle.events import BottomContact, Event, Fault, Notice, Severity
 from sitl.vehicle.failsafe import BattAction, PilotAction, Transition
+from sitl.vehicle.fence import NAMES, FenceAction, fence_names
 from sitl.vehicle.inputs import PilotAxes
 from sitl.vehicle.modes import Mode
 
@@ -91,6 +94,30 @@ class Reactions(ReadOuts):
         self._pilot_tick()
         self._motor_test_tick()
         self._velocity_tick()
+        self._fence_tick()
+
+    def _fence_tick(self) -> None:
+        """The geofence, armed only (as ArduSub): a notice per new breach and per clearing.
+
+        On a new breach FENCE_ACTION 1 surfaces (SURFACE mode); 0 only reports, which is all
+        ArduSub does whatever the parameter says.
+        """
+        if not self.logic.armed:
+            return
+        fs, x = self.settings.fence, self.measurement  # what the vehicle knows
+        north, east = self.home_ned()
+        out = self.fence.check(fs, position=Point(north=float(x[I_X]), east=float(x[I_Y])),
+                               depth_m=float(x[I_Z]), home=Point(north=north, east=east),
+                               t=self.t)  # fmt: skip
+        if out.cleared:
+            self.notify(f"{fence_names(out.cleared)} breach cleared")
+        if not out.new:
+            return
+        beyond = ", ".join(f"{NAMES[bit]} {m:.1f} m out" for bit, m in out.outside_m)
+        self.notify(f"{fence_names(out.new)} breached ({beyond})", Severity.WARNING)
+        if fs.action is FenceAction.SURFACE and self.logic.mode is not Mode.SURFACE:
+            self.logic.set_mode(Mode.SURFACE, self.measurement)
+            self.notify("Fence breach: SURFACE", Severity.WARNING)
 
     def _velocity_tick(self) -> None:
         """A velocity setpoint not renewed for ``VELOCITY_TIMEOUT_S``: the propeller stops.

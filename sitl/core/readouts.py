@@ -36,6 +36,7 @@ from sitl.vehicle.auto import AutoRunner, MissionState
 from sitl.vehicle.channels import ModeLogic
 from sitl.vehicle.energy import Energy
 from sitl.vehicle.events import Event
+from sitl.vehicle.fence import FenceWatch
 from sitl.vehicle.guided import CircleHold, GuidedGoto
 from sitl.vehicle.inputs import PilotAxes
 from sitl.vehicle.modes import Limits, Mode
@@ -67,6 +68,7 @@ class ReadOuts:
     auto: AutoRunner
     guided: GuidedGoto
     circle: CircleHold
+    fence: FenceWatch
     pilot: Pilot
     energy: Energy
     ocean_run: OceanRun | None

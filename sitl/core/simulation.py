@@ -25,6 +25,7 @@ from sitl.core.reactions import VELOCITY_TIMEOUT_S
 from sitl.recording.plan import mission_path  # i20 (no rerun)
 from sitl.vehicle.channels import CIRCLE_MODES
 from sitl.vehicle.events import MissionCurrent, Severity
+from sitl.vehicle.fence import ALL_FENCES, Zone, fence_names
 from sitl.vehicle.guided import GotoTarget
 from sitl.vehicle.inputs import ManualInput, Outcome, SetpointInput, TurnRequest
 from sitl.vehicle.joystick import ButtonRequest, Request, boot_gain
@@ -403,6 +404,17 @@ class Simulation(Engine):
         self.mission.replace_items(items)
         path = mission_path(self.mission.items)  # i20: the planned path in the recording
         self.recorder.mission(self.t, path.points_ned, path.labels)
+
+    def set_fence(self, zones: Sequence[Zone]) -> None:
+        """A new uploaded fence (inclusion and exclusion zones, NED); empty clears it."""
+        self.fence.zones = tuple(zones)
+
+    def enable_fence(self, on: bool, fences: int = ALL_FENCES) -> Outcome:
+        """MAV_CMD_DO_FENCE_ENABLE: switch fences (FENCE_TYPE bits) on or off, not persisted."""
+        changed = self.fence.enable(self.settings.fence, on, fences)
+        if changed:
+            self.notify(f"{fence_names(changed)} {'enabled' if on else 'disabled'}")
+        return Outcome(True, "Fence enabled" if on else "Fence disabled")
 
     def start_mission(self) -> Outcome:
         """MISSION_START: needs arming; switches to AUTO (a completed mission restarts)."""

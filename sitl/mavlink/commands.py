@@ -31,6 +31,7 @@ from sitl.mavlink.command_types import (
 )
 from sitl.mavlink.link import Link
 from sitl.vehicle import Severity, TurnRequest
+from sitl.vehicle.fence import ALL_FENCES, MIN_ALT
 from sitl.vehicle.modes import Mode
 
 C = mavlink  # MAV_CMD_* names
@@ -194,6 +195,15 @@ def _loiter_unlimited(ctx: Context, link: Link, a: Args) -> Ack:
     return ack_of(ctx.sim.set_mode(Mode.POSHOLD), FAILED)
 
 
+def _fence_enable(ctx: Context, link: Link, a: Args) -> Ack:
+    """DO_FENCE_ENABLE: p1 1 on, 0 off, 2 the floor off; p2 the FENCE_TYPE bits (0: all)."""
+    mode, types = a.p[0], a.p[1]
+    if mode not in (0.0, 1.0, 2.0) or not (0 <= types <= ALL_FENCES and types == int(types)):
+        return Ack(DENIED, "DO_FENCE_ENABLE: param1 0, 1 or 2; param2 FENCE_TYPE bits (0 all)")
+    fences = MIN_ALT if mode == 2.0 else int(types) or ALL_FENCES
+    return ack_of(ctx.sim.enable_fence(mode == 1.0, fences))
+
+
 def _terminate(ctx: Context, link: Link, a: Args) -> Ack:
     if a.p[0] > 0.5:
         ctx.sim.terminate()
@@ -243,6 +253,7 @@ HANDLERS: dict[int, Handler] = {
     C.MAV_CMD_GET_HOME_POSITION: _home,
     C.MAV_CMD_NAV_LAND: _land,
     C.MAV_CMD_NAV_LOITER_UNLIM: _loiter_unlimited,
+    C.MAV_CMD_DO_FENCE_ENABLE: _fence_enable,
     C.MAV_CMD_DO_FLIGHTTERMINATION: _terminate,
     C.MAV_CMD_MISSION_START: _mission_start,
     C.MAV_CMD_DO_SET_MISSION_CURRENT: _set_mission_current,

@@ -49,6 +49,7 @@ class Dispatcher:
         #: Sends the core's pending events now (a refusal's reason before the echo).
         self._flush = flush
         self._mission_version = missions.version
+        self._fence_version = missions.fence_version
         #: Wall time of the message being handled (the mission protocol's retry timers).
         self.wall_now = 0.0
         self._clients: dict[tuple[int, int], Link] = {}
@@ -283,6 +284,9 @@ class Dispatcher:
         if self.missions.version != self._mission_version:
             self._mission_version = self.missions.version
             self.sim.set_mission(self.missions.items)
+        if self.missions.fence_version != self._fence_version:
+            self._fence_version = self.missions.fence_version
+            self.sim.set_fence(self.missions.fence)
 
     def _ftp(self, link: Link, msg: Any) -> None:
         """MAVFTP: NAK everything but session resets, so clients fall back at once."""

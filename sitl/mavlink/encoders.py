@@ -46,6 +46,7 @@ from sitl.mavlink.targets import (
     position_target_global_int,
     position_target_local_ned,
 )
+from sitl.vehicle import fence
 from sitl.vehicle.modes import Mode
 
 #: SYS_STATUS sensor bits (present = enabled = healthy): gyro, accel, mag, abs pressure, GPS
@@ -69,6 +70,8 @@ SENSOR_BITS = (
     | 0x10000000
 )
 SENSOR_BATTERY = mavlink.MAV_SYS_STATUS_SENSOR_BATTERY
+#: The geofence's bit: present always, enabled while a fence is on, unhealthy while breached.
+SENSOR_GEOFENCE = mavlink.MAV_SYS_STATUS_GEOFENCE
 EKF_FLAGS_OK = 1 | 2 | 4 | 8 | 16 | 32 | 256 | 512
 MAV_STATE_STANDBY: int = mavlink.MAV_STATE_STANDBY
 MAV_STATE_ACTIVE: int = mavlink.MAV_STATE_ACTIVE
@@ -119,8 +122,31 @@ def sys_status(sn: Snapshot) -> Values:
         health &= ~SENSOR_BATTERY
     elif sn.battery.level or sn.battery.is_empty:
         health &= ~SENSOR_BATTERY
+    enabled = b if sn.fence is not None and sn.fence.on else b & ~SENSOR_GEOFENCE
+    if sn.fence is not None and sn.fence.breached:
+        health &= ~SENSOR_GEOFENCE
     volts, current, remaining = sys_status_battery(sn.battery)
-    return (b, b, health, 0, volts, current, remaining, 0, 0, 0, 0, 0, 0)
+    return (b, enabled, health, 0, volts, current, remaining, 0, 0, 0, 0, 0, 0)
+
+
+def fence_status(sn: Snapshot) -> Values | None:
+    """FENCE_STATUS while a fence is on (as ArduPilot): breached, count, type, time.
+
+    The type is the most serious fence breached now: the boundary (circle or polygon), else
+    the ceiling, else the floor; no mitigation (ArduSub only reports).
+    """
+    f = sn.fence
+    if f is None:
+        return None
+    kind = mavlink.FENCE_BREACH_NONE
+    if f.breached & fence.MIN_ALT:
+        kind = mavlink.FENCE_BREACH_MINALT
+    if f.breached & fence.MAX_ALT:
+        kind = mavlink.FENCE_BREACH_MAXALT
+    if f.breached & (fence.CIRCLE | fence.POLYGON):
+        kind = mavlink.FENCE_BREACH_BOUNDARY
+    return (int(f.breached != 0), min(f.count, 65535), kind, f.breach_ms,
+            mavlink.FENCE_MITIGATE_NONE)  # fmt: skip
 
 
 def system_time(sn: Snapshot) -> Values:
@@ -233,6 +259,7 @@ ENCODERS: dict[int, Callable[[Snapshot], Encoded]] = {
     _ID.MAVLINK_MSG_ID_HEARTBEAT: heartbeat,
     _ID.MAVLINK_MSG_ID_SYS_STATUS: sys_status,
     _ID.MAVLINK_MSG_ID_SYSTEM_TIME: system_time,
+    _ID.MAVLINK_MSG_ID_FENCE_STATUS: fence_status,
     _ID.MAVLINK_MSG_ID_GPS_RAW_INT: gps_raw_int,
     _ID.MAVLINK_MSG_ID_SCALED_PRESSURE: scaled_pressure,
     _ID.MAVLINK_MSG_ID_ATTITUDE: attitude,

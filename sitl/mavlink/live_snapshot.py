@@ -19,7 +19,14 @@ from typing import Any
 from autopilot.state import I_X, I_Y
 from sitl.geo import lat_lon_e7
 from sitl.mavlink.nav_telemetry import ground_velocity, nav_view
-from sitl.mavlink.snapshot import AutoTarget, BatteryView, MissionStatus, PilotView, Snapshot
+from sitl.mavlink.snapshot import (
+    AutoTarget,
+    BatteryView,
+    FenceView,
+    MissionStatus,
+    PilotView,
+    Snapshot,
+)
 from sitl.mavlink.state_values import ned_velocity
 
 
@@ -101,6 +108,18 @@ def _auto_target(sn: Any) -> AutoTarget | None:
     )  # fmt: skip
 
 
+def _fence(sn: Any) -> FenceView | None:
+    """The geofence, None while no fence is on and none breached."""
+    sim = sn._vehicle.sim
+    watch = sim.fence
+    on = watch.present(sim.settings.fence)
+    if not on and not watch.breached:
+        return None
+    t = watch.breach_t
+    return FenceView(on=on, breached=watch.breached, count=watch.count,
+                     breach_ms=0 if t is None else round(t * 1000.0))  # fmt: skip
+
+
 def _rho_g(sn: Any) -> float:
     p = sn._vehicle.sim.model.params
     rho_g: float = p.rho * p.g
@@ -137,6 +156,7 @@ FIELDS: dict[str, Callable[[Any], Any]] = {
     "imu": lambda sn: sn._vehicle.sim.imu(),
     "surface_depth_m": lambda sn: sn._vehicle.sim.settings.surface_depth_m,
     "nav": lambda sn: nav_view(sn._vehicle.sim),
+    "fence": _fence,
 }
 
 

@@ -26,8 +26,10 @@ Supported mission items (mission_type 0):
 Depth: relative frames (3, 6) give depth = -z; absolute frames (0, 5) give depth = home alt - z.
 NaN in a parameter an item uses is rejected (MAV_MISSION_INVALID_PARAMn); NaN in a parameter it
 ignores (e.g. NAV_WAYPOINT param4 yaw, sent as NaN by MAVSDK) means "unset", as MAVLink allows.
-Fence (type 1: MAV_CMD_NAV_FENCE_* 5000-5004) and rally (type 2: NAV_RALLY_POINT 5100) items are
-stored and returned, never flown. Positions use the flat-earth projection of ``sitl.geo``.
+Fence items (type 1: MAV_CMD_NAV_FENCE_* 5000-5004) are stored and returned, and ``to_fence``
+makes the zones of the geofence of them (``sitl.vehicle.fence``; the return point, 5000, is
+not used); rally items (type 2: NAV_RALLY_POINT 5100) are stored and returned, never flown.
+Positions use the flat-earth projection of ``sitl.geo``.
 """
 
 from __future__ import annotations
@@ -52,6 +54,7 @@ from autopilot.mission_executor import (
     Waypoint,
 )
 from sitl.geo import GeoPoint, Home, ned_of
+from sitl.vehicle.fence import Zone
 
 SURFACE_TOLERANCE_M = 0.05  # depth may be this far above the surface (rounding of z = 0)
 MIN_LOITER_RADIUS_M = 8.0  # REMUS turning circle at the rudder limit is about 7 m
@@ -322,3 +325,47 @@ def to_typed(item: WireItem, *, home: Home, origin: Home) -> MissionItem:
         center=position, depth=depth, radius_m=abs(item.param3) or None,
         is_clockwise=item.param3 >= 0.0, turns=turns, duration_s=duration,
     )  # fmt: skip
+
+
+_POLYGON_VERTEX = {mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION: True,
+                   mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION: False}  # fmt: skip
+_CIRCLE = {mavlink.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION: True,
+           mavlink.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION: False}  # fmt: skip
+
+
+def to_fence(items: Sequence[WireItem], *, origin: Home) -> tuple[Zone, ...]:
+    """The geofence zones of an uploaded fence (mission type 1, seq 0..n-1), NED.
+
+    A polygon is ``param1`` consecutive vertex items of one kind (at least 3), each saying
+    ``param1``; a circle is one item, ``param1`` its radius (m, > 0).
+
+    Raises:
+        ItemError: A broken polygon or a bad circle (the reason names the item).
+    """
+    zones: list[Zone] = []
+    i = 0
+    while i < len(items):
+        item = items[i]
+        where = f"fence item {item.seq} {command_name(item.command).removeprefix('MAV_CMD_')}"
+        if item.command in _CIRCLE:
+            if not (item.frame in GLOBAL_FRAMES and 0.0 < item.param1 < math.inf):
+                raise ItemError(mavlink.MAV_MISSION_INVALID_PARAM1,
+                                f"{where}: want a radius > 0 m in a global frame")  # fmt: skip
+            center = ned_of(item.x * 1e-7, item.y * 1e-7, origin=origin)
+            zones.append(Zone(inclusion=_CIRCLE[item.command], radius_m=float(item.param1),
+                              center=center))  # fmt: skip
+            i += 1
+        elif item.command in _POLYGON_VERTEX:
+            n = item.param1
+            run = items[i : i + int(n)] if _is_whole(n) and n >= 3 else ()
+            if len(run) != n or any(v.command != item.command or v.param1 != n
+                                    or v.frame not in GLOBAL_FRAMES for v in run):  # fmt: skip
+                why = f"{where}: want {n:g} (>= 3) vertices of one polygon in a row"
+                raise ItemError(mavlink.MAV_MISSION_INVALID_PARAM1, why)
+            zones.append(Zone(inclusion=_POLYGON_VERTEX[item.command],
+                              vertices=tuple(ned_of(v.x * 1e-7, v.y * 1e-7, origin=origin)
+                                             for v in run)))  # fmt: skip
+            i += int(n)
+        else:  # the return point: not used by a vehicle that surfaces
+            i += 1
+    return tuple(zones)

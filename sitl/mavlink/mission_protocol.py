@@ -38,7 +38,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from autopilot.mission_executor import MissionItem
 from sitl.geo import Home
 from sitl.mavlink.addressing import Ids, is_for_us
-from sitl.mavlink.mission_items import WireItem, home_item, to_mission
+from sitl.mavlink.mission_items import ItemError, WireItem, home_item, to_fence, to_mission
 from sitl.mavlink.mission_transfer import (
     Client,
     ItemLimits,
@@ -49,6 +49,7 @@ from sitl.mavlink.mission_transfer import (
     receive_item,
     request_message,
 )
+from sitl.vehicle.fence import Zone
 
 __all__ = ["MISSION_TYPES", "MISSION_TYPE_ALL", "Client", "Message", "MissionProtocol"]
 
@@ -94,6 +95,8 @@ class MissionProtocol:
         self._last_done: tuple[Client, int, int] | None = None  # client, type, last seq
         self._texts: list[str] = []
         self.version = 0  # +1 each time the mission (type 0) is replaced or cleared
+        self._fence: tuple[Zone, ...] = ()
+        self.fence_version = 0  # +1 each time the fence (type 1) is replaced or cleared
 
     # ----- public API -------------------------------------------------------------------------
 
@@ -101,6 +104,11 @@ class MissionProtocol:
     def items(self) -> tuple[MissionItem, ...]:
         """The accepted mission as typed SI items of seq 1..n (home, item 0, is not here)."""
         return self._items
+
+    @property
+    def fence(self) -> tuple[Zone, ...]:
+        """The accepted fence (type 1) as geofence zones (NED)."""
+        return self._fence
 
     @property
     def is_busy(self) -> bool:
@@ -197,6 +205,12 @@ class MissionProtocol:
             items = (home_item(self._home), *items[1:])
             self._items = to_mission(items, home=self._home, origin=self._origin)
             self.version += 1
+        elif up.mission_type == 1:
+            try:
+                self._fence = to_fence(items, origin=self._origin)
+            except ItemError as exc:
+                return self._fail(up, exc.result, f"Mission {exc}")
+            self.fence_version += 1
         self._stored[up.mission_type] = items
         self._last_done = (up.client, up.mission_type, up.count - 1)
         log.info("mission type %d accepted: %d items", up.mission_type, up.count)
@@ -248,6 +262,8 @@ class MissionProtocol:
             self.version += 1
         else:
             self._stored[mission_type] = ()
+            if mission_type == 1:
+                self._fence, self.fence_version = (), self.fence_version + 1
 
     def _fail(self, up: Upload, result: int, reason: str) -> list[Message]:
         self._upload = None

@@ -20,6 +20,7 @@ from sitl.mavlink.mission_items import MIN_LOITER_RADIUS_M
 from sitl.mavlink.param_hooks import setting
 from sitl.mavlink.parameters import INT8, INT16, INT32, REAL32, Param, ParamTable
 from sitl.mavlink.params_battery import battery_params
+from sitl.mavlink.params_fence import fence_params
 from sitl.mavlink.params_links import servo_params, stream_params
 from sitl.mavlink.params_pilot import pilot_params
 from sitl.mavlink.pilot_telemetry import DEFAULT_SERVO_FUNCTIONS
@@ -165,6 +166,7 @@ def build_params(
               doc="7 Custom: a torpedo (one propeller, stern planes, rudders), none of "
               "ArduSub's thruster frames"),
         *battery_params(sim),
+        *fence_params(sim),
         *pilot_params(sim),
         *stream_params(links, endpoints=len(links.endpoints) if endpoints is None else endpoints),
         *servo_params(servo_functions if servo_functions is not None

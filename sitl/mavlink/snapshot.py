@@ -109,6 +109,21 @@ class NavView:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
+class FenceView:
+    """The geofence for FENCE_STATUS and SYS_STATUS (``sitl.vehicle.fence``).
+
+    Attributes:
+        on: The fences on now (FENCE_TYPE bits; 0: no fence). breached: Those breached.
+        count: Breaches so far. breach_ms: When the last began (ms since boot), 0: none.
+    """
+
+    on: int
+    breached: int
+    count: int
+    breach_ms: int
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
 class Snapshot:
     """Everything telemetry needs at one step, in SI (radians, m, m/s)."""
 
@@ -145,3 +160,4 @@ class Snapshot:
     #: ``lat_e7``/``lon_e7`` are the vehicle's estimate (velocity over ground in ``v_ned``,
     #: through the water in ``state``).
     nav: NavView | None = None
+    fence: FenceView | None = None  # None: no fence on and none breached

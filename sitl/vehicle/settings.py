@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 from sitl.ocean.contact import ContactAction
 from sitl.vehicle.failsafe import BatteryFailsafe, GcsFailsafe
+from sitl.vehicle.fence import FenceSettings
 from sitl.vehicle.pilot import PilotSettings
 
 #: Mission cruise speed through the water (m/s), ArduSub's WPNAV_SPEED default 150 cm/s.
@@ -31,6 +32,7 @@ class Settings:
         circle_radius_m: The circle CIRCLE and POSHOLD fly (m; CIRCLE_RADIUS, ArduSub's
             10 m; no less than the vehicle's turning circle).
         circle_clockwise: Their direction seen from above (the sign of CIRCLE_RATE).
+        fence: The geofence (FENCE_*, ``sitl.vehicle.fence``).
     """
 
     cruise_speed_m_s: float = DEFAULT_CRUISE_SPEED_M_S
@@ -42,3 +44,4 @@ class Settings:
     surftrak_ceiling_m: float = 0.5
     circle_radius_m: float = 10.0
     circle_clockwise: bool = True
+    fence: FenceSettings = field(default_factory=FenceSettings)

@@ -199,8 +199,9 @@ def test_mode_auto_after_wp_load(mavproxy: Proc) -> None:
 @pytest.mark.timeout(TEST_BOUND_S)
 def test_no_false_warnings(mavproxy: Proc) -> None:
     mavproxy.expect(r"Received \d+ parameters", timeout=CONNECT_S)
-    # the fence module judges SYS_STATUS: "present"/"enabled" prove the breach check is live
-    mavproxy.expect(r"^fence enabled", timeout=ANSWER_S)
+    # the fence module judges SYS_STATUS: with the geofence on (its 300 m circle holds the
+    # survey), "fence enabled" proves the breach check is live
+    command(mavproxy, "param set FENCE_ENABLE 1", r"^fence enabled")
     command(mavproxy, "param show ARMING_CHECK", r"^ARMING_CHECK\s")  # the arm module's source
     out = mavproxy.text()
     for warning in FALSE_WARNINGS:

@@ -79,3 +79,32 @@ def test_motor_test_runs_the_propeller_then_times_out_and_disarms():
     events = sim.step(200)
     assert "Motor test timed out!" in _texts(events)
     assert not sim.armed
+
+
+def test_the_fence_reports_a_breach_once_and_surfaces_when_told():
+    import math
+
+    from autopilot.state import I_X, I_Y
+    from sitl.vehicle.fence import CIRCLE, FenceAction, FenceSettings
+
+    for action in (FenceAction.REPORT, FenceAction.SURFACE):
+        sim = simulation()
+        fence = FenceSettings(enabled=True, types=CIRCLE, radius_m=30.0, action=action)
+        sim.set_settings(replace(sim.settings, fence=fence))
+        sim.arm()
+        sim.set_mode("GUIDED")
+        sim.set_speed(1.5)
+        sim.set_depth(3.0)
+        events = sim.step(round(35.0 / sim.dt))  # straight out: 30 m after ~25 s, < 50 m by 35
+        said = [e for e in events if isinstance(e, Notice) and "fence" in e.text.lower()]
+        assert said, f"want a breach by t={sim.t} s"
+        first = said[0]
+        assert first.text.startswith("Circle fence breached (Circle "), first.text
+        at = math.hypot(sim.state[I_X], sim.state[I_Y])
+        assert 30.0 < at < 30.0 + 20.0, f"want past the fence, short of the backup: {at:.1f} m"
+        assert sim.fence.count == 1, f"want one breach while out got {sim.fence.count}"
+        if action is FenceAction.SURFACE:
+            assert sim.mode is Mode.SURFACE
+            assert "Fence breach: SURFACE" in _texts(events)
+        else:
+            assert sim.mode is Mode.GUIDED, "want report only"

@@ -103,3 +103,43 @@ def test_every_message_packs_after_a_month_of_simulated_time():
     assert servo.time_usec == ms * 1000 % (1 << 32), (
         f"want time_usec {ms * 1000 % (1 << 32)} (wrapped) got {servo.time_usec}"
     )
+
+
+def test_fence_status_and_the_geofence_bits_follow_the_fence():
+    from tests.sitl.sim_harness import flying
+
+    geofence = mavlink.MAV_SYS_STATUS_GEOFENCE
+    h = flying(1.0)  # armed in GUIDED at 1500 rpm, heading north
+    h.run(1.0)
+    msgs = h.take()
+    assert not [m for m in msgs if m.get_type() == "FENCE_STATUS"], "want none without a fence"
+    sys = [m for m in msgs if m.get_type() == "SYS_STATUS"][-1]
+    assert sys.onboard_control_sensors_present & geofence
+    assert not sys.onboard_control_sensors_enabled & geofence
+    for name, value in (("FENCE_TYPE", 2.0), ("FENCE_RADIUS", 30.0), ("FENCE_ENABLE", 1.0)):
+        h.feed(mavlink.MAVLink_param_set_message(1, 1, name.encode(), value, 9))
+    h.take()
+    breach = None
+    for _ in range(60):  # 30 m at up to 2 m/s
+        h.run(1.0)
+        msgs = h.take()
+        status = [m for m in msgs if m.get_type() == "FENCE_STATUS"]
+        assert status, f"want FENCE_STATUS with a fence on at t={h.core.t} s"
+        if status[-1].breach_status:
+            breach = (status[-1], [m for m in msgs if m.get_type() == "SYS_STATUS"][-1], msgs)
+            break
+    assert breach is not None, f"want a breach of the 30 m circle by t={h.core.t} s"
+    fs, sys, msgs = breach
+    assert (fs.breach_count, fs.breach_type) == (1, mavlink.FENCE_BREACH_BOUNDARY)
+    assert 0 < fs.breach_time <= h.core.t * 1000
+    assert sys.onboard_control_sensors_enabled & geofence
+    assert not sys.onboard_control_sensors_health & geofence, "want the geofence unhealthy"
+    texts = [m.text for m in msgs if m.get_type() == "STATUSTEXT"]
+    assert any(t.startswith("Circle fence breached") for t in texts), texts
+    assert h.command(mavlink.MAV_CMD_DO_FENCE_ENABLE, 0).result == 0
+    h.run(1.0)
+    msgs = h.take()
+    assert not [m for m in msgs if m.get_type() == "FENCE_STATUS"], "want none once switched off"
+    sys = [m for m in msgs if m.get_type() == "SYS_STATUS"][-1]
+    assert sys.onboard_control_sensors_health & geofence, "want healthy again"
+    assert h.command(mavlink.MAV_CMD_DO_FENCE_ENABLE, 3).result == 2, "want p1 0/1/2 only"

@@ -13,6 +13,7 @@ from sitl.mavlink import framing
 from sitl.mavlink.encoders import ENCODERS
 from sitl.mavlink.framing import MAX_BATCH_BYTES, Values, batches, frame, message, pack, values_of
 from sitl.mavlink.live_snapshot import LiveSnapshot
+from sitl.mavlink.snapshot import FenceView
 from tests.sitl.sim_harness import Harness, flying
 
 KEY = bytes(range(32))
@@ -52,7 +53,8 @@ def _wire_values() -> list[tuple[int, Values]]:
     ocean.run(2.0)
     full = ocean.sim.snapshot()
     assert full.nav is not None
-    locked = replace(full, nav=replace(full.nav, altitude_m=15.08, altitude_range_m=(0.5, 30.0)))
+    locked = replace(full, nav=replace(full.nav, altitude_m=15.08, altitude_range_m=(0.5, 30.0)),
+                     fence=FenceView(on=2, breached=2, count=3, breach_ms=1500))  # fmt: skip
     out: list[tuple[int, Values]] = []
     for sn in (LiveSnapshot(flying(2.0).sim), LiveSnapshot(ocean.sim), locked):
         for msgid, enc in sorted(ENCODERS.items()):

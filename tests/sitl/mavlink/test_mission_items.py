@@ -192,3 +192,31 @@ def test_to_mission_leaves_item_0_to_the_vehicle():
     mission = to_mission([wp(seq=0), wp()], home=ORIGIN, origin=ORIGIN)
     assert len(mission) == 1
     assert isinstance(mission[0], Waypoint)
+
+
+def test_fence_circles_and_polygons_become_zones():
+    from sitl.mavlink.mission_items import to_fence
+
+    def fence(command: int, param1: float, x: int = 415250000, seq: int = 0) -> WireItem:
+        return WireItem(seq=seq, frame=0, command=command, param1=param1, x=x, y=-706700000,
+                        mission_type=1)  # fmt: skip
+
+    ret = fence(5000, 0.0)
+    hole = fence(5004, 12.5, seq=1)
+    tri = [fence(5001, 3.0, x=415250000 + 1000 * i, seq=2 + i) for i in range(3)]
+    zones = to_fence([ret, hole, *tri], origin=ORIGIN)
+    assert len(zones) == 2, "want the return point left out"
+    assert (zones[0].inclusion, zones[0].radius_m) == (False, 12.5)
+    at = ned_of(41.525, -70.67, origin=ORIGIN)
+    assert zones[0].center is not None
+    assert (zones[0].center.north, zones[0].center.east) == pytest.approx((at.north, at.east))
+    assert zones[1].inclusion
+    assert len(zones[1].vertices) == 3
+    for bad, want in (
+        ([fence(5003, 0.0)], "want a radius > 0 m"),
+        (tri[:2], r"want 3 \(>= 3\) vertices"),
+        ([fence(5002, 2.0), fence(5002, 2.0, seq=1)], r"want 2 \(>= 3\) vertices"),
+    ):
+        with pytest.raises(ItemError, match=want) as err:
+            to_fence(bad, origin=ORIGIN)
+        assert err.value.result == mavlink.MAV_MISSION_INVALID_PARAM1

@@ -55,9 +55,11 @@ def survey_items() -> list[WireItem]:
     return [WireItem.from_message(loader.wp(i)) for i in range(loader.count())]
 
 
-def upload(wire: Wire, proto: MissionProtocol, items: list[WireItem], *, src=GCS, t=0.0):
+def upload(wire: Wire, proto: MissionProtocol, items: list[WireItem], *, src=GCS, t=0.0,
+           mission_type: int = 0):  # fmt: skip
     """Answer every request until the ACK; returns the ACK (or the last reply)."""
-    replies = wire.send(proto, mavlink.MAVLink_mission_count_message(1, 1, len(items), 0), src=src)
+    count = mavlink.MAVLink_mission_count_message(1, 1, len(items), mission_type)
+    replies = wire.send(proto, count, src=src)
     for _ in range(len(items) + 1):
         reply = replies[0]
         if reply.get_type() != "MISSION_REQUEST_INT":
@@ -315,3 +317,32 @@ def test_client_ack_cancels_upload_and_keeps_mission():
     assert wire.send(proto, cancel) == []
     assert not proto.is_busy
     assert proto.version == 1
+
+
+def _fence_items(polygon: list[tuple[float, float]], *, count: float | None = None) -> list:
+    """An inclusion polygon (lat/lon deg), as QGC uploads a fence (mission type 1)."""
+    n = float(len(polygon)) if count is None else count
+    return [WireItem(seq=i, frame=0, command=mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
+                     param1=n, x=round(lat * 1e7), y=round(lon * 1e7), mission_type=1)
+            for i, (lat, lon) in enumerate(polygon)]  # fmt: skip
+
+
+def test_a_fence_upload_becomes_zones_and_a_broken_one_keeps_the_last():
+    from sitl.geo import ned_of
+
+    wire, proto = Wire(), new_proto()
+    square = [(41.523, -70.672), (41.523, -70.670), (41.525, -70.670), (41.525, -70.672)]
+    assert upload(wire, proto, _fence_items(square), mission_type=1)[0].type == 0
+    assert proto.fence_version == 1
+    (zone,) = proto.fence
+    assert zone.inclusion
+    want = ned_of(*square[2], origin=HOME)
+    assert (zone.vertices[2].north, zone.vertices[2].east) == pytest.approx((want.north, want.east))
+    broken = _fence_items(square[:3], count=4.0)  # says 4 vertices, has 3
+    (ack,) = upload(wire, proto, broken, mission_type=1)
+    assert ack.type == mavlink.MAV_MISSION_INVALID_PARAM1
+    assert proto.fence == (zone,), "want the previous fence kept"
+    assert "want 4 (>= 3) vertices of one polygon in a row" in proto.take_texts()[0]
+    clear = mavlink.MAVLink_mission_clear_all_message(1, 1, 1)
+    assert wire.send(proto, clear)[0].type == 0
+    assert (proto.fence, proto.fence_version) == ((), 2)
