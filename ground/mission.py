@@ -15,7 +15,7 @@ from pymavlink import mavutil, mavwp
 
 from ground.commands import Context
 from ground.errors import MissionError
-from ground.plan_file import read_plan, write_plan
+from ground.plan_file import read_plan, read_plan_extras, write_plan
 
 ML = mavutil.mavlink
 _RETRIES = 3
@@ -51,7 +51,7 @@ def load_file(path: Path) -> mavwp.MAVWPLoader:
     return loader
 
 
-def _item_int(ctx: Context, item: Any) -> dict[str, Any]:
+def _item_int(ctx: Context, item: Any, mission_type: int = 0) -> dict[str, Any]:
     scale = _scale(item.frame)
     return {
         **ctx.target(),
@@ -67,7 +67,7 @@ def _item_int(ctx: Context, item: Any) -> dict[str, Any]:
         "x": round(item.x * scale),
         "y": round(item.y * scale),
         "z": item.z,
-        "mission_type": ML.MAV_MISSION_TYPE_MISSION,
+        "mission_type": mission_type,
     }
 
 
@@ -77,27 +77,45 @@ def _mission_result(result: int) -> str:
 
 
 def upload(ctx: Context, path: Path) -> int:
-    """Upload the file's items; return how many.
+    """Upload the file's items; return how many (the mission's).
+
+    A QGC plan's geofence and rally points follow the mission (mission types 1 and 2, empty
+    lists clearing the vehicle's), as QGC uploads a plan.
 
     Raises:
         MissionError: bad file, vehicle silent, or MISSION_ACK not ACCEPTED.
     """
     loader = load_file(path)
-    count = int(loader.count())
+    items = [loader.wp(i) for i in range(loader.count())]
+    extras = read_plan_extras(path) if path.suffix.lower() == PLAN_SUFFIX else None
+    _send(ctx, items, ML.MAV_MISSION_TYPE_MISSION, str(path))
+    if extras is not None:
+        fence, rally = extras
+        _send(ctx, fence, ML.MAV_MISSION_TYPE_FENCE, f"{path}'s geofence")
+        _send(ctx, rally, ML.MAV_MISSION_TYPE_RALLY, f"{path}'s rally points")
+    return len(items)
+
+
+def _send(ctx: Context, items: list[Any], mission_type: int, what: str) -> None:
+    """One list's upload (MISSION_COUNT, the items as requested, MISSION_ACK)."""
+    count = len(items)
     wanted = {"MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"}
     with ctx.link.subscribe(wanted) as sub:
         for _attempt in range(_RETRIES):
-            ctx.link.send("mission_count", **ctx.target(), count=count, mission_type=0)
+            ctx.link.send("mission_count", **ctx.target(), count=count, mission_type=mission_type)
             msg = sub.get(ctx.ack_timeout_s)
             while msg is not None:
-                if msg.get_type() == "MISSION_ACK":
+                if getattr(msg, "mission_type", 0) != mission_type:
+                    pass  # another list's (a late reply)
+                elif msg.get_type() == "MISSION_ACK":
                     if msg.type != ML.MAV_MISSION_ACCEPTED:
-                        raise MissionError(f"upload of {path} refused: {_mission_result(msg.type)}")
-                    return count
-                if 0 <= msg.seq < count:
-                    ctx.link.send("mission_item_int", **_item_int(ctx, loader.wp(msg.seq)))
+                        raise MissionError(f"upload of {what} refused: {_mission_result(msg.type)}")
+                    return
+                elif 0 <= msg.seq < count:
+                    ctx.link.send("mission_item_int",
+                                  **_item_int(ctx, items[msg.seq], mission_type))  # fmt: skip
                 msg = sub.get(ctx.ack_timeout_s)
-    raise MissionError(f"upload of {path}: the vehicle stopped answering")
+    raise MissionError(f"upload of {what}: the vehicle stopped answering")
 
 
 def _request(ctx: Context, sub: Any, send: dict[str, Any], want: Any) -> Any:
@@ -113,48 +131,46 @@ def _request(ctx: Context, sub: Any, send: dict[str, Any], want: Any) -> Any:
 
 
 def download(ctx: Context, path: Path) -> int:
-    """Download the vehicle's mission into a file (``load_file``'s kinds); return the count."""
-    loader = mavwp.MAVWPLoader()
-    with ctx.link.subscribe({"MISSION_COUNT", "MISSION_ITEM_INT"}) as sub:
-        reply = _request(
-            ctx,
-            sub,
-            {"name": "mission_request_list", "mission_type": 0},
-            lambda m: m.get_type() == "MISSION_COUNT",
-        )
-        for seq in range(reply.count):
-            item = _request(
-                ctx,
-                sub,
-                {"name": "mission_request_int", "seq": seq, "mission_type": 0},
-                lambda m, s=seq: m.get_type() == "MISSION_ITEM_INT" and m.seq == s,
-            )
-            scale = _scale(item.frame)
-            loader.add(
-                mavutil.mavlink.MAVLink_mission_item_message(
-                    0,
-                    0,
-                    item.seq,
-                    item.frame,
-                    item.command,
-                    item.current,
-                    item.autocontinue,
-                    item.param1,
-                    item.param2,
-                    item.param3,
-                    item.param4,
-                    item.x / scale,
-                    item.y / scale,
-                    item.z,
-                    0,
-                )
-            )
-        ctx.link.send("mission_ack", **ctx.target(), type=ML.MAV_MISSION_ACCEPTED, mission_type=0)
+    """Download the vehicle's mission into a file (``load_file``'s kinds); return the count.
+
+    To a QGC plan, the geofence and rally points too.
+    """
+    items = _fetch(ctx, ML.MAV_MISSION_TYPE_MISSION)
     if path.suffix.lower() == PLAN_SUFFIX:
-        write_plan(path, [loader.wp(i) for i in range(loader.count())])
-        return int(reply.count)
+        fence = _fetch(ctx, ML.MAV_MISSION_TYPE_FENCE)
+        rally = _fetch(ctx, ML.MAV_MISSION_TYPE_RALLY)
+        write_plan(path, items, fence, rally)
+        return len(items)
+    loader = mavwp.MAVWPLoader()
+    for item in items:
+        loader.add(item)
     try:
         loader.save(str(path))
     except OSError as exc:
         raise MissionError(f"cannot write {path}: {exc}") from exc
-    return int(reply.count)
+    return len(items)
+
+
+def _fetch(ctx: Context, mission_type: int) -> list[Any]:
+    """One list from the vehicle, as MISSION_ITEMs (lat/lon in degrees)."""
+    out: list[Any] = []
+    with ctx.link.subscribe({"MISSION_COUNT", "MISSION_ITEM_INT"}) as sub:
+        reply = _request(
+            ctx, sub, {"name": "mission_request_list", "mission_type": mission_type},
+            lambda m: m.get_type() == "MISSION_COUNT" and m.mission_type == mission_type,
+        )  # fmt: skip
+        for seq in range(reply.count):
+            item = _request(
+                ctx, sub, {"name": "mission_request_int", "seq": seq, "mission_type": mission_type},
+                lambda m, s=seq: (m.get_type() == "MISSION_ITEM_INT" and m.seq == s
+                                  and m.mission_type == mission_type),
+            )  # fmt: skip
+            scale = _scale(item.frame)
+            out.append(ML.MAVLink_mission_item_message(
+                0, 0, item.seq, item.frame, item.command, item.current, item.autocontinue,
+                item.param1, item.param2, item.param3, item.param4, item.x / scale,
+                item.y / scale, item.z, mission_type,
+            ))  # fmt: skip
+        ctx.link.send("mission_ack", **ctx.target(), type=ML.MAV_MISSION_ACCEPTED,
+                      mission_type=mission_type)  # fmt: skip
+    return out

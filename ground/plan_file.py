@@ -9,8 +9,9 @@ vehicle: home as item 0 (NAV_WAYPOINT, frame GLOBAL), then every simple item, co
 flattened, numbered in order. A DO_JUMP names its target by the target's ``doJumpId``, which
 QGC turns into the target's sequence number at upload; so does this. :func:`plan_of` writes
 downloaded items as a plan QGC opens (simple items, ``doJumpId`` = sequence number).
-The plan's geofence and rally points are not read: remus-sitl stores such lists but never
-flies them.
+:func:`read_plan_extras` gives the plan's geofence (``geoFence``: polygons and circles,
+inclusion or exclusion) and rally points as the fence (mission type 1) and rally (type 2)
+items QGC uploads after the mission; ``plan_of`` writes them back from downloaded items.
 """
 
 from __future__ import annotations
@@ -102,12 +103,7 @@ def read_plan(path: Path) -> list[Any]:
     Raises:
         MissionError: unreadable, not a QGC plan, or a malformed item (the message says where).
     """
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, ValueError) as exc:
-        raise MissionError(f"{path}: {exc}") from exc
-    if not isinstance(doc, dict) or doc.get("fileType") != "Plan":
-        raise MissionError(f'{path}: not a QGroundControl plan (no "fileType": "Plan")')
+    doc = _load(path)
     mission = doc.get("mission")
     if not isinstance(mission, dict) or mission.get("version") != 2:
         got = mission.get("version") if isinstance(mission, dict) else None
@@ -137,12 +133,112 @@ def read_plan(path: Path) -> list[Any]:
             for seq, f in enumerate(fields)]  # fmt: skip
 
 
+def _load(path: Path) -> dict[str, Any]:
+    """A plan file's JSON (MissionError if it is not a QGC plan)."""
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise MissionError(f"{path}: {exc}") from exc
+    if not isinstance(doc, dict) or doc.get("fileType") != "Plan":
+        raise MissionError(f'{path}: not a QGroundControl plan (no "fileType": "Plan")')
+    return doc
+
+
+def _lat_lon(value: Any, where: str) -> tuple[float, float]:
+    if not isinstance(value, list) or len(value) < 2:
+        raise MissionError(f"{where}: want [lat, lon], got {value!r}")
+    return _number(value[0], where), _number(value[1], where)
+
+
+def _item(seq: int, frame: int, command: int, param1: float, lat: float, lon: float,
+          alt: float, mission_type: int) -> Any:  # fmt: skip
+    return ML.MAVLink_mission_item_message(0, 0, seq, frame, command, 0, 1, param1, 0.0, 0.0,
+                                           0.0, lat, lon, alt, mission_type)  # fmt: skip
+
+
+def read_plan_extras(path: Path) -> tuple[list[Any], list[Any]]:
+    """A plan's geofence and rally points as fence (type 1) and rally (type 2) MISSION_ITEMs.
+
+    Each polygon is one vertex item per corner (param1 the corner count), each circle one
+    item (param1 its radius), inclusion unless ``"inclusion": false``; rally points are
+    NAV_RALLY_POINT at their altitude above home. A plan without them gives empty lists.
+
+    Raises:
+        MissionError: a malformed fence or rally point (the message says where).
+    """
+    doc = _load(path)
+    fence_doc, rally_doc = doc.get("geoFence") or {}, doc.get("rallyPoints") or {}
+    fence: list[Any] = []
+    try:
+        for i, poly in enumerate(fence_doc.get("polygons") or []):
+            where = f"geoFence.polygons[{i}]"
+            corners = poly.get("polygon") if isinstance(poly, dict) else None
+            if not isinstance(corners, list) or len(corners) < 3:
+                raise MissionError(f"{where}: want a polygon of at least 3 [lat, lon] corners")
+            inside = poly.get("inclusion", True) is not False
+            cmd = (ML.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION if inside
+                   else ML.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION)  # fmt: skip
+            for j, corner in enumerate(corners):
+                lat, lon = _lat_lon(corner, f"{where}.polygon[{j}]")
+                fence.append(_item(len(fence), ML.MAV_FRAME_GLOBAL, cmd, float(len(corners)),
+                                   lat, lon, 0.0, ML.MAV_MISSION_TYPE_FENCE))  # fmt: skip
+        for i, circle in enumerate(fence_doc.get("circles") or []):
+            where = f"geoFence.circles[{i}]"
+            c = circle.get("circle") if isinstance(circle, dict) else None
+            if not isinstance(c, dict):
+                raise MissionError(f"{where}: want a circle with a center and a radius")
+            lat, lon = _lat_lon(c.get("center"), f"{where}.center")
+            radius = _number(c.get("radius"), f"{where}.radius")
+            inside = circle.get("inclusion", True) is not False
+            cmd = (ML.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION if inside
+                   else ML.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION)  # fmt: skip
+            fence.append(_item(len(fence), ML.MAV_FRAME_GLOBAL, cmd, radius, lat, lon, 0.0,
+                               ML.MAV_MISSION_TYPE_FENCE))  # fmt: skip
+        rally = []
+        for i, point in enumerate(rally_doc.get("points") or []):
+            where = f"rallyPoints.points[{i}]"
+            lat, lon = _lat_lon(point, where)
+            alt = _number(point[2], where) if len(point) > 2 else 0.0
+            rally.append(_item(i, ML.MAV_FRAME_GLOBAL_RELATIVE_ALT, ML.MAV_CMD_NAV_RALLY_POINT,
+                               0.0, lat, lon, alt, ML.MAV_MISSION_TYPE_RALLY))  # fmt: skip
+    except (AttributeError, TypeError) as exc:  # a section of the wrong shape
+        raise MissionError(f"{path}: geoFence or rallyPoints malformed ({exc})") from None
+    except MissionError as exc:
+        raise MissionError(f"{path}: {exc}") from None
+    return fence, rally
+
+
+def _fence_of(items: Sequence[Any]) -> dict[str, Any]:
+    """The ``geoFence`` section of downloaded fence items (polygons in a row, circles)."""
+    polygons, circles = [], []
+    circle_in = ML.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION
+    vertex_in = ML.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION
+    i = 0
+    while i < len(items):
+        m = items[i]
+        if m.command in (circle_in, ML.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION):
+            circles.append({"circle": {"center": [m.x, m.y], "radius": m.param1},
+                            "inclusion": m.command == circle_in, "version": 1})  # fmt: skip
+            i += 1
+        elif m.command in (vertex_in, ML.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION):
+            run = items[i : i + max(1, int(m.param1))]
+            polygons.append({"polygon": [[v.x, v.y] for v in run],
+                             "inclusion": m.command == vertex_in, "version": 1})  # fmt: skip
+            i += len(run)
+        else:  # the return point: not kept in the plan
+            i += 1
+    return {"version": 2, "circles": circles, "polygons": polygons}
+
+
 def _json_number(value: float) -> float | None:
     return None if math.isnan(value) else value
 
 
-def plan_of(items: Sequence[Any]) -> dict[str, Any]:
+def plan_of(items: Sequence[Any], fence: Sequence[Any] = (),
+            rally: Sequence[Any] = ()) -> dict[str, Any]:  # fmt: skip
     """A QGC plan of MISSION_ITEM messages (lat/lon in degrees); item 0 is home.
+
+    ``fence`` and ``rally``: the fence (type 1) and rally (type 2) items, if any.
 
     Raises:
         MissionError: no items (a plan needs its home).
@@ -163,15 +259,16 @@ def plan_of(items: Sequence[Any]) -> dict[str, Any]:
             "cruiseSpeed": 1.5, "hoverSpeed": 1.5, "items": simple,
             "plannedHomePosition": [home.x, home.y, home.z],
         },
-        "geoFence": {"version": 2, "circles": [], "polygons": []},
-        "rallyPoints": {"version": 2, "points": []},
+        "geoFence": _fence_of(fence),
+        "rallyPoints": {"version": 2, "points": [[m.x, m.y, m.z] for m in rally]},
     }  # fmt: skip
 
 
-def write_plan(path: Path, items: Sequence[Any]) -> None:
-    """Write ``plan_of(items)`` to ``path`` (MissionError if it cannot)."""
+def write_plan(path: Path, items: Sequence[Any], fence: Sequence[Any] = (),
+               rally: Sequence[Any] = ()) -> None:  # fmt: skip
+    """Write ``plan_of(items, fence, rally)`` to ``path`` (MissionError if it cannot)."""
     try:
-        path.write_text(json.dumps(plan_of(items), indent=4, allow_nan=False) + "\n",
-                        encoding="utf-8")  # fmt: skip
+        path.write_text(json.dumps(plan_of(items, fence, rally), indent=4, allow_nan=False)
+                        + "\n", encoding="utf-8")  # fmt: skip
     except OSError as exc:
         raise MissionError(f"cannot write {path}: {exc}") from exc

@@ -58,7 +58,9 @@ class FakeVehicle:
         self.disturbance: tuple[float, float, float] | None = None  # (from_s, to_s, depth_m)
         self.targets: dict[str, Any] = {}
         self.goto: Any = None  # the last DO_REPOSITION accepted
-        self.mission: list[Any] = []
+        #: The lists uploaded, by mission type (0 mission, 1 fence, 2 rally).
+        self.lists: dict[int, list[Any]] = {0: [], 1: [], 2: []}
+        self._upload_type = 0
         self.received: list[Any] = []
         self._upload: list[Any] | None = None
         self._stop = threading.Event()
@@ -304,8 +306,13 @@ class FakeVehicle:
             self.conn.mav.param_value_send(b"RPM_MAX", self.rpm_max_param, 9, 1, 0)
 
     def _on_MISSION_COUNT(self, m: Any) -> None:
-        self._upload = []
-        self.conn.mav.mission_request_int_send(m.get_srcSystem(), m.get_srcComponent(), 0)
+        src, kind = (m.get_srcSystem(), m.get_srcComponent()), m.mission_type
+        if m.count == 0:
+            self.lists[kind] = []
+            self.conn.mav.mission_ack_send(*src, ML.MAV_MISSION_ACCEPTED, kind)
+            return
+        self._upload, self._upload_type = [], kind
+        self.conn.mav.mission_request_int_send(*src, 0, kind)
 
     def _on_MISSION_ITEM_INT(self, m: Any) -> None:
         if self._upload is None:
@@ -314,14 +321,21 @@ class FakeVehicle:
         count = next(x.count for x in reversed(self.received) if x.get_type() == "MISSION_COUNT")
         src = (m.get_srcSystem(), m.get_srcComponent())
         if len(self._upload) < count:
-            self.conn.mav.mission_request_int_send(*src, len(self._upload))
+            self.conn.mav.mission_request_int_send(*src, len(self._upload), self._upload_type)
         else:
-            self.mission, self._upload = self._upload, None
-            self.conn.mav.mission_ack_send(*src, ML.MAV_MISSION_ACCEPTED)
+            self.lists[self._upload_type], self._upload = self._upload, None
+            self.conn.mav.mission_ack_send(*src, ML.MAV_MISSION_ACCEPTED, self._upload_type)
+
+    @property
+    def mission(self) -> list[Any]:
+        """The mission (type 0) uploaded last."""
+        return self.lists[0]
 
     def _on_MISSION_REQUEST_LIST(self, m: Any) -> None:
-        self.conn.mav.mission_count_send(m.get_srcSystem(), m.get_srcComponent(), len(self.mission))
+        kind = m.mission_type
+        self.conn.mav.mission_count_send(m.get_srcSystem(), m.get_srcComponent(),
+                                         len(self.lists[kind]), kind)  # fmt: skip
 
     def _on_MISSION_REQUEST_INT(self, m: Any) -> None:
-        item = self.mission[m.seq]
+        item = self.lists[m.mission_type][m.seq]
         self.conn.mav.send(item)

@@ -11,7 +11,7 @@ import pytest
 
 from ground.errors import MissionError
 from ground.mission import load_file
-from ground.plan_file import plan_of, read_plan, write_plan
+from ground.plan_file import plan_of, read_plan, read_plan_extras, write_plan
 
 DATA = Path(__file__).resolve().parents[2] / "ground" / "data"
 FIELDS = ("seq", "frame", "command", "autocontinue", "param1", "param2", "param3", "param4",
@@ -136,3 +136,46 @@ def test_bad_plans_say_what_and_where(tmp_path, doc, want):
 def test_plan_of_needs_home():
     with pytest.raises(MissionError, match="a plan needs item 0, home"):
         plan_of([])
+
+
+GEOFENCE = {"version": 2,
+            "polygons": [{"inclusion": True, "version": 1,
+                          "polygon": [[41.52, -70.68], [41.53, -70.68], [41.53, -70.66]]}],
+            "circles": [{"inclusion": False, "version": 1,
+                         "circle": {"center": [41.525, -70.671], "radius": 12.5}}]}  # fmt: skip
+RALLY = {"version": 2, "points": [[41.524, -70.671, -3.0]]}
+
+
+def test_geofence_and_rally_points_become_fence_and_rally_items(tmp_path):
+    doc = {**plan([]), "geoFence": GEOFENCE, "rallyPoints": RALLY}
+    fence, rally = read_plan_extras(write(tmp_path, doc))
+    assert [(m.seq, m.command, m.param1, m.mission_type) for m in fence] == [
+        (0, 5001, 3.0, 1), (1, 5001, 3.0, 1), (2, 5001, 3.0, 1), (3, 5004, 12.5, 1)]  # fmt: skip
+    assert (fence[1].x, fence[1].y) == (41.53, -70.68)
+    (point,) = rally
+    assert (point.command, point.frame, point.z, point.mission_type) == (5100, 3, -3.0, 2)
+    assert read_plan_extras(write(tmp_path, plan([]), "bare.plan")) == ([], [])
+    out = tmp_path / "back.plan"
+    write_plan(out, read_plan(write(tmp_path, doc)), fence, rally)
+    back = json.loads(out.read_text())
+    assert back["geoFence"]["polygons"] == GEOFENCE["polygons"]
+    assert back["geoFence"]["circles"] == GEOFENCE["circles"]
+    assert back["rallyPoints"]["points"] == RALLY["points"]
+
+
+@pytest.mark.parametrize(
+    ("fence", "want"),
+    [
+        ({"polygons": [{"polygon": [[41.5, -70.6]]}]},
+         r"polygons\[0\]: want a polygon of at least 3"),
+        ({"polygons": [{"polygon": [[41.5, -70.6], [1, 2], ["a", 3]]}]},
+         r"polygons\[0\]\.polygon\[2\]: want a number or null"),
+        ({"circles": [{"circle": {"center": [41.5], "radius": 5}}]},
+         r"circles\[0\]\.center: want \[lat, lon\]"),
+        ({"circles": "none"}, r"circles\[0\]: want a circle with a center and a radius"),
+        ({"polygons": 5}, r"geoFence or rallyPoints malformed"),
+    ],
+)  # fmt: skip
+def test_bad_geofences_say_where(tmp_path, fence, want):
+    with pytest.raises(MissionError, match=want):
+        read_plan_extras(write(tmp_path, {**plan([]), "geoFence": fence}))

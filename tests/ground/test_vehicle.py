@@ -272,7 +272,9 @@ def test_plan_with_ardusub_items_goes_to_the_sitl_and_back(tmp_path):
              item(114, 20, 0, 0, 0, 0, 0, 0), item(179, 1, 0, 0, 0, 0, 0, 0),
              item(82, 0, 0, 0, 0, 33.811, -118.39, -4, frame=3),
              item(20, 0, 0, 0, 0, 0, 0, 0)]  # fmt: skip
-    doc = {"fileType": "Plan", "version": 1, "mission": {
+    fence = {"polygons": [{"inclusion": True, "polygon": [[33.809, -118.391], [33.812, -118.391],
+                                                        [33.812, -118.389]]}]}  # fmt: skip
+    doc = {"fileType": "Plan", "version": 1, "geoFence": fence, "mission": {
         "version": 2, "items": items, "plannedHomePosition": [33.81, -118.39, 0]}}  # fmt: skip
     src = tmp_path / "dive.plan"
     src.write_text(json.dumps(doc))
@@ -283,6 +285,10 @@ def test_plan_with_ardusub_items_goes_to_the_sitl_and_back(tmp_path):
     finally:
         sim.stop()
     sent, back = read_plan(src), read_plan(tmp_path / "back.plan")
+    saved = json.loads((tmp_path / "back.plan").read_text())["geoFence"]["polygons"]
+    assert [[round(c, 7) for c in p] for p in saved[0]["polygon"]] == fence["polygons"][0][
+        "polygon"
+    ]
     assert [m.command for m in back] == [16, 178, 16, 93, 177, 114, 179, 82, 20]
     assert back[4].param1 == 2.0, "want DO_JUMP to item 2 (the waypoint)"
     for a, b in zip(sent[1:], back[1:], strict=True):
