@@ -89,6 +89,8 @@ class Telemetry:
     remus-sitl the DVL altitude above the seafloor). ``nav_error_m`` is remus-sitl's debug
     NAMED_VALUE_FLOAT ``NavErr``: the horizontal distance between the vehicle's navigation
     estimate and the truth (m), sent in an environment with sensors.
+    ``fence_breached`` / ``fence_breaches`` are FENCE_STATUS (sent while a geofence is on):
+    whether a fence is breached now, and how many breaches there have been.
     """
 
     time_boot_s: float = 0.0
@@ -124,6 +126,8 @@ class Telemetry:
     last_statustext: str | None = None
     altitude_m: float | None = None
     nav_error_m: float | None = None
+    fence_breached: bool | None = None
+    fence_breaches: int | None = None
 
     @classmethod
     def field_names(cls) -> tuple[str, ...]:
@@ -282,6 +286,11 @@ class TelemetryTracker:
     def _on_DISTANCE_SENSOR(msg: Any, v: dict[str, Any]) -> None:
         if msg.orientation == _MAV_SENSOR_ROTATION_PITCH_270:
             v["altitude_m"] = msg.current_distance / 100.0
+
+    @staticmethod
+    def _on_FENCE_STATUS(msg: Any, v: dict[str, Any]) -> None:
+        v["fence_breached"] = bool(msg.breach_status)
+        v["fence_breaches"] = int(msg.breach_count)
 
     @staticmethod
     def _on_NAMED_VALUE_FLOAT(msg: Any, v: dict[str, Any]) -> None:

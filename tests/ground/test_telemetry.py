@@ -1,4 +1,4 @@
-"""ground/telemetry.py: rpm (RPM, else VFR_HUD), the DVL altitude and remus-sitl's NavErr."""
+"""ground/telemetry.py: rpm (RPM, else VFR_HUD), the DVL altitude, remus-sitl's NavErr, fences."""
 
 from __future__ import annotations
 
@@ -47,3 +47,12 @@ def test_downward_distance_sensor_is_the_altitude_and_naverr_the_nav_error():
     assert t.snapshot().nav_error_m is None
     t.update(_from_vehicle(mavlink.MAVLink_named_value_float_message(0, b"NavErr", 4.25)))
     assert t.snapshot().nav_error_m == 4.25
+
+
+def test_fence_status_is_breached_and_the_breach_count():
+    t = TelemetryTracker(target_system=1, target_component=1, max_rpm=MAX_RPM)
+    assert (t.snapshot().fence_breached, t.snapshot().fence_breaches) == (None, None)
+    t.update(_from_vehicle(mavlink.MAVLink_fence_status_message(1, 2, 3, 1500, 1)))
+    assert (t.snapshot().fence_breached, t.snapshot().fence_breaches) == (True, 2)
+    t.update(_from_vehicle(mavlink.MAVLink_fence_status_message(0, 2, 0, 1500, 1)))
+    assert (t.snapshot().fence_breached, t.snapshot().fence_breaches) == (False, 2)

@@ -294,3 +294,24 @@ def test_plan_with_ardusub_items_goes_to_the_sitl_and_back(tmp_path):
     for a, b in zip(sent[1:], back[1:], strict=True):
         assert (b.param1, b.param2, b.z) == pytest.approx((a.param1, a.param2, a.z)), a.seq
         assert abs(a.x - b.x) < 1e-7, f"item {a.seq}: want lat {a.x} got {b.x}"
+
+
+@pytest.mark.integration
+def test_a_fence_breach_reaches_the_telemetry_in_lockstep():
+    """FENCE_STATUS through the ground library: a scenario can check a mission kept inside."""
+    sim = spawn_sitl(lockstep=True)
+    try:
+        v = sim.vehicle
+        for name, value in (("FENCE_TYPE", 2), ("FENCE_RADIUS", 30), ("FENCE_ENABLE", 1)):
+            assert v.set_param(name, value) == value
+        tel = v.wait_until(fence_breached=False, timeout_s=10)
+        assert tel.fence_breaches == 0, f"want no breach at the start at t={tel.time_boot_s} s"
+        v.arm()
+        v.set_mode("GUIDED")
+        v.set_depth(3.0)
+        v.set_speed(1.5)
+        tel = v.wait_until(fence_breached=True, timeout_s=90)
+        assert tel.fence_breaches == 1, f"want one breach at t={tel.time_boot_s} s"
+        assert 20.0 < tel.time_boot_s < 60.0, f"want 30 m at 1.5 m/s, not t={tel.time_boot_s} s"
+    finally:
+        sim.stop()
