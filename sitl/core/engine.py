@@ -483,8 +483,7 @@ class Engine(Reactions):
         self.guided.stop()
         self.circle.stop()
         self.mission.is_active = False
-        zones, self.fence = self.fence.zones, FenceWatch()  # the fence is kept, not its breaches
-        self.fence.zones = zones
+        self.fence = FenceWatch(self.fence.zones)  # the fence is kept, not its breaches
         self._boot()
         self.energy.reset_failsafe()
         self.failsafes.clear()

@@ -40,6 +40,7 @@ from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from autopilot.guidance import Point
 from autopilot.mission_executor import (
     ChangeHeading,
     ChangeSpeed,
@@ -175,7 +176,7 @@ def validate(
     Raises:
         ItemError: With the MAV_MISSION_RESULT and a reason naming the item.
     """
-    label = f"item {item.seq} {command_name(item.command).removeprefix('MAV_CMD_')}"
+    label = _label(item)
     allowed = {0: MISSION_COMMANDS, 1: FENCE_COMMANDS, 2: RALLY_COMMANDS}[item.mission_type]
     if item.command not in allowed:
         raise ItemError(mavlink.MAV_MISSION_UNSUPPORTED, f"{label} unsupported")
@@ -232,6 +233,16 @@ def _validate_mission_item(
         _need(item.param1 in (0.0, 1.0), 1, "must be 1 (here) or 0 (at x/y)")
         if item.param1 == 0.0 and (item.x or item.y):
             _check_place(item)
+
+
+def _label(item: WireItem) -> str:
+    """How a reason names an item: ``item 3 NAV_WAYPOINT``."""
+    return f"item {item.seq} {command_name(item.command).removeprefix('MAV_CMD_')}"
+
+
+def _ned(item: WireItem, origin: Home) -> Point:
+    """A global-frame item's x/y (1e-7 deg) in the NED frame of ``origin`` (m)."""
+    return ned_of(item.x * 1e-7, item.y * 1e-7, origin=origin)
 
 
 def _is_whole(value: float) -> bool:
@@ -310,7 +321,7 @@ def to_typed(item: WireItem, *, home: Home, origin: Home) -> MissionItem:
         return Condition(distance_m=float(item.param1))
     if cmd == mavlink.MAV_CMD_DO_JUMP:
         return Jump(target=round(item.param1), repeat=round(item.param2))
-    position = ned_of(item.x * 1e-7, item.y * 1e-7, origin=origin)
+    position = _ned(item, origin)
     if cmd == mavlink.MAV_CMD_DO_SET_HOME:
         is_here = item.param1 == 1.0 or not (item.x or item.y)
         return SetHome(location=None if is_here else position)
@@ -346,14 +357,13 @@ def to_fence(items: Sequence[WireItem], *, origin: Home) -> tuple[Zone, ...]:
     i = 0
     while i < len(items):
         item = items[i]
-        where = f"fence item {item.seq} {command_name(item.command).removeprefix('MAV_CMD_')}"
+        where = f"fence {_label(item)}"
         if item.command in _CIRCLE:
             if not (item.frame in GLOBAL_FRAMES and 0.0 < item.param1 < math.inf):
                 raise ItemError(mavlink.MAV_MISSION_INVALID_PARAM1,
                                 f"{where}: want a radius > 0 m in a global frame")  # fmt: skip
-            center = ned_of(item.x * 1e-7, item.y * 1e-7, origin=origin)
             zones.append(Zone(inclusion=_CIRCLE[item.command], radius_m=float(item.param1),
-                              center=center))  # fmt: skip
+                              center=_ned(item, origin)))  # fmt: skip
             i += 1
         elif item.command in _POLYGON_VERTEX:
             n = item.param1
@@ -363,8 +373,7 @@ def to_fence(items: Sequence[WireItem], *, origin: Home) -> tuple[Zone, ...]:
                 why = f"{where}: want {n:g} (>= 3) vertices of one polygon in a row"
                 raise ItemError(mavlink.MAV_MISSION_INVALID_PARAM1, why)
             zones.append(Zone(inclusion=_POLYGON_VERTEX[item.command],
-                              vertices=tuple(ned_of(v.x * 1e-7, v.y * 1e-7, origin=origin)
-                                             for v in run)))  # fmt: skip
+                              vertices=tuple(_ned(v, origin) for v in run)))  # fmt: skip
             i += int(n)
         else:  # the return point: not used by a vehicle that surfaces
             i += 1

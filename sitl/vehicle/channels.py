@@ -219,6 +219,7 @@ class ModeLogic:
         moved = [name for name, v in (("roll", inp.roll), ("lateral", inp.lateral))
                  if abs(v) > STICK_DEADBAND]  # fmt: skip
         dive = max(-1.0, min(1.0, inp.vertical + inp.pitch))
+        owned: list[str] = []  # axes the mode's guidance owns (the circles)
         if self.mode is Mode.MANUAL:
             self._delta_s = -dive * lim.fin_max
             self._delta_r = -inp.yaw * lim.fin_max
@@ -236,17 +237,15 @@ class ModeLogic:
             self._stick = PilotAxes(vertical=inp.vertical)
             axes = (("forward", inp.forward), ("yaw", inp.yaw), ("pitch", inp.pitch))
             owned = [name for name, v in axes if abs(v) > STICK_DEADBAND]
-            self._dirty()
-            return [f"Pilot {name} input ignored (no actuator)" for name in moved] + [
-                f"Pilot {name} input ignored in {self.mode.name} (the circle steers)"
-                for name in owned]  # fmt: skip
         else:
             sticks = (inp.forward, inp.vertical, inp.yaw, inp.pitch, inp.roll, inp.lateral)
             if any(abs(v) > STICK_DEADBAND for v in sticks):
                 return [f"Pilot input ignored in {self.mode.name}"]
             return []
         self._dirty()
-        return [f"Pilot {name} input ignored (no actuator)" for name in moved]
+        return [f"Pilot {name} input ignored (no actuator)" for name in moved] + [
+            f"Pilot {name} input ignored in {self.mode.name} (the circle steers)"
+            for name in owned]  # fmt: skip
 
     def set_actuators(self, delta_s: float, delta_r: float, rpm: float) -> Outcome:
         """MANUAL: stern plane and rudder (rad) and propeller (rpm) directly, clamped to limits.

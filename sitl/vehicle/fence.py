@@ -137,9 +137,9 @@ class FenceWatch:
     touching the parameter, as AC_Fence does.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, zones: tuple[Zone, ...] = ()) -> None:
         #: The uploaded fence (mission type 1) as zones; empty: no polygon fence.
-        self.zones: tuple[Zone, ...] = ()
+        self.zones = zones
         self.enabled_fences = 0
         self.breached = 0
         self.count = 0
