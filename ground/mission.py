@@ -15,7 +15,7 @@ from pymavlink import mavutil, mavwp
 
 from ground.commands import Context
 from ground.errors import MissionError
-from ground.plan_file import read_plan, read_plan_extras, write_plan
+from ground.plan_file import read_plan, read_plan_lists, write_plan
 
 ML = mavutil.mavlink
 _RETRIES = 3
@@ -31,6 +31,11 @@ def _scale(frame: int) -> float:
     return 1e4 if frame in _LOCAL_FRAMES else 1.0
 
 
+def is_plan(path: Path) -> bool:
+    """Whether a mission file is a QGroundControl plan (by its suffix)."""
+    return path.suffix.lower() == PLAN_SUFFIX
+
+
 def load_file(path: Path) -> mavwp.MAVWPLoader:
     """Read a mission file: a QGC plan (``.plan``), else a QGC WPL file.
 
@@ -38,7 +43,7 @@ def load_file(path: Path) -> mavwp.MAVWPLoader:
         MissionError: unreadable or malformed file (message names the file).
     """
     loader = mavwp.MAVWPLoader()
-    if path.suffix.lower() == PLAN_SUFFIX:
+    if is_plan(path):
         for item in read_plan(path):
             loader.add(item)
     else:
@@ -85,9 +90,13 @@ def upload(ctx: Context, path: Path) -> int:
     Raises:
         MissionError: bad file, vehicle silent, or MISSION_ACK not ACCEPTED.
     """
-    loader = load_file(path)
-    items = [loader.wp(i) for i in range(loader.count())]
-    extras = read_plan_extras(path) if path.suffix.lower() == PLAN_SUFFIX else None
+    extras: tuple[list[Any], list[Any]] | None = None
+    if is_plan(path):  # the file read once, every list checked before anything is sent
+        items, fence, rally = read_plan_lists(path)
+        extras = (fence, rally)
+    else:
+        loader = load_file(path)
+        items = [loader.wp(i) for i in range(loader.count())]
     _send(ctx, items, ML.MAV_MISSION_TYPE_MISSION, str(path))
     if extras is not None:
         fence, rally = extras
@@ -136,7 +145,7 @@ def download(ctx: Context, path: Path) -> int:
     To a QGC plan, the geofence and rally points too.
     """
     items = _fetch(ctx, ML.MAV_MISSION_TYPE_MISSION)
-    if path.suffix.lower() == PLAN_SUFFIX:
+    if is_plan(path):
         fence = _fetch(ctx, ML.MAV_MISSION_TYPE_FENCE)
         rally = _fetch(ctx, ML.MAV_MISSION_TYPE_RALLY)
         write_plan(path, items, fence, rally)

@@ -103,7 +103,20 @@ def read_plan(path: Path) -> list[Any]:
     Raises:
         MissionError: unreadable, not a QGC plan, or a malformed item (the message says where).
     """
+    return _mission_of(path, _load(path))
+
+
+def read_plan_lists(path: Path) -> tuple[list[Any], list[Any], list[Any]]:
+    """A plan's mission, fence and rally items (``read_plan``, ``read_plan_extras``), read once.
+
+    Raises:
+        MissionError: as those say.
+    """
     doc = _load(path)
+    return (_mission_of(path, doc), *_extras_of(path, doc))
+
+
+def _mission_of(path: Path, doc: dict[str, Any]) -> list[Any]:
     mission = doc.get("mission")
     if not isinstance(mission, dict) or mission.get("version") != 2:
         got = mission.get("version") if isinstance(mission, dict) else None
@@ -166,7 +179,10 @@ def read_plan_extras(path: Path) -> tuple[list[Any], list[Any]]:
     Raises:
         MissionError: a malformed fence or rally point (the message says where).
     """
-    doc = _load(path)
+    return _extras_of(path, _load(path))
+
+
+def _extras_of(path: Path, doc: dict[str, Any]) -> tuple[list[Any], list[Any]]:
     fence_doc, rally_doc = doc.get("geoFence") or {}, doc.get("rallyPoints") or {}
     fence: list[Any] = []
     try:
