@@ -81,9 +81,47 @@ CHILD_BOOT = (
 #: A frame's header: the lengths of its pickle and of its raw part.
 HEADER = struct.Struct("<QQ")
 _F_SETPIPE_SZ = getattr(fcntl, "F_SETPIPE_SZ", 1031)
-#: Signals held back while a frame is written (a handler that closes the recording then
-#: finds whole frames on the pipe).
-_HELD_SIGNALS = set(CLOSING_SIGNALS)
+_HOLDING: list[tuple[int, Any]] = []  # the closing signals that came while held
+_HELD = [False]  # a hold is on (the main thread's)
+
+
+@contextlib.contextmanager
+def closing_signals_held() -> Iterator[None]:
+    """``CLOSING_SIGNALS`` held back meanwhile on the main thread: their handlers run after.
+
+    Python runs a signal's handler on the main thread between two bytecodes, wherever the
+    kernel delivered it (numpy's threads take a process-directed signal even while the main
+    thread blocks it), so blocking the signal does not hold the handler back. The handlers
+    are swapped for one that notes the signal; on the way out the real ones are put back and
+    run for what came, in order (a default action by raising the signal again). A hold
+    inside a hold adds nothing. Off the main thread nothing is held: handlers run on the
+    main thread, and a close there waits for the recorder's lock.
+    """
+    if _HELD[0] or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    real = {s: h for s in CLOSING_SIGNALS
+            if (h := signal.getsignal(s)) is not None and h != signal.SIG_IGN}  # fmt: skip
+    for s in real:
+        signal.signal(s, _note)
+    _HELD[0] = True
+    try:
+        yield
+    finally:
+        _HELD[0] = False
+        for s, handler in real.items():
+            signal.signal(s, handler)
+        came, _HOLDING[:] = list(_HOLDING), []
+        for signum, frame in came:
+            handler = real[signal.Signals(signum)]
+            if callable(handler):
+                handler(signum, frame)
+            else:  # SIG_DFL: the default action, now
+                signal.raise_signal(signum)
+
+
+def _note(signum: int, frame: Any) -> None:
+    _HOLDING.append((signum, frame))
 
 
 def frame(msg: Any, raw_bytes: int = 0) -> bytes:
@@ -169,7 +207,6 @@ class ProcessWriter:
         self._backlog: collections.deque[memoryview] = collections.deque()
         self._backlog_bytes = 0
         self._logs = bytearray()
-        self._main = threading.main_thread()
         self.closed = False
         self.due_ns = time.time_ns() + int(HANDOFF_WALL_S * 1e9)
         self._write(("open", path, config, rec_id, dict(metadata), w0_ns))
@@ -181,6 +218,15 @@ class ProcessWriter:
 
     def open_now(self) -> None:
         """The child opens rerun as it starts: nothing to do."""
+
+    def handing_over(self) -> contextlib.AbstractContextManager[None]:
+        """Where the recorder takes a block and hands it over: the closing signals held.
+
+        A signal between the take and the frame's write would run a close that ends the
+        file without the block (up to 256 rows lost); held, its handler runs after the
+        block is on the pipe.
+        """
+        return closing_signals_held()
 
     def add_block(
         self, n: int, t: list[float], wall: list[int], values: Any, cmds: list[Any],
@@ -230,33 +276,28 @@ class ProcessWriter:
         busy), sent first at the next write; the loop waits only when the backlog holds
         ``BACKLOG_BYTES`` or ``wait`` (close).
         """
-        hold = threading.current_thread() is self._main
-        if hold:
-            old = signal.pthread_sigmask(signal.SIG_BLOCK, _HELD_SIGNALS)
-        try:
-            size = sum(map(len, parts))
-            sent = 0
-            if not self._backlog:
-                with contextlib.suppress(BlockingIOError):
-                    sent = os.writev(self._out, parts)
-            if sent < size:
-                self._backlog.append(memoryview(b"".join(parts))[sent:])
-                self._backlog_bytes += size - sent
-            self._pump(wait=wait or self._backlog_bytes > BACKLOG_BYTES)
-        except OSError as e:  # the child ended: the run goes on without the recording
-            self.closed = True
-            self._backlog.clear()
-            with contextlib.suppress(subprocess.TimeoutExpired):
-                self._proc.wait(ENDED_WAIT_S)
-            code = self._proc.poll()
-            self._relay()
-            if code != OFF_EXIT:  # OFF_EXIT: its relayed line said why
-                logger.error("recording off: the recording process ended (%s); %s keeps what "
-                             "it was handed", e if code is None else f"exit code {code}",
-                             self._path)  # fmt: skip
-        finally:
-            if hold:
-                signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        with closing_signals_held():
+            try:
+                size = sum(map(len, parts))
+                sent = 0
+                if not self._backlog:
+                    with contextlib.suppress(BlockingIOError):
+                        sent = os.writev(self._out, parts)
+                if sent < size:
+                    self._backlog.append(memoryview(b"".join(parts))[sent:])
+                    self._backlog_bytes += size - sent
+                self._pump(wait=wait or self._backlog_bytes > BACKLOG_BYTES)
+            except OSError as e:  # the child ended: the run goes on without the recording
+                self.closed = True
+                self._backlog.clear()
+                with contextlib.suppress(subprocess.TimeoutExpired):
+                    self._proc.wait(ENDED_WAIT_S)
+                code = self._proc.poll()
+                self._relay()
+                if code != OFF_EXIT:  # OFF_EXIT: its relayed line said why
+                    logger.error("recording off: the recording process ended (%s); %s keeps what "
+                                 "it was handed", e if code is None else f"exit code {code}",
+                                 self._path)  # fmt: skip
 
     def _pump(self, *, wait: bool) -> None:
         """Send the backlog, as much as the pipe takes (all of it if ``wait``)."""

@@ -237,10 +237,9 @@ class Recorder:
 
     def _drain_rows(self) -> None:
         """The rows written so far (``step_rows``, ``_put``) to the back end."""
-        rows = self._rows
-        with self._lock:
+        rows, back = self._rows, self._back
+        with self._lock, back.handing_over():
             block = rows.take()
-            back = self._back
             if not (self._closed or back.closed):
                 back.add_block(*block)
             if back.closed:  # closed, or the rerun side / the recording process failed

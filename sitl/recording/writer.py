@@ -16,6 +16,7 @@ Not thread-safe: the recorder calls it under its lock.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import threading
 import time
@@ -92,6 +93,14 @@ class Writer:
         """
         self._on_fail = on_fail
         self._start_opener()
+
+    def handing_over(self) -> contextlib.AbstractContextManager[None]:
+        """Where the recorder takes a block and hands it over: nothing held.
+
+        The hand-over may send a file chunk to rerun, which a closing signal may interrupt:
+        its close finishes that send first (``batch.Outbox``).
+        """
+        return contextlib.nullcontext()
 
     def add_block(
         self, n: int, t: list[float], wall: list[int], values: Any, cmds: list[Any],

@@ -114,7 +114,7 @@ def test_the_recording_process_reads_a_block_without_numba_or_the_vehicle() -> N
 KILLED = textwrap.dedent("""
     import sys, time, numpy as np
     from pathlib import Path
-    from types import SimpleNamespace as NS
+    from types import SimpleNamespace as NS  # noqa: N814
     from sitl.recording import Recorder, RecorderConfig
     rec = Recorder.open(Path(sys.argv[1]), metadata={"test": "killed"},
                         config=RecorderConfig(process=True))
@@ -245,3 +245,50 @@ def test_the_sitl_records_in_a_process_when_told(argv: list[str], process: bool)
     model = load_vehicle()
     config = config_from_args(build_parser().parse_args(argv), model=model, dt=DT_S)
     assert config.process is process, f"want process {process} for {argv} got {config.process}"
+
+
+def test_a_closing_signal_during_a_hand_over_loses_no_row(tmp_path: Path) -> None:
+    """SIGTERM while a block is on its way to the child: its handler's close comes after it.
+
+    The signal arrives at the worst moment, between the recorder's take of the block and the
+    frame's write (inside ``rows_frame``); held there, the handler finds the block on the pipe.
+    """
+    from types import SimpleNamespace as NS  # noqa: N814
+
+    from sitl.recording import process
+
+    path = tmp_path / "signal.rrd"
+    rec = _open(path, process=True)
+    closed_at: list[int] = []
+    real = process.rows_frame
+    k = 0
+
+    def signalled(*args, **kwargs):  # type: ignore[no-untyped-def]
+        if not closed_at and k > 1000:
+            os.kill(os.getpid(), signal.SIGTERM)
+        return real(*args, **kwargs)
+
+    def finish(signum, frame):  # type: ignore[no-untyped-def]
+        closed_at.append(k)
+        rec.close()
+
+    old = signal.signal(signal.SIGTERM, finish)
+    process.rows_frame = signalled
+    try:
+        cmd, ap = NS(delta_s=0.0, delta_r=0.0, n=0.0), NS(z_d=0.0, theta_d=0.0, psi_d=0.0, r_d=0.0)
+        s = np.zeros(15)
+        while not closed_at and k < 100_000:
+            s[8] = 0.001 * k
+            rec.record(k * DT_S, state=s, command=cmd, setpoint=None, ap_state=ap,
+                       mode="MANUAL")  # fmt: skip
+            k += 1
+    finally:
+        process.rows_frame = real
+        signal.signal(signal.SIGTERM, old)
+        rec.close()
+    assert closed_at, "want the signal handled"
+    t, _ = read_scalar(path, "/control/depth_m/actual")
+    steps = np.unique(np.round(t / DT_S)).astype(int)
+    assert len(steps) >= closed_at[0], (
+        f"want every step recorded before the signal ({closed_at[0]}) got {len(steps)}"
+    )
