@@ -91,6 +91,9 @@ class Telemetry:
     estimate and the truth (m), sent in an environment with sensors.
     ``fence_breached`` / ``fence_breaches`` are FENCE_STATUS (sent while a geofence is on):
     whether a fence is breached now, and how many breaches there have been.
+    ``true_lat_deg`` / ``true_lon_deg`` / ``true_heading_deg`` are SIMSTATE, the simulator's
+    ground truth (remus-sitl and ArduPilot's SITL send it at 10 Hz): where the vehicle really
+    is, beside ``lat_deg`` / ``lon_deg`` / ``heading_deg``, where its navigation believes it is.
     """
 
     time_boot_s: float = 0.0
@@ -128,6 +131,9 @@ class Telemetry:
     nav_error_m: float | None = None
     fence_breached: bool | None = None
     fence_breaches: int | None = None
+    true_lat_deg: float | None = None
+    true_lon_deg: float | None = None
+    true_heading_deg: float | None = None
 
     @classmethod
     def field_names(cls) -> tuple[str, ...]:
@@ -291,6 +297,11 @@ class TelemetryTracker:
     def _on_FENCE_STATUS(msg: Any, v: dict[str, Any]) -> None:
         v["fence_breached"] = bool(msg.breach_status)
         v["fence_breaches"] = int(msg.breach_count)
+
+    @staticmethod
+    def _on_SIMSTATE(msg: Any, v: dict[str, Any]) -> None:
+        v["true_lat_deg"], v["true_lon_deg"] = msg.lat * 1e-7, msg.lng * 1e-7
+        v["true_heading_deg"] = wrap_360(math.degrees(msg.yaw))
 
     @staticmethod
     def _on_NAMED_VALUE_FLOAT(msg: Any, v: dict[str, Any]) -> None:

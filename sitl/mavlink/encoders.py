@@ -37,6 +37,7 @@ from sitl.mavlink.state_values import (
     rpm_values,
     scaled_pressure2_values,
     scaled_pressure_values,
+    simstate_values,
     system_time_values,
     vfr_hud_values,
 )
@@ -207,6 +208,16 @@ def gps_raw_int(sn: Snapshot) -> Values:
                               sn.lon_e7, sn.surface_depth_m)  # fmt: skip
 
 
+def simstate(sn: Snapshot) -> Values | None:
+    """SIMSTATE: the plant's truth (ArduPilot's SITL sends it in EXTRA1), not the estimate.
+
+    Left out where the plant cannot give an accelerometer reading (the pitch guard), as the
+    IMU's messages are.
+    """
+    t = sn.truth
+    return None if t is None else simstate_values(t.state, t.accel, t.lat_e7, t.lon_e7)
+
+
 def home_position(sn: Snapshot) -> Values:
     """HOME_POSITION from a snapshot (x, y: home in the local NED frame)."""
     h = sn.home
@@ -280,9 +291,11 @@ ENCODERS: dict[int, Callable[[Snapshot], Encoded]] = {
     _ID.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: extended_sys_state,
     _ID.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT: lambda sn: named_values(sn) + nav_tm.nav_named_values(sn),
     _ID.MAVLINK_MSG_ID_DISTANCE_SENSOR: nav_tm.distance_sensor,
+    _ID.MAVLINK_MSG_ID_WATER_DEPTH: nav_tm.water_depth,
     _ID.MAVLINK_MSG_ID_RC_CHANNELS: rc_channels,
     _ID.MAVLINK_MSG_ID_RAW_IMU: raw_imu,
     _ID.MAVLINK_MSG_ID_SCALED_IMU2: scaled_imu2,
     _ID.MAVLINK_MSG_ID_AHRS2: ahrs2,
+    _ID.MAVLINK_MSG_ID_SIMSTATE: simstate,
     _ID.MAVLINK_MSG_ID_BATTERY_STATUS: lambda sn: battery_status(sn.battery),
 }

@@ -17,6 +17,7 @@ from collections.abc import Callable
 from typing import Any
 
 from autopilot.state import I_X, I_Y
+from sitl.core.imu import imu_sample
 from sitl.geo import lat_lon_e7
 from sitl.mavlink.nav_telemetry import ground_velocity, nav_view
 from sitl.mavlink.snapshot import (
@@ -26,6 +27,7 @@ from sitl.mavlink.snapshot import (
     MissionStatus,
     PilotView,
     Snapshot,
+    TruthView,
 )
 from sitl.mavlink.state_values import ned_velocity
 
@@ -54,6 +56,16 @@ def _state(sn: Any) -> list[float]:
 def _lat_lon(sn: Any) -> tuple[int, int]:
     s = sn.state
     return lat_lon_e7(s[I_X], s[I_Y], origin=sn._vehicle.sim.origin)
+
+
+def _truth(sn: Any) -> TruthView | None:
+    sim = sn._vehicle.sim
+    ideal = imu_sample(sim.model, sim.s)
+    if ideal is None:
+        return None
+    s = sim.s.tolist()
+    lat, lon = lat_lon_e7(s[I_X], s[I_Y], origin=sim.origin)
+    return TruthView(state=s, accel=ideal.accel, lat_e7=lat, lon_e7=lon)
 
 
 def _mission(sn: Any) -> MissionStatus:
@@ -157,6 +169,7 @@ FIELDS: dict[str, Callable[[Any], Any]] = {
     "surface_depth_m": lambda sn: sn._vehicle.sim.settings.surface_depth_m,
     "nav": lambda sn: nav_view(sn._vehicle.sim),
     "fence": _fence,
+    "truth": _truth,
 }
 
 

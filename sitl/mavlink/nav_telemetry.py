@@ -28,6 +28,8 @@ from __future__ import annotations
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from autopilot.angles import ssa
+from autopilot.state import I_PHI, I_PSI, I_THETA, I_Z
 from sitl.core import Simulation
 from sitl.geo import lat_lon_e7
 from sitl.mavlink.framing import Values
@@ -180,6 +182,24 @@ def distance_sensor(sn: Snapshot) -> Values | None:
         sn.time_boot_ms, round(lo * 100.0), round(hi * 100.0),
         min(65535, max(0, round(nav.altitude_m * 100.0))), mavlink.MAV_DISTANCE_SENSOR_ULTRASOUND,
         0, mavlink.MAV_SENSOR_ROTATION_PITCH_270, cov,
+    )  # fmt: skip
+
+
+def water_depth(sn: Snapshot) -> Values | None:
+    """WATER_DEPTH (11038, on request, as ArduSub): the DVL altitude with where it was taken.
+
+    As ArduPilot's ``send_water_depth``: rangefinder 0 (the DVL, downward), healthy, the
+    vehicle's estimated position (degE7) and altitude (m AMSL: the surface datum minus the
+    depth), its attitude (rad) and the distance to the seafloor (m); the temperature is the
+    water's. None without bottom lock (a rangefinder with no data sends none).
+    """
+    nav = sn.nav
+    if nav is None or nav.altitude_m is None:
+        return None
+    s = sn.state
+    return (
+        sn.time_boot_ms, 0, 1, sn.lat_e7, sn.lon_e7, sn.home.alt_m - s[I_Z], s[I_PHI],
+        s[I_THETA], ssa(s[I_PSI]), nav.altitude_m, WATER_TEMPERATURE_CDEG / 100.0,
     )  # fmt: skip
 
 

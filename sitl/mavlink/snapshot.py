@@ -124,6 +124,22 @@ class FenceView:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
+class TruthView:
+    """The plant's true state for SIMSTATE (SI), whatever the vehicle's navigation believes.
+
+    Attributes:
+        state: The 15-entry true state (``autopilot.state``), as Python floats.
+        accel: The accelerometer's true specific force (m/s^2, body FRD).
+        lat_e7, lon_e7: The true position (degE7).
+    """
+
+    state: Any
+    accel: tuple[float, float, float]
+    lat_e7: int
+    lon_e7: int
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
 class Snapshot:
     """Everything telemetry needs at one step, in SI (radians, m, m/s)."""
 
@@ -161,3 +177,5 @@ class Snapshot:
     #: through the water in ``state``).
     nav: NavView | None = None
     fence: FenceView | None = None  # None: no fence on and none breached
+    #: The truth (SIMSTATE); None where the plant cannot give an IMU reading (the pitch guard).
+    truth: TruthView | None = None

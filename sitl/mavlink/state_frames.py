@@ -1,12 +1,12 @@
 """The state-derived telemetry framed in compiled code: values, payload, header and CRC.
 
 At ``--speedup max`` most of the SITL's time outside its core went into Python encoding
-telemetry; the thirteen messages computed from the state, the IMU's reading, the actuator
-command and the clocks alone (``sitl.mavlink.state_values``) are most of the default
-streams. ``state_frames`` frames any of them in one compiled call, byte for byte what
-``sitl.mavlink.framing`` frames from the Python encoders' values (unsigned MAVLink 2,
-trailing zeros of the payload trimmed, X.25 CRC with the message's CRC extra; a value outside
-its integer field saturated, as there).
+telemetry; the fourteen messages computed from the state, the IMU's reading, the actuator
+command and the clocks alone (``sitl.mavlink.state_values``; SIMSTATE from the true state)
+are most of the default streams. ``state_frames`` frames any of them in one compiled call,
+byte for byte what ``sitl.mavlink.framing`` frames from the Python encoders' values
+(unsigned MAVLink 2, trailing zeros of the payload trimmed, X.25 CRC with the message's CRC
+extra; a value outside its integer field saturated, as there).
 
 The wire formats still come from pymavlink only: ``plan`` rows (built by
 ``sitl.mavlink.state_telemetry`` from the dialect's message classes) give each message's id,
@@ -40,6 +40,7 @@ from sitl.mavlink.state_values import (
     scaled_pressure2_values,
     scaled_pressure_values,
     servo_output_raw_values,
+    simstate_values,
     system_time_values,
     vfr_hud_values,
     with_current,
@@ -64,10 +65,12 @@ PLAN_WIDTH = P_INDEX + MAX_FIELDS
 #: Plan rows (``mask`` bits) of the messages ``state_frames`` computes.
 S_ATTITUDE, S_AHRS2, S_VFR_HUD, S_GLOBAL_POSITION_INT, S_LOCAL_POSITION_NED = range(5)
 S_SYSTEM_TIME, S_SCALED_PRESSURE, S_RPM, S_SCALED_PRESSURE2, S_RAW_IMU = 5, 6, 7, 8, 9
-S_SCALED_IMU2, S_SERVO_OUTPUT_RAW, S_GPS_RAW_INT = 10, 11, 12
-N_SLOTS = 13
+S_SCALED_IMU2, S_SERVO_OUTPUT_RAW, S_GPS_RAW_INT, S_SIMSTATE = 10, 11, 12, 13
+N_SLOTS = 14
 #: The slots that read the IMU (computed once for both).
 IMU_SLOTS = (1 << S_RAW_IMU) | (1 << S_SCALED_IMU2)
+#: The slots that read the true specific force (computed once for all).
+ACCEL_SLOTS = IMU_SLOTS | (1 << S_SIMSTATE)
 #: MAVLink 2: magic, len, incompat, compat, seq, sysid, compid, msgid (3 bytes); then the CRC.
 HEADER_BYTES, CRC_BYTES = 10, 2
 #: Largest output of one call (bytes): every slot at the largest payload MAVLink 2 allows.
@@ -164,20 +167,18 @@ def _frame(
 
 
 @jitable
-def _imu_units(x: Any, s: Any, coeffs: Any, g: float) -> tuple[bool, Any]:
-    """The IMU's reading in ArduPilot's units (``sitl.core.imu``), as ``Engine.imu`` gives it.
+def _true_accel(s: Any, coeffs: Any, g: float) -> tuple[bool, tuple[float, float, float]]:
+    """The accelerometer's true specific force (m/s^2, body FRD), as ``imu_sample`` gives it.
 
-    The specific force from the plant's equations in the true state s (still water, the fins
-    as they act: ``full_derivatives``), the rates and the field from the state the vehicle
-    knows x (in an ocean the AHRS's). (False, zeros) where the plant cannot say (the pitch
-    guard, ``pitch_fault``: ``imu_sample`` gives None).
+    From the plant's equations in the true state s (still water, the fins as they act:
+    ``full_derivatives``). (False, zeros) where the plant cannot say (the pitch guard,
+    ``pitch_fault``: ``imu_sample`` gives None).
     """
     if pitch_fault(s[I_THETA]) != FAULT_NONE:
-        return False, (0, 0, 0, 0, 0, 0, 0, 0, 0)
+        return False, (0.0, 0.0, 0.0)
     s_dot = np.empty(N_STATE)
     full_derivatives(s, 0.0, 0.0, 0.0, coeffs, np.zeros(3), s_dot)  # the fins' commands unused
-    return True, imu_units(specific_force(s, s_dot, g), (x[I_P], x[I_Q], x[I_R]),
-                           earth_field(x))  # fmt: skip
+    return True, specific_force(s, s_dot, g)
 
 
 @kernel
@@ -226,9 +227,12 @@ def state_frames(  # type: ignore[no-untyped-def]
     vn, ve, vd = with_current(ned_velocity(x), cur_n, cur_e)
     lat_deg, lon_deg = lat_lon_deg(x[I_X], x[I_Y], lat0_deg, lon0_deg)
     lat, lon = deg_e7(lat_deg), deg_e7(lon_deg)
-    has_imu, units = False, (0, 0, 0, 0, 0, 0, 0, 0, 0)
-    if mask & IMU_SLOTS:
-        has_imu, units = _imu_units(x, s, coeffs, g)
+    has_imu, accel = False, (0.0, 0.0, 0.0)
+    if mask & ACCEL_SLOTS:
+        has_imu, accel = _true_accel(s, coeffs, g)
+    units: tuple[int, ...] = (0, 0, 0, 0, 0, 0, 0, 0, 0)
+    if has_imu and mask & IMU_SLOTS:  # the true specific force; the known rates and field
+        units = imu_units(accel, (x[I_P], x[I_Q], x[I_R]), earth_field(x))
     pos, frames = 0, 0
     for slot in range(N_SLOTS):
         if (mask >> slot) & 1 == 0:
@@ -261,6 +265,13 @@ def state_frames(  # type: ignore[no-untyped-def]
                 _put_ints(row, raw_imu_values(time_boot_ms, units))
             else:
                 _put_ints(row, scaled_imu2_values(time_boot_ms, units))
+        elif slot == S_SIMSTATE:
+            if not has_imu:
+                continue
+            t_lat, t_lon = lat_lon_deg(s[I_X], s[I_Y], lat0_deg, lon0_deg)
+            v11 = simstate_values(s, accel, deg_e7(t_lat), deg_e7(t_lon))
+            _put7(row, v11)
+            row[7], row[8], row[9], row[10] = v11[7], v11[8], v11[9], v11[10]
         elif slot == S_SERVO_OUTPUT_RAW:
             _put_ints(row, servo_output_raw_values(time_boot_ms, delta_s_cmd, delta_r_cmd,
                                                    rpm_command, fin_max, rpm_max,

@@ -36,6 +36,7 @@ SLOT_IDS = (
     mavlink.MAVLINK_MSG_ID_SCALED_IMU2,
     mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW,
     mavlink.MAVLINK_MSG_ID_GPS_RAW_INT,
+    mavlink.MAVLINK_MSG_ID_SIMSTATE,
 )
 #: Message id -> its ``mask`` bit.
 BITS = {m: 1 << i for i, m in enumerate(SLOT_IDS)}

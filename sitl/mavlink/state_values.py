@@ -6,7 +6,7 @@ ocean its estimate; layout ``autopilot.state``), its velocity over ground, the c
 propeller command and the home altitude and position. RAW_IMU and SCALED_IMU2 (the IMU's
 reading, ``sitl.core.imu``), SERVO_OUTPUT_RAW (the actuator command on the outputs the
 SERVOn_FUNCTION parameters name) and, without an ocean, SCALED_PRESSURE2 (the depth sensor)
-and GPS_RAW_INT (the receiver) are as well. Each is a
+and GPS_RAW_INT (the receiver) are as well, and SIMSTATE is of the true state. Each is a
 ``jitable`` (``autopilot.jit``): the Python encoders (``sitl.mavlink.encoders``) call them with
 a snapshot's values (the state as Python floats), and the compiled framer
 (``sitl.mavlink.state_frames``) inlines the same functions, so both give the same wire values.
@@ -131,6 +131,17 @@ def attitude_values(time_boot_ms: int, s: Any) -> tuple[Any, ...]:
 def ahrs2_values(s: Any, home_alt_m: float, lat_e7: int, lon_e7: int) -> tuple[Any, ...]:
     """AHRS2: attitude (rad) and position (m AMSL, degE7)."""
     return (s[I_PHI], s[I_THETA], ssa(s[I_PSI]), home_alt_m - s[I_Z], lat_e7, lon_e7)
+
+
+@jitable
+def simstate_values(s: Any, accel: Any, lat_e7: int, lon_e7: int) -> tuple[Any, ...]:
+    """SIMSTATE (ArduPilot's SITL ground truth): the true state s, not what the vehicle knows.
+
+    Attitude (rad, yaw -pi..pi), the accelerometer's true specific force (m/s^2, body FRD),
+    the body rates (rad/s) and the position (degE7), as ArduPilot's ``SIM::simstate_send``.
+    """
+    return (s[I_PHI], s[I_THETA], ssa(s[I_PSI]), accel[0], accel[1], accel[2], s[I_P], s[I_Q],
+            s[I_R], lat_e7, lon_e7)  # fmt: skip
 
 
 @jitable

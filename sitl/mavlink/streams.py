@@ -26,7 +26,7 @@ GROUPS: Mapping[int, tuple[float, tuple[int, ...]]] = {
     3: (2.0, (36, 65)),  # RC_CHANNELS: SERVO_OUTPUT_RAW, RC_CHANNELS
     4: (0.0, ()),  # RAW_CONTROLLER
     6: (3.0, (33, 32)),  # POSITION: GLOBAL_POSITION_INT, LOCAL_POSITION_NED
-    10: (10.0, (30, 178)),  # EXTRA1: ATTITUDE, AHRS2
+    10: (10.0, (30, 164, 178)),  # EXTRA1: ATTITUDE, SIMSTATE (the truth, SITL only), AHRS2
     11: (10.0, (74,)),  # EXTRA2: VFR_HUD
     # EXTRA3: SYSTEM_TIME, EKF_STATUS_REPORT, RPM, BATTERY_STATUS, DISTANCE_SENSOR (as
     # ArduSub; DISTANCE_SENSOR only in an ocean with bottom lock)

@@ -1,4 +1,4 @@
-"""ground/telemetry.py: rpm (RPM, else VFR_HUD), the DVL altitude, remus-sitl's NavErr, fences."""
+"""ground/telemetry.py: rpm (RPM, else VFR_HUD), the DVL altitude, NavErr, fences, the truth."""
 
 from __future__ import annotations
 
@@ -56,3 +56,21 @@ def test_fence_status_is_breached_and_the_breach_count():
     assert (t.snapshot().fence_breached, t.snapshot().fence_breaches) == (True, 2)
     t.update(_from_vehicle(mavlink.MAVLink_fence_status_message(0, 2, 0, 1500, 1)))
     assert (t.snapshot().fence_breached, t.snapshot().fence_breaches) == (False, 2)
+
+
+def test_simstate_is_the_truth_beside_the_estimate():
+    t = TelemetryTracker(target_system=1, target_component=1, max_rpm=MAX_RPM)
+    assert t.snapshot().true_lat_deg is None, "no SIMSTATE yet: no truth"
+    pos = mavlink.MAVLink_global_position_int_message(0, 338100000, -1183900000, 0, -5000, 0,
+                                                      0, 0, 9000)  # fmt: skip
+    t.update(_from_vehicle(pos))
+    sim = mavlink.MAVLink_simstate_message(0.0, 0.1, -1.5, 0, 0, -9.8, 0, 0, 0, 338100450,
+                                           -1183899000)  # fmt: skip
+    t.update(_from_vehicle(sim))
+    snap = t.snapshot()
+    got = (snap.true_lat_deg, snap.true_lon_deg, snap.true_heading_deg)
+    want = (33.810045, -118.3899, 360.0 - 85.9436692696)
+    assert all(abs(g - w) <= 1e-6 for g, w in zip(got, want, strict=True)), f"want {want} got {got}"
+    est = (snap.lat_deg, snap.lon_deg)
+    assert abs(est[0] - 33.81) <= 1e-9, f"want the estimate's 33.81 kept got {est}"
+    assert abs(est[1] + 118.39) <= 1e-9, f"want the estimate's -118.39 kept got {est}"

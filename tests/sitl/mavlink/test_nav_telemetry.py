@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 from typing import Any
 
@@ -126,6 +127,70 @@ def test_position_and_distance_sensor_report_the_estimate():
         f"t={h.core.t:.1f}"
     )
     assert (rng.min_distance, rng.max_distance) == (50, 3000), "the DVL's bottom-lock window"
+
+
+def test_simstate_reports_the_truth_not_the_estimate():
+    """SIMSTATE (ArduPilot's SITL ground truth): streamed compiled at 10 Hz, and from Python."""
+    h = dived()
+    h.run(DIVE_S)
+    h.take()
+    h.run(0.1)  # one EXTRA1 instant: the compiled framer's SIMSTATE
+    streamed = last(h, "SIMSTATE")
+    s, x = h.core.state, h.core.measurement
+    truth = lat_lon_e7(float(s[I_X]), float(s[I_Y]), origin=h.core.origin)
+    estimate = lat_lon_e7(float(x[I_X]), float(x[I_Y]), origin=h.core.origin)
+    assert truth != estimate, "want a dive long enough for the estimate to drift"
+    for msg in (streamed, h.sim.message_now(E.MAVLINK_MSG_ID_SIMSTATE)):
+        assert (msg.lat, msg.lng) == truth, (
+            f"want the true position {truth} got {(msg.lat, msg.lng)} (estimate {estimate}) at "
+            f"t={h.core.t:.2f}"
+        )
+        for got, i in ((msg.xgyro, I_P), (msg.ygyro, I_Q), (msg.zgyro, I_R)):
+            assert got == pytest.approx(float(s[i]), abs=1e-6), (
+                f"want the true rate {float(s[i]):.6f} rad/s got {got} (AHRS {float(x[i]):.6f})"
+            )
+    imu = h.core.imu()
+    assert imu is not None
+    want_z = imu.accel[2]
+    assert streamed.zacc == pytest.approx(want_z, abs=1e-4), (
+        f"want the true specific force {want_z:.4f} m/s^2 got {streamed.zacc} at t={h.core.t:.2f}"
+    )
+
+
+def test_water_depth_on_request_at_2_hz_as_ardusubs_autotest_asks():
+    """SET_MESSAGE_INTERVAL 500 ms: WATER_DEPTH every 0.5 s of simulated time, the DVL's."""
+    h = dived()
+    h.run(DIVE_S)
+    assert h.command(511, E.MAVLINK_MSG_ID_WATER_DEPTH, 500_000).result == 0
+    h.take()
+    h.run(5.0)
+    msgs = h.take("WATER_DEPTH")
+    assert len(msgs) in (10, 11), f"want 10-11 in 5 s at 2 Hz got {len(msgs)} at t={h.core.t:.1f}"
+    gaps = {b.time_boot_ms - a.time_boot_ms for a, b in itertools.pairwise(msgs[1:])}
+    assert gaps == {500}, f"want every 500 ms of simulated time got gaps {gaps}"
+    assert msgs[1].time_boot_ms % 500 == 0, "want the instants phase-locked to boot"
+    m, s, x = msgs[-1], h.core.state, h.core.measurement
+    want_m = SEAFLOOR_M - float(s[I_Z])
+    assert abs(m.distance - want_m) <= ALTITUDE_TOL_M, (
+        f"want the DVL altitude {want_m:.2f} m (+- {ALTITUDE_TOL_M}) got {m.distance:.2f} at "
+        f"t={h.core.t:.1f}"
+    )
+    assert (m.id, m.healthy) == (0, 1), f"want rangefinder 0, healthy got {(m.id, m.healthy)}"
+    assert m.alt == pytest.approx(-float(x[I_Z]), abs=1e-3), (
+        f"want the estimated altitude {-float(x[I_Z]):.3f} m AMSL got {m.alt:.3f}"
+    )
+    assert m.temperature == 15.0, f"want the water's 15 degC got {m.temperature}"
+
+
+def test_water_depth_without_bottom_lock_is_refused_with_a_reason():
+    h = dived(environment="shelf_edge")
+    h.run(1.0)  # at the surface: the DVL is out of the water
+    ack = h.command(512, E.MAVLINK_MSG_ID_WATER_DEPTH)
+    assert ack.result == E.MAV_RESULT_FAILED, f"want FAILED got {ack.result}"
+    texts = [t.text for t in h.take("STATUSTEXT")]
+    assert any("No WATER_DEPTH now" in t for t in texts), (
+        f"want a STATUSTEXT saying why got {texts}"
+    )
 
 
 def test_imu_gyros_are_the_ahrs_readings():

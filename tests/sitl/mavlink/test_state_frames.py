@@ -32,6 +32,7 @@ def _python_values(slot: int, x: list[float], s: np.ndarray, args: tuple) -> tup
     ideal = imu_sample(MODEL, s)
     imu = None if ideal is None else sensed_imu(ideal, np.array(x))
     units = None if imu is None else sv.imu_units(imu.accel, imu.gyro, imu.mag)
+    t_lat, t_lon = lat_lon_e7(s[I_X], s[I_Y], origin=Home(lat_deg=lat0, lon_deg=lon0))
     return (
         sv.attitude_values(tb, x),
         sv.ahrs2_values(x, alt, lat, lon),
@@ -48,6 +49,7 @@ def _python_values(slot: int, x: list[float], s: np.ndarray, args: tuple) -> tup
             tb, ds, dr, rpm_command, fin_max, rpm_max, tuple(int(f) for f in functions)
         ),
         sv.gps_raw_int_values(tb, x, vn, ve, alt, lat, lon, surface),
+        None if ideal is None else sv.simstate_values(s.tolist(), ideal.accel, t_lat, t_lon),
     )[slot]
 
 
@@ -167,6 +169,9 @@ def test_the_imu_is_left_out_at_the_pitch_guard_and_the_next_frame_takes_its_num
     want = [(mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW, 40)]
     assert ids == want, f"want only SERVO_OUTPUT_RAW, numbered 40, got {ids}"
     assert got == _python_frames(mask, x, x, args, 40, 1, 1), "want what Python frames"
+    sim = 1 << sf.S_SIMSTATE  # the truth's accelerometer too: left out there
+    assert framer.frames(sim, (x, x, *args), 0, 1, 1) == b"", "want no SIMSTATE at the guard"
+    assert framer.count == 0, f"want no frame counted got {framer.count}"
     x[I_THETA] = math.radians(79.0)  # inside the guard: both IMUs again
     n = len(mavlink.MAVLink(None).parse_buffer(StateFramer().frames(imu, (x, x, *args), 0, 1, 1)))
     assert n == 2, f"want RAW_IMU and SCALED_IMU2 inside the guard got {n} frames"
