@@ -114,7 +114,15 @@ class _OneByOne:
     """A recorder the engine can only hand its steps one by one (no ``step_rows``)."""
 
     def __init__(self, recorder: Any) -> None:
-        for name in ("record_packed", "event", "mission", "environment", "navigation", "close"):
+        for name in (
+            "record_packed",
+            "event",
+            "mission",
+            "fence",
+            "environment",
+            "navigation",
+            "close",
+        ):
             setattr(self, name, getattr(recorder, name))
 
 

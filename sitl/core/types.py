@@ -105,6 +105,10 @@ class Recorder(Protocol):
         """The planned mission (n x 3 NED points, m) from simulated time t (s) on."""
         ...
 
+    def fence(self, t: float, strips: Sequence[np.ndarray], inclusion: Sequence[bool]) -> None:
+        """The uploaded geofence (closed n x 3 NED outlines, m; inclusion or not) from t on."""
+        ...
+
     def environment(
         self, t: float | None = None, *, seafloor: Any = None, current: Any = None
     ) -> None:

@@ -59,7 +59,13 @@ from sitl.recording.options import (
     config_from_args,
     quiet_rerun_connection_logs,
 )
-from sitl.recording.plan import MissionPath, mission_path, seafloor_arrays
+from sitl.recording.plan import (
+    FenceOutlines,
+    MissionPath,
+    fence_outlines,
+    mission_path,
+    seafloor_arrays,
+)
 from sitl.recording.target import (
     DEFAULT_VIEW_PORT,
     RERUN_QUIET_LOG,
@@ -105,6 +111,7 @@ __all__ = [
     "POSE_RATE_HZ",
     "RERUN_QUIET_LOG",
     "SERIES",
+    "FenceOutlines",
     "LiveTarget",
     "MissionPath",
     "NullRecorder",
@@ -116,6 +123,7 @@ __all__ = [
     "config_from_args",
     "connect_target",
     "default_recording_path",
+    "fence_outlines",
     "find_viewer",
     "mission_path",
     "quiet_rerun_connection_logs",

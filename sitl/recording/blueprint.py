@@ -105,8 +105,8 @@ def _views_3d() -> Any:
         name="Mission and track (NED, north up)",
         origin="/world/vehicle",  # its position only: a map that keeps the vehicle in the middle
         time_ranges=trail,
-        contents=["+ /world/trajectory", "+ /world/mission/**", "+ /world/seafloor",
-                  "+ /world/current", "+ /world/vehicle/marker"],
+        contents=["+ /world/trajectory", "+ /world/mission/**", "+ /world/fence",
+                  "+ /world/seafloor", "+ /world/current", "+ /world/vehicle/marker"],
         eye_controls=rrb.EyeControls3D(
             kind=rrb.Eye3DKind.Orbital, position=_MAP_EYE_M, look_target=(0.0, 0.0, 0.0),
             eye_up=(0.0, 0.0, -1.0),

@@ -33,6 +33,9 @@ class NullRecorder:
     def mission(self, t: float, points_ned: Any, labels: Any = ()) -> None:
         """Do nothing."""
 
+    def fence(self, t: float, strips: Any, inclusion: Any) -> None:
+        """Do nothing."""
+
     def environment(
         self, t: float | None = None, *, seafloor: Any = None, current: Any = None
     ) -> None:

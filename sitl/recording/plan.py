@@ -1,4 +1,4 @@
-"""Mission and seafloor as plain arrays for ``Recorder.mission`` and ``environment`` (pure)."""
+"""Mission, fence and seafloor as plain arrays for the ``Recorder``'s drawings (pure)."""
 
 from __future__ import annotations
 
@@ -44,6 +44,49 @@ def mission_path(items: Sequence[Any]) -> MissionPath:
     return MissionPath(
         points_ned=np.array(points, dtype=np.float64).reshape(-1, 3), labels=tuple(labels)
     )
+
+
+#: Segments of a drawn fence circle (a 300 m circle: 26 m chords, within 1.1 m of the arc).
+FENCE_CIRCLE_SEGMENTS = 72
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class FenceOutlines:
+    """An uploaded geofence's zones as closed outlines at the surface, for ``Recorder.fence``.
+
+    Attributes:
+        strips: One closed n x 3 NED line (m, depth 0) per zone, in upload order.
+        inclusion: For each, whether the vehicle must stay inside it (else outside).
+    """
+
+    strips: tuple[npt.NDArray[np.float64], ...]
+    inclusion: tuple[bool, ...]
+
+
+def fence_outlines(zones: Sequence[Any]) -> FenceOutlines:
+    """The outlines of fence zones (``sitl.vehicle.fence.Zone``: a polygon or a circle).
+
+    Args:
+        zones: Each with ``inclusion``, and ``vertices`` (points with ``north``/``east``, m)
+            or ``center`` and ``radius_m``.
+
+    Returns:
+        The outlines (none for no zones): a polygon closed on its first vertex, a circle as
+        ``FENCE_CIRCLE_SEGMENTS`` chords.
+    """
+    strips, inclusion = [], []
+    for z in zones:
+        if z.center is not None:
+            a = np.linspace(0.0, 2.0 * np.pi, FENCE_CIRCLE_SEGMENTS + 1)
+            north = z.center.north + z.radius_m * np.cos(a)
+            east = z.center.east + z.radius_m * np.sin(a)
+        else:
+            ring = [*z.vertices, z.vertices[0]]
+            north = np.array([v.north for v in ring], dtype=np.float64)
+            east = np.array([v.east for v in ring], dtype=np.float64)
+        strips.append(np.stack([north, east, np.zeros_like(north)], axis=1))
+        inclusion.append(bool(z.inclusion))
+    return FenceOutlines(strips=tuple(strips), inclusion=tuple(inclusion))
 
 
 #: The most grid nodes drawn along a side: a finer survey grid is sampled down (every k-th

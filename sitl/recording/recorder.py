@@ -274,6 +274,20 @@ class Recorder:
         names = list(labels) or [str(i + 1) for i in range(len(pts))]
         self._send("mission", t, pts, names)
 
+    def fence(self, t: float, strips: Sequence[npt.ArrayLike], inclusion: Sequence[bool]) -> None:
+        """Draw the uploaded geofence from sim time t on (call when an upload completes).
+
+        Args:
+            t: Simulated time (s).
+            strips: One closed n x 3 NED outline (m) per zone (``fence_outlines``); none
+                clears the drawing.
+            inclusion: For each, an inclusion zone (else an exclusion zone).
+        """
+        if len(strips) != len(inclusion):
+            raise ValueError(f"fence: {len(strips)} outlines but {len(inclusion)} zone kinds")
+        lines = [np.asarray(s, dtype=np.float64).reshape(-1, 3) for s in strips]
+        self._send("fence", t, lines, [bool(i) for i in inclusion])
+
     def environment(
         self, t: float | None = None, *, seafloor: Any = None, current: Any = None
     ) -> None:

@@ -104,6 +104,10 @@ class Stream:
         """The planned mission (``world.send_mission``)."""
         world.send_mission(self.both, t, points_ned, labels)
 
+    def fence(self, t: float, strips: Sequence[Any], inclusion: Sequence[bool]) -> None:
+        """The uploaded geofence (``world.send_fence``)."""
+        world.send_fence(self.both, t, strips, inclusion)
+
     def environment(self, t: float | None, *, seafloor: Any, current: Any) -> None:
         """The seafloor and/or the current (``world``)."""
         if seafloor is not None:

@@ -2,6 +2,9 @@
 
 * ``/world/mission/path`` (line) and ``/world/mission/waypoints`` (labelled points): logged
   when a mission upload completes; a later upload replaces them from its time on.
+* ``/world/fence``: the uploaded geofence's zones as closed outlines at the surface (an
+  inclusion zone green, an exclusion zone red); a later upload replaces them, an empty one
+  clears them.
 * ``/world/follow/seafloor`` (+ ``_grid``): a flat seafloor (a patch with world-fixed grid lines
   under the vehicle at the given depth), or ``/world/seafloor`` (+ ``/grid``): a gridded one (a
   mesh shaded by depth, with lines along the grid).
@@ -33,6 +36,7 @@ _NEAR_ARROWS_M = np.array([-6.0, 0.0, 6.0])  # m, grid of uniform-current arrows
 _PATH_RGB = [255, 80, 200]
 _SEAFLOOR_RGB = np.array([120, 100, 70])
 _CURRENT_RGB = [80, 230, 230]
+_FENCE_IN_RGB, _FENCE_OUT_RGB = [60, 220, 90], [240, 60, 50]
 
 
 def _times(t: float | None) -> list[Any]:
@@ -64,6 +68,23 @@ def send_mission(out: Sink, t: float, points_ned: Vec, labels: Sequence[str]) ->
             radii=rr.Radius.ui_points([5.0] * len(pts)),
             show_labels=True,
         ),
+    )
+
+
+def send_fence(out: Sink, t: float, strips: Sequence[Vec], inclusion: Sequence[bool]) -> None:
+    """The fence's zones (``plan.fence_outlines``) from simulated time t on (none: cleared).
+
+    Args:
+        out: Where to send.
+        t: Simulated time the fence became the vehicle's (s).
+        strips: One closed n x 3 NED outline (m) per zone.
+        inclusion: For each, an inclusion zone (else an exclusion zone).
+    """
+    colors = [_FENCE_IN_RGB if keep_in else _FENCE_OUT_RGB for keep_in in inclusion]
+    out.send_row(
+        "/world/fence",
+        _times(t),
+        rr.LineStrips3D(list(strips), colors=colors, radii=rr.Radius.ui_points([2.0])),
     )
 
 

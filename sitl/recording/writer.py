@@ -45,7 +45,7 @@ SCENE_FRACTION = 0.5
 #: While the rerun side opens, the buffer is looked at this often (wall s).
 OPEN_POLL_S = 0.05
 #: The name of each send ``Writer.send`` accepts (a ``stream.Stream`` method).
-SENDS = frozenset({"event", "mission", "environment", "navigation"})
+SENDS = frozenset({"event", "mission", "fence", "environment", "navigation"})
 
 
 class Writer:

@@ -24,11 +24,13 @@ from autopilot.state import I_DR, I_DS, I_PSI, I_Z
 from sitl.core import SimConfig, Simulation
 from sitl.ocean import load_environment
 from sitl.plant import load_vehicle
-from sitl.recording import Recorder, RecorderConfig, mission_path
+from sitl.recording import Recorder, RecorderConfig, fence_outlines, mission_path
 from sitl.recording.blueprint import blueprint
 from sitl.recording.hull import fins, hull_mesh, myring_radius
+from sitl.recording.plan import FENCE_CIRCLE_SEGMENTS
 from sitl.recording.scene import fin_quats, quat_zyx
 from sitl.recording.world import CURRENT_ARROW_S
+from sitl.vehicle.fence import Zone
 from tests.sitl.rrd_read import entities, read_rows, read_static
 from tests.sitl.sim_harness import HOME, Harness
 from tests.sitl.vehicle.test_auto import SQUARE, upload
@@ -46,8 +48,9 @@ SEAFLOOR_M = 30.0
 CURRENT_TOL_M_S = 1e-6  # float32 arrow vectors
 CURRENT_NED_M_S = (0.2, -0.1, 0.0)
 MISSION = [[0.0, 0.0, 0.0], [50.0, 0.0, 5.0], [50.0, 30.0, 8.0]]
-#: View contents only a gridded seafloor or a current field fill (this run has flat/uniform).
-_OPTIONAL = {"/world/seafloor", "/world/current"}
+#: View contents only a gridded seafloor, a current field or an uploaded fence fill (this run
+#: has a flat seafloor, a uniform current and no fence).
+_OPTIONAL = {"/world/seafloor", "/world/current", "/world/fence"}
 
 
 @dataclass
@@ -314,3 +317,50 @@ def test_a_charted_seafloor_is_drawn_from_its_grid(tmp_path: Path) -> None:
     for n, e, d in verts[:: max(1, len(verts) // 7)]:
         want = floor.depth_at(float(n), float(e))
         assert abs(d - want) < OFFSET_TOL_M, f"want depth {want} m at ({n}, {e}) got {d}"
+
+
+def test_fence_outlines_close_polygons_and_draw_circles() -> None:
+    square = Zone(inclusion=True, vertices=(Point(north=0.0, east=0.0),
+                                            Point(north=100.0, east=0.0),
+                                            Point(north=100.0, east=100.0)))  # fmt: skip
+    circle = Zone(inclusion=False, center=Point(north=50.0, east=-20.0), radius_m=30.0)
+    drawn = fence_outlines([square, circle])
+    assert drawn.inclusion == (True, False), f"got {drawn.inclusion}"
+    tri = drawn.strips[0]
+    np.testing.assert_array_equal(tri[:, :2], [[0, 0], [100, 0], [100, 100], [0, 0]])
+    ring = drawn.strips[1]
+    r = np.hypot(ring[:, 0] - 50.0, ring[:, 1] + 20.0)
+    assert len(ring) == FENCE_CIRCLE_SEGMENTS + 1, f"want a closed ring got {len(ring)} points"
+    assert np.allclose(r, 30.0, atol=1e-9), f"want every point on the 30 m circle got {r.min()}"
+    assert np.allclose(ring[0], ring[-1]), "want the circle closed"
+    assert not np.any(tri[:, 2]), f"want the polygon at the surface got depths {tri[:, 2]}"
+    assert not np.any(ring[:, 2]), "want the circle at the surface"
+    assert fence_outlines([]).strips == (), "no zones, nothing drawn"
+
+
+def test_sim_draws_each_uploaded_fence_and_clears_it(tmp_path: Path) -> None:
+    path = tmp_path / "fence.rrd"
+    h = Harness()
+    h.core.recorder = Recorder.open(path, metadata={})
+    h.run(0.5)
+    keep_in = Zone(inclusion=True, center=Point(north=0.0, east=0.0), radius_m=200.0)
+    keep_out = Zone(inclusion=False, vertices=(Point(north=40.0, east=-10.0),
+                                               Point(north=60.0, east=-10.0),
+                                               Point(north=60.0, east=10.0)))  # fmt: skip
+    h.core.set_fence([keep_in, keep_out])
+    t_upload = h.core.t
+    h.run(0.5)
+    h.core.set_fence([])
+    t_clear = h.core.t
+    h.run(0.5)
+    h.sim.close()
+    t, strips = read_rows(path, "/world/fence", "LineStrips3D:strips")
+    assert list(t) == pytest.approx([t_upload, t_clear], abs=1e-9), (
+        f"want the fence drawn at {t_upload} s and cleared at {t_clear} s got {list(t)}"
+    )
+    assert len(strips[0]) == 2, f"want two zones drawn got {len(strips[0])}"
+    tri = np.array(strips[0][1])
+    np.testing.assert_allclose(tri[:, :2], [[40, -10], [60, -10], [60, 10], [40, -10]], atol=1e-6)
+    assert len(strips[1]) == 0, f"want the drawing cleared got {len(strips[1])} zones"
+    _, colors = read_rows(path, "/world/fence", "LineStrips3D:colors")
+    assert len(set(colors[0])) == 2, f"want inclusion and exclusion drawn apart got {colors[0]}"

@@ -90,6 +90,9 @@ class _Rows:
     def mission(self, *a: Any, **kw: Any) -> None:
         self.sends.append(("mission", repr(a), repr(kw)))
 
+    def fence(self, *a: Any, **kw: Any) -> None:
+        self.sends.append(("fence", repr(a), repr(kw)))
+
     def environment(self, *a: Any, **kw: Any) -> None:
         self.sends.append(("environment", repr(a), repr(kw)))
 

@@ -42,7 +42,9 @@ def test_interval_zero_restores_group_rate_and_minus_one_disables():
 
 
 def test_unavailable_message_refused():
-    assert not StreamTable(DT, available=ENCODERS).set_interval(246, 1000)  # ADSB_VEHICLE: in the dialect, never sent
+    assert not StreamTable(DT, available=ENCODERS).set_interval(
+        246, 1000
+    )  # ADSB_VEHICLE: in the dialect, never sent
 
 
 def test_phase_locked_to_step_zero():
