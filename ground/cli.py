@@ -142,6 +142,8 @@ def build_parser() -> argparse.ArgumentParser:
     review = sub.add_parser("review", help="step-response table of a recording")
     review.add_argument("recording", type=Path)
     review.add_argument("--open", action="store_true", help="also open the rerun viewer")
+    review.add_argument("--fail-on-warnings", action="store_true",
+                        help="exit 1 when the run logged a warning or an error")  # fmt: skip
     from ground.campaign.cli import add_parser as add_campaign  # light: no simulator import
 
     add_campaign(sub)
@@ -378,7 +380,8 @@ def _dispatch(args: argparse.Namespace) -> int:
     if args.command == "review":
         from ground.review import main_review  # pulls in rerun and pyarrow
 
-        return main_review([str(args.recording), *(["--open"] if args.open else [])])
+        flags = ["--open"] * args.open + ["--fail-on-warnings"] * args.fail_on_warnings
+        return main_review([str(args.recording), *flags])
     if args.command == "run":
         return _run(args)
     return _command(args)

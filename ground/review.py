@@ -16,7 +16,8 @@ change of a channel's setpoint it measures the response until the next change:
 A setpoint that appears (channel becomes active) is a step from the actual value at that time;
 a "step" smaller than the channel tolerance (a hold at the current value) is not reported.
 A recording made in an environment with sensors also has the navigation error: its maximum and
-final values are reported below the table (``ground.review_nav``).
+final values are reported below the table (``ground.review_nav``). Last come the run's
+warnings and errors, the events recorded at ``WARN`` or above (``ground.review_events``).
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ import numpy.typing as npt
 import pyarrow as pa
 import pyarrow.compute as pc
 
+from ground.review_events import EVENTS_ENTITY, RunEvent, render_warnings, warnings_of
 from ground.review_nav import ERROR_ENTITY, NavErrorSummary, nav_summary, render_nav
 
 _log = logging.getLogger(__name__)
@@ -133,6 +135,14 @@ class Series:
     v: Vec  # n x number of series
 
 
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Recorded:
+    """What review reads of a recording: the series asked for and every event, by time."""
+
+    series: dict[str, Series]
+    events: list[RunEvent]
+
+
 #: The RRD framing a recording is made of (rerun 0.41): a file header, then messages of a
 #: header (kind, byte length: little-endian u64) and that many bytes.
 RRD_MAGIC, RRD_FILE_HEADER_BYTES = b"RRF2", 12
@@ -152,7 +162,16 @@ def whole_messages(data: bytes) -> int:
 
 
 def read_series(path: Path, entities: Sequence[str]) -> dict[str, Series]:
-    """Read the temporal scalar series of ``entities`` (one pass over the file).
+    """Read the temporal scalar series of ``entities`` (``read_recording``).
+
+    Raises:
+        ReviewError: the file does not exist or cannot be read as a recording.
+    """
+    return read_recording(path, entities).series
+
+
+def read_recording(path: Path, entities: Sequence[str]) -> Recorded:
+    """Read the temporal scalar series of ``entities`` and the events (one pass over the file).
 
     A recording cut inside a message (its SITL killed, or its disk full, while writing) is
     read up to that message, with one warning.
@@ -188,8 +207,8 @@ def read_series(path: Path, entities: Sequence[str]) -> dict[str, Series]:
     return out
 
 
-def _series(path: Path, wanted: set[str]) -> tuple[dict[str, Series], bool]:
-    """``read_series`` of a file the reader takes whole, and whether it has its end (footer).
+def _series(path: Path, wanted: set[str]) -> tuple[Recorded, bool]:
+    """``read_recording`` of a file the reader takes whole, and whether it has its end.
 
     Raises what the reader raises.
     """
@@ -197,12 +216,18 @@ def _series(path: Path, wanted: set[str]) -> tuple[dict[str, Series], bool]:
 
     ts: dict[str, list[Vec]] = {e: [] for e in wanted}
     vs: dict[str, list[Vec]] = {e: [] for e in wanted}
+    events: list[RunEvent] = []
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         reader = RrdReader(path)
     ended = not any("no footer" in str(w.message) for w in caught)
     for ch in reader.stream():
-        if ch.entity_path not in wanted or ch.is_static:
+        if ch.is_static:
+            continue
+        if ch.entity_path == EVENTS_ENTITY:
+            events += _events(ch.to_record_batch())
+            continue
+        if ch.entity_path not in wanted:
             continue
         rb = ch.to_record_batch()
         if "Scalars:scalars" not in rb.schema.names or "sim_time" not in rb.schema.names:
@@ -217,7 +242,23 @@ def _series(path: Path, wanted: set[str]) -> tuple[dict[str, Series], bool]:
             t, v = np.concatenate(ts[name]), np.concatenate(vs[name]).astype(np.float64)
             order = np.argsort(t, kind="stable")
             out[name] = Series(t[order], v[order])
-    return out, ended
+    return Recorded(series=out, events=sorted(events, key=lambda e: e.t_s)), ended
+
+
+def _events(rb: pa.RecordBatch) -> list[RunEvent]:
+    """The ``/events`` rows of one chunk (a text log: level and text, at a simulated time)."""
+    names = rb.schema.names
+    if "TextLog:text" not in names or "sim_time" not in names:
+        return []
+    t = rb.column("sim_time").cast(pa.int64()).to_numpy() / 1e9
+    texts = rb.column("TextLog:text").to_pylist()
+    levels = rb.column("TextLog:level").to_pylist() if "TextLog:level" in names else []
+    out = []
+    for i, text in enumerate(texts):
+        level = levels[i] if i < len(levels) else None
+        out.append(RunEvent(t_s=float(t[i]), level=str((level or ["INFO"])[0]),
+                            text=str((text or [""])[0])))  # fmt: skip
+    return out
 
 
 def _changes(sp: Vec, ch: Channel) -> list[int]:
@@ -326,12 +367,39 @@ def review_file(path: Path) -> tuple[list[StepResponse], NavErrorSummary | None]
     Raises:
         ReviewError: unreadable file, or no SITL control series in it.
     """
+    r = review_run(path)
+    return r.steps, r.nav
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class RunReview:
+    """A recording reviewed (``review_run``).
+
+    Attributes:
+        steps: The step responses, by time.
+        nav: The navigation error, if recorded.
+        warnings: The warnings and errors (events at ``WARN`` or above), by time.
+    """
+
+    steps: list[StepResponse]
+    nav: NavErrorSummary | None
+    warnings: list[RunEvent]
+
+
+def review_run(path: Path) -> RunReview:
+    """Everything ``remus-ground review`` reports of a recording (one read of the file).
+
+    Raises:
+        ReviewError: unreadable file, or no SITL control series in it.
+    """
     entities = [c.entity for c in CHANNELS] + [c.fin for c in CHANNELS if c.fin]
-    series = read_series(path, [*entities, ERROR_ENTITY])
+    got = read_recording(path, [*entities, ERROR_ENTITY])
+    series = got.series
     if not set(series) - {ERROR_ENTITY}:
         raise ReviewError(f"{path}: no /control/... series: not a remus-sitl recording")
     steps = [s for c in CHANNELS for s in channel_steps(c, series)]
-    return sorted(steps, key=lambda s: s.t_step_s), nav_summary(series)
+    return RunReview(steps=sorted(steps, key=lambda s: s.t_step_s), nav=nav_summary(series),
+                     warnings=warnings_of(got.events))  # fmt: skip
 
 
 def _fmt(x: float, spec: str = ".2f") -> str:
@@ -396,25 +464,33 @@ def viewer_command(path: Path) -> list[str]:
 
 
 def main_review(argv: Sequence[str] | None = None) -> int:
-    """CLI entry: ``review RUN.rrd [--open]``; prints the table, returns the exit code."""
+    """CLI entry: ``review RUN.rrd [--open] [--fail-on-warnings]``; prints the review.
+
+    Returns:
+        0; 1 with ``--fail-on-warnings`` when the run has a warning or an error; 2 when the
+        file cannot be reviewed or the viewer cannot start.
+    """
     ap = argparse.ArgumentParser(
         prog="remus-ground review", description="Step-response table of a SITL recording."
     )
     ap.add_argument("recording", type=Path, help="the .rrd file of a remus-sitl run")
     ap.add_argument("--open", action="store_true", help="also open it in the rerun viewer")
+    ap.add_argument("--fail-on-warnings", action="store_true",
+                    help="exit 1 when the run logged a warning or an error")  # fmt: skip
     args = ap.parse_args(argv)
     try:
-        steps, nav = review_file(args.recording)
+        r = review_run(args.recording)
     except ReviewError as e:
         print(f"remus-ground review: error: {e}", file=sys.stderr)
         return 2
-    print(render_table(steps) if steps else f"{args.recording}: no setpoint changes")
-    if nav is not None:
-        print(render_nav(nav))
+    print(render_table(r.steps) if r.steps else f"{args.recording}: no setpoint changes")
+    if r.nav is not None:
+        print(render_nav(r.nav))
+    print(render_warnings(r.warnings))
     if args.open:
         try:
             subprocess.Popen(viewer_command(args.recording), start_new_session=True)
         except OSError as e:
             print(f"remus-ground review: error: cannot start the viewer: {e}", file=sys.stderr)
             return 2
-    return 0
+    return 1 if args.fail_on_warnings and r.warnings else 0

@@ -46,6 +46,18 @@ ZERO_CMD = ap.ActuatorCommand(delta_s=0.0, delta_r=0.0, n=0.0)
 NEUTRAL = PilotAxes()
 
 
+def recorded_level(severity: Severity) -> str:
+    """A notice's level in the recording, in rerun's text-log names.
+
+    CRITICAL for EMERGENCY, ALERT and CRITICAL; ERROR; WARN; INFO for NOTICE and below.
+    """
+    if severity <= Severity.CRITICAL:
+        return "CRITICAL"
+    if severity == Severity.ERROR:
+        return "ERROR"
+    return "WARN" if severity == Severity.WARNING else "INFO"
+
+
 class Reactions(ReadOuts):
     """The engine's events and failsafes, and its reactions (see the module docstring)."""
 
@@ -72,9 +84,9 @@ class Reactions(ReadOuts):
 
     def _emit(self, event: Event) -> None:
         if isinstance(event, Notice):
-            warn = event.severity <= Severity.WARNING
-            log.log(logging.WARNING if warn else logging.INFO, "%s", event.text)
-            self.recorder.event(event.t, event.text, level="WARN" if warn else "INFO")
+            level = recorded_level(event.severity)
+            log.log(logging.WARNING if level != "INFO" else logging.INFO, "%s", event.text)
+            self.recorder.event(event.t, event.text, level=level)
         self._events.append(event)
 
     def set_failsafe(self, name: str, *, active: bool) -> None:

@@ -35,8 +35,8 @@ def pilot_params(sim: Simulation) -> list[Param]:
               "overrides disabled)", apply=setting(sim, ("pilot", "override_timeout_s"), float)),
         *_gain_params(sim),
         Param(name="FS_PILOT_INPUT", ptype=INT8, default=int(ps.failsafe.action), lo=0, hi=2,
-              doc="pilot input lost (MANUAL, STABILIZE, ALT_HOLD, once heard): 0 disabled, "
-              "1 warn + neutral sticks + propeller stopped, 2 disarm",
+              doc="pilot input lost (MANUAL, STABILIZE, ALT_HOLD, SURFTRAK, once heard): 0 "
+              "disabled, 1 warn + neutral sticks + propeller stopped, 2 disarm",
               apply=setting(sim, ("pilot", "failsafe", "action"), _pilot_action)),
         Param(name="FS_PILOT_TIMEOUT", ptype=REAL32, default=ps.failsafe.timeout_s, lo=0.1,
               hi=3.0, unit="s", doc="pilot input silence that counts as lost (simulated time)",

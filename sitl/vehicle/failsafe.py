@@ -235,8 +235,10 @@ class PilotFailsafe:
 
     ArduSub defaults to 2 (disarm) and acts in every mode, from boot. This AUV defaults to
     1 (warn, neutral sticks, propeller stopped) and acts only in the pilot modes (MANUAL,
-    STABILIZE, ALT_HOLD) once a pilot has been heard: a vehicle on a mission has no pilot,
-    and a silent joystick must not disarm it.
+    STABILIZE, ALT_HOLD, SURFTRAK) once a pilot has been heard: a vehicle on a mission has no
+    pilot, and a silent joystick must not disarm it. POSHOLD and CIRCLE are not pilot modes
+    here: they circle on their own (a ground station's hold, NAV_LOITER_UNLIM), and stopping
+    the propeller would end the circle.
 
     Attributes:
         action: What to do.

@@ -56,6 +56,23 @@ def test_pilot_failsafe_neutral_sticks_after_the_timeout_only_once_heard():
     assert "pilot" not in sim.failsafes
 
 
+@pytest.mark.parametrize("mode", ["POSHOLD", "CIRCLE"])
+def test_a_quiet_joystick_does_not_stop_a_circling_hold(mode):
+    """POSHOLD and CIRCLE circle on their own: the pilot failsafe leaves them alone."""
+    sim = simulation()
+    sim.arm()
+    sim.manual(ManualInput(forward=0.5, vertical=0.0, yaw=0.0))  # a pilot was heard
+    sim.step(100)
+    assert sim.set_mode(mode).ok, f"want {mode} accepted"
+    events = sim.step(600)  # 6 s without input: twice the timeout
+    assert "Lost manual control" not in _texts(events), f"in {mode}: {_texts(events)}"
+    assert "pilot" not in sim.failsafes, f"want no pilot failsafe in {mode} at t={sim.t:.1f} s"
+    assert sim.command.n > 0.0, f"want the propeller still turning in {mode} got {sim.command.n}"
+    assert sim.set_mode("ALT_HOLD").ok
+    events = sim.step(100)  # back in a pilot mode, long silent: lost at once
+    assert "Lost manual control" in _texts(events), f"want it lost in ALT_HOLD: {_texts(events)}"
+
+
 def test_pilot_failsafe_disarm():
     sim = simulation()
     pilot = replace(
