@@ -13,6 +13,10 @@ change of a channel's setpoint it measures the response until the next change:
 * steady-state error: mean of actual - target over the last ``SS_WINDOW_S`` of the segment;
 * peak fin angle: largest |applied| stern plane (depth, pitch) or rudder (heading, yaw rate).
 
+A moving setpoint (a goto's or an AUTO leg's line-of-sight heading, a ramp: three or more
+changes each within 2 s of the one before) is not a series of steps: it is reviewed as one
+tracking row, its RMS and largest error (``ground.review_tracking``).
+
 A setpoint that appears (channel becomes active) is a step from the actual value at that time;
 a "step" smaller than the channel tolerance (a hold at the current value) is not reported.
 A recording made in an environment with sensors also has the navigation error: its maximum and
@@ -41,6 +45,8 @@ import pyarrow.compute as pc
 
 from ground.review_events import EVENTS_ENTITY, RunEvent, render_warnings, warnings_of
 from ground.review_nav import ERROR_ENTITY, NavErrorSummary, nav_summary, render_nav
+from ground.review_tracking import Tracking, render_tracking, runs, tracking
+from ground.tables import text_table
 
 _log = logging.getLogger(__name__)
 
@@ -320,22 +326,51 @@ def _measure(
 
 def channel_steps(ch: Channel, series: dict[str, Series]) -> list[StepResponse]:
     """Step responses of one channel from its setpoint/actual (and fin) series."""
+    return channel_review(ch, series)[0]
+
+
+def channel_review(
+    ch: Channel, series: dict[str, Series]
+) -> tuple[list[StepResponse], list[Tracking]]:
+    """One channel's step responses, and its moving setpoints (``ground.review_tracking``)."""
     plot = series.get(ch.entity)
     if plot is None or len(plot.t) == 0 or plot.v.shape[1] < 2:
-        return []
+        return [], []
     t, sp, y = plot.t, plot.v[:, 0], plot.v[:, -1]
     fin_s = series.get(ch.fin) if ch.fin else None
     fin = None if fin_s is None else np.interp(t, fin_s.t, fin_s.v[:, -1])
     starts = _changes(sp, ch)
-    out = []
-    for j, i in enumerate(starts):
+
+    def segment_end(j: int) -> int:
+        """Where change j's segment ends: the next change, the channel inactive, the end."""
+        i = starts[j]
         end = starts[j + 1] if j + 1 < len(starts) else len(t)
         inactive = np.flatnonzero(~np.isfinite(sp[i:end]))
-        end = i + int(inactive[0]) if len(inactive) else end
-        continues = j > 0 and i > 0 and bool(np.isfinite(sp[i - 1]))
+        return i + int(inactive[0]) if len(inactive) else end
+
+    def start_value(j: int) -> float:
+        """What change j steps from: the setpoint before it, or the actual value (inactive)."""
+        i = starts[j]
+        if j > 0 and i > 0 and bool(np.isfinite(sp[i - 1])):
+            return float(sp[starts[j - 1]])
         # Row i is recorded after the first step under the new setpoint: the value it steps
         # from is the row before (the recording has no row before the first step).
-        y_from = sp[starts[j - 1]] if continues else y[max(i - 1, 0)]
+        return float(y[max(i - 1, 0)])
+
+    tracks: list[Tracking] = []
+    moving: set[int] = set()
+    for a, b in runs(t[starts]):
+        i, end = starts[a], segment_end(b)
+        tracks.append(tracking(ch.name, ch.unit, t[i:end], sp[i:end], y[i:end],
+                               None if fin is None else fin[i:end], from_value=start_value(a),
+                               changes=b - a + 1, is_angle=ch.is_angle))  # fmt: skip
+        moving.update(range(a, b + 1))
+    out = []
+    for j, i in enumerate(starts):
+        if j in moving:
+            continue
+        end = segment_end(j)
+        y_from = start_value(j)
         d = float(sp[i] - y_from)
         if abs((d + 180.0) % 360.0 - 180.0 if ch.is_angle else d) < ch.tolerance:
             continue  # a hold at the current value (e.g. mode entry), not a step
@@ -349,7 +384,7 @@ def channel_steps(ch: Channel, series: dict[str, Series]) -> list[StepResponse]:
                 y_to=float(sp[i]),
             )
         )
-    return out
+    return out, tracks
 
 
 def review(path: Path) -> list[StepResponse]:
@@ -377,11 +412,13 @@ class RunReview:
 
     Attributes:
         steps: The step responses, by time.
+        tracking: The moving setpoints (guidance, ramps), by time.
         nav: The navigation error, if recorded.
         warnings: The warnings and errors (events at ``WARN`` or above), by time.
     """
 
     steps: list[StepResponse]
+    tracking: list[Tracking]
     nav: NavErrorSummary | None
     warnings: list[RunEvent]
 
@@ -397,8 +434,10 @@ def review_run(path: Path) -> RunReview:
     series = got.series
     if not set(series) - {ERROR_ENTITY}:
         raise ReviewError(f"{path}: no /control/... series: not a remus-sitl recording")
-    steps = [s for c in CHANNELS for s in channel_steps(c, series)]
-    return RunReview(steps=sorted(steps, key=lambda s: s.t_step_s), nav=nav_summary(series),
+    reviewed = [channel_review(c, series) for c in CHANNELS]
+    steps = sorted((s for r in reviewed for s in r[0]), key=lambda s: s.t_step_s)
+    tracks = sorted((m for r in reviewed for m in r[1]), key=lambda m: m.t_start_s)
+    return RunReview(steps=steps, tracking=tracks, nav=nav_summary(series),
                      warnings=warnings_of(got.events))  # fmt: skip
 
 
@@ -439,15 +478,7 @@ def render_table(steps: Sequence[StepResponse]) -> str:
         )
         for s in steps
     ]
-    widths = [max(len(r[i]) for r in (head, *rows)) for i in range(len(head))]
-    lines = [
-        "  ".join(
-            c.rjust(w) if i != 1 else c.ljust(w)
-            for i, (c, w) in enumerate(zip(r, widths, strict=True))
-        )
-        for r in (head, *rows)
-    ]
-    lines.insert(1, "-" * len(lines[0]))
+    lines = text_table([head, *rows], left=(1,))
     note = (
         f"rise 10-90 %; settling band max({SETTLE_FRACTION:.0%} of step, tolerance); "
         f"ss error = mean(actual - target) over the last {SS_WINDOW_S:g} s"
@@ -483,7 +514,10 @@ def main_review(argv: Sequence[str] | None = None) -> int:
     except ReviewError as e:
         print(f"remus-ground review: error: {e}", file=sys.stderr)
         return 2
-    print(render_table(r.steps) if r.steps else f"{args.recording}: no setpoint changes")
+    if r.steps or not r.tracking:
+        print(render_table(r.steps) if r.steps else f"{args.recording}: no setpoint changes")
+    if r.tracking:
+        print(render_tracking(r.tracking))
     if r.nav is not None:
         print(render_nav(r.nav))
     print(render_warnings(r.warnings))

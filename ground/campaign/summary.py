@@ -12,11 +12,13 @@ with p = k / n and z = 1.96 for 95 %.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+
+from ground.tables import text_table
 
 #: z of a two-sided 95 % interval.
 Z95 = 1.959963984540054
@@ -57,15 +59,6 @@ def wilson(k: int, n: int, *, z: float = Z95) -> Rate:
                 high=max(min(1.0, centre + half), p))  # fmt: skip
 
 
-def _table(rows: Sequence[Sequence[str]]) -> list[str]:
-    widths = [max(len(r[c]) for r in rows) for c in range(len(rows[0]))]
-    lines = ["  ".join(cell.ljust(w) if c == 0 else cell.rjust(w)
-                       for c, (cell, w) in enumerate(zip(row, widths, strict=True)))
-             for row in rows]  # fmt: skip
-    lines.insert(1, "-" * len(lines[0]))
-    return lines
-
-
 def _number(x: float) -> str:
     if math.isnan(x):
         return "-"
@@ -97,7 +90,7 @@ def summary_text(columns: Mapping[str, list[Any]], manifest: Mapping[str, Any]) 
                                           strict=True) if not e]  # fmt: skip
         rate = wilson(sum(passed), len(passed))
         rows.append((f"{c['key'][6:]:>2}. {c['name']}", f"{rate.k}/{rate.n}", rate.text()))
-    lines += [*_table(rows), ""]
+    lines += [*text_table(rows), ""]
     header = ("metric", *(f"p{q}" for q in PERCENTILES), "max", "n")
     mrows: list[tuple[str, ...]] = [header]
     for name in manifest["metrics"]:
@@ -116,5 +109,5 @@ def summary_text(columns: Mapping[str, list[Any]], manifest: Mapping[str, Any]) 
             mrows.append((name, *(_number(float(q)) for q in np.percentile(x, PERCENTILES)),
                           _number(float(x.max())), str(x.size)))  # fmt: skip
     if len(mrows) > 1:
-        lines += _table(mrows)
+        lines += text_table(mrows)
     return "\n".join(lines)
