@@ -139,11 +139,11 @@ def build_parser() -> argparse.ArgumentParser:
     pset = psub.add_parser("set", help="set NAME to VALUE (confirmed by the echo)")
     pset.add_argument("name")
     pset.add_argument("value", type=_number)
-    review = sub.add_parser("review", help="step-response table of a recording")
-    review.add_argument("recording", type=Path)
+    review = sub.add_parser("review", help="step-response tables of recordings")
+    review.add_argument("recordings", type=Path, nargs="+", metavar="recording")
     review.add_argument("--open", action="store_true", help="also open the rerun viewer")
     review.add_argument("--fail-on-warnings", action="store_true",
-                        help="exit 1 when the run logged a warning or an error")  # fmt: skip
+                        help="exit 1 when a run logged a warning or an error")  # fmt: skip
     from ground.campaign.cli import add_parser as add_campaign  # light: no simulator import
 
     add_campaign(sub)
@@ -381,7 +381,7 @@ def _dispatch(args: argparse.Namespace) -> int:
         from ground.review import main_review  # pulls in rerun and pyarrow
 
         flags = ["--open"] * args.open + ["--fail-on-warnings"] * args.fail_on_warnings
-        return main_review([str(args.recording), *flags])
+        return main_review([*(str(p) for p in args.recordings), *flags])
     if args.command == "run":
         return _run(args)
     return _command(args)

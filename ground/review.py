@@ -486,45 +486,62 @@ def render_table(steps: Sequence[StepResponse]) -> str:
     return "\n".join([*lines, "", note])
 
 
-def viewer_command(path: Path) -> list[str]:
-    """Command that opens ``path`` in the rerun viewer of this environment."""
+def viewer_command(*paths: Path) -> list[str]:
+    """Command that opens ``paths`` in the rerun viewer of this environment (one viewer)."""
     exe = Path(sys.executable).parent / "rerun"
-    return (
-        [str(exe), str(path)] if exe.is_file() else [sys.executable, "-m", "rerun_cli", str(path)]
-    )
+    files = [str(p) for p in paths]
+    return [str(exe), *files] if exe.is_file() else [sys.executable, "-m", "rerun_cli", *files]
 
 
-def main_review(argv: Sequence[str] | None = None) -> int:
-    """CLI entry: ``review RUN.rrd [--open] [--fail-on-warnings]``; prints the review.
-
-    Returns:
-        0; 1 with ``--fail-on-warnings`` when the run has a warning or an error; 2 when the
-        file cannot be reviewed or the viewer cannot start.
-    """
-    ap = argparse.ArgumentParser(
-        prog="remus-ground review", description="Step-response table of a SITL recording."
-    )
-    ap.add_argument("recording", type=Path, help="the .rrd file of a remus-sitl run")
-    ap.add_argument("--open", action="store_true", help="also open it in the rerun viewer")
-    ap.add_argument("--fail-on-warnings", action="store_true",
-                    help="exit 1 when the run logged a warning or an error")  # fmt: skip
-    args = ap.parse_args(argv)
-    try:
-        r = review_run(args.recording)
-    except ReviewError as e:
-        print(f"remus-ground review: error: {e}", file=sys.stderr)
-        return 2
+def _print_review(path: Path, r: RunReview) -> None:
+    """The review of one recording on stdout: steps, moving setpoints, navigation, warnings."""
     if r.steps or not r.tracking:
-        print(render_table(r.steps) if r.steps else f"{args.recording}: no setpoint changes")
+        print(render_table(r.steps) if r.steps else f"{path}: no setpoint changes")
     if r.tracking:
         print(render_tracking(r.tracking))
     if r.nav is not None:
         print(render_nav(r.nav))
     print(render_warnings(r.warnings))
-    if args.open:
+
+
+def main_review(argv: Sequence[str] | None = None) -> int:
+    """CLI entry: ``review RUN.rrd... [--open] [--fail-on-warnings]``; prints the reviews.
+
+    Several recordings are reviewed in turn, each under a line naming it; one that cannot
+    be read is one error line, and the others are still reviewed.
+
+    Returns:
+        0; 1 with ``--fail-on-warnings`` when a run has a warning or an error; 2 when a file
+        cannot be reviewed or the viewer cannot start.
+    """
+    ap = argparse.ArgumentParser(
+        prog="remus-ground review", description="Step-response table of a SITL recording."
+    )
+    ap.add_argument("recordings", type=Path, nargs="+", metavar="recording",
+                    help="the .rrd files of remus-sitl runs")  # fmt: skip
+    ap.add_argument("--open", action="store_true", help="also open them in the rerun viewer")
+    ap.add_argument("--fail-on-warnings", action="store_true",
+                    help="exit 1 when a run logged a warning or an error")  # fmt: skip
+    args = ap.parse_args(argv)
+    paths: list[Path] = args.recordings
+    code, readable = 0, []
+    for n, path in enumerate(paths):
+        if len(paths) > 1:
+            print(("\n" if n else "") + f"== {path}", flush=True)
         try:
-            subprocess.Popen(viewer_command(args.recording), start_new_session=True)
+            r = review_run(path)
+        except ReviewError as e:
+            print(f"remus-ground review: error: {e}", file=sys.stderr, flush=True)
+            code = 2
+            continue
+        readable.append(path)
+        _print_review(path, r)
+        if args.fail_on_warnings and r.warnings:
+            code = max(code, 1)
+    if args.open and readable:
+        try:
+            subprocess.Popen(viewer_command(*readable), start_new_session=True)
         except OSError as e:
             print(f"remus-ground review: error: cannot start the viewer: {e}", file=sys.stderr)
             return 2
-    return 1 if args.fail_on_warnings and r.warnings else 0
+    return code

@@ -184,3 +184,26 @@ def test_a_recording_cut_inside_a_message_is_read_up_to_it_with_one_warning(
     for name, series in got.items():
         n = len(series.t)
         assert np.array_equal(series.v, full[name].v[:n], equal_nan=True), f"{name}: want the file"
+
+
+def test_several_recordings_each_reviewed_and_a_bad_one_does_not_stop_the_others(
+    recording: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:  # fmt: skip
+    """``review runs/paper-*.rrd`` after two runs: both reviewed, under a line naming each."""
+    second = tmp_path / "second.rrd"
+    second.write_bytes(recording.read_bytes())
+    bad = tmp_path / "bad.rrd"
+    bad.write_bytes(b"not a recording")
+    launched = []
+    monkeypatch.setattr(rv.subprocess, "Popen", lambda cmd, **kw: launched.append(cmd))
+    assert rv.main_review([str(recording), str(bad), str(second), "--open"]) == 2
+    out, err = capsys.readouterr()
+    assert out.count("2.00 -> 5.00 m") == 2, f"want both good files reviewed got {out!r}"
+    heads = [line for line in out.splitlines() if line.startswith("== ")]
+    assert heads == [f"== {recording}", f"== {bad}", f"== {second}"], f"got {heads}"
+    assert err.count("\n") == 1, f"want one error line for the bad file got {err!r}"
+    assert str(bad) in err, f"want the bad file named got {err!r}"
+    assert len(launched) == 1, f"want one viewer for the readable files got {launched}"
+    assert launched[0][-2:] == [str(recording), str(second)], f"got {launched[0]}"
+    assert rv.main_review([str(recording), str(second)]) == 0
