@@ -144,6 +144,8 @@ def build_parser() -> argparse.ArgumentParser:
     review.add_argument("--open", action="store_true", help="also open the rerun viewer")
     review.add_argument("--fail-on-warnings", action="store_true",
                         help="exit 1 when a run logged a warning or an error")  # fmt: skip
+    review.add_argument("--json", action="store_true",
+                        help="print the reviews as one JSON array instead of tables")  # fmt: skip
     from ground.campaign.cli import add_parser as add_campaign  # light: no simulator import
 
     add_campaign(sub)
@@ -380,7 +382,8 @@ def _dispatch(args: argparse.Namespace) -> int:
     if args.command == "review":
         from ground.review import main_review  # pulls in rerun and pyarrow
 
-        flags = ["--open"] * args.open + ["--fail-on-warnings"] * args.fail_on_warnings
+        flags = (["--open"] * args.open + ["--fail-on-warnings"] * args.fail_on_warnings
+                 + ["--json"] * args.json)  # fmt: skip
         return main_review([*(str(p) for p in args.recordings), *flags])
     if args.command == "run":
         return _run(args)

@@ -27,6 +27,8 @@ warnings and errors, the events recorded at ``WARN`` or above (``ground.review_e
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import json
 import logging
 import math
 import struct
@@ -37,6 +39,7 @@ import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -504,6 +507,31 @@ def _print_review(path: Path, r: RunReview) -> None:
     print(render_warnings(r.warnings))
 
 
+def review_json(path: Path, r: RunReview | None, error: str | None = None) -> dict[str, Any]:
+    """One recording's review as JSON-ready data (``--json``): SI and the tables' units.
+
+    Every figure the tables print, by name (headings in [0, 360), as printed), with None
+    where a table prints "-" (not reached, not applicable); a file that could not be
+    reviewed has only ``recording`` and ``error``.
+    """
+    if r is None:
+        return {"recording": str(path), "error": error}
+
+    def clean(d: dict[str, Any]) -> dict[str, Any]:
+        if d.get("channel") == "heading":  # in [0, 360), as the tables print it
+            d |= {k: d[k] % 360.0 for k in ("from_value", "to_value") if math.isfinite(d[k])}
+        return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+                for k, v in d.items()}  # fmt: skip
+
+    return {
+        "recording": str(path),
+        "steps": [clean(dataclasses.asdict(x)) for x in r.steps],
+        "tracking": [clean(dataclasses.asdict(x)) for x in r.tracking],
+        "navigation": None if r.nav is None else clean(dataclasses.asdict(r.nav)),
+        "warnings": [dataclasses.asdict(x) for x in r.warnings],
+    }
+
+
 def main_review(argv: Sequence[str] | None = None) -> int:
     """CLI entry: ``review RUN.rrd... [--open] [--fail-on-warnings]``; prints the reviews.
 
@@ -522,22 +550,30 @@ def main_review(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--open", action="store_true", help="also open them in the rerun viewer")
     ap.add_argument("--fail-on-warnings", action="store_true",
                     help="exit 1 when a run logged a warning or an error")  # fmt: skip
+    ap.add_argument("--json", action="store_true",
+                    help="print the reviews as one JSON array instead of tables")  # fmt: skip
     args = ap.parse_args(argv)
     paths: list[Path] = args.recordings
-    code, readable = 0, []
+    code, readable, docs = 0, [], []
     for n, path in enumerate(paths):
-        if len(paths) > 1:
+        if len(paths) > 1 and not args.json:
             print(("\n" if n else "") + f"== {path}", flush=True)
         try:
             r = review_run(path)
         except ReviewError as e:
             print(f"remus-ground review: error: {e}", file=sys.stderr, flush=True)
+            docs.append(review_json(path, None, str(e)))
             code = 2
             continue
         readable.append(path)
-        _print_review(path, r)
+        if args.json:
+            docs.append(review_json(path, r))
+        else:
+            _print_review(path, r)
         if args.fail_on_warnings and r.warnings:
             code = max(code, 1)
+    if args.json:
+        print(json.dumps(docs, indent=2))
     if args.open and readable:
         try:
             subprocess.Popen(viewer_command(*readable), start_new_session=True)

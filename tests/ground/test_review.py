@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 from pathlib import Path
 
@@ -207,3 +208,25 @@ def test_several_recordings_each_reviewed_and_a_bad_one_does_not_stop_the_others
     assert len(launched) == 1, f"want one viewer for the readable files got {launched}"
     assert launched[0][-2:] == [str(recording), str(second)], f"got {launched[0]}"
     assert rv.main_review([str(recording), str(second)]) == 0
+
+
+def test_json_has_every_figure_by_name_and_the_errors(
+    recording: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    missing = tmp_path / "missing.rrd"
+    assert rv.main_review([str(recording), str(missing), "--json"]) == 2
+    out, _ = capsys.readouterr()
+    docs = json.loads(out)  # the whole stdout is one JSON document
+    assert [d["recording"] for d in docs] == [str(recording), str(missing)], f"got {docs}"
+    good, bad = docs
+    assert "no such file" in bad["error"], f"got {bad}"
+    depth = next(s for s in good["steps"] if s["channel"] == "depth")
+    assert (depth["from_value"], depth["to_value"]) == (DEPTH_FROM_M, DEPTH_TO_M), f"{depth}"
+    assert depth["rise_time_s"] == pytest.approx(T_LAG_S * math.log(9.0), abs=RISE_TOL_S)
+    heading = next(s for s in good["steps"] if s["channel"] == "heading")
+    assert heading["from_value"] == pytest.approx(HEADING_FROM_DEG), "want 0..360 as printed"
+    assert good["tracking"] == [], f"want no moving setpoint got {good['tracking']}"
+    assert good["navigation"] is None, f"want no navigation error got {good['navigation']}"
+    assert good["warnings"] == [], f"got {good['warnings']}"
+    speed = [s for s in good["steps"] if s["channel"] == "rpm"]
+    assert all(s["peak_fin_deg"] is None for s in speed), "want null where the table has '-'"
