@@ -142,6 +142,8 @@ class Engine(Reactions):
         self.faults = 0
         #: The geofence's zones and breaches (``sitl.vehicle.fence``); checked at 10 Hz.
         self.fence = FenceWatch()
+        #: The circle fence about home drawn in the recording: (north, east, radius m) or None.
+        self._fence_circle = None
         #: Failsafes in force now ("gcs", "battery", "pilot"); the vehicle reports CRITICAL.
         self.failsafes = set()
         self._events = []

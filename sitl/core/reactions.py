@@ -23,10 +23,11 @@ from sitl.core.compiled import FAULT_TEXT
 from sitl.core.readouts import ReadOuts
 from sitl.ocean import ContactAction
 from sitl.plant import PlantFault
+from sitl.recording.plan import fence_outlines  # no rerun
 from sitl.vehicle.energy import BATTERY_PERIOD_S
 from sitl.vehicle.events import BottomContact, Event, Fault, Notice, Severity
 from sitl.vehicle.failsafe import BattAction, PilotAction, Transition
-from sitl.vehicle.fence import NAMES, FenceAction, fence_names
+from sitl.vehicle.fence import CIRCLE, NAMES, FenceAction, Zone, fence_names
 from sitl.vehicle.inputs import PilotAxes
 from sitl.vehicle.modes import Mode
 
@@ -118,6 +119,9 @@ class Reactions(ReadOuts):
             return
         fs, x = self.settings.fence, self.measurement  # what the vehicle knows
         north, east = self.home_ned()
+        circle = (north, east, fs.radius_m) if self.fence.present(fs) & CIRCLE else None
+        if circle != self._fence_circle:  # on, off, moved or resized: drawn again
+            self.draw_fence(circle)
         out = self.fence.check(fs, position=Point(north=float(x[I_X]), east=float(x[I_Y])),
                                depth_m=float(x[I_Z]), home=Point(north=north, east=east),
                                t=self.t)  # fmt: skip
@@ -130,6 +134,21 @@ class Reactions(ReadOuts):
         if fs.action is FenceAction.SURFACE and self.logic.mode is not Mode.SURFACE:
             self.logic.set_mode(Mode.SURFACE, self.measurement)
             self.notify("Fence breach: SURFACE", Severity.WARNING)
+
+    def draw_fence(self, circle: tuple[float, float, float] | None) -> None:
+        """Draw the fence in the recording: the uploaded zones and the circle fence about home.
+
+        ``circle`` is (north, east, radius m) of the circle fence while it is on, else None.
+        The fences the vehicle checks are drawn from when it checks them (armed, as ArduSub),
+        an upload at once; the depth limits are not drawn.
+        """
+        self._fence_circle = circle
+        zones = self.fence.zones
+        if circle is not None:
+            zones += (Zone(inclusion=True, center=Point(north=circle[0], east=circle[1]),
+                           radius_m=circle[2]),)  # fmt: skip
+        drawn = fence_outlines(zones)
+        self.recorder.fence(self.t, drawn.strips, drawn.inclusion)
 
     def _velocity_tick(self) -> None:
         """A velocity setpoint not renewed for ``VELOCITY_TIMEOUT_S``: the propeller stops.

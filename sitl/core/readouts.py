@@ -69,6 +69,7 @@ class ReadOuts:
     guided: GuidedGoto
     circle: CircleHold
     fence: FenceWatch
+    _fence_circle: tuple[float, float, float] | None  # the circle fence drawn (north, east, m)
     pilot: Pilot
     energy: Energy
     ocean_run: OceanRun | None

@@ -22,7 +22,7 @@ from autopilot.guidance import Point
 from autopilot.state import I_PSI, I_X, I_Y, I_Z
 from sitl.core.engine import MAX_HOME_MOVE_M, Engine
 from sitl.core.reactions import VELOCITY_TIMEOUT_S
-from sitl.recording.plan import fence_outlines, mission_path  # i20 (no rerun)
+from sitl.recording.plan import mission_path  # i20 (no rerun)
 from sitl.vehicle.channels import CIRCLE_MODES
 from sitl.vehicle.events import MissionCurrent, Severity
 from sitl.vehicle.fence import ALL_FENCES, Zone, fence_names
@@ -408,8 +408,7 @@ class Simulation(Engine):
     def set_fence(self, zones: Sequence[Zone]) -> None:
         """A new uploaded fence (inclusion and exclusion zones, NED); empty clears it."""
         self.fence.zones = tuple(zones)
-        drawn = fence_outlines(self.fence.zones)  # the zones in the recording's 3D view
-        self.recorder.fence(self.t, drawn.strips, drawn.inclusion)
+        self.draw_fence(self._fence_circle)  # the zones in the recording's 3D view
 
     def enable_fence(self, on: bool, fences: int = ALL_FENCES) -> Outcome:
         """MAV_CMD_DO_FENCE_ENABLE: switch fences (FENCE_TYPE bits) on or off, not persisted."""

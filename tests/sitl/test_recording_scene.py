@@ -364,3 +364,35 @@ def test_sim_draws_each_uploaded_fence_and_clears_it(tmp_path: Path) -> None:
     assert len(strips[1]) == 0, f"want the drawing cleared got {len(strips[1])} zones"
     _, colors = read_rows(path, "/world/fence", "LineStrips3D:colors")
     assert len(set(colors[0])) == 2, f"want inclusion and exclusion drawn apart got {colors[0]}"
+
+
+def test_the_circle_fence_about_home_is_drawn_while_the_vehicle_checks_it(tmp_path: Path):
+    """Drawn from arming (the fence is checked armed only), redrawn resized, gone when off."""
+    from dataclasses import replace
+
+    from sitl.vehicle.fence import CIRCLE, FenceSettings
+
+    path = tmp_path / "circle.rrd"
+    sim = Simulation(SimConfig(home=HOME), model=load_vehicle(), gains=ap.load_gains())
+    sim.recorder = Recorder.open(path, metadata={})
+    sim.set_settings(replace(sim.settings, fence=FenceSettings(enabled=True, types=CIRCLE,
+                                                               radius_m=40.0)))  # fmt: skip
+    sim.step(50)  # disarmed: not checked, not drawn
+    sim.arm()
+    sim.step(20)
+    t_on = sim.t
+    sim.set_settings(replace(sim.settings, fence=replace(sim.settings.fence, radius_m=80.0)))
+    sim.step(20)
+    t_big = sim.t
+    sim.enable_fence(False)
+    sim.step(20)
+    sim.close()
+    t, strips = read_rows(path, "/world/fence", "LineStrips3D:strips")
+    assert len(t) == 3, f"want drawn, redrawn and cleared got {len(t)} rows at {list(t)}"
+    assert t_on - 0.2 < t[0] <= t_on, f"want it drawn at the first check after arming got {t[0]}"
+    assert t_big - 0.2 < t[1] <= t_big, f"want it redrawn after the resize got {t[1]}"
+    for row, radius in ((0, 40.0), (1, 80.0)):
+        ring = np.array(strips[row][0])
+        r = np.hypot(ring[:, 0], ring[:, 1])
+        assert np.allclose(r, radius, atol=1e-3), f"want a {radius} m circle about home got {r}"
+    assert len(strips[2]) == 0, f"want the drawing cleared with the fence off got {strips[2]}"
