@@ -11,6 +11,7 @@ import argparse
 import contextlib
 import logging
 import math
+import os
 import sys
 import time
 from collections.abc import Sequence
@@ -123,6 +124,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="spawn run RUN of a campaign file (its vehicle, gains, ocean, seed) and fly the "
         "scenario against it, recorded (implies --spawn)",
     )
+    run.add_argument("--junit", type=Path, metavar="PATH",
+                     help="also write the results as JUnit XML to PATH (for CI)")  # fmt: skip
     rec = run.add_mutually_exclusive_group()
     rec.add_argument("--record", type=Path, metavar="PATH",
                      help="with --spawn: recording (default runs/<name>-<time>.rrd)")  # fmt: skip
@@ -309,6 +312,7 @@ def _run(args: argparse.Namespace) -> int:
     from ground import runner, scenario  # only this command needs them
 
     plan = scenario.load(args.scenario)
+    _check_writable(args.junit)  # before a run of minutes, not after it
     if args.replay:
         from ground.campaign.cli import replay_args
 
@@ -331,7 +335,32 @@ def _run(args: argparse.Namespace) -> int:
             if args.lockstep:
                 vehicle.resume()
     print("\n" + runner.summary_table(report))
+    _write_junit(args.junit, report)
     return 0 if report.passed else 1
+
+
+def _check_writable(path: Path | None) -> None:
+    """Raise ValueError now if a report cannot be written to ``path`` (None: no report)."""
+    if path is None:
+        return
+    if path.is_dir() or not path.parent.is_dir():
+        raise ValueError(f"--junit {path}: not a file in an existing directory")
+    if not os.access(path.parent, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
+        raise ValueError(f"--junit {path}: not writable")
+
+
+def _write_junit(path: Path | None, report: Any) -> None:
+    """Write the run's JUnit XML report to ``path`` (None: none), and say where."""
+    if path is None:
+        return
+    from ground import runner
+
+    try:
+        path.write_text(runner.junit_xml(report), encoding="utf-8")
+    except OSError as exc:  # the run's table above stands; only the file is missing
+        print(f"remus-ground: error: cannot write --junit {path}: {exc}", file=sys.stderr)
+        return
+    print(f"JUnit report: {path}")
 
 
 def _run_spawned(
@@ -366,6 +395,7 @@ def _run_spawned(
     finally:
         code = sim.stop()
     print("\n" + runner.summary_table(report))
+    _write_junit(args.junit, report)
     if code != 0:
         print(f"SITL exited with code {code}: {sim.log_tail().splitlines()[-1:]}")
     print(f"recording: {record}" if record else "recording: none (--no-record)")

@@ -15,6 +15,7 @@ next step's ``at_s``, so the same file gives the same lines and the same table o
 from __future__ import annotations
 
 import time
+import xml.etree.ElementTree as ET
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, TextIO
@@ -212,3 +213,25 @@ def summary_table(report: Report) -> str:
         else f"{report.scenario}: {failed} of {len(report.results)} FAILED"
     )
     return "\n".join([*lines, "", verdict])
+
+
+def junit_xml(report: Report) -> str:
+    """The report as JUnit XML, the test report CI systems read (GitLab, Jenkins, GitHub).
+
+    One test suite (the scenario), one test case per action and check, in order: classname
+    ``<scenario>.<step>``, name the check; a failed one has a ``failure`` with its detail,
+    a passed one its detail as output. Times are simulated (scenario s, in the detail).
+    """
+    counts = {"tests": str(len(report.results)),
+              "failures": str(sum(not r.passed for r in report.results))}  # fmt: skip
+    suites = ET.Element("testsuites", counts)
+    suite = ET.SubElement(suites, "testsuite", {"name": report.scenario, **counts, "errors": "0"})
+    for r in report.results:
+        case = ET.SubElement(suite, "testcase", classname=f"{report.scenario}.{r.step}",
+                             name=r.what)  # fmt: skip
+        if r.passed:
+            ET.SubElement(case, "system-out").text = r.detail
+        else:
+            ET.SubElement(case, "failure", message=r.detail, type="check failed").text = r.detail
+    ET.indent(suites)
+    return ET.tostring(suites, encoding="unicode", xml_declaration=True) + "\n"

@@ -202,3 +202,34 @@ def test_a_goto_step_flies_to_the_point_north_of_home(tmp_path):
         f"want the point {GOTO_NORTH_M} m north of home echoed got {tel.target_lat_deg}"
     )
     assert tel.target_lon_deg == pytest.approx(home.longitude * 1e-7, abs=2e-7)
+
+
+def test_junit_xml_has_a_case_per_result_and_the_failures_detail():
+    import xml.etree.ElementTree as ET
+
+    from ground.runner import Report, Result, junit_xml
+
+    report = Report(scenario="dive", results=(
+        Result(step="arm", what="armed", passed=True, detail="True at t=0.10 s"),
+        Result(step="dive to 5 m", what="depth_m near 5", passed=False,
+               detail="want depth_m 5 (± 0.2) got 3.1 at t=30.00 s"),
+        Result(step="dive to 5 m", what="mode = GUIDED", passed=True, detail="GUIDED"),
+    ))  # fmt: skip
+    root = ET.fromstring(junit_xml(report))
+    assert (root.tag, root.get("tests"), root.get("failures")) == ("testsuites", "3", "1")
+    suite = root.find("testsuite")
+    assert suite is not None
+    assert (suite.get("name"), suite.get("tests"), suite.get("failures")) == ("dive", "3", "1")
+    cases = suite.findall("testcase")
+    assert [(c.get("classname"), c.get("name")) for c in cases] == [
+        ("dive.arm", "armed"), ("dive.dive to 5 m", "depth_m near 5"),
+        ("dive.dive to 5 m", "mode = GUIDED"),
+    ]  # fmt: skip
+    failure = cases[1].find("failure")
+    assert failure is not None, "want the failed check marked"
+    assert failure.get("message") == "want depth_m 5 (± 0.2) got 3.1 at t=30.00 s"
+    assert cases[0].find("failure") is None, "want a pass not marked failed"
+    assert cases[2].find("failure") is None, "want a pass not marked failed"
+    out = cases[0].find("system-out")
+    assert out is not None, "want a pass's detail kept"
+    assert out.text == "True at t=0.10 s", f"got {out.text!r}"

@@ -146,14 +146,34 @@ def test_watch_ends_cleanly_on_ctrl_c(url):
 
 @pytest.mark.slow
 def test_coastal_survey_scenario_spawned_end_to_end(tmp_path):
+    import xml.etree.ElementTree as ET
+
+    report = tmp_path / "reports" / "coastal.xml"
+    report.parent.mkdir()
     proc = subprocess.run(
         [sys.executable, "-m", "ground", "run", str(ROOT / "scenarios" / "coastal_survey.toml"),
-         "--spawn", "--no-record"],
+         "--spawn", "--no-record", "--junit", str(report)],
         capture_output=True, text=True, timeout=RUN_BOUND_S, cwd=tmp_path,
         env={"PYTHONPATH": str(ROOT)},
     )  # fmt: skip
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr
     assert "coastal_survey: all 3 passed" in proc.stdout
+    assert f"JUnit report: {report}" in proc.stdout, proc.stdout[-500:]
+    suite = ET.parse(report).getroot().find("testsuite")
+    assert suite is not None, f"want a testsuite in {report.read_text()}"
+    assert (suite.get("name"), suite.get("failures")) == ("coastal_survey", "0"), suite.attrib
+    assert len(suite.findall("testcase")) == int(suite.get("tests", "-1")), "a case per result"
+
+
+def test_a_junit_path_that_cannot_be_written_is_refused_before_the_run(tmp_path, capsys):
+    plan = tmp_path / "p.toml"
+    plan.write_text('[scenario]\nname = "p"\n[[step]]\nat_s = 0\nmode = "GUIDED"\n')
+    code = main(["run", str(plan), "--spawn", "--junit", str(tmp_path / "no" / "r.xml")])
+    err = capsys.readouterr().err
+    assert code == 1, f"want exit 1 got {code}"
+    assert "--junit" in err, err
+    assert "not a file in an existing directory" in err, err
+    assert "Traceback" not in err
 
 
 def test_run_against_url_reports_failure_exit_1(url, tmp_path, capsys):
