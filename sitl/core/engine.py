@@ -60,7 +60,7 @@ from sitl.vehicle.auto import AutoRunner, MissionState
 from sitl.vehicle.battery import BatteryParams
 from sitl.vehicle.channels import ModeLogic
 from sitl.vehicle.energy import Energy
-from sitl.vehicle.events import Event, HomeMoved, Notice, Severity
+from sitl.vehicle.events import Event, HomeMoved, Severity
 from sitl.vehicle.fence import FenceWatch
 from sitl.vehicle.guided import CircleHold, GuidedGoto
 from sitl.vehicle.inputs import Outcome
@@ -478,7 +478,7 @@ class Engine(Reactions):
         at = geo_of(where, origin=self.origin)
         out = self.set_home(at.lat_deg, at.lon_deg)
         if not out.ok:
-            self._emit(Notice(t=self.t, text=out.text, severity=Severity.WARNING))
+            self.notify(out.text, Severity.WARNING)
 
     def reboot(self) -> None:
         """Restart the vehicle's computer (see the module docstring for what stays)."""

@@ -119,12 +119,12 @@ class Reactions(ReadOuts):
             return
         fs, x = self.settings.fence, self.measurement  # what the vehicle knows
         north, east = self.home_ned()
-        circle = (north, east, fs.radius_m) if self.fence.present(fs) & CIRCLE else None
-        if circle != self._fence_circle:  # on, off, moved or resized: drawn again
-            self.draw_fence(circle)
         out = self.fence.check(fs, position=Point(north=float(x[I_X]), east=float(x[I_Y])),
                                depth_m=float(x[I_Z]), home=Point(north=north, east=east),
                                t=self.t)  # fmt: skip
+        circle = (north, east, fs.radius_m) if out.on & CIRCLE else None
+        if circle != self._fence_circle:  # on, off, moved or resized: drawn again
+            self.draw_fence(circle)
         if out.cleared:
             self.notify(f"{fence_names(out.cleared)} breach cleared")
         if not out.new:

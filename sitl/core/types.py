@@ -106,7 +106,7 @@ class Recorder(Protocol):
         ...
 
     def fence(self, t: float, strips: Sequence[np.ndarray], inclusion: Sequence[bool]) -> None:
-        """The uploaded geofence (closed n x 3 NED outlines, m; inclusion or not) from t on."""
+        """The geofence's zones (closed n x 3 NED outlines, m; inclusion or not) from t on."""
         ...
 
     def environment(

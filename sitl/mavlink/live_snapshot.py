@@ -17,7 +17,6 @@ from collections.abc import Callable
 from typing import Any
 
 from autopilot.state import I_X, I_Y
-from sitl.core.imu import imu_sample
 from sitl.geo import lat_lon_e7
 from sitl.mavlink.nav_telemetry import ground_velocity, nav_view
 from sitl.mavlink.snapshot import (
@@ -59,13 +58,13 @@ def _lat_lon(sn: Any) -> tuple[int, int]:
 
 
 def _truth(sn: Any) -> TruthView | None:
-    sim = sn._vehicle.sim
-    ideal = imu_sample(sim.model, sim.s)
-    if ideal is None:
+    imu = sn.imu  # its specific force is the plant's, in an ocean too (``sensed_imu``)
+    if imu is None:
         return None
+    sim = sn._vehicle.sim
     s = sim.s.tolist()
     lat, lon = lat_lon_e7(s[I_X], s[I_Y], origin=sim.origin)
-    return TruthView(state=s, accel=ideal.accel, lat_e7=lat, lon_e7=lon)
+    return TruthView(state=s, accel=imu.accel, lat_e7=lat, lon_e7=lon)
 
 
 def _mission(sn: Any) -> MissionStatus:

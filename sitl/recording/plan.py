@@ -52,10 +52,10 @@ FENCE_CIRCLE_SEGMENTS = 72
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class FenceOutlines:
-    """An uploaded geofence's zones as closed outlines at the surface, for ``Recorder.fence``.
+    """A geofence's zones as closed outlines at the surface, for ``Recorder.fence``.
 
     Attributes:
-        strips: One closed n x 3 NED line (m, depth 0) per zone, in upload order.
+        strips: One closed n x 3 NED line (m, depth 0) per zone, in the zones' order.
         inclusion: For each, whether the vehicle must stay inside it (else outside).
     """
 

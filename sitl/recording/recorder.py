@@ -275,7 +275,7 @@ class Recorder:
         self._send("mission", t, pts, names)
 
     def fence(self, t: float, strips: Sequence[npt.ArrayLike], inclusion: Sequence[bool]) -> None:
-        """Draw the uploaded geofence from sim time t on (call when an upload completes).
+        """Draw the geofence from sim time t on (call when its zones or the fences on change).
 
         Args:
             t: Simulated time (s).

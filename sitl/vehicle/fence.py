@@ -122,8 +122,9 @@ def fence_names(fences: int) -> str:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class FenceCheck:
-    """One check: the fences newly breached and cleared, and how far out each breach is (m)."""
+    """One check: the fences on, those newly breached and cleared, how far out each is (m)."""
 
+    on: int = 0
     new: int = 0
     cleared: int = 0
     outside_m: tuple[tuple[int, float], ...] = ()
@@ -204,5 +205,5 @@ class FenceWatch:
         if new:
             self.count += 1
             self.breach_t = t
-        return FenceCheck(new=new, cleared=cleared,
+        return FenceCheck(on=on, new=new, cleared=cleared,
                           outside_m=tuple((b, out[b]) for b in sorted(out) if new & b))  # fmt: skip
