@@ -48,7 +48,7 @@ import pyarrow.compute as pc
 
 from ground.review_events import EVENTS_ENTITY, RunEvent, render_warnings, warnings_of
 from ground.review_nav import ERROR_ENTITY, NavErrorSummary, nav_summary, render_nav
-from ground.review_tracking import Tracking, render_tracking, runs, tracking
+from ground.review_tracking import TRACK_GAP_S, TRACK_MIN_CHANGES, Tracking, runs, tracking
 from ground.tables import text_table
 
 _log = logging.getLogger(__name__)
@@ -448,9 +448,9 @@ def _fmt(x: float, spec: str = ".2f") -> str:
     return "-" if not math.isfinite(x) else format(x, spec)
 
 
-def display_value(s: StepResponse, value: float) -> float:
-    """A value of ``s`` as printed: headings in [0, 360) (``from_value`` is kept unwrapped)."""
-    return value % 360.0 if s.channel == "heading" and math.isfinite(value) else value
+def display_value(row: StepResponse | Tracking, value: float) -> float:
+    """A value of a row as printed: headings in [0, 360) (``from_value`` is kept unwrapped)."""
+    return value % 360.0 if row.channel == "heading" and math.isfinite(value) else value
 
 
 def render_table(steps: Sequence[StepResponse]) -> str:
@@ -489,6 +489,22 @@ def render_table(steps: Sequence[StepResponse]) -> str:
     return "\n".join([*lines, "", note])
 
 
+def render_tracking(rows: Sequence[Tracking]) -> str:
+    """The review's table of moving setpoints (``ground.review_tracking``)."""
+    head = ("t [s]", "to [s]", "channel", "from -> to", "changes", "rms error", "max error",
+            "peak fin [deg]")  # fmt: skip
+    cells = [
+        (f"{r.t_start_s:.2f}", f"{r.t_end_s:.2f}", r.channel,
+         f"{_fmt(display_value(r, r.from_value))} -> {_fmt(display_value(r, r.to_value))} "
+         f"{r.unit}", str(r.changes), _fmt(r.rms_error, ".3f"), _fmt(r.max_error, ".3f"),
+         _fmt(r.peak_fin_deg, ".1f"))
+        for r in rows
+    ]  # fmt: skip
+    note = (f"moving setpoints: {TRACK_MIN_CHANGES} or more changes each within "
+            f"{TRACK_GAP_S:g} s (guidance, ramps); error = actual - setpoint")  # fmt: skip
+    return "\n".join([*text_table([head, *cells], left=(2,)), "", note])
+
+
 def viewer_command(*paths: Path) -> list[str]:
     """Command that opens ``paths`` in the rerun viewer of this environment (one viewer)."""
     exe = Path(sys.executable).parent / "rerun"
@@ -517,17 +533,19 @@ def review_json(path: Path, r: RunReview | None, error: str | None = None) -> di
     if r is None:
         return {"recording": str(path), "error": error}
 
-    def clean(d: dict[str, Any]) -> dict[str, Any]:
-        if d.get("channel") == "heading":  # in [0, 360), as the tables print it
-            d |= {k: d[k] % 360.0 for k in ("from_value", "to_value") if math.isfinite(d[k])}
+    def clean(row: Any) -> dict[str, Any]:
+        d = dataclasses.asdict(row)
+        if isinstance(row, StepResponse | Tracking):  # as the tables print them
+            d["from_value"] = display_value(row, row.from_value)
+            d["to_value"] = display_value(row, row.to_value)
         return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
                 for k, v in d.items()}  # fmt: skip
 
     return {
         "recording": str(path),
-        "steps": [clean(dataclasses.asdict(x)) for x in r.steps],
-        "tracking": [clean(dataclasses.asdict(x)) for x in r.tracking],
-        "navigation": None if r.nav is None else clean(dataclasses.asdict(r.nav)),
+        "steps": [clean(x) for x in r.steps],
+        "tracking": [clean(x) for x in r.tracking],
+        "navigation": None if r.nav is None else clean(r.nav),
         "warnings": [dataclasses.asdict(x) for x in r.warnings],
     }
 

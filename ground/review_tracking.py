@@ -18,8 +18,6 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from ground.tables import text_table
-
 Vec = npt.NDArray[np.float64]
 
 #: Changes at most this far apart (s of simulated time) belong to one moving setpoint: a step
@@ -84,23 +82,3 @@ def tracking(
         rms_error=float(np.sqrt(np.mean(err * err))), max_error=float(np.max(np.abs(err))),
         peak_fin_deg=peak_fin,
     )  # fmt: skip
-
-
-def render_tracking(rows: Sequence[Tracking]) -> str:
-    """The review's table of moving setpoints (headings in [0, 360))."""
-
-    def value(r: Tracking, v: float) -> str:
-        return f"{v % 360.0 if r.channel == 'heading' else v:.2f}"
-
-    head = ("t [s]", "to [s]", "channel", "from -> to", "changes", "rms error", "max error",
-            "peak fin [deg]")  # fmt: skip
-    cells = [
-        (f"{r.t_start_s:.2f}", f"{r.t_end_s:.2f}", r.channel,
-         f"{value(r, r.from_value)} -> {value(r, r.to_value)} {r.unit}", str(r.changes),
-         f"{r.rms_error:.3f}", f"{r.max_error:.3f}",
-         "-" if not math.isfinite(r.peak_fin_deg) else f"{r.peak_fin_deg:.1f}")
-        for r in rows
-    ]  # fmt: skip
-    note = (f"moving setpoints: {TRACK_MIN_CHANGES} or more changes each within "
-            f"{TRACK_GAP_S:g} s (guidance, ramps); error = actual - setpoint")  # fmt: skip
-    return "\n".join([*text_table([head, *cells], left=(2,)), "", note])
