@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import math
 from pathlib import Path
@@ -10,10 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import autopilot as ap
-from autopilot import ActuatorCommand, PitchMode, Setpoint, YawMode
 from ground import review as rv
 from sitl.recording import Recorder
+from tests.ground.synthetic_runs import record_guided
 
 DT_S = 0.01
 T_LAG_S = 1.5  # time constant of the synthetic first-order depth response (s)
@@ -39,32 +37,15 @@ def recording(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """Synthetic states: first-order depth 2 -> 5 m at 2 s, heading 350 -> 10 deg at 8 s."""
     path = tmp_path_factory.mktemp("rev") / "known.rrd"
     rec = Recorder.open(path, metadata={"test": "known steps"})
-    rest = ap.initial_state(np.zeros(15))
     for k in range(round(DURATION_S / DT_S)):
         t = k * DT_S
         depth_sp = DEPTH_TO_M if t >= DEPTH_STEP_T_S - 1e-9 else DEPTH_FROM_M
         hdg_sp = HEADING_TO_DEG if t >= HEADING_STEP_T_S - 1e-9 else HEADING_FROM_DEG
         depth = DEPTH_FROM_M + (DEPTH_TO_M - DEPTH_FROM_M) * first_order(t, DEPTH_STEP_T_S, T_LAG_S)
         heading = HEADING_FROM_DEG + 20.0 * first_order(t, HEADING_STEP_T_S, T_HEADING_S)
-        s = np.zeros(15)
-        s[0], s[8], s[11], s[14] = 1.5, depth, math.radians(heading % 360.0), 1500.0
         fin = PEAK_FIN_DEG if DEPTH_STEP_T_S <= t < DEPTH_STEP_T_S + 0.5 else 1.0
-        s[12] = math.radians(fin)
-        sp = Setpoint(
-            pitch_mode=PitchMode.DEPTH,
-            yaw_mode=YawMode.HEADING,
-            depth=depth_sp,
-            heading=math.radians(hdg_sp),
-            rpm=1500.0,
-        )
-        rec.record(
-            t,
-            state=s,
-            command=ActuatorCommand(delta_s=s[12], delta_r=0.0, n=1500.0),
-            setpoint=sp,
-            ap_state=dataclasses.replace(rest, z_d=depth_sp, n_cmd=1500.0),
-            mode="GUIDED",
-        )
+        record_guided(rec, t, depth_m=depth, depth_sp_m=depth_sp, heading_deg=heading,
+                      heading_sp_deg=hdg_sp, stern_deg=fin)  # fmt: skip
     rec.close()
     return path
 

@@ -2,19 +2,16 @@
 
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
 
-import numpy as np
 import pytest
 
-import autopilot as ap
-from autopilot import ActuatorCommand, PitchMode, Setpoint, YawMode
 from ground import review as rv
 from ground.review_events import RunEvent, render_warnings, warnings_of
 from sitl.core.reactions import recorded_level
 from sitl.recording import Recorder
 from sitl.vehicle.events import Severity
+from tests.ground.synthetic_runs import record_guided
 
 DT_S = 0.01
 EVENTS = [  # (t, level, text): a run with bottom contact, a fence breach and a lost pilot
@@ -29,17 +26,10 @@ EVENTS = [  # (t, level, text): a run with bottom contact, a fence breach and a 
 def _recording(path: Path, events: list[tuple[float, str, str]]) -> Path:
     """Two seconds of a vehicle holding 5 m, and the events given."""
     rec = Recorder.open(path, metadata={"test": "events"})
-    rest = ap.initial_state(np.zeros(15))
-    sp = Setpoint(pitch_mode=PitchMode.DEPTH, yaw_mode=YawMode.HEADING, depth=5.0, heading=0.0,
-                  rpm=1500.0)  # fmt: skip
     for t, level, text in events:
         rec.event(t, text, level=level)
     for k in range(200):
-        s = np.zeros(15)
-        s[0], s[8], s[14] = 1.5, 5.0, 1500.0
-        rec.record(k * DT_S, state=s, command=ActuatorCommand(delta_s=0.0, delta_r=0.0, n=1500.0),
-                   setpoint=sp, ap_state=dataclasses.replace(rest, z_d=5.0, n_cmd=1500.0),
-                   mode="GUIDED")  # fmt: skip
+        record_guided(rec, k * DT_S, depth_m=5.0, depth_sp_m=5.0)
     rec.close()
     return path
 

@@ -2,18 +2,15 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from pathlib import Path
 
-import numpy as np
 import pytest
 
-import autopilot as ap
-from autopilot import ActuatorCommand, PitchMode, Setpoint, YawMode
 from ground import review as rv
 from ground.review_tracking import TRACK_GAP_S, TRACK_MIN_CHANGES, runs
 from sitl.recording import Recorder
+from tests.ground.synthetic_runs import record_guided
 
 DT_S = 0.01
 RAMP_FROM_S, RAMP_TO_S, RAMP_EVERY_S = 3.0, 7.0, 0.1  # a guidance-like heading, 10 Hz
@@ -36,7 +33,6 @@ def _heading_sp(t: float) -> float:
 def recording(tmp_path_factory: pytest.TempPathFactory) -> Path:
     path = tmp_path_factory.mktemp("track") / "ramp.rrd"
     rec = Recorder.open(path, metadata={"test": "ramp then step"})
-    rest = ap.initial_state(np.zeros(15))
     for k in range(round(END_S / DT_S)):
         t = k * DT_S
         sp_deg = _heading_sp(t)
@@ -45,13 +41,8 @@ def recording(tmp_path_factory: pytest.TempPathFactory) -> Path:
         else:  # a first-order response to the step
             actual = 40.0 - LAG_DEG + (STEP_TO_DEG - 40.0 + LAG_DEG) * (
                 1.0 - math.exp(-(t - STEP_S) / 1.0))  # fmt: skip
-        s = np.zeros(15)
-        s[0], s[8], s[11], s[14] = 1.5, 5.0, math.radians(actual % 360.0), 1500.0
-        sp = Setpoint(pitch_mode=PitchMode.DEPTH, yaw_mode=YawMode.HEADING, depth=5.0,
-                      heading=math.radians(sp_deg), rpm=1500.0)  # fmt: skip
-        rec.record(t, state=s, command=ActuatorCommand(delta_s=0.0, delta_r=0.0, n=1500.0),
-                   setpoint=sp, ap_state=dataclasses.replace(rest, z_d=5.0, n_cmd=1500.0),
-                   mode="GUIDED")  # fmt: skip
+        record_guided(rec, t, depth_m=5.0, depth_sp_m=5.0, heading_deg=actual,
+                      heading_sp_deg=sp_deg)  # fmt: skip
     rec.close()
     return path
 
