@@ -82,15 +82,16 @@ MAV_LANDED_STATE_ON_GROUND, MAV_LANDED_STATE_IN_AIR = 1, 2
 SAFETY_ARMED: int = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
 GUIDED_ENABLED: int = mavlink.MAV_MODE_FLAG_GUIDED_ENABLED
 #: HEARTBEAT base_mode flags, the ArduSub way: CUSTOM_MODE_ENABLED | STABILIZE_ENABLED |
-#: MANUAL_INPUT_ENABLED always, GUIDED_ENABLED in GUIDED and AUTO, SAFETY_ARMED when armed.
+#: MANUAL_INPUT_ENABLED always, GUIDED_ENABLED in AUTO, GUIDED, CIRCLE and POSHOLD (ArduSub's
+#: ``GCS_MAVLINK_Sub::base_mode``), SAFETY_ARMED when armed.
 BASE_MODE_FLAGS: int = (mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
                    | mavlink.MAV_MODE_FLAG_STABILIZE_ENABLED
                    | mavlink.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED)  # fmt: skip
-GUIDED_MODES = frozenset({int(Mode.GUIDED), int(Mode.AUTO)})
+GUIDED_MODES = frozenset(int(m) for m in (Mode.AUTO, Mode.GUIDED, Mode.CIRCLE, Mode.POSHOLD))
 
 
 def base_mode(mode: int, *, armed: bool) -> int:
-    """HEARTBEAT base_mode (81 disarmed MANUAL, 217 armed GUIDED, as ArduSub)."""
+    """HEARTBEAT base_mode (81 disarmed MANUAL, 217 armed GUIDED or POSHOLD, as ArduSub)."""
     flags = BASE_MODE_FLAGS
     if mode in GUIDED_MODES:
         flags |= GUIDED_ENABLED

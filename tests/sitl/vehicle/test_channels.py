@@ -40,6 +40,15 @@ def test_armed_guided_base_mode_217():
     assert base_mode(v.mode, armed=v.armed) == 217
 
 
+@pytest.mark.parametrize(
+    ("mode", "want"), [(0, 209), (2, 209), (3, 217), (4, 217), (7, 217), (9, 209), (16, 217),
+                       (19, 209), (21, 209)],
+)  # fmt: skip
+def test_guided_enabled_flag_in_the_modes_ardusub_sets_it(mode, want):
+    # ArduSub's GCS_MAVLINK_Sub::base_mode: GUIDED_ENABLED (8) in AUTO, GUIDED, CIRCLE, POSHOLD
+    assert base_mode(mode, armed=True) == want, f"mode {mode}: want {want}"
+
+
 def test_channels_compose_depth_then_heading_then_speed():
     v = ModeLogic(LIMITS)
     v.set_mode(4, state(2.0, 0.3))
