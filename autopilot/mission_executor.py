@@ -6,8 +6,8 @@ the depth/heading/speed loops and the items reached during the step. It never im
 ``autopilot.mission_items`` (item 0 is always ``Home``).
 
 The item types and their semantics (Waypoint, Loiter, ChangeSpeed, ChangeHeading, Surface,
-ReturnHome, Delay, Condition, Jump, SetHome) are documented in ``autopilot.mission_items`` and
-re-exported here.
+ReturnHome, Delay, Condition, Jump, SetHome, GuidedEnable, GuidedLimits) are documented in
+``autopilot.mission_items`` and re-exported here.
 
 Waypoint legs are flown with integral LOS (``autopilot.guidance``), so a steady cross-current
 is compensated by a crab angle instead of a standing cross-track error. The integral state
@@ -44,6 +44,8 @@ from autopilot.mission_items import (
     ChangeSpeed,
     Condition,
     Delay,
+    GuidedEnable,
+    GuidedLimits,
     Home,
     Jump,
     Loiter,
@@ -64,6 +66,8 @@ __all__ = [
     "ExecutorParams",
     "ExecutorState",
     "ExecutorStep",
+    "GuidedEnable",
+    "GuidedLimits",
     "Home",
     "Jump",
     "Loiter",
@@ -138,7 +142,9 @@ class ExecutorState:
     before the first leg); ``t_prev_s`` the time of the previous executor step (s).
     ``jumps`` counts the jumps taken so far (DO_JUMP seq, times); ``gate`` is the condition
     whose items wait while navigation item ``gate_nav`` is flown, since ``gate_start_s``;
-    ``delay_center`` the circle of a delay in progress (it began at ``loiter_start_s``).
+    ``delay_center`` the circle of a delay in progress (it began at ``loiter_start_s``);
+    ``guided_start`` where a hand-over to an external controller began (at ``loiter_start_s``),
+    ``guided_limits`` the limits of the last DO_GUIDED_LIMITS (None: none yet).
     """
 
     current: int
@@ -159,6 +165,8 @@ class ExecutorState:
     gate_nav: int = 0
     gate_start_s: float = 0.0
     delay_center: Point | None = None
+    guided_start: Point | None = None
+    guided_limits: GuidedLimits | None = None
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -179,7 +187,9 @@ class MissionReference:
     """References for the loops plus what NAV_CONTROLLER_OUTPUT / POSITION_TARGET report.
 
     Attributes: heading (rad), depth (m), speed (m/s); target position (NED, m) or None and its
-    depth; wp_dist (m) and target_bearing (rad) to it; cross_track (m, + starboard of the path).
+    depth; wp_dist (m) and target_bearing (rad) to it; cross_track (m, + starboard of the path);
+    is_external: an external controller steers (NAV_GUIDED_ENABLE): the loops hold heading,
+    depth and speed as given when the hand-over begins, then take its setpoints instead.
     """
 
     heading: float
@@ -189,6 +199,7 @@ class MissionReference:
     wp_dist: float = 0.0
     target_bearing: float = 0.0
     cross_track: float = 0.0
+    is_external: bool = False
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -237,6 +248,7 @@ def set_current(
         is_complete=first >= len(items),
         gate=None,
         delay_center=None,
+        guided_start=None,
     )
 
 
@@ -319,6 +331,8 @@ def _item_step(
         return _delay(state, item, nav=nav, t_s=t_s, params=params)
     if isinstance(item, Condition):
         return _condition(state, items=items, nav=nav, t_s=t_s, params=params)
+    if isinstance(item, GuidedEnable):
+        return _guided(state, item, items=items, nav=nav, t_s=t_s)
     new_home = None
     if isinstance(item, ChangeSpeed):
         speed = state.speed_m_s if item.speed_m_s is None else item.speed_m_s
@@ -334,6 +348,8 @@ def _item_step(
         return ExecutorStep(state=state, reference=ref)
     elif isinstance(item, SetHome):
         new_home = item.location if item.location is not None else nav.position
+    elif isinstance(item, GuidedLimits):
+        state = replace(state, guided_limits=item)
     # Home and immediate do-items complete at once; ``step`` then runs the next item.
     nxt = replace(state, current=state.current + 1, hold_heading=nav.heading)
     return ExecutorStep(state=nxt, reference=_finished(nxt, nav, params), home=new_home)
@@ -354,7 +370,7 @@ def _jump(state: ExecutorState, item: Jump) -> ExecutorState:
         return replace(state, current=seq + 1)
     counts[seq] = done + 1
     return replace(state, current=item.target, jumps=tuple(sorted(counts.items())),
-                   gate=None, loiter_start_s=None, delay_center=None,
+                   gate=None, loiter_start_s=None, delay_center=None, guided_start=None,
                    heading_target=None)  # fmt: skip
 
 
@@ -417,6 +433,83 @@ def _delay(
                   delay_center=None, hold_heading=nav.heading)  # fmt: skip
     return ExecutorStep(state=nxt, reference=ref, reached=(Reached(seq=state.current),),
                         notes=notes)  # fmt: skip
+
+
+def _guided(
+    state: ExecutorState, item: GuidedEnable, *, items: Sequence[MissionItem], nav: NavInput,
+    t_s: float,
+) -> ExecutorStep:  # fmt: skip
+    """NAV_GUIDED_ENABLE: an external controller steers until a limit is reached.
+
+    At the hand-over the loops hold the heading, depth and speed of that moment
+    (``MissionReference.is_external``); the limits are the last DO_GUIDED_LIMITS', or the
+    one after this item before the next navigation item (ArduPilot starts it with this item).
+    Reached at once without ``enable``.
+    """
+    seq = state.current
+    notes: tuple[str, ...] = ()
+    if not item.enable:
+        nxt = replace(state, current=seq + 1, leg_start=nav.position, hold_heading=nav.heading)
+        return ExecutorStep(state=nxt, reference=_holding(nxt), reached=(Reached(seq=seq),))
+    begun, start = state.loiter_start_s, state.guided_start
+    if begun is None or start is None:
+        begun, start = t_s, nav.position
+        after = (i for i in items[seq + 1 : _next_nav(items, seq + 1)]
+                 if isinstance(i, GuidedLimits))  # fmt: skip
+        limits = next(reversed(list(after)), state.guided_limits)
+        state = replace(state, loiter_start_s=begun, guided_start=start, guided_limits=limits,
+                        hold_heading=nav.heading, hold_depth=nav.depth)  # fmt: skip
+        notes = (f"Guided enabled: {guided_limits_text(limits)}",)
+    ref = MissionReference(heading=state.hold_heading, depth=state.hold_depth,
+                           speed=state.speed_m_s, is_external=True)  # fmt: skip
+    why = guided_limit_reached(state.guided_limits, elapsed_s=t_s - begun, nav=nav, start=start)
+    if why is None:
+        return ExecutorStep(state=state, reference=ref, notes=notes)
+    nxt = replace(state, current=seq + 1, leg_start=nav.position, loiter_start_s=None,
+                  guided_start=None, hold_heading=nav.heading, hold_depth=nav.depth)  # fmt: skip
+    return ExecutorStep(state=nxt, reference=_holding(nxt), reached=(Reached(seq=seq),),
+                        notes=(*notes, f"Guided limit reached: {why}"))  # fmt: skip
+
+
+def guided_limit_reached(
+    limits: GuidedLimits | None, *, elapsed_s: float, nav: NavInput, start: Point
+) -> str | None:
+    """Which limit of a hand-over is reached (ArduSub's ``guided_limit_check``), or None.
+
+    In ArduSub's order: the time (``>=``), the depth beyond the deepest, above the
+    shallowest, the horizontal distance from ``start`` (strictly beyond).
+    """
+    if limits is None:
+        return None
+    if limits.timeout_s is not None and elapsed_s >= limits.timeout_s:
+        return f"{limits.timeout_s:g} s"
+    if limits.max_depth_m is not None and nav.depth > limits.max_depth_m:
+        return f"deeper than {limits.max_depth_m:g} m"
+    if limits.min_depth_m is not None and nav.depth < limits.min_depth_m:
+        return f"shallower than {limits.min_depth_m:g} m"
+    if limits.horizontal_m is not None and distance(nav.position, start) > limits.horizontal_m:
+        return f"{limits.horizontal_m:g} m from the start"
+    return None
+
+
+def guided_limits_text(limits: GuidedLimits | None) -> str:
+    """The limits of a hand-over in a few words, short enough for one STATUSTEXT.
+
+    "120 s, 2..30 m deep, 200 m"; "no limits" when there are none.
+    """
+    if limits is None:
+        return "no limits"
+    parts = []
+    if limits.timeout_s is not None:
+        parts.append(f"{limits.timeout_s:g} s")
+    lo, hi = limits.min_depth_m, limits.max_depth_m
+    if lo is not None and hi is not None:
+        parts.append(f"{lo:g}..{hi:g} m deep")
+    elif lo is not None or hi is not None:
+        parts.append(f">= {lo:g} m deep" if lo is not None else f"<= {hi:g} m deep")
+    if limits.horizontal_m is not None:
+        parts.append(f"{limits.horizontal_m:g} m")
+    return ", ".join(parts) or "no limits"
 
 
 def _ilos(

@@ -31,6 +31,15 @@ Item semantics (a torpedo cannot hover):
 * ``SetHome`` (DO_SET_HOME): home moves to ``location``, or to where the vehicle is (None).
 * ``Surface`` (NAV_LAND): depth reference 0 holding the current heading; reached when the depth
   is within ``surface_depth_m``. The mission is then complete.
+* ``GuidedEnable`` (NAV_GUIDED_ENABLE): with ``enable``, the mission hands the vehicle to an
+  external controller (a companion computer steering it as in GUIDED) until one of the
+  ``GuidedLimits`` in force is reached, as ArduSub's ``guided_limit_check``: the time since the
+  hand-over, a depth beyond ``max_depth_m`` or above ``min_depth_m``, a horizontal distance
+  from where it began beyond ``horizontal_m``; without limits until a GCS moves the mission on.
+  Without ``enable`` it completes at once.
+* ``GuidedLimits`` (DO_GUIDED_LIMITS): the limits of the next hand-over (None: no such limit).
+  As ArduPilot's mission library starts the do-items after a navigation item with it, limits
+  placed just after a ``GuidedEnable`` (before the next navigation item) apply to it too.
 
 A mission that runs out of items without ``Surface`` also surfaces (the safe end for an AUV).
 When complete the speed reference is zero once at the surface.
@@ -135,7 +144,31 @@ class SetHome:
     location: Point | None = None
 
 
+@dataclass(frozen=True, slots=True, kw_only=True)
+class GuidedEnable:
+    """NAV_GUIDED_ENABLE: ``enable`` hands the vehicle to an external controller (else: done)."""
+
+    enable: bool = True
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class GuidedLimits:
+    """DO_GUIDED_LIMITS: when a hand-over (``GuidedEnable``) ends; None: no such limit.
+
+    Attributes:
+        timeout_s: Time since the hand-over began (s).
+        max_depth_m: Deeper than this (m, down) ends it (ArduSub's alt_min, -depth).
+        min_depth_m: Shallower than this (m) ends it (ArduSub's alt_max).
+        horizontal_m: Farther than this from where it began (m) ends it.
+    """
+
+    timeout_s: float | None = None
+    max_depth_m: float | None = None
+    min_depth_m: float | None = None
+    horizontal_m: float | None = None
+
+
 MissionItem = (Home | Waypoint | Loiter | ChangeSpeed | ChangeHeading | Surface | ReturnHome
-               | Delay | Condition | Jump | SetHome)  # fmt: skip
+               | Delay | Condition | Jump | SetHome | GuidedEnable | GuidedLimits)  # fmt: skip
 #: The navigation items (ArduPilot's "nav commands"): the others are done on the way.
-NAV_ITEMS = (Waypoint, Loiter, Surface, ReturnHome, Delay)
+NAV_ITEMS = (Waypoint, Loiter, Surface, ReturnHome, Delay, GuidedEnable)

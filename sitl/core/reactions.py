@@ -161,7 +161,7 @@ class Reactions(ReadOuts):
             return
         self.velocity_hold = None
         logic = self.logic
-        if logic.mode is Mode.GUIDED and self.targets().speed == hold[1]:
+        if logic.in_guided and self.targets().speed == hold[1]:
             logic.set_rpm(0.0)
             self.notify(f"Velocity setpoint timed out ({VELOCITY_TIMEOUT_S:g} s): propeller "
                         "stopped", Severity.WARNING)  # fmt: skip

@@ -207,8 +207,11 @@ class ReadOuts:
         )  # fmt: skip
 
     def auto_reference(self) -> mx.MissionReference | None:
-        """AUTO's (a goto's, a circle's) guidance now (target, bearings, cross-track; NED)."""
-        if self.auto.is_active:
+        """AUTO's (a goto's, a circle's) guidance now (target, bearings, cross-track; NED).
+
+        While AUTO is handed to an external controller, its goto's (if any), as in GUIDED.
+        """
+        if self.auto.is_active and not self.logic.nav_guided:
             return self.auto.reference
         if self.circle.is_active:
             return self.circle.reference

@@ -126,7 +126,7 @@ class Simulation(Engine):
         """Surge speed through the water (m/s); in AUTO the mission speed, in a goto its speed."""
         self.velocity_hold = None  # a speed of its own: no velocity's timeout stops it
         out = self.logic.set_speed(speed_m_s)
-        if out.ok and self.logic.mode is Mode.AUTO:
+        if out.ok and self.logic.mode is Mode.AUTO and not self.logic.nav_guided:
             self.auto.set_speed(speed_m_s, self.measurement, self.t)
         if out.ok:
             self.guided.set_speed(speed_m_s)
@@ -148,7 +148,7 @@ class Simulation(Engine):
         a course and speed (``_velocity_setpoint``), as its ``guided_set_velocity``; in another
         mode they are ignored (a notice) and the rest applies.
         """
-        guided = self.logic.mode is Mode.GUIDED
+        guided = self.logic.in_guided
         if guided and setpoint.goal is not None:
             notes = self._goal_setpoint(setpoint)
         elif guided and setpoint.velocity is not None:
@@ -169,7 +169,7 @@ class Simulation(Engine):
 
     def _steer_goto(self, setpoint: SetpointInput) -> None:
         """A setpoint during a goto: its depth or speed changes the goto's; a heading ends it."""
-        if not (self.guided.is_active and self.logic.mode is Mode.GUIDED):
+        if not (self.guided.is_active and self.logic.in_guided):
             return
         if setpoint.heading is not None or setpoint.yaw_rate is not None:
             self._end_goto(setpoint.source)
@@ -318,7 +318,7 @@ class Simulation(Engine):
     # ----------------------------------------------------------------- guided goto
     def goto(self, target: GotoTarget) -> Outcome:
         """GUIDED: fly to a point at a depth by LOS guidance, then loiter on a circle there."""
-        if self.logic.mode is not Mode.GUIDED:
+        if not self.logic.in_guided:
             return Outcome(False, f"Goto refused in {self.logic.mode.name}: GUIDED only")
         lim = self.logic.limits
         p = target.position

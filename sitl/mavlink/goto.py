@@ -12,6 +12,10 @@
 * Depth from the frame: relative-altitude frames (3, 6) ``depth = -alt``; absolute (0, 5)
   ``depth = home alt - alt``; terrain frames need an altimeter (unsupported).
 
+"In GUIDED" includes AUTO while a mission's NAV_GUIDED_ENABLE hands the vehicle to an
+external controller (``ModeLogic.in_guided``, as ArduSub's Auto_NavGuided): the goto is
+flown there without a mode change and ends with the hand-over.
+
 The target is echoed in POSITION_TARGET_GLOBAL_INT with x/y valid (lat/lon of the point) and
 in NAV_CONTROLLER_OUTPUT (wp_dist, bearings), which ArduSub's autotest reads.
 """
@@ -61,7 +65,7 @@ def guided_request(ctx: Context, msg: Any) -> tuple[int, str]:
     depth = _depth(msg.frame, float(msg.z), sim.home.alt_m)
     if isinstance(depth, str):
         return mavlink.MAV_MISSION_UNSUPPORTED_FRAME, f"Guided request: {depth}"
-    if sim.mode is not Mode.GUIDED:
+    if not sim.logic.in_guided:
         return mavlink.MAV_MISSION_ERROR, f"Guided request refused in {sim.mode.name}: GUIDED only"
     if msg.current == DEPTH_CHANGE_REQUEST:
         notes = sim.apply_setpoint(SetpointInput(source="Guided depth change", depth=depth))
@@ -88,7 +92,7 @@ def _reposition(ctx: Context, link: Link, a: Args) -> Ack:
         depth = _depth(a.frame, a.p[6], sim.home.alt_m)
     if isinstance(depth, str):
         return Ack(DENIED, f"DO_REPOSITION: {depth}")
-    if sim.mode is not Mode.GUIDED:
+    if not sim.logic.in_guided:
         if not flags & mavlink.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE:
             return Ack(DENIED, f"DO_REPOSITION refused in {sim.mode.name}: GUIDED only "
                        "(or flag CHANGE_MODE)")  # fmt: skip

@@ -15,6 +15,7 @@ Supported mission items (mission_type 0):
 | NAV_RETURN_TO_LAUNCH 20 | to home at the depth held (the mission's end surfaces) | any |
 | NAV_LAND 21 | surface where the vehicle is, holding heading (location ignored) | any |
 | NAV_SPLINE_WAYPOINT 82 | a waypoint (default radius), flown as a straight leg | 0, 3, 5, 6 |
+| NAV_GUIDED_ENABLE 92 | param1 > 0: an external controller steers until a limit; 0: done | any |
 | NAV_DELAY 93 | param1 s >= 0 circling where the delay starts (-1, a time of day: refused) | any |
 | CONDITION_DELAY 112 | param1 s >= 0: the items up to the next nav item wait that long | any |
 | CONDITION_DISTANCE 114 | param1 m >= 0: they wait until the next target is that near | any |
@@ -22,6 +23,7 @@ Supported mission items (mission_type 0):
 | DO_JUMP 177 | param1 item to go on at (not itself), param2 times (-1 = for ever) | any |
 | DO_CHANGE_SPEED 178 | param2 speed m/s through water (-1 = no change, -2 = cruise) | any |
 | DO_SET_HOME 179 | param1 1 = where the vehicle is, 0 = at x/y (none: here) | x/y: 0, 3, 5, 6 |
+| DO_GUIDED_LIMITS 222 | param1 s, param2/3 alt min/max m (<= 0: -depth), param4 m; 0 = none | any |
 
 Depth: relative frames (3, 6) give depth = -z; absolute frames (0, 5) give depth = home alt - z.
 NaN in a parameter an item uses is rejected (MAV_MISSION_INVALID_PARAMn); NaN in a parameter it
@@ -46,6 +48,8 @@ from autopilot.mission_executor import (
     ChangeSpeed,
     Condition,
     Delay,
+    GuidedEnable,
+    GuidedLimits,
     Jump,
     Loiter,
     MissionItem,
@@ -74,6 +78,7 @@ MISSION_COMMANDS = NAV_COMMANDS | {
     _C.MAV_CMD_NAV_RETURN_TO_LAUNCH, _C.MAV_CMD_NAV_LAND, _C.MAV_CMD_NAV_DELAY,
     _C.MAV_CMD_CONDITION_DELAY, _C.MAV_CMD_CONDITION_DISTANCE, _C.MAV_CMD_CONDITION_YAW,
     _C.MAV_CMD_DO_JUMP, _C.MAV_CMD_DO_CHANGE_SPEED, _C.MAV_CMD_DO_SET_HOME,
+    _C.MAV_CMD_NAV_GUIDED_ENABLE, _C.MAV_CMD_DO_GUIDED_LIMITS,
 }  # fmt: skip
 
 
@@ -229,10 +234,29 @@ def _validate_mission_item(
         _need(target != item.seq, 1, "a jump to itself")
         _need(count is None or target < count, 1, f"target beyond the last item ({count} items)")
         _need(_is_whole(repeat) and repeat >= -1.0, 2, "repeat must be -1 or a count >= 0")
+    elif cmd == mavlink.MAV_CMD_NAV_GUIDED_ENABLE:
+        _need(0.0 <= item.param1 < math.inf, 1, "must be > 0 (enable) or 0 (disable)")
+    elif cmd == mavlink.MAV_CMD_DO_GUIDED_LIMITS:
+        _check_guided_limits(item)
     elif cmd == mavlink.MAV_CMD_DO_SET_HOME:
         _need(item.param1 in (0.0, 1.0), 1, "must be 1 (here) or 0 (at x/y)")
         if item.param1 == 0.0 and (item.x or item.y):
             _check_place(item)
+
+
+def _check_guided_limits(item: WireItem) -> None:
+    """DO_GUIDED_LIMITS: a time and a distance >= 0, altitudes at or below the surface (-depth).
+
+    0 is "no limit" for each (ArduSub); with both altitudes the minimum must be below the
+    maximum, or the hand-over would end at once.
+    """
+    _need(0.0 <= item.param1 < math.inf, 1, "timeout must be >= 0 s (0: none)")
+    low, high = item.param2, item.param3
+    _need(-math.inf < low <= 0.0, 2, "altitude min must be <= 0 m (-depth; 0: none)")
+    _need(-math.inf < high <= 0.0, 3, "altitude max must be <= 0 m (-depth; 0: none)")
+    _need(low == 0.0 or high == 0.0 or low < high, 2,
+          f"altitude min {low:g} m must be below altitude max {high:g} m")  # fmt: skip
+    _need(0.0 <= item.param4 < math.inf, 4, "horizontal limit must be >= 0 m (0: none)")
 
 
 def _label(item: WireItem) -> str:
@@ -321,6 +345,13 @@ def to_typed(item: WireItem, *, home: Home, origin: Home) -> MissionItem:
         return Condition(distance_m=float(item.param1))
     if cmd == mavlink.MAV_CMD_DO_JUMP:
         return Jump(target=round(item.param1), repeat=round(item.param2))
+    if cmd == mavlink.MAV_CMD_NAV_GUIDED_ENABLE:
+        return GuidedEnable(enable=item.param1 > 0.0)
+    if cmd == mavlink.MAV_CMD_DO_GUIDED_LIMITS:
+        return GuidedLimits(
+            timeout_s=float(item.param1) or None, max_depth_m=-float(item.param2) or None,
+            min_depth_m=-float(item.param3) or None, horizontal_m=float(item.param4) or None,
+        )  # fmt: skip
     position = _ned(item, origin)
     if cmd == mavlink.MAV_CMD_DO_SET_HOME:
         is_here = item.param1 == 1.0 or not (item.x or item.y)

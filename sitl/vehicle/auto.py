@@ -23,6 +23,10 @@ Behaviour (ArduSub conventions where they exist):
 * Setting the current item in AUTO jumps there (a new leg from the vehicle). A mission
   replaced during AUTO restarts at item 1; a cleared mission (or one without navigation items)
   ends AUTO in SURFACE.
+* NAV_GUIDED_ENABLE hands the vehicle to an external controller (``ModeLogic.nav_guided``):
+  the mode stays AUTO, the mode logic holds the heading, depth and speed of the hand-over
+  and takes GUIDED's setpoints (a companion computer's) until a limit of DO_GUIDED_LIMITS is
+  reached, then the mission goes on from where the vehicle is.
 * Mission end: after NAV_LAND (or the last item; an AUV's safe end is the surface) the vehicle
   surfaces, stops its propeller once within 0.5 m of the surface and stays in AUTO holding
   heading, the mission COMPLETE. ArduSub also stays in AUTO (it loiters) at the end.
@@ -170,7 +174,7 @@ class AutoRunner:
         nav = mx.nav_from_state(s)
         state = mx.start(mission.items, nav=nav, params=self._params, seq=seq)
         if is_same and old is not None and not old.is_complete:
-            state = replace(state, speed_m_s=old.speed_m_s)
+            state = replace(state, speed_m_s=old.speed_m_s, guided_limits=old.guided_limits)
         if self._pending_speed is not None:
             state, self._pending_speed = replace(state, speed_m_s=self._pending_speed), None
         self._version, self._current_version = mission.version, mission.current_version
@@ -191,6 +195,7 @@ class AutoRunner:
         self.is_active, self._pending_speed = False, None
         self.reference = None
         self._mission.is_active = False
+        self._logic.nav_guided = False
 
     def _abort(self, why: str, s: np.ndarray, t: float) -> None:
         self._stop()
@@ -217,8 +222,10 @@ class AutoRunner:
         for note in out.notes:
             self._emit(Notice(t=t, text=note))
         self.state, self.reference = out.state, out.reference
-        ref = out.reference
-        self._logic.auto_reference(heading=ref.heading, depth=ref.depth, speed=ref.speed)
+        ref, logic = out.reference, self._logic
+        if not (ref.is_external and logic.nav_guided):  # an external controller steers
+            logic.auto_reference(heading=ref.heading, depth=ref.depth, speed=ref.speed)
+        logic.nav_guided = ref.is_external
         if out.state.is_complete and not mission.is_complete:
             mission.is_complete = True
             self._emit(Notice(t=t, text="Mission complete: holding at the surface"))

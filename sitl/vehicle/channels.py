@@ -11,7 +11,8 @@ STABILIZE   0  pitch hold (level) + heading hold; sticks: pitch angle, yaw rate,
 ALT_HOLD    2  depth + heading hold; sticks nudge depth and yaw; accepts depth targets
 GUIDED      4  external setpoints on every channel
 AUTO        3  missions: ``sitl.vehicle.auto`` feeds depth/heading/speed references (refused
-               when the caller names a reason, e.g. no mission loaded)
+               when the caller names a reason, e.g. no mission loaded); during a mission's
+               NAV_GUIDED_ENABLE (``nav_guided``) the external setpoints of GUIDED instead
 SURFACE     9  controlled ascent: depth 0, heading held, propulsion unchanged
 SURFTRAK   21  ALT_HOLD whose depth target follows the seafloor (``sitl.vehicle.surftrak``;
                refused when the caller names a reason, e.g. no bottom lock)
@@ -74,6 +75,17 @@ class ModeLogic:
         self.climb_rate_m_s = self.descent_rate_m_s = DEPTH_NUDGE_RATE_M_S
         self._yaw_stick_active = False
         self._setpoint: Setpoint | None = None
+        #: AUTO hands the vehicle to an external controller (a mission's NAV_GUIDED_ENABLE,
+        #: set by ``sitl.vehicle.auto``): it takes GUIDED's setpoints (``in_guided``).
+        self.nav_guided = False
+
+    @property
+    def in_guided(self) -> bool:
+        """GUIDED, or AUTO handed to an external controller: GUIDED's setpoints apply.
+
+        ArduSub's "GUIDED or AUTO in Auto_NavGuided" test for its guided commands.
+        """
+        return self.mode is Mode.GUIDED or (self.nav_guided and self.mode is Mode.AUTO)
 
     # ----------------------------------------------------------------- modes and arming
     def set_mode(
@@ -100,6 +112,7 @@ class ModeLogic:
         if mode is Mode.SURFTRAK and surftrak_refusal is not None:
             return Outcome(False, f"Mode SURFTRAK refused: {surftrak_refusal}")
         self.mode = mode
+        self.nav_guided = False  # a mission hands over again (``sitl.vehicle.auto``)
         self._enter(mode, s)
         return Outcome(True, f"Mode {mode.name}")
 
@@ -134,9 +147,9 @@ class ModeLogic:
     def apply_setpoint(self, sp: SetpointInput, s: np.ndarray) -> list[str]:
         """Apply the channels a setpoint message carries; returns reasons for ignored parts."""
         notes = [f"{sp.source}: {why}" for why in sp.ignored]
-        if self.mode not in (Mode.GUIDED, Mode.ALT_HOLD):
+        guided = self.in_guided
+        if not (guided or self.mode is Mode.ALT_HOLD):
             return [f"{sp.source} ignored in {self.mode.name} (GUIDED or ALT_HOLD only)"]
-        guided = self.mode is Mode.GUIDED
         if sp.depth is not None:
             depth = sp.depth + (float(s[I_Z]) if sp.depth_is_offset else 0.0)
             if not 0.0 <= depth <= self.limits.depth_max:
@@ -172,7 +185,7 @@ class ModeLogic:
             heading = sp.heading + (float(s[I_PSI]) if sp.heading_is_offset else 0.0)
             self.turn(TurnRequest(heading=heading, rate=abs(rate or 0.0)), s)
         elif rate is not None:
-            if self.mode is not Mode.GUIDED:
+            if not self.in_guided:
                 notes.append(f"{sp.source}: yaw rate ignored in ALT_HOLD")
                 return
             self._turn = None
@@ -180,7 +193,7 @@ class ModeLogic:
 
     def turn(self, req: TurnRequest, s: np.ndarray) -> Outcome:
         """Start a heading change (short way, or in a forced direction / at a given rate)."""
-        if self.mode in (Mode.MANUAL, Mode.AUTO):
+        if self.mode is Mode.MANUAL or (self.mode is Mode.AUTO and not self.nav_guided):
             return Outcome(False, f"Heading change refused in {self.mode.name}")
         if req.rate > self.limits.yaw_rate_max:
             return Outcome(False, f"Turn rate {math.degrees(req.rate):.1f} deg/s beyond limit")
@@ -199,8 +212,8 @@ class ModeLogic:
         return Outcome(True, f"Speed {speed:.2f} m/s")
 
     def set_rpm(self, rpm: float) -> Outcome:
-        """Direct propeller command (rpm) for every mode but MANUAL and AUTO."""
-        if self.mode is Mode.AUTO:
+        """Direct propeller command (rpm): not in MANUAL, nor in AUTO but while ``nav_guided``."""
+        if self.mode is Mode.AUTO and not self.nav_guided:
             return Outcome(False, "Rpm refused in AUTO: the mission sets the speed")
         if not abs(rpm) <= self.limits.rpm_max:
             return Outcome(False, f"Rpm {rpm:.0f} outside +-{self.limits.rpm_max:.0f}")

@@ -9,6 +9,8 @@ owns the horizontal channel, the depth and the speed while it runs:
 
 * a depth setpoint changes the goto's depth, a speed setpoint its speed (they compose);
 * a heading or yaw-rate setpoint, a turn, leaving GUIDED or a new goto ends it;
+* in AUTO handed to an external controller (a mission's NAV_GUIDED_ENABLE,
+  ``ModeLogic.in_guided``) it is the same, and the hand-over's end ends it too;
 * it runs at the executor's 10 Hz, phase-locked to k = 0 (deterministic), and at once on start.
 
 Events: "Reached command #1" style is the mission's; a goto says "Guided: reached target,
@@ -84,11 +86,15 @@ class _Flown:
         if self._state is not None:
             self._state = replace(self._state, speed_m_s=speed_m_s)
 
+    def _holds(self) -> bool:
+        """Whether what it flies still holds: the mode logic is still in its mode."""
+        return self._logic.mode is self._mode
+
     def quiet_until(self, k: int) -> int:
         """The first step from ``k`` at which ``update`` may do something (``k``: now)."""
         if self._mode is None:
             return QUIET
-        if self._logic.mode is not self._mode:
+        if not self._holds():
             return k
         return next_tick(k, self._divisor)
 
@@ -96,7 +102,7 @@ class _Flown:
         """Once per physics step: end outside its mode, else run when due (10 Hz)."""
         if self._mode is None:
             return
-        if self._logic.mode is not self._mode:
+        if not self._holds():
             self.stop()
             return
         if k % self._divisor == 0:
@@ -121,7 +127,7 @@ class _Flown:
 
 
 class GuidedGoto(_Flown):
-    """The goto of one vehicle in GUIDED."""
+    """The goto of one vehicle in GUIDED (or in AUTO handed to an external controller)."""
 
     def __init__(self, logic: ModeLogic, *, dt: float, emit: Callable[[Event], None]) -> None:
         super().__init__(logic, dt=dt, emit=emit)
@@ -147,7 +153,10 @@ class GuidedGoto(_Flown):
                       is_clockwise=target.is_clockwise),
         )  # fmt: skip
         self.target = target
-        self._fly(items, Mode.GUIDED, s, t, speed_m_s=speed_m_s)
+        self._fly(items, self._logic.mode, s, t, speed_m_s=speed_m_s)
+
+    def _holds(self) -> bool:
+        return super()._holds() and self._logic.in_guided
 
     def stop(self) -> None:
         """End the goto (the channels keep their last references)."""

@@ -15,6 +15,8 @@ from autopilot.mission_executor import (
     Condition,
     Delay,
     ExecutorParams,
+    GuidedEnable,
+    GuidedLimits,
     Home,
     Jump,
     Loiter,
@@ -23,6 +25,8 @@ from autopilot.mission_executor import (
     SetHome,
     Surface,
     Waypoint,
+    guided_limit_reached,
+    guided_limits_text,
     nav_from_state,
     set_current,
     start,
@@ -74,7 +78,9 @@ class Kinematic:
         )  # fmt: skip
 
 
-def run(items, *, t_end_s: float, nav: NavInput | None = None):
+def run(items, *, t_end_s: float, nav: NavInput | None = None, steer=None):
+    """Fly ``items`` on the kinematic vehicle; while the executor hands over (``is_external``)
+    ``steer(t, ref)`` gives the references instead (an external controller)."""
     veh = Kinematic(nav or NavInput(north=0.0, east=0.0, depth=0.0, heading=0.0))
     state = start(items, nav=veh.nav, params=PARAMS)
     log = []
@@ -83,7 +89,8 @@ def run(items, *, t_end_s: float, nav: NavInput | None = None):
         out = step(state, items=items, nav=veh.nav, t_s=t, params=PARAMS)
         log.append((t, veh.nav, out))
         state = out.state
-        veh.advance(out.reference)
+        ref = out.reference
+        veh.advance(steer(t, ref) if ref.is_external and steer is not None else ref)
         if state.is_complete and veh.speed == 0.0:
             break
     return log
@@ -493,3 +500,111 @@ def test_closed_loop_survey_cross_track_and_depth_on_legs(survey_flight):
         worst_e = max(abs(los_heading(prev, it.position, nav.position, lookahead_m=1.0).cross_track)
                       for nav in rows)  # fmt: skip
         assert worst_e <= SETTLED_XTRACK_M, f"leg to {seq}: want <= 1 m got {worst_e:.2f} m"
+
+
+def fly_guided(items, *, t_end_s: float, steer):
+    """``run`` from 5 m deep, ``steer`` flying the hand-overs."""
+    return run(items, t_end_s=t_end_s, steer=steer,
+               nav=NavInput(north=0.0, east=0.0, depth=5.0, heading=0.0))  # fmt: skip
+
+
+def east_at(depth: float):
+    """An external controller: due east at ``depth``, 1 m/s."""
+    return lambda t, ref: type(ref)(heading=math.pi / 2, depth=depth, speed=1.0)
+
+
+GUIDED_MISSION = (
+    Home(position=p(0, 0)),
+    GuidedLimits(timeout_s=30.0),
+    GuidedEnable(),
+    Waypoint(position=p(100, 0), depth=5.0),
+)
+
+
+def test_guided_hands_over_holding_then_ends_at_its_timeout_and_the_mission_goes_on():
+    log = fly_guided(GUIDED_MISSION, t_end_s=60.0, steer=east_at(5.0))
+    first = log[0][2]
+    assert first.reference.is_external, "want the hand-over at once (the limits come first)"
+    assert (first.reference.heading, first.reference.depth) == (0.0, 5.0), "want it holding"
+    assert first.notes == ("Guided enabled: 30 s",)
+    t_done = next(t for t, _, out in log if any(r.seq == 2 for r in out.reached))
+    assert t_done == pytest.approx(30.0, abs=1e-9), f"want reached at 30 s got t={t_done}"
+    done = next(out for t, _, out in log if t == t_done)
+    assert done.notes == ("Guided limit reached: 30 s",)
+    assert done.state.current == 3
+    assert not done.reference.is_external
+    at = next(nav for t, nav, _ in log if t == t_done)
+    assert at.east > 20.0, f"want it where the controller took it (east) got {at}"
+    assert at.heading == pytest.approx(math.pi / 2), f"want the controller's heading got {at}"
+    assert done.state.leg_start == at.position, "want the next leg from where it is"
+    assert done.reference.target == p(100, 0)
+
+
+def test_guided_limits_after_the_item_apply_to_it_as_ardupilot_starts_them():
+    items = (Home(position=p(0, 0)), GuidedEnable(), GuidedLimits(horizontal_m=20.0),
+             Waypoint(position=p(100, 0), depth=5.0))  # fmt: skip
+    log = fly_guided(items, t_end_s=60.0, steer=east_at(5.0))
+    t_done, nav = next((t, nav) for t, nav, out in log if any(r.seq == 1 for r in out.reached))
+    away = math.hypot(nav.north, nav.east)
+    assert 20.0 < away <= 20.0 + 1.0 * DT_S, f"want just beyond 20 m got {away:.3f} at t={t_done}"
+    assert log[0][2].notes == ("Guided enabled: 20 m",)
+
+
+@pytest.mark.parametrize(
+    ("limits", "depth", "want"),
+    [(GuidedLimits(max_depth_m=8.0), 10.0, "deeper than 8 m"),
+     (GuidedLimits(min_depth_m=3.0), 1.0, "shallower than 3 m")],
+)  # fmt: skip
+def test_guided_depth_limits(limits, depth, want):
+    items = (Home(position=p(0, 0)), limits, GuidedEnable(), Surface())
+    log = fly_guided(items, t_end_s=60.0, steer=east_at(depth))
+    t, nav, out = next((t, nav, out) for t, nav, out in log if out.reached)
+    assert out.notes[-1] == f"Guided limit reached: {want}", f"at t={t}"
+    bound = limits.max_depth_m if limits.max_depth_m is not None else limits.min_depth_m
+    assert nav.depth == pytest.approx(bound, abs=0.05), f"want ended at {bound} m got {nav.depth}"
+
+
+def test_guided_without_limits_never_ends_and_disabled_ends_at_once():
+    items = (Home(position=p(0, 0)), GuidedEnable(), Surface())
+    log = fly_guided(items, t_end_s=120.0, steer=east_at(5.0))
+    assert all(out.reference.is_external and not out.reached for _, _, out in log)
+    assert log[0][2].notes == ("Guided enabled: no limits",)
+    off = (Home(position=p(0, 0)), GuidedEnable(enable=False), Waypoint(position=p(50, 0),
+                                                                         depth=5.0))  # fmt: skip
+    out = step(start(off, nav=log[0][1], params=PARAMS), items=off, nav=log[0][1], t_s=0.0,
+               params=PARAMS)  # fmt: skip
+    assert [r.seq for r in out.reached] == [1]
+    assert out.state.current == 2
+    assert out.reference.target == p(50, 0)
+
+
+def test_guided_limit_check_order_and_strictness():
+    start_at = p(0, 0)
+    nav = NavInput(north=0.0, east=10.0, depth=5.0, heading=0.0)
+    lim = GuidedLimits(timeout_s=10.0, max_depth_m=5.0, min_depth_m=5.0, horizontal_m=10.0)
+    assert guided_limit_reached(lim, elapsed_s=10.0, nav=nav, start=start_at) == "10 s"
+    assert guided_limit_reached(lim, elapsed_s=9.9, nav=nav, start=start_at) is None, (
+        "want depth == limit and distance == limit inside (ArduSub's strict comparisons)"
+    )
+    assert guided_limit_reached(None, elapsed_s=1e9, nav=nav, start=start_at) is None
+
+
+def test_a_jump_back_onto_guided_hands_over_afresh():
+    log = fly_guided(GUIDED_MISSION, t_end_s=40.0, steer=east_at(5.0))
+    t, nav, out = log[-1]
+    back = set_current(out.state, 2, items=GUIDED_MISSION, nav=nav)
+    again = step(back, items=GUIDED_MISSION, nav=nav, t_s=t + DT_S, params=PARAMS)
+    assert again.reference.is_external
+    assert again.state.guided_start == nav.position
+    assert again.state.loiter_start_s == pytest.approx(t + DT_S), "want the timeout from now"
+
+
+def test_guided_limits_text_fits_one_statustext():
+    assert guided_limits_text(GuidedLimits(min_depth_m=2.0)) == ">= 2 m deep"
+    assert guided_limits_text(GuidedLimits(max_depth_m=30.0)) == "<= 30 m deep"
+    assert guided_limits_text(GuidedLimits()) == "no limits"
+    worst = GuidedLimits(
+        timeout_s=3600.0, min_depth_m=12.5, max_depth_m=99.5, horizontal_m=10000.0
+    )  # an hour, 10 km: longer ones are chunked
+    text = f"Guided enabled: {guided_limits_text(worst)}"
+    assert len(text) <= 50, f"want one 50-char STATUSTEXT got {len(text)}: {text!r}"

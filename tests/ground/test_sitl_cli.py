@@ -165,6 +165,29 @@ def test_coastal_survey_scenario_spawned_end_to_end(tmp_path):
     assert len(suite.findall("testcase")) == int(suite.get("tests", "-1")), "a case per result"
 
 
+@pytest.mark.slow
+def test_companion_scenario_hands_an_auto_leg_over_and_takes_it_back(tmp_path):
+    """scenarios/companion.toml: NAV_GUIDED_ENABLE, a goto in AUTO, the 120 s limit, on."""
+    proc = subprocess.run(
+        [sys.executable, "-m", "ground", "run", str(ROOT / "scenarios" / "companion.toml"),
+         "--spawn", "--no-record"],
+        capture_output=True, text=True, timeout=RUN_BOUND_S, cwd=tmp_path,
+        env={"PYTHONPATH": str(ROOT)},
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr
+    assert "companion: all 5 passed" in proc.stdout
+    seq4 = next(line for line in proc.stdout.splitlines() if "PASS waypoint 4 current" in line)
+    t_end = float(seq4.rsplit("t=", 1)[1].rstrip(" s"))
+    t_start = float(
+        next(line for line in proc.stdout.splitlines() if "PASS waypoint 1 reached" in line)
+        .rsplit("t=", 1)[1]
+        .rstrip(" s")
+    )
+    assert t_end - t_start == pytest.approx(120.0, abs=0.15), (
+        f"want the hand-over 120 s (± 0.15: telemetry at 10 Hz) got {t_end - t_start:.2f} s"
+    )
+
+
 def test_a_junit_path_that_cannot_be_written_is_refused_before_the_run(tmp_path, capsys):
     plan = tmp_path / "p.toml"
     plan.write_text('[scenario]\nname = "p"\n[[step]]\nat_s = 0\nmode = "GUIDED"\n')

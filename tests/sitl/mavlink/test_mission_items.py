@@ -13,6 +13,8 @@ from autopilot.mission_executor import (
     ChangeSpeed,
     Condition,
     Delay,
+    GuidedEnable,
+    GuidedLimits,
     Jump,
     Loiter,
     ReturnHome,
@@ -117,6 +119,13 @@ def test_do_items_and_land():
         ({"command": 177, "param1": 2.0, "param2": math.inf}, mavlink.MAV_MISSION_INVALID_PARAM2),
         ({"command": 179, "param1": 2.0}, mavlink.MAV_MISSION_INVALID_PARAM1),
         ({"command": 179, "frame": 2}, mavlink.MAV_MISSION_UNSUPPORTED_FRAME),
+        ({"command": 92, "param1": -1.0}, mavlink.MAV_MISSION_INVALID_PARAM1),
+        ({"command": 92, "param1": math.nan}, mavlink.MAV_MISSION_INVALID_PARAM1),
+        ({"command": 222, "param1": -5.0}, mavlink.MAV_MISSION_INVALID_PARAM1),
+        ({"command": 222, "param2": 5.0}, mavlink.MAV_MISSION_INVALID_PARAM2),
+        ({"command": 222, "param2": -5.0, "param3": -10.0}, mavlink.MAV_MISSION_INVALID_PARAM2),
+        ({"command": 222, "param3": math.nan}, mavlink.MAV_MISSION_INVALID_PARAM3),
+        ({"command": 222, "param4": -1.0}, mavlink.MAV_MISSION_INVALID_PARAM4),
         ({"command": 183}, mavlink.MAV_MISSION_UNSUPPORTED),
         ({"command": 201}, mavlink.MAV_MISSION_UNSUPPORTED),
         ({"mission_type": 1}, mavlink.MAV_MISSION_UNSUPPORTED),
@@ -149,6 +158,10 @@ def test_new_commands_are_accepted_as_planners_send_them():
         wp(seq=3, command=177, frame=2, x=0, y=0, z=0.0, param1=1.0, param2=-1.0),
         wp(command=179, frame=2, x=0, y=0, z=0.0, param1=1.0),
         wp(command=179, frame=0, param1=0.0),
+        wp(command=92, frame=2, x=0, y=0, z=0.0, param1=1.0),  # QGC: MAV_FRAME_MISSION, no place
+        wp(command=92, frame=3, param1=0.0),
+        wp(command=222, frame=2, x=0, y=0, z=0.0, param1=60, param2=-30, param3=-2, param4=50),
+        wp(command=222, frame=2, x=0, y=0, z=0.0),
     ):  # fmt: skip
         validate(item, **LIMITS)
 
@@ -168,6 +181,12 @@ def test_new_commands_to_typed_items():
     assert typed(command=177, frame=2, param1=2.0, param2=-1.0) == Jump(target=2, repeat=-1)
     assert typed(command=179, param1=1.0) == SetHome(), "param1 1: where the vehicle is"
     assert typed(command=179, frame=2, x=0, y=0, z=0.0) == SetHome(), "no location: here"
+    assert typed(command=92, frame=2, param1=1.0) == GuidedEnable()
+    assert typed(command=92, frame=2, param1=0.0) == GuidedEnable(enable=False)
+    assert typed(command=222, frame=2, param1=60.0, param2=-30.0, param3=-2.0,
+                 param4=50.0) == GuidedLimits(timeout_s=60.0, max_depth_m=30.0, min_depth_m=2.0,
+                                              horizontal_m=50.0), "alt = -depth"  # fmt: skip
+    assert typed(command=222, frame=2) == GuidedLimits(), "0: no such limit (ArduSub)"
     at = typed(command=179, frame=0, param1=0.0)
     assert isinstance(at, SetHome)
     assert at.location is not None

@@ -6,9 +6,11 @@ AUTO entry, references, events, jumps, home.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any
 
 import pytest
+from pymavlink import mavwp
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from autopilot.guidance import Point
@@ -298,3 +300,115 @@ def test_jump_beyond_the_mission_is_refused_at_upload(h):
     h.take()
     assert upload(h, items) == mavlink.MAV_MISSION_INVALID_PARAM1
     assert h.sim.missions.wire_items(0)[1:] == (), "want the previous (empty) mission kept"
+
+
+GUIDED_LIMITS = {"frame": 2, "command": 222, "param1": 40.0}
+GUIDED_ON = {"frame": 2, "command": 92, "param1": 1.0}
+POSITION_ONLY = 0x0DF8  # SET_POSITION_TARGET type_mask: x/y/z used, the rest ignored
+
+
+def companion_goto(h: Harness, north: float, east: float, depth: float) -> None:
+    """What a companion computer sends in GUIDED: SET_POSITION_TARGET_GLOBAL_INT, a place."""
+    t = wp(north, east, depth=depth)
+    h.feed(mavlink.MAVLink_set_position_target_global_int_message(
+        0, 1, 1, 6, POSITION_ONLY, t["x"], t["y"], -depth, 0, 0, 0, 0, 0, 0, 0, 0))  # fmt: skip
+
+
+def test_nav_guided_enable_hands_auto_to_a_companion_until_its_limit(h):
+    start(h, [GUIDED_LIMITS, GUIDED_ON, wp(30, 0), LAND])
+    msgs = run(h, 1.0, keep=("STATUSTEXT", "MISSION_CURRENT", "HEARTBEAT"))
+    assert "Guided enabled: 40 s" in texts(msgs)
+    sim = h.core
+    assert (sim.mode.value, sim.logic.nav_guided, sim.logic.in_guided) == (AUTO, True, True)
+    cur = [m for m in msgs if m.get_type() == "MISSION_CURRENT"][-1]
+    assert (cur.seq, cur.mission_state) == (2, mavlink.MISSION_STATE_ACTIVE)
+    companion_goto(h, -20.0, 40.0, 3.0)
+    msgs = run(h, 20.0, keep=("STATUSTEXT", "POSITION_TARGET_GLOBAL_INT", "HEARTBEAT"))
+    assert not [m for m in texts(msgs) if "ignored" in m], texts(msgs)
+    assert sim.guided.is_active, "want the companion's goto flown"
+    assert sim.mode.value == AUTO, "want it flown in AUTO"
+    assert {m.custom_mode for m in msgs if m.get_type() == "HEARTBEAT"} == {AUTO}
+    pt = [m for m in msgs if m.get_type() == "POSITION_TARGET_GLOBAL_INT"][-1]
+    want = wp(-20.0, 40.0)
+    assert abs(pt.lat_int - want["x"]) <= E7_TOL, "want the companion's target echoed"
+    assert abs(pt.lon_int - want["y"]) <= E7_TOL, "want the companion's target echoed"
+    assert pt.alt == pytest.approx(-3.0)
+    assert sim.s[7] > 5.0, f"want it heading east for the target got east {sim.s[7]:.1f} m"
+    msgs = run(h, 25.0, keep=("MISSION_ITEM_REACHED", "STATUSTEXT"))
+    assert [m.seq for m in msgs if m.get_type() == "MISSION_ITEM_REACHED"][:1] == [2]
+    assert "Guided limit reached: 40 s" in texts(msgs)
+    assert not sim.logic.nav_guided, "want the mission back in charge"
+    assert not sim.guided.is_active, "want the companion's goto ended"
+    assert sim.auto.state.current == 3
+    target = sim.auto.reference.target
+    assert (target.north, target.east) == (pytest.approx(30.0, abs=0.01), pytest.approx(0.0))
+    companion_goto(h, -20.0, 40.0, 3.0)
+    h.run(0.1)
+    assert any("ignored in AUTO" in m for m in texts(h.take())), "want AUTO's refusal again"
+
+
+def test_nav_guided_takes_a_reposition_without_a_mode_change_and_a_jump_ends_it(h):
+    start(h, [GUIDED_ON, wp(30, 0), LAND])
+    run(h, 1.0)
+    t = wp(40.0, 40.0)
+    ack = h.command(192, -1, 0, 0, 0, t["x"] * 1e-7, t["y"] * 1e-7, -4.0)  # no CHANGE_MODE flag
+    assert ack.result == ACCEPTED, "want DO_REPOSITION taken in AUTO handed over"
+    assert h.core.guided.is_active
+    assert h.core.mode.value == AUTO
+    mission_speed = h.core.auto.state.speed_m_s
+    assert h.command(178, 1, 1.0).result == ACCEPTED
+    assert h.core.auto.state.speed_m_s == mission_speed, "want the goto's speed, not the mission's"
+    run(h, 5.0)
+    assert h.core.logic.nav_guided, "want no limit: still handed over"
+    h.feed(mavlink.MAVLink_mission_set_current_message(1, 1, 2))
+    run(h, 0.2)
+    assert not (h.core.logic.nav_guided)
+    assert not (h.core.guided.is_active)
+    assert h.core.auto.state.current == 2
+    assert h.command(192, -1, 0, 0, 0, t["x"] * 1e-7, t["y"] * 1e-7, -4.0).result == DENIED
+
+
+COMPANION_PLAN = Path(__file__).resolve().parents[3] / "ground" / "data" / "companion.waypoints"
+
+
+def plan_items(path: Path) -> list[dict[str, Any]]:
+    """A WPL file's items 1..n about this harness's home (its places kept north/east of home)."""
+    loader = mavwp.MAVWPLoader()
+    loader.load(str(path))
+    home = loader.wp(0)
+    at = GeoPoint(lat_deg=home.x, lon_deg=home.y)
+    items = []
+    for i in range(1, loader.count()):
+        w = loader.wp(i)
+        item = {"frame": w.frame, "command": w.command, "param1": w.param1,
+                "param2": w.param2, "param3": w.param3, "param4": w.param4, "z": w.z}  # fmt: skip
+        if w.x or w.y:
+            p = ned_of(w.x, w.y, origin=at)
+            item |= {k: v for k, v in wp(p.north, p.east, depth=-w.z).items() if k in "xy"}
+        items.append(item)
+    return items
+
+
+def test_the_documented_companion_mission_flies_as_docs_missions_says(h):
+    """ground/data/companion.waypoints (docs/missions.md): wp 1, 120 s handed over, wp 4."""
+    start(h, plan_items(COMPANION_PLAN))
+    msgs = run(h, 150.0, keep=("MISSION_ITEM_REACHED", "STATUSTEXT"))
+    assert texts(msgs)[:2] == [
+        "Reached command #1",
+        "Guided enabled: 120 s, 2..30 m deep, 200 m",
+    ]
+    t0 = h.core.auto.state.loiter_start_s
+    assert t0 is not None, "want the hand-over begun"
+    companion_goto(h, 150.0, 60.0, 6.0)  # 60 m east of where it began, shallower
+    msgs = run(h, t0 + 119.0 - h.core.t, keep=("MISSION_ITEM_REACHED",))
+    assert msgs == [], "want it still handed over 119 s in"
+    depth = h.core.s[8]
+    assert abs(depth - 6.0) < 0.3, (
+        f"want the companion's 6 m (± 0.3) got {depth:.2f} at t={h.core.t}"
+    )
+    msgs = run(h, 6.0, keep=("MISSION_ITEM_REACHED", "STATUSTEXT"))
+    reached = [m for m in msgs if m.get_type() == "MISSION_ITEM_REACHED"]
+    assert [m.seq for m in reached][:1] == [2], f"want the hand-over reached got {texts(msgs)}"
+    assert "Guided limit reached: 120 s" in texts(msgs)
+    msgs = run(h, 200.0, keep=("MISSION_ITEM_REACHED",))
+    assert [m.seq for m in msgs] == [4, 5], "want waypoint 4, then the surface"
