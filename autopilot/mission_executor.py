@@ -332,7 +332,7 @@ def _item_step(
     if isinstance(item, Condition):
         return _condition(state, items=items, nav=nav, t_s=t_s, params=params)
     if isinstance(item, GuidedEnable):
-        return _guided(state, item, items=items, nav=nav, t_s=t_s)
+        return _guided(state, item, nav=nav, t_s=t_s)
     new_home = None
     if isinstance(item, ChangeSpeed):
         speed = state.speed_m_s if item.speed_m_s is None else item.speed_m_s
@@ -435,16 +435,13 @@ def _delay(
                         notes=notes)  # fmt: skip
 
 
-def _guided(
-    state: ExecutorState, item: GuidedEnable, *, items: Sequence[MissionItem], nav: NavInput,
-    t_s: float,
-) -> ExecutorStep:  # fmt: skip
+def _guided(state: ExecutorState, item: GuidedEnable, *, nav: NavInput, t_s: float) -> ExecutorStep:
     """NAV_GUIDED_ENABLE: an external controller steers until a limit is reached.
 
     At the hand-over the loops hold the heading, depth and speed of that moment
-    (``MissionReference.is_external``); the limits are the last DO_GUIDED_LIMITS', or the
-    one after this item before the next navigation item (ArduPilot starts it with this item).
-    Reached at once without ``enable``.
+    (``MissionReference.is_external``); the limits are the last DO_GUIDED_LIMITS' flown
+    before it (one after it runs once it is done, as every do-item after a navigation item in
+    ArduPilot's mission library). Reached at once without ``enable``.
     """
     seq = state.current
     notes: tuple[str, ...] = ()
@@ -454,12 +451,9 @@ def _guided(
     begun, start = state.loiter_start_s, state.guided_start
     if begun is None or start is None:
         begun, start = t_s, nav.position
-        after = (i for i in items[seq + 1 : _next_nav(items, seq + 1)]
-                 if isinstance(i, GuidedLimits))  # fmt: skip
-        limits = next(reversed(list(after)), state.guided_limits)
-        state = replace(state, loiter_start_s=begun, guided_start=start, guided_limits=limits,
+        state = replace(state, loiter_start_s=begun, guided_start=start,
                         hold_heading=nav.heading, hold_depth=nav.depth)  # fmt: skip
-        notes = (f"Guided enabled: {guided_limits_text(limits)}",)
+        notes = (f"Guided enabled: {guided_limits_text(state.guided_limits)}",)
     ref = MissionReference(heading=state.hold_heading, depth=state.hold_depth,
                            speed=state.speed_m_s, is_external=True)  # fmt: skip
     why = guided_limit_reached(state.guided_limits, elapsed_s=t_s - begun, nav=nav, start=start)

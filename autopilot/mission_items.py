@@ -37,9 +37,9 @@ Item semantics (a torpedo cannot hover):
   hand-over, a depth beyond ``max_depth_m`` or above ``min_depth_m``, a horizontal distance
   from where it began beyond ``horizontal_m``; without limits until a GCS moves the mission on.
   Without ``enable`` it completes at once.
-* ``GuidedLimits`` (DO_GUIDED_LIMITS): the limits of the next hand-over (None: no such limit).
-  As ArduPilot's mission library starts the do-items after a navigation item with it, limits
-  placed just after a ``GuidedEnable`` (before the next navigation item) apply to it too.
+* ``GuidedLimits`` (DO_GUIDED_LIMITS): the limits of the hand-overs after it (None: no such
+  limit). Like every do-item it runs once the navigation item before it is done (ArduPilot's
+  mission library), so the limits of a ``GuidedEnable`` go before it.
 
 A mission that runs out of items without ``Surface`` also surfaces (the safe end for an AUV).
 When complete the speed reference is zero once at the surface.

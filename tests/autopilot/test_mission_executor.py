@@ -540,14 +540,17 @@ def test_guided_hands_over_holding_then_ends_at_its_timeout_and_the_mission_goes
     assert done.reference.target == p(100, 0)
 
 
-def test_guided_limits_after_the_item_apply_to_it_as_ardupilot_starts_them():
-    items = (Home(position=p(0, 0)), GuidedEnable(), GuidedLimits(horizontal_m=20.0),
-             Waypoint(position=p(100, 0), depth=5.0))  # fmt: skip
+def test_guided_horizontal_limit_and_limits_after_an_item_are_for_the_next_hand_over():
+    """As ArduPilot's mission library: a do-item after a navigation item runs once it is done."""
+    items = (Home(position=p(0, 0)), GuidedLimits(horizontal_m=20.0), GuidedEnable(),
+             GuidedLimits(timeout_s=5.0), GuidedEnable(), Surface())  # fmt: skip
     log = fly_guided(items, t_end_s=60.0, steer=east_at(5.0))
-    t_done, nav = next((t, nav) for t, nav, out in log if any(r.seq == 1 for r in out.reached))
+    t_done, nav = next((t, nav) for t, nav, out in log if any(r.seq == 2 for r in out.reached))
     away = math.hypot(nav.north, nav.east)
     assert 20.0 < away <= 20.0 + 1.0 * DT_S, f"want just beyond 20 m got {away:.3f} at t={t_done}"
-    assert log[0][2].notes == ("Guided enabled: 20 m",)
+    assert log[0][2].notes == ("Guided enabled: 20 m",), "want the 5 s not applied to it"
+    t_next = next(t for t, _, out in log if any(r.seq == 4 for r in out.reached))
+    assert 5.0 - 1e-9 <= t_next - t_done <= 5.0 + DT_S, "want the second one's 5 s (ticks)"
 
 
 @pytest.mark.parametrize(

@@ -408,7 +408,7 @@ def test_the_documented_companion_mission_flies_as_docs_missions_says(h):
     )
     msgs = run(h, 6.0, keep=("MISSION_ITEM_REACHED", "STATUSTEXT"))
     reached = [m for m in msgs if m.get_type() == "MISSION_ITEM_REACHED"]
-    assert [m.seq for m in reached][:1] == [2], f"want the hand-over reached got {texts(msgs)}"
+    assert [m.seq for m in reached][:1] == [3], f"want the hand-over reached got {texts(msgs)}"
     assert "Guided limit reached: 120 s" in texts(msgs)
     msgs = run(h, 200.0, keep=("MISSION_ITEM_REACHED",))
     assert [m.seq for m in msgs] == [4, 5], "want waypoint 4, then the surface"
