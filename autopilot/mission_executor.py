@@ -307,6 +307,7 @@ def step(
             nxt = replace(nxt, gate=None)
         if nxt.current == state.current and not nxt.is_complete:
             if nxt.gate is not None and _gate_opens(nxt, items, out.reference, t_s):
+                reached.append(Reached(seq=nxt.gate))  # the condition is met (verified)
                 state = replace(nxt, current=nxt.gate + 1, gate=None)  # the waiting items now
                 continue
             return result(nxt, out.reference)
@@ -350,9 +351,12 @@ def _item_step(
         new_home = item.location if item.location is not None else nav.position
     elif isinstance(item, GuidedLimits):
         state = replace(state, guided_limits=item)
-    # Home and immediate do-items complete at once; ``step`` then runs the next item.
+    # Home and immediate do-items complete at once (a do-item is reached, as ArduSub reports
+    # every command its mission verifies); ``step`` then runs the next item.
+    verified: tuple[Reached, ...] = () if isinstance(item, Home) else (Reached(seq=state.current),)
     nxt = replace(state, current=state.current + 1, hold_heading=nav.heading)
-    return ExecutorStep(state=nxt, reference=_finished(nxt, nav, params), home=new_home)
+    return ExecutorStep(state=nxt, reference=_finished(nxt, nav, params), reached=verified,
+                        home=new_home)  # fmt: skip
 
 
 def _holding(state: ExecutorState) -> MissionReference:
@@ -635,15 +639,11 @@ def _heading(
         target = ssa(nav.heading + offset) if item.is_relative else ssa(item.heading)
         state = replace(state, heading_target=target)
     ref = MissionReference(heading=target, depth=state.hold_depth, speed=state.speed_m_s)
-    if abs(ssa(nav.heading - target)) <= params.heading_tolerance_rad:
-        state = replace(
-            state,
-            current=state.current + 1,
-            leg_start=nav.position,
-            heading_target=None,
-            hold_heading=target,
-        )
-    return ExecutorStep(state=state, reference=ref)
+    if abs(ssa(nav.heading - target)) > params.heading_tolerance_rad:
+        return ExecutorStep(state=state, reference=ref)
+    nxt = replace(state, current=state.current + 1, leg_start=nav.position, heading_target=None,
+                  hold_heading=target)  # fmt: skip
+    return ExecutorStep(state=nxt, reference=ref, reached=(Reached(seq=state.current),))
 
 
 def _finished(state: ExecutorState, nav: NavInput, params: ExecutorParams) -> MissionReference:

@@ -15,8 +15,10 @@ Behaviour (ArduSub conventions where they exist):
   item 1 on the next entry, as ArduPilot's ``AP_Mission::resume`` does.
 * The executor runs at 10 Hz (every ``EXECUTOR_PERIOD_S`` of simulated time, phase-locked to
   k = 0) and at once on entry, on a jump and on a new mission, so runs stay deterministic.
-* Each reached item: an ``ItemReached`` event and the notice "Reached command #N"; a waypoint
-  passed outside its acceptance radius is "Missed waypoint #N by X m" (WARNING) instead. A
+* Each reached item: an ``ItemReached`` event (MISSION_ITEM_REACHED: do-items and conditions
+  too, as ArduSub reports every command its mission verifies) and, for a navigation item, the
+  notice "Reached command #N"; a waypoint passed outside its acceptance radius is "Missed
+  waypoint #N by X m" (WARNING) instead. A
   ``MissionCurrent`` event whenever the current item or the mission's state changes. What the
   executor says of an item begun ("Delaying 30 s") is a notice too; a DO_SET_HOME moves home
   through ``set_home`` (the core's, which says so).
@@ -212,6 +214,8 @@ class AutoRunner:
                       params=self._params)  # fmt: skip
         for r in out.reached:
             self._emit(ItemReached(t=t, seq=r.seq, miss_m=r.miss_m))
+            if not isinstance(mission.items[r.seq], mx.NAV_ITEMS):
+                continue  # a do-item or a condition: no text (ArduSub's are the nav items')
             if r.is_missed:
                 text, sev = f"Missed waypoint #{r.seq} by {r.miss_m:.1f} m", Severity.WARNING
             else:

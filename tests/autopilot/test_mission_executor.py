@@ -99,8 +99,9 @@ def run(items, *, t_end_s: float, nav: NavInput | None = None, steer=None):
 def test_survey_items_reached_in_order_and_surfaces():
     log = run(SURVEY, t_end_s=400.0)
     events = [(t, nav, r) for t, nav, out in log for r in out.reached]
-    assert [r.seq for _, _, r in events] == [2, 3, 4, 5, 6, 7]
-    for t, nav, r in events[:-1]:
+    assert [r.seq for _, _, r in events] == [1, 2, 3, 4, 5, 6, 7], "the speed item (1) too"
+    assert events[0][0] == 0.0, "want the do-item reached as the mission starts"
+    for t, nav, r in events[1:-1]:
         wp = SURVEY[r.seq]
         d = math.hypot(nav.north - wp.position.north, nav.east - wp.position.east)
         assert not r.is_missed, f"wp {r.seq} missed by {r.miss_m} m at t={t}"
@@ -465,8 +466,7 @@ def survey_flight():
 
 def test_closed_loop_survey_reaches_every_waypoint_in_order(survey_flight):
     items, _, events, ex = survey_flight
-    nav_seqs = [i for i, it in enumerate(items) if isinstance(it, (Waypoint, Surface))]
-    assert [r.seq for _, _, r in events] == nav_seqs
+    assert [r.seq for _, _, r in events] == list(range(1, len(items))), "every item, in order"
     for _t, nav, r in events:
         it = items[r.seq]
         if isinstance(it, Waypoint):
@@ -561,7 +561,8 @@ def test_guided_horizontal_limit_and_limits_after_an_item_are_for_the_next_hand_
 def test_guided_depth_limits(limits, depth, want):
     items = (Home(position=p(0, 0)), limits, GuidedEnable(), Surface())
     log = fly_guided(items, t_end_s=60.0, steer=east_at(depth))
-    t, nav, out = next((t, nav, out) for t, nav, out in log if out.reached)
+    t, nav, out = next((t, nav, out) for t, nav, out in log
+                       if any(r.seq == 2 for r in out.reached))  # fmt: skip
     assert out.notes[-1] == f"Guided limit reached: {want}", f"at t={t}"
     bound = limits.max_depth_m if limits.max_depth_m is not None else limits.min_depth_m
     assert nav.depth == pytest.approx(bound, abs=0.05), f"want ended at {bound} m got {nav.depth}"

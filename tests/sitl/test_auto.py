@@ -60,6 +60,7 @@ class Flight:
 
     fixes: list[Fix] = field(default_factory=list)
     reached: list[tuple[int, Fix]] = field(default_factory=list)  # seq, last fix before it
+    do_items: list[int] = field(default_factory=list)  # the do-items reached
     xtrack: list[tuple[float, int, float]] = field(default_factory=list)  # t, current seq, m
     speeds: list[tuple[float, float]] = field(default_factory=list)  # t, VFR_HUD airspeed
     current: int = 0
@@ -241,7 +242,8 @@ def sub() -> Iterator[Client]:
 
 def fly(v: Client) -> Flight:
     """Upload the survey, arm, AUTO; record until the mission is complete at the surface."""
-    ack = upload(v, [item_int(wp) for wp in survey_items()])
+    wps = survey_items()
+    ack = upload(v, [item_int(wp) for wp in wps])
     assert ack.type == ML.MAV_MISSION_ACCEPTED, f"want MISSION_ACK ACCEPTED got {ack.type}"
     assert v.arm() == ML.MAV_RESULT_ACCEPTED
     assert v.set_mode(3) == ML.MAV_RESULT_ACCEPTED, f"AUTO refused: {v.texts[-3:]}"
@@ -253,7 +255,10 @@ def fly(v: Client) -> Flight:
             fix = Fix(v.t, *to_ned(msg.lat, msg.lon), -msg.relative_alt / 1000.0)
             f.fixes.append(fix)
         elif kind == "MISSION_ITEM_REACHED":
-            assert fix is not None
+            if wps[msg.seq].command == ML.MAV_CMD_DO_CHANGE_SPEED:
+                f.do_items.append(msg.seq)  # reached as AUTO starts, as ArduSub reports it
+                continue
+            assert fix is not None, f"want a fix before waypoint {msg.seq} was reached"
             f.reached.append((msg.seq, fix))
             f.current = msg.seq + 1
         elif kind == "NAV_CONTROLLER_OUTPUT":
@@ -280,6 +285,7 @@ def test_survey_flown_in_auto(sub):
     wps = survey_items()
     f = fly(sub)
     seqs = [seq for seq, _ in f.reached]
+    assert f.do_items == [1], f"want the speed item reached too got {f.do_items}"
     assert seqs == [2, 3, 4, 5, 6, 7], f"want MISSION_ITEM_REACHED 2..7 in order got {seqs}"
     for seq, fix in f.reached[:-1]:
         n, e = to_ned(wps[seq].x * 1e7, wps[seq].y * 1e7)

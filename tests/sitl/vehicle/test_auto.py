@@ -253,7 +253,8 @@ def test_set_home_delay_and_return_to_launch(h):
     start(h, items)
     msgs = run(h, 200.0, keep=("MISSION_ITEM_REACHED", "STATUSTEXT", "HOME_POSITION",
                                "GLOBAL_POSITION_INT"))  # fmt: skip
-    assert [m.seq for m in msgs if m.get_type() == "MISSION_ITEM_REACHED"] == [1, 3, 4, 5]
+    reached = [m.seq for m in msgs if m.get_type() == "MISSION_ITEM_REACHED"]
+    assert reached == [1, 2, 3, 4, 5], "the DO_SET_HOME (2) too, as ArduSub reports it"
     said = texts(msgs)
     assert said[0] == "Reached command #1"
     assert said[1].startswith("Home set to "), f"want home set after #1, got {said}"
