@@ -144,7 +144,8 @@ class ExecutorState:
     whose items wait while navigation item ``gate_nav`` is flown, since ``gate_start_s``;
     ``delay_center`` the circle of a delay in progress (it began at ``loiter_start_s``);
     ``guided_start`` where a hand-over to an external controller began (at ``loiter_start_s``),
-    ``guided_limits`` the limits of the last DO_GUIDED_LIMITS (None: none yet).
+    ``guided_limits`` the limits of the last DO_GUIDED_LIMITS (None: none yet);
+    ``announced`` the navigation item whose start was said ("Mission: 2 WP"; 0: none yet).
     """
 
     current: int
@@ -167,6 +168,7 @@ class ExecutorState:
     delay_center: Point | None = None
     guided_start: Point | None = None
     guided_limits: GuidedLimits | None = None
+    announced: int = 0
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -207,7 +209,9 @@ class ExecutorStep:
     """Result of ``step``: the next state, the references and the items reached (in order).
 
     ``home``: where a DO_SET_HOME of this step puts home (NED, m), None without one; ``notes``:
-    what the vehicle says of the items begun (a delay's length, as ArduSub says it).
+    what the vehicle says of the items (each item begun, "Mission: 3 WP", as ArduPilot's
+    mission library says it, a delay's length...); ``said``: the notes and the items reached
+    in the order they happened (how a vehicle reports them).
     """
 
     state: ExecutorState
@@ -215,6 +219,7 @@ class ExecutorStep:
     reached: tuple[Reached, ...] = ()
     home: Point | None = None
     notes: tuple[str, ...] = ()
+    said: tuple[Reached | str, ...] = ()
 
 
 def start(
@@ -249,6 +254,7 @@ def set_current(
         gate=None,
         delay_center=None,
         guided_start=None,
+        announced=0,
     )
 
 
@@ -272,14 +278,16 @@ def step(
     Returns:
         The next state, the references and the items reached in this step (in order).
     """
-    reached: list[Reached] = []
+    said: list[Reached | str] = []
     home: Point | None = None
-    notes: list[str] = []
     taken: set[int] = set()  # the jumps taken in this step
 
     def result(state: ExecutorState, reference: MissionReference) -> ExecutorStep:
-        return ExecutorStep(state=replace(state, t_prev_s=t_s), reference=reference,
-                            reached=tuple(reached), home=home, notes=tuple(notes))  # fmt: skip
+        return ExecutorStep(
+            state=replace(state, t_prev_s=t_s), reference=reference,
+            reached=tuple(r for r in said if isinstance(r, Reached)), home=home,
+            notes=tuple(r for r in said if isinstance(r, str)), said=tuple(said),
+        )  # fmt: skip
 
     # Each pass completes at most one item, takes a jump (each once a step) or opens a gate
     # (its items and navigation item then run again): bounded. A walk that has not settled
@@ -296,18 +304,26 @@ def step(
             if state.current in taken:  # round a loop with nothing flown: on at the next step
                 return result(state, _holding(state))
             taken.add(state.current)
+            seq, runs = state.current, dict(state.jumps).get(state.current, 0)
             state = _jump(state, item)
+            runs_now = dict(state.jumps).get(seq, 0)
+            if runs_now > runs and item.repeat >= 0:  # taken: ArduPilot counts it aloud
+                said.append(f"Mission: {seq} Jump {runs_now}/{item.repeat}")
             continue
+        if state.announced != state.current:  # the item begins: said once
+            said.append(f"Mission: {state.current} {command_type(item)}")
+            if isinstance(item, LASTING_ITEMS):  # the others are done at once
+                state = replace(state, announced=state.current)
         out = _item_step(state, item, items=items, nav=nav, t_s=t_s, params=params)
-        reached.extend(out.reached)
-        notes.extend(out.notes)
+        said.extend(out.notes)
+        said.extend(out.reached)
         home = out.home if out.home is not None else home
         nxt = out.state
         if nxt.gate is not None and nxt.current != nxt.gate_nav:  # its navigation item is over
             nxt = replace(nxt, gate=None)
         if nxt.current == state.current and not nxt.is_complete:
             if nxt.gate is not None and _gate_opens(nxt, items, out.reference, t_s):
-                reached.append(Reached(seq=nxt.gate))  # the condition is met (verified)
+                said.append(Reached(seq=nxt.gate))  # the condition is met (verified)
                 state = replace(nxt, current=nxt.gate + 1, gate=None)  # the waiting items now
                 continue
             return result(nxt, out.reference)
@@ -359,6 +375,30 @@ def _item_step(
                         home=new_home)  # fmt: skip
 
 
+#: The items that stay current over executor steps (said once when they begin; a do-item is
+#: done in the step it begins, so one a gate releases is said then).
+LASTING_ITEMS = (*NAV_ITEMS, ChangeHeading)
+
+
+def command_type(item: MissionItem) -> str:
+    """An item's name as ArduPilot's mission library says it (``Mission_Command::type``)."""
+    if isinstance(item, Waypoint):
+        return "SplineWP" if item.is_spline else "WP"
+    if isinstance(item, Loiter):
+        return ("LoitTurns" if item.turns is not None
+                else "LoitTime" if item.duration_s is not None else "LoitUnlim")  # fmt: skip
+    if isinstance(item, Condition):
+        return "CondDelay" if item.seconds is not None else "CondDist"
+    return _TYPE_NAMES[type(item)]
+
+
+_TYPE_NAMES: dict[type, str] = {
+    ReturnHome: "RTL", Surface: "Land", Delay: "Delay", GuidedEnable: "GuidedEnable",
+    ChangeSpeed: "ChangeSpeed", SetHome: "SetHome", GuidedLimits: "GuidedLimits",
+    ChangeHeading: "CondYaw", Jump: "Jump", Home: "WP",
+}  # fmt: skip
+
+
 def _holding(state: ExecutorState) -> MissionReference:
     """Hold the depth, heading and speed (nothing to fly in this step)."""
     return MissionReference(heading=state.hold_heading, depth=state.hold_depth,
@@ -375,7 +415,7 @@ def _jump(state: ExecutorState, item: Jump) -> ExecutorState:
     counts[seq] = done + 1
     return replace(state, current=item.target, jumps=tuple(sorted(counts.items())),
                    gate=None, loiter_start_s=None, delay_center=None, guided_start=None,
-                   heading_target=None)  # fmt: skip
+                   heading_target=None, announced=0)  # fmt: skip
 
 
 def _next_nav(items: Sequence[MissionItem], start: int) -> int:

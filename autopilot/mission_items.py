@@ -61,11 +61,15 @@ class Home:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Waypoint:
-    """NAV_WAYPOINT: ``depth`` in m (positive down); ``acceptance_m`` None = default radius."""
+    """NAV_WAYPOINT: ``depth`` in m (positive down); ``acceptance_m`` None = default radius.
+
+    ``is_spline``: a NAV_SPLINE_WAYPOINT, flown as the same straight leg (only its name differs).
+    """
 
     position: Point
     depth: float
     acceptance_m: float | None = None
+    is_spline: bool = False
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

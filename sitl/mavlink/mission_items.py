@@ -360,7 +360,7 @@ def to_typed(item: WireItem, *, home: Home, origin: Home) -> MissionItem:
     if cmd == mavlink.MAV_CMD_NAV_WAYPOINT:
         return Waypoint(position=position, depth=depth, acceptance_m=item.param2 or None)
     if cmd == mavlink.MAV_CMD_NAV_SPLINE_WAYPOINT:
-        return Waypoint(position=position, depth=depth)
+        return Waypoint(position=position, depth=depth, is_spline=True)
     turns = item.param1 if cmd == mavlink.MAV_CMD_NAV_LOITER_TURNS else None
     duration = item.param1 if cmd == mavlink.MAV_CMD_NAV_LOITER_TIME else None
     return Loiter(

@@ -212,19 +212,25 @@ class AutoRunner:
         assert state is not None
         out = mx.step(state, items=mission.items, nav=mx.nav_from_state(s), t_s=t,
                       params=self._params)  # fmt: skip
-        for r in out.reached:
+        home = out.home  # moved when its DO_SET_HOME is done, in the order of the step
+        for r in out.said:  # in the order they happened
+            if isinstance(r, str):
+                self._emit(Notice(t=t, text=r))
+                continue
             self._emit(ItemReached(t=t, seq=r.seq, miss_m=r.miss_m))
-            if not isinstance(mission.items[r.seq], mx.NAV_ITEMS):
+            item = mission.items[r.seq]
+            if isinstance(item, mx.SetHome) and home is not None:
+                self._move_home(home)
+                home = None
+            if not isinstance(item, mx.NAV_ITEMS):
                 continue  # a do-item or a condition: no text (ArduSub's are the nav items')
             if r.is_missed:
                 text, sev = f"Missed waypoint #{r.seq} by {r.miss_m:.1f} m", Severity.WARNING
             else:
                 text, sev = f"Reached command #{r.seq}", Severity.INFO
             self._emit(Notice(t=t, text=text, severity=sev))
-        if out.home is not None and self._set_home is not None:
-            self._set_home(out.home)
-        for note in out.notes:
-            self._emit(Notice(t=t, text=note))
+        if home is not None:
+            self._move_home(home)
         self.state, self.reference = out.state, out.reference
         ref, logic = out.reference, self._logic
         if not (ref.is_external and logic.nav_guided):  # an external controller steers
@@ -235,6 +241,10 @@ class AutoRunner:
             self._emit(Notice(t=t, text="Mission complete: holding at the surface"))
             self._emit(MissionCurrent(t=t, seq=mission.current_seq))
         self._set_current(out.state.current, t)
+
+    def _move_home(self, where: Point) -> None:
+        if self._set_home is not None:
+            self._set_home(where)
 
     def _set_current(self, seq: int, t: float) -> None:
         mission = self._mission

@@ -21,10 +21,12 @@ from autopilot.mission_executor import (
     Jump,
     Loiter,
     NavInput,
+    Reached,
     ReturnHome,
     SetHome,
     Surface,
     Waypoint,
+    command_type,
     guided_limit_reached,
     guided_limits_text,
     nav_from_state,
@@ -256,8 +258,10 @@ def test_delay_circles_where_it_began_for_its_time():
              Waypoint(position=p(60, 200), depth=5.0))  # fmt: skip
     log = run(items, t_end_s=300.0, nav=NavInput(north=0.0, east=0.0, depth=5.0, heading=0.0))
     t1, at = next((t, nav) for t, nav, out in log if any(r.seq == 1 for r in out.reached))
-    notes = [(t, n) for t, _, out in log for n in out.notes]
+    notes = [(t, n) for t, _, out in log for n in out.notes if not n.startswith("Mission: ")]
     assert notes == [(t1, "Delaying 40 s")], "want one note when the delay begins"
+    begun = next(out.notes for t, _, out in log if t == t1)
+    assert begun == ("Mission: 2 Delay", "Delaying 40 s"), "want it said after its start"
     t2 = next(t for t, _, out in log if any(r.seq == 2 for r in out.reached))
     assert t2 - t1 == pytest.approx(40.0 + DT_S, abs=1e-6), "want done the tick after 40 s"
     centre = log[next(i for i, (t, _, _) in enumerate(log) if t == t1)][2].state.delay_center
@@ -526,11 +530,14 @@ def test_guided_hands_over_holding_then_ends_at_its_timeout_and_the_mission_goes
     first = log[0][2]
     assert first.reference.is_external, "want the hand-over at once (the limits come first)"
     assert (first.reference.heading, first.reference.depth) == (0.0, 5.0), "want it holding"
-    assert first.notes == ("Guided enabled: 30 s",)
+    assert first.notes == ("Mission: 1 GuidedLimits", "Mission: 2 GuidedEnable",
+                           "Guided enabled: 30 s")  # fmt: skip
     t_done = next(t for t, _, out in log if any(r.seq == 2 for r in out.reached))
     assert t_done == pytest.approx(30.0, abs=1e-9), f"want reached at 30 s got t={t_done}"
     done = next(out for t, _, out in log if t == t_done)
-    assert done.notes == ("Guided limit reached: 30 s",)
+    assert done.said == ("Guided limit reached: 30 s", Reached(seq=2), "Mission: 3 WP"), (
+        "want ArduSub's order: the limit, MISSION_ITEM_REACHED, then the next item begins"
+    )
     assert done.state.current == 3
     assert not done.reference.is_external
     at = next(nav for t, nav, _ in log if t == t_done)
@@ -548,7 +555,7 @@ def test_guided_horizontal_limit_and_limits_after_an_item_are_for_the_next_hand_
     t_done, nav = next((t, nav) for t, nav, out in log if any(r.seq == 2 for r in out.reached))
     away = math.hypot(nav.north, nav.east)
     assert 20.0 < away <= 20.0 + 1.0 * DT_S, f"want just beyond 20 m got {away:.3f} at t={t_done}"
-    assert log[0][2].notes == ("Guided enabled: 20 m",), "want the 5 s not applied to it"
+    assert "Guided enabled: 20 m" in log[0][2].notes, "want the 5 s not applied to it"
     t_next = next(t for t, _, out in log if any(r.seq == 4 for r in out.reached))
     assert 5.0 - 1e-9 <= t_next - t_done <= 5.0 + DT_S, "want the second one's 5 s (ticks)"
 
@@ -563,7 +570,7 @@ def test_guided_depth_limits(limits, depth, want):
     log = fly_guided(items, t_end_s=60.0, steer=east_at(depth))
     t, nav, out = next((t, nav, out) for t, nav, out in log
                        if any(r.seq == 2 for r in out.reached))  # fmt: skip
-    assert out.notes[-1] == f"Guided limit reached: {want}", f"at t={t}"
+    assert f"Guided limit reached: {want}" in out.notes, f"at t={t}"
     bound = limits.max_depth_m if limits.max_depth_m is not None else limits.min_depth_m
     assert nav.depth == pytest.approx(bound, abs=0.05), f"want ended at {bound} m got {nav.depth}"
 
@@ -572,7 +579,7 @@ def test_guided_without_limits_never_ends_and_disabled_ends_at_once():
     items = (Home(position=p(0, 0)), GuidedEnable(), Surface())
     log = fly_guided(items, t_end_s=120.0, steer=east_at(5.0))
     assert all(out.reference.is_external and not out.reached for _, _, out in log)
-    assert log[0][2].notes == ("Guided enabled: no limits",)
+    assert log[0][2].notes == ("Mission: 1 GuidedEnable", "Guided enabled: no limits")
     off = (Home(position=p(0, 0)), GuidedEnable(enable=False), Waypoint(position=p(50, 0),
                                                                          depth=5.0))  # fmt: skip
     out = step(start(off, nav=log[0][1], params=PARAMS), items=off, nav=log[0][1], t_s=0.0,
@@ -612,3 +619,34 @@ def test_guided_limits_text_fits_one_statustext():
     )  # an hour, 10 km: longer ones are chunked
     text = f"Guided enabled: {guided_limits_text(worst)}"
     assert len(text) <= 50, f"want one 50-char STATUSTEXT got {len(text)}: {text!r}"
+
+
+@pytest.mark.parametrize(
+    ("item", "name"),
+    [(Waypoint(position=p(1, 0), depth=1.0), "WP"),
+     (Waypoint(position=p(1, 0), depth=1.0, is_spline=True), "SplineWP"),
+     (Loiter(center=p(1, 0), depth=1.0), "LoitUnlim"),
+     (Loiter(center=p(1, 0), depth=1.0, turns=2.0), "LoitTurns"),
+     (Loiter(center=p(1, 0), depth=1.0, duration_s=5.0), "LoitTime"),
+     (ReturnHome(), "RTL"), (Surface(), "Land"), (Delay(seconds=1.0), "Delay"),
+     (Condition(seconds=1.0), "CondDelay"), (Condition(distance_m=1.0), "CondDist"),
+     (ChangeHeading(heading=0.0), "CondYaw"), (ChangeSpeed(speed_m_s=1.0), "ChangeSpeed"),
+     (SetHome(), "SetHome"), (Jump(target=1, repeat=1), "Jump"),
+     (GuidedEnable(), "GuidedEnable"), (GuidedLimits(), "GuidedLimits")],
+)  # fmt: skip
+def test_command_type_is_ardupilots_name(item, name):
+    assert command_type(item) == name
+
+
+def test_each_item_is_said_once_as_it_begins_and_a_jump_counts_aloud():
+    """AP_Mission::start_command's "Mission: N Type", increment_jump_times_run's count."""
+    items = (Home(position=p(0, 0)), ChangeSpeed(speed_m_s=1.5),
+             Waypoint(position=p(40, 0), depth=5.0), Waypoint(position=p(40, 40), depth=5.0),
+             Jump(target=2, repeat=1), ChangeHeading(heading=math.pi),
+             Loiter(center=p(0, 40), depth=5.0, radius_m=15.0, turns=1.0), Surface())  # fmt: skip
+    log = run(items, t_end_s=900.0, nav=NavInput(north=0.0, east=0.0, depth=5.0, heading=0.0))
+    said = [n for _, _, out in log for n in out.notes if n.startswith("Mission: ")]
+    assert said == ["Mission: 1 ChangeSpeed", "Mission: 2 WP", "Mission: 3 WP",
+                    "Mission: 4 Jump 1/1", "Mission: 2 WP", "Mission: 3 WP", "Mission: 5 CondYaw",
+                    "Mission: 6 LoitTurns", "Mission: 7 Land"], said  # fmt: skip
+    assert log[-1][2].state.is_complete, "want the mission flown to its end"

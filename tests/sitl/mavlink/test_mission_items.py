@@ -173,7 +173,7 @@ def test_new_commands_to_typed_items():
     here = ned_of(41.525, -70.67, origin=ORIGIN)
     assert typed(command=17, param3=-20.0) == Loiter(center=here, depth=12.0, radius_m=20.0,
                                                      is_clockwise=False)  # fmt: skip
-    assert typed(command=82, param2=9.0) == Waypoint(position=here, depth=12.0)
+    assert typed(command=82, param2=9.0) == Waypoint(position=here, depth=12.0, is_spline=True)
     assert typed(command=20, frame=2, x=0, y=0, z=0.0) == ReturnHome()
     assert typed(command=93, frame=2, param1=30.0, param2=-1.0) == Delay(seconds=30.0)
     assert typed(command=112, frame=2, param1=5.0) == Condition(seconds=5.0)

@@ -119,8 +119,16 @@ def test_items_reached_in_order_then_holds_at_the_surface(h):
     start(h)
     msgs = run(h, 120.0, keep=("MISSION_ITEM_REACHED", "STATUSTEXT", "MISSION_CURRENT"))
     assert [m.seq for m in msgs if m.get_type() == "MISSION_ITEM_REACHED"] == [1, 2, 3]
-    assert texts(msgs) == ["Reached command #1", "Reached command #2", "Reached command #3",
-            "Mission complete: holding at the surface"]  # fmt: skip
+    want = [
+        "Mission: 1 WP",
+        "Reached command #1",
+        "Mission: 2 WP",
+        "Reached command #2",
+        "Mission: 3 Land",
+        "Reached command #3",
+        "Mission complete: holding at the surface",
+    ]
+    assert texts(msgs) == want, "ArduSub's texts, in order"
     cur = [m for m in msgs if m.get_type() == "MISSION_CURRENT"][-1]
     assert (cur.seq, cur.mission_state) == (3, mavlink.MISSION_STATE_COMPLETE)
     sim = h.core
@@ -256,12 +264,15 @@ def test_set_home_delay_and_return_to_launch(h):
     reached = [m.seq for m in msgs if m.get_type() == "MISSION_ITEM_REACHED"]
     assert reached == [1, 2, 3, 4, 5], "the DO_SET_HOME (2) too, as ArduSub reports it"
     said = texts(msgs)
-    assert said[0] == "Reached command #1"
-    assert said[1].startswith("Home set to "), f"want home set after #1, got {said}"
-    assert said[2:] == [
+    assert said[:3] == ["Mission: 1 WP", "Reached command #1", "Mission: 2 SetHome"], said
+    assert said[3].startswith("Home set to "), f"want home set after #1, got {said}"
+    assert said[4:] == [
+        "Mission: 3 WP",
         "Reached command #3",
+        "Mission: 4 Delay",
         "Delaying 5 s",
         "Reached command #4",
+        "Mission: 5 RTL",
         "Reached command #5",
         "Mission complete: holding at the surface",
     ]
@@ -394,8 +405,11 @@ def test_the_documented_companion_mission_flies_as_docs_missions_says(h):
     """ground/data/companion.waypoints (docs/missions.md): wp 1, 120 s handed over, wp 4."""
     start(h, plan_items(COMPANION_PLAN))
     msgs = run(h, 150.0, keep=("MISSION_ITEM_REACHED", "STATUSTEXT"))
-    assert texts(msgs)[:2] == [
+    assert texts(msgs)[:5] == [
+        "Mission: 1 WP",
         "Reached command #1",
+        "Mission: 2 GuidedLimits",
+        "Mission: 3 GuidedEnable",
         "Guided enabled: 120 s, 2..30 m deep, 200 m",
     ]
     t0 = h.core.auto.state.loiter_start_s
