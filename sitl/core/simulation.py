@@ -405,6 +405,16 @@ class Simulation(Engine):
         path = mission_path(self.mission.items)  # i20: the planned path in the recording
         self.recorder.mission(self.t, path.points_ned, path.labels)
 
+    def edit_mission(self, items: Sequence[mx.MissionItem]) -> None:
+        """The mission with items edited in place or appended (a partial write): it flies on.
+
+        AUTO keeps its current item and goes on with the new items from its next step; an
+        edited current item is flown as it is now.
+        """
+        self.mission.edit_items(items)
+        path = mission_path(self.mission.items)  # i20: the planned path in the recording
+        self.recorder.mission(self.t, path.points_ned, path.labels)
+
     def set_fence(self, zones: Sequence[Zone]) -> None:
         """A new uploaded fence (inclusion and exclusion zones, NED); empty clears it."""
         self.fence.zones = tuple(zones)

@@ -21,7 +21,7 @@ from sitl.mavlink.command_types import Args
 from sitl.mavlink.commands import handle_command, set_home
 from sitl.mavlink.goto import DEPTH_CHANGE_REQUEST, GUIDED_REQUEST, guided_request
 from sitl.mavlink.link import Link, LinkSet
-from sitl.mavlink.mission_protocol import MissionProtocol
+from sitl.mavlink.mission_protocol import MISSION_MESSAGES, MissionProtocol
 from sitl.mavlink.parameters import REAL32, ParamTable
 from sitl.vehicle import Severity
 
@@ -49,6 +49,7 @@ class Dispatcher:
         #: Sends the core's pending events now (a refusal's reason before the echo).
         self._flush = flush
         self._mission_version = missions.version
+        self._edit_version = missions.edit_version
         self._fence_version = missions.fence_version
         #: Wall time of the message being handled (the mission protocol's retry timers).
         self.wall_now = 0.0
@@ -75,9 +76,7 @@ class Dispatcher:
             "LOG_REQUEST_LIST": self._log_list,
             "LOG_REQUEST_DATA": self._log_data,
         }
-        for name in ("MISSION_COUNT", "MISSION_ITEM", "MISSION_ITEM_INT", "MISSION_REQUEST",
-                     "MISSION_REQUEST_INT", "MISSION_REQUEST_LIST", "MISSION_ACK",
-                     "MISSION_CLEAR_ALL"):  # fmt: skip
+        for name in MISSION_MESSAGES:
             self._table[name] = self._mission
 
     def handle(self, link: Link, msg: Any) -> None:
@@ -279,11 +278,14 @@ class Dispatcher:
 
     def _mission_changed(self) -> None:
         """Texts for the operator, and a completed upload handed to the simulation."""
-        for text in self.missions.take_texts():
-            self.sim.notify(text, Severity.WARNING)
+        for severity, text in self.missions.take_texts():
+            self.sim.notify(text, severity)
         if self.missions.version != self._mission_version:
             self._mission_version = self.missions.version
             self.sim.set_mission(self.missions.items)
+        if self.missions.edit_version != self._edit_version:  # a partial write
+            self._edit_version = self.missions.edit_version
+            self.sim.edit_mission(self.missions.items)
         if self.missions.fence_version != self._fence_version:
             self._fence_version = self.missions.fence_version
             self.sim.set_fence(self.missions.fence)

@@ -17,7 +17,16 @@ Behaviour (ArduPilot conventions, see docs/missions.md):
   MAV_MISSION_RESULT and a text for the operator. A repeat of the item just received is
   ignored (the next one is re-requested); any other seq is MAV_MISSION_INVALID_SEQUENCE, a
   different mission_type MAV_MISSION_INVALID.
-  Double buffered: only a complete, valid upload replaces the stored mission.
+  Double buffered: only a complete, valid upload replaces the stored mission. A mission's
+  upload ends with the text "Flight plan received", as ArduPilot's; an unanswered one with
+  "Mission upload timeout".
+* Partial write (MAVProxy's ``wp move``, ``wp changealt``, ``wp update``...):
+  MISSION_WRITE_PARTIAL_LIST start..end -> MISSION_REQUEST_INT seq start..end -> items ->
+  MISSION_ACK, as ArduPilot's ``handle_mission_write_partial_list``: each item replaces the
+  stored one of its seq, or is appended (seq = the list's length); a range beyond the list
+  (end past the length, end before start) is MAV_MISSION_ERROR with "Flight plan update
+  rejected", one while an upload runs MAV_MISSION_DENIED. The mission it edits keeps flying
+  (``edit_version``): the vehicle takes the new items without restarting it.
 * Item 0 of a mission (type 0) is home. An uploaded item 0 is accepted without checks and
   discarded (home is the vehicle's, set with ``set_home``); a download returns home as item 0.
 * MISSION_SET_CURRENT is the vehicle's business (the core's current item), not this module's.
@@ -49,9 +58,11 @@ from sitl.mavlink.mission_transfer import (
     receive_item,
     request_message,
 )
+from sitl.vehicle.events import Severity
 from sitl.vehicle.fence import Zone
 
-__all__ = ["MISSION_TYPES", "MISSION_TYPE_ALL", "Client", "Message", "MissionProtocol"]
+__all__ = ["MISSION_MESSAGES", "MISSION_TYPES", "MISSION_TYPE_ALL", "Client", "Message",
+           "MissionProtocol"]  # fmt: skip
 
 log = logging.getLogger(__name__)
 MISSION_TYPES = (0, 1, 2)
@@ -93,8 +104,9 @@ class MissionProtocol:
         self._items: tuple[MissionItem, ...] = ()
         self._upload: Upload | None = None
         self._last_done: tuple[Client, int, int] | None = None  # client, type, last seq
-        self._texts: list[str] = []
+        self._texts: list[tuple[Severity, str]] = []
         self.version = 0  # +1 each time the mission (type 0) is replaced or cleared
+        self.edit_version = 0  # +1 each time a partial write edits the mission (type 0)
         self._fence: tuple[Zone, ...] = ()
         self.fence_version = 0  # +1 each time the fence (type 1) is replaced or cleared
 
@@ -133,8 +145,8 @@ class MissionProtocol:
         """End an upload in progress without a reply (the vehicle rebooted)."""
         self._upload = None
 
-    def take_texts(self) -> list[str]:
-        """Texts for the operator since the last call (why an upload failed, ...)."""
+    def take_texts(self) -> list[tuple[Severity, str]]:
+        """Texts for the operator since the last call (why an upload failed, ...), by severity."""
         out, self._texts = self._texts, []
         return out
 
@@ -154,7 +166,7 @@ class MissionProtocol:
         if up.retries >= self.max_retries:
             self._upload = None
             log.warning("mission upload from %s timed out", up.client)
-            self._texts.append("Mission upload timed out")
+            self._texts.append((Severity.WARNING, "Mission upload timeout"))  # ArduPilot's
             return [self._ack(up.client, up.mission_type, mavlink.MAV_MISSION_OPERATION_CANCELLED)]
         up.retries += 1
         return [request_message(up, now_s)]
@@ -166,7 +178,7 @@ class MissionProtocol:
         if mtype not in MISSION_TYPES:
             return [self._ack(client, mtype, mavlink.MAV_MISSION_UNSUPPORTED)]
         if self._upload is not None and self._upload.client != client:
-            self._texts.append("Mission upload denied: busy")
+            self._texts.append((Severity.WARNING, "Mission upload denied: busy"))
             return [self._ack(client, mtype, mavlink.MAV_MISSION_DENIED)]
         self._upload = None
         if msg.count > self.max_items:
@@ -198,13 +210,36 @@ class MissionProtocol:
             return [request_message(up, now_s)]
         return self._commit(up)
 
+    def _on_write_partial(self, msg: Message, client: Client, now_s: float) -> list[Message]:
+        mtype = msg.mission_type
+        if mtype not in MISSION_TYPES:
+            return [self._ack(client, mtype, mavlink.MAV_MISSION_UNSUPPORTED)]
+        if self._upload is not None:  # it may be writing the items this one would edit
+            self._texts.append((Severity.WARNING, "Mission upload denied: busy"))
+            return [self._ack(client, mtype, mavlink.MAV_MISSION_DENIED)]
+        n, start, end = len(self._stored[mtype]), msg.start_index, msg.end_index
+        if not (0 <= start <= n and 0 <= end <= n and start <= end):
+            self._texts.append((Severity.WARNING, "Flight plan update rejected"))
+            return [self._ack(client, mtype, mavlink.MAV_MISSION_ERROR)]
+        self._upload = Upload(client=client, mission_type=mtype, count=end - start + 1,
+                              last_request_s=now_s, start=start, total=n,
+                              is_partial=True)  # fmt: skip
+        return [request_message(self._upload, now_s)]
+
     def _commit(self, up: Upload) -> list[Message]:
         self._upload = None
         items = tuple(up.items)
+        if up.is_partial:  # into the stored list: replaced in place, or one appended
+            old = self._stored[up.mission_type]
+            items = old[: up.start] + items + old[up.start + len(items) :]
         if up.mission_type == 0:
             items = (home_item(self._home), *items[1:])
             self._items = to_mission(items, home=self._home, origin=self._origin)
-            self.version += 1
+            if up.is_partial:
+                self.edit_version += 1
+            else:
+                self.version += 1
+            self._texts.append((Severity.INFO, "Flight plan received"))
         elif up.mission_type == 1:
             try:
                 self._fence = to_fence(items, origin=self._origin)
@@ -212,8 +247,9 @@ class MissionProtocol:
                 return self._fail(up, exc.result, f"Mission {exc}")
             self.fence_version += 1
         self._stored[up.mission_type] = items
-        self._last_done = (up.client, up.mission_type, up.count - 1)
-        log.info("mission type %d accepted: %d items", up.mission_type, up.count)
+        self._last_done = (up.client, up.mission_type, up.next_seq - 1)
+        log.info("mission type %d accepted: %d items from %d", up.mission_type, up.count,
+                 up.start)  # fmt: skip
         return [self._ack(up.client, up.mission_type, mavlink.MAV_MISSION_ACCEPTED)]
 
     def _on_request_list(self, msg: Message, client: Client, now_s: float) -> list[Message]:
@@ -268,7 +304,7 @@ class MissionProtocol:
     def _fail(self, up: Upload, result: int, reason: str) -> list[Message]:
         self._upload = None
         log.warning("mission upload from %s rejected: %s", up.client, reason)
-        self._texts.append(reason)
+        self._texts.append((Severity.WARNING, reason))
         return [self._ack(up.client, up.mission_type, result)]
 
     _ack = staticmethod(ack_message)
@@ -276,6 +312,7 @@ class MissionProtocol:
 
 _HANDLERS = {
     "MISSION_COUNT": MissionProtocol._on_count,
+    "MISSION_WRITE_PARTIAL_LIST": MissionProtocol._on_write_partial,
     "MISSION_ITEM_INT": MissionProtocol._on_item,
     "MISSION_ITEM": MissionProtocol._on_item,
     "MISSION_REQUEST_LIST": MissionProtocol._on_request_list,
@@ -284,3 +321,5 @@ _HANDLERS = {
     "MISSION_CLEAR_ALL": MissionProtocol._on_clear,
     "MISSION_ACK": MissionProtocol._on_ack,
 }
+#: The messages the protocol takes (the vehicle routes them here).
+MISSION_MESSAGES = frozenset(_HANDLERS)

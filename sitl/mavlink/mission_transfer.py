@@ -20,7 +20,11 @@ Client: TypeAlias = tuple[int, int]  # (sysid, compid) of a requester
 
 @dataclass(slots=True)
 class Upload:
-    """An upload in progress from ``client``: ``count`` items of ``mission_type`` wanted."""
+    """An upload in progress from ``client``: ``count`` items of ``mission_type`` wanted.
+
+    A whole list from seq 0, or a partial write (MISSION_WRITE_PARTIAL_LIST) of seq ``start``
+    on; ``total`` is the list's length once written (a DO_JUMP's target must be in it).
+    """
 
     client: Client
     mission_type: int
@@ -29,6 +33,17 @@ class Upload:
     items: list[WireItem] = field(default_factory=list)
     retries: int = 0
     is_legacy: bool = False
+    start: int = 0
+    total: int = 0
+    is_partial: bool = False
+
+    def __post_init__(self) -> None:
+        self.total = max(self.total, self.start + self.count)
+
+    @property
+    def next_seq(self) -> int:
+        """The seq wanted next."""
+        return self.start + len(self.items)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -65,13 +80,13 @@ def receive_item(up: Upload, msg: Message, *, limits: ItemLimits) -> WireItem | 
     """
     if msg.get_type() == "MISSION_ITEM":
         up.is_legacy = True
-    expected = len(up.items)
+    expected = up.next_seq
     if msg.mission_type != up.mission_type:
         return Rejection(
             result=mavlink.MAV_MISSION_INVALID,
             reason=f"Mission item {msg.seq}: wrong mission_type {msg.mission_type}",
         )
-    if msg.seq == expected - 1:  # a repeat: re-request the one we want
+    if msg.seq == expected - 1 and up.items:  # a repeat: re-request the one we want
         return None
     if msg.seq != expected:
         return Rejection(
@@ -82,7 +97,7 @@ def receive_item(up: Upload, msg: Message, *, limits: ItemLimits) -> WireItem | 
         item = WireItem.from_message(msg)
         if not (up.mission_type == 0 and item.seq == 0):  # item 0 is home: not checked
             validate(item, max_depth_m=limits.max_depth_m, max_speed_m_s=limits.max_speed_m_s,
-                     home_alt_m=limits.home_alt_m, count=up.count)  # fmt: skip
+                     home_alt_m=limits.home_alt_m, count=up.total)  # fmt: skip
     except ItemError as exc:
         return Rejection(result=exc.result, reason=f"Mission {exc}")
     return item
@@ -93,7 +108,7 @@ def request_message(up: Upload, now_s: float) -> Message:
     up.last_request_s = now_s
     cls = mavlink.MAVLink_mission_request_message if up.is_legacy else (
         mavlink.MAVLink_mission_request_int_message)  # fmt: skip
-    return cls(*up.client, len(up.items), up.mission_type)
+    return cls(*up.client, up.next_seq, up.mission_type)
 
 
 def ack_message(client: Client, mission_type: int, result: int) -> Message:

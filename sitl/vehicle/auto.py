@@ -81,6 +81,11 @@ class MissionState:
         self.version += 1
         self.current_seq = 1 if items else 0
 
+    def edit_items(self, items: Sequence[mx.MissionItem]) -> None:
+        """Items of seq 1..n edited in place or appended: the same mission, flown on."""
+        self.items = (self.items[0], *items)
+        self.current_seq = min(self.current_seq, len(self.items) - 1)
+
     def set_home(self, home: mx.Home) -> None:
         """Home moved: item 0 follows (the mission itself is unchanged)."""
         self.items = (home, *self.items[1:])

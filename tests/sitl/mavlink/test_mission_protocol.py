@@ -14,6 +14,7 @@ from sitl.geo import Home
 from sitl.mavlink.addressing import Ids
 from sitl.mavlink.mission_items import WireItem
 from sitl.mavlink.mission_protocol import MissionProtocol
+from sitl.vehicle.events import Severity
 
 SURVEY = Path(__file__).resolve().parents[3] / "ground" / "data" / "survey.waypoints"
 HOME = Home(lat_deg=41.524, lon_deg=-70.671, alt_m=0.0)
@@ -85,6 +86,11 @@ def download(wire: Wire, proto: MissionProtocol, mission_type=0, *, src=GCS) -> 
     ack = mavlink.MAVLink_mission_ack_message(1, 1, mavlink.MAV_MISSION_ACCEPTED, mission_type)
     assert wire.send(proto, ack, src=src) == []
     return items
+
+
+def said(proto: MissionProtocol) -> list[str]:
+    """The texts the protocol has for the operator since the last call (severities dropped)."""
+    return [text for _, text in proto.take_texts()]
 
 
 def assert_same_items(want: list[WireItem], got: list[WireItem], tol_e7=POSITION_TOL_E7) -> None:
@@ -173,12 +179,13 @@ def test_malformed_upload_ends_with_error_and_keeps_previous_mission(case):
     wire, proto = Wire(), new_proto()
     items = survey_items()
     upload(wire, proto, items)
+    assert said(proto) == ["Flight plan received"], "want ArduPilot's text for a mission"
     before, version = proto.items, proto.version
     replies = upload(wire, proto, _bad(items, 3, **changes))
     ack = replies[0]
     assert ack.get_type() == "MISSION_ACK", f"want MISSION_ACK got {ack}"
     assert ack.type == want, f"want {want} got {ack}"
-    text = proto.take_texts()
+    text = said(proto)
     assert text, "want a text for the operator"
     assert "item" in text[0], f"want a text naming the item, got {text}"
     assert not proto.is_busy
@@ -190,7 +197,7 @@ def test_malformed_upload_ends_with_error_and_keeps_previous_mission(case):
 def test_unsupported_item_statustext_names_the_command():
     wire, proto = Wire(), new_proto()
     upload(wire, proto, _bad(survey_items(), 4, command=22))
-    assert proto.take_texts() == ["Mission item 4 NAV_TAKEOFF unsupported"]
+    assert proto.take_texts() == [(Severity.WARNING, "Mission item 4 NAV_TAKEOFF unsupported")]
 
 
 def test_nan_in_an_ignored_param_is_accepted():
@@ -342,7 +349,83 @@ def test_a_fence_upload_becomes_zones_and_a_broken_one_keeps_the_last():
     (ack,) = upload(wire, proto, broken, mission_type=1)
     assert ack.type == mavlink.MAV_MISSION_INVALID_PARAM1
     assert proto.fence == (zone,), "want the previous fence kept"
-    assert "want 4 (>= 3) vertices of one polygon in a row" in proto.take_texts()[0]
+    assert "want 4 (>= 3) vertices of one polygon in a row" in said(proto)[0]
     clear = mavlink.MAVLink_mission_clear_all_message(1, 1, 1)
     assert wire.send(proto, clear)[0].type == 0
     assert (proto.fence, proto.fence_version) == ((), 2)
+
+
+def write_partial(wire: Wire, proto: MissionProtocol, start: int, items: list[WireItem], *,
+                  mission_type: int = 0, src=GCS):  # fmt: skip
+    """MAVProxy's partial write: MISSION_WRITE_PARTIAL_LIST, then answer each request."""
+    msg = mavlink.MAVLink_mission_write_partial_list_message(
+        1, 1, start, start + len(items) - 1, mission_type
+    )
+    replies = wire.send(proto, msg, src=src)
+    for _ in range(len(items) + 1):
+        reply = replies[0]
+        if reply.get_type() != "MISSION_REQUEST_INT":
+            return replies
+        item = items[reply.seq - start]
+        replies = wire.send(proto, item.to_int_message((1, 1)), src=src)
+    return replies
+
+
+def _moved(item: WireItem, *, seq: int, north_e7: int) -> WireItem:
+    return WireItem(**{**{f: getattr(item, f) for f in WireItem.__slots__}, "seq": seq,
+                       "x": item.x + north_e7})  # fmt: skip
+
+
+def test_partial_write_replaces_items_in_place_and_keeps_the_mission():
+    """MAVProxy's ``wp move 3``: one item rewritten, the others and the count unchanged."""
+    wire, proto = Wire(), new_proto()
+    items = survey_items()
+    upload(wire, proto, items)
+    said(proto)
+    version, typed = proto.version, proto.items
+    moved = _moved(items[3], seq=3, north_e7=1000)
+    (ack,) = write_partial(wire, proto, 3, [moved])
+    assert (ack.get_type(), ack.type) == ("MISSION_ACK", mavlink.MAV_MISSION_ACCEPTED), ack
+    assert said(proto) == ["Flight plan received"]
+    assert (proto.version, proto.edit_version) == (version, 1), "want an edit, not a new one"
+    got = download(wire, proto)
+    assert_same_items([*items[1:3], moved, *items[4:]], got[1:])
+    assert proto.items[:2] == typed[:2], "want the items before it unchanged"
+    assert proto.items[3:] == typed[3:], "want the items after it unchanged"
+    assert proto.items[2] != typed[2], "want the typed item 3 moved too"
+
+
+def test_partial_write_appends_at_the_end_and_checks_jumps_against_the_new_length():
+    wire, proto = Wire(), new_proto()
+    items = survey_items()
+    upload(wire, proto, items)
+    n = len(items)
+    jump = WireItem(seq=n, frame=2, command=177, param1=float(n), param2=1.0)  # to itself
+    (ack,) = write_partial(wire, proto, n, [jump])
+    assert ack.type == mavlink.MAV_MISSION_INVALID_PARAM1, "want a jump to itself refused"
+    extra = _moved(items[-2], seq=n, north_e7=500)
+    (ack,) = write_partial(wire, proto, n, [extra])
+    assert ack.type == mavlink.MAV_MISSION_ACCEPTED
+    assert len(download(wire, proto)) == n + 1, "want one item appended"
+
+
+@pytest.mark.parametrize(("start", "end"), [(9, 9), (2, 9), (4, 3)])
+def test_partial_write_beyond_the_list_is_rejected_with_ardupilots_text(start, end):
+    wire, proto = Wire(), new_proto()
+    items = survey_items()  # 8 items: 0..7; 8 appends
+    upload(wire, proto, items)
+    said(proto)
+    msg = mavlink.MAVLink_mission_write_partial_list_message(1, 1, start, end, 0)
+    (ack,) = wire.send(proto, msg)
+    assert (ack.get_type(), ack.type) == ("MISSION_ACK", mavlink.MAV_MISSION_ERROR), ack
+    assert said(proto) == ["Flight plan update rejected"]
+    assert not proto.is_busy
+
+
+def test_partial_write_while_an_upload_runs_is_denied():
+    wire, proto = Wire(), new_proto()
+    wire.send(proto, mavlink.MAVLink_mission_count_message(1, 1, 3, 0), src=OTHER)
+    msg = mavlink.MAVLink_mission_write_partial_list_message(1, 1, 0, 0, 0)
+    (ack,) = wire.send(proto, msg)
+    assert ack.type == mavlink.MAV_MISSION_DENIED
+    assert proto.is_busy, "want the other client's upload going on"

@@ -427,3 +427,33 @@ def test_the_documented_companion_mission_flies_as_docs_missions_says(h):
     assert "Guided limit reached: 120 s" in texts(msgs)
     msgs = run(h, 200.0, keep=("MISSION_ITEM_REACHED",))
     assert [m.seq for m in msgs] == [4, 5], "want waypoint 4, then the surface"
+
+
+def test_a_partial_write_in_auto_edits_the_mission_it_flies_without_restarting(h):
+    """MAVProxy's ``wp move 2``: the edited waypoint is flown where it now is; no restart."""
+    start(h)
+    msgs = run(h, 5.0, keep=("STATUSTEXT",))
+    assert h.core.auto.state.current == 1
+    h.take()
+    h.feed(mavlink.MAVLink_mission_write_partial_list_message(1, 1, 2, 2, 0))
+    (req,) = h.take("MISSION_REQUEST_INT")
+    assert req.seq == 2
+    moved = {"current": 0, "autocontinue": 1, "param1": 0.0, "param2": 0.0, "param3": 0.0,
+             "param4": 0.0, **wp(60, 30)}  # fmt: skip
+    h.feed(
+        mavlink.MAVLink_mission_item_int_message(
+            1, 1, 2, moved["frame"], 16, 0, 1, 0, 0, 0, 0, moved["x"], moved["y"], moved["z"], 0
+        )
+    )
+    (ack,) = h.take("MISSION_ACK")
+    assert ack.type == mavlink.MAV_MISSION_ACCEPTED
+    msgs = run(h, 0.2, keep=("STATUSTEXT",))
+    assert "Flight plan received" in texts(msgs) + texts(h.take())
+    assert h.core.auto.state.current == 1, "want it still flying to item 1, not restarted"
+    msgs = run(h, 120.0, keep=("MISSION_ITEM_REACHED", "GLOBAL_POSITION_INT"))
+    i2 = next(i for i, m in enumerate(msgs) if m.get_type() == "MISSION_ITEM_REACHED"
+              and m.seq == 2)  # fmt: skip
+    fix = [m for m in msgs[:i2] if m.get_type() == "GLOBAL_POSITION_INT"][-1]
+    at = ned_of(fix.lat * 1e-7, fix.lon * 1e-7, origin=ORIGIN)
+    d = math.hypot(at.north - 60.0, at.east - 30.0)
+    assert d <= 5.0 + DIST_TOL_M, f"want item 2 reached at its new place got {d:.1f} m away"
