@@ -16,9 +16,10 @@ Behaviour (ArduSub conventions where they exist):
 * The executor runs at 10 Hz (every ``EXECUTOR_PERIOD_S`` of simulated time, phase-locked to
   k = 0) and at once on entry, on a jump and on a new mission, so runs stay deterministic.
 * Each reached item: an ``ItemReached`` event (MISSION_ITEM_REACHED: do-items and conditions
-  too, as ArduSub reports every command its mission verifies) and, for a navigation item, the
-  notice "Reached command #N"; a waypoint passed outside its acceptance radius is "Missed
-  waypoint #N by X m" (WARNING) instead. A
+  too, as ArduSub reports every command its mission verifies) and, for a waypoint, the
+  notice "Reached command #N" (ArduSub says it for waypoints only); a waypoint passed outside
+  its acceptance radius is "Missed waypoint #N by X m" (WARNING) instead. Each item begun is
+  said as ArduPilot's mission library says it ("Mission: 2 WP"). A
   ``MissionCurrent`` event whenever the current item or the mission's state changes. What the
   executor says of an item begun ("Delaying 30 s") is a notice too; a DO_SET_HOME moves home
   through ``set_home`` (the core's, which says so).
@@ -227,8 +228,8 @@ class AutoRunner:
             if isinstance(item, mx.SetHome) and home is not None:
                 self._move_home(home)
                 home = None
-            if not isinstance(item, mx.NAV_ITEMS):
-                continue  # a do-item or a condition: no text (ArduSub's are the nav items')
+            if not isinstance(item, mx.Waypoint):
+                continue  # no text: ArduSub's verify_nav_wp / verify_spline_wp alone say one
             if r.is_missed:
                 text, sev = f"Missed waypoint #{r.seq} by {r.miss_m:.1f} m", Severity.WARNING
             else:

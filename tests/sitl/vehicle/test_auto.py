@@ -124,8 +124,7 @@ def test_items_reached_in_order_then_holds_at_the_surface(h):
         "Reached command #1",
         "Mission: 2 WP",
         "Reached command #2",
-        "Mission: 3 Land",
-        "Reached command #3",
+        "Mission: 3 Land",  # reached: no text (ArduSub's verify_surface says none)
         "Mission complete: holding at the surface",
     ]
     assert texts(msgs) == want, "ArduSub's texts, in order"
@@ -271,9 +270,7 @@ def test_set_home_delay_and_return_to_launch(h):
         "Reached command #3",
         "Mission: 4 Delay",
         "Delaying 5 s",
-        "Reached command #4",
         "Mission: 5 RTL",
-        "Reached command #5",
         "Mission complete: holding at the surface",
     ]
     (hp,) = [m for m in msgs if m.get_type() == "HOME_POSITION"]
