@@ -185,6 +185,27 @@ def test_wp_load_then_wp_list_returns_the_mission(mavproxy: Proc) -> None:
 
 
 @pytest.mark.timeout(TEST_BOUND_S)
+def test_wp_changealt_edits_the_mission_with_a_partial_write(mavproxy: Proc) -> None:
+    """MAVProxy's ``wp changealt``: MISSION_WRITE_PARTIAL_LIST, then the vehicle's requests."""
+    want = _file_items(SURVEY)
+    since = mavproxy.mark()
+    mavproxy.send(f"wp load {SURVEY}")
+    mavproxy.expect(r"Got MISSION_ACK: TYPE_MISSION: ACCEPTED", timeout=ANSWER_S, since=since)
+    since = mavproxy.mark()
+    mavproxy.send("wp changealt 3 -12")  # a partial write of items 3..4 (MAVProxy's range)
+    mavproxy.expect(r"Got MISSION_ACK: TYPE_MISSION: ACCEPTED", timeout=ANSWER_S, since=since)
+    since = mavproxy.mark()
+    mavproxy.send("wp list")
+    mavproxy.expect(rf"Saved {len(want)} waypoints", timeout=ANSWER_S, since=since)
+    got = [[float(v) for v in m.groups()] for ln in mavproxy.text(since).splitlines()
+           if (m := WP_LINE.match(ln))]  # fmt: skip
+    assert len(got) == len(want), f"want {len(want)} items (none added) got {len(got)}"
+    assert got[3][4] == pytest.approx(-12.0, abs=ALT_TOL_M), f"want item 3 at -12 got {got[3]}"
+    for seq in (2, 4, 5):
+        assert got[seq][4] == pytest.approx(want[seq][4], abs=ALT_TOL_M), f"item {seq} alt"
+
+
+@pytest.mark.timeout(TEST_BOUND_S)
 def test_mode_auto_after_wp_load(mavproxy: Proc) -> None:
     since = mavproxy.mark()
     mavproxy.send(f"wp load {SURVEY}")
