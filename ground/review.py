@@ -20,8 +20,10 @@ tracking row, its RMS and largest error (``ground.review_tracking``).
 A setpoint that appears (channel becomes active) is a step from the actual value at that time;
 a "step" smaller than the channel tolerance (a hold at the current value) is not reported.
 A recording made in an environment with sensors also has the navigation error: its maximum and
-final values are reported below the table (``ground.review_nav``). Last come the run's
-warnings and errors, the events recorded at ``WARN`` or above (``ground.review_events``).
+final values are reported below the table (``ground.review_nav``). A run that flew a mission
+has its timeline: each item as it began and when it was done (``ground.review_mission``).
+Last come the run's warnings and errors, the events recorded at ``WARN`` or above
+(``ground.review_events``).
 """
 
 from __future__ import annotations
@@ -47,6 +49,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 
 from ground.review_events import EVENTS_ENTITY, RunEvent, render_warnings, warnings_of
+from ground.review_mission import MissionRow, mission_of, render_mission
 from ground.review_nav import ERROR_ENTITY, NavErrorSummary, nav_summary, render_nav
 from ground.review_tracking import TRACK_GAP_S, TRACK_MIN_CHANGES, Tracking, runs, tracking
 from ground.tables import text_table
@@ -417,12 +420,14 @@ class RunReview:
         steps: The step responses, by time.
         tracking: The moving setpoints (guidance, ramps), by time.
         nav: The navigation error, if recorded.
+        mission: The mission's items as they began and were done (``ground.review_mission``).
         warnings: The warnings and errors (events at ``WARN`` or above), by time.
     """
 
     steps: list[StepResponse]
     tracking: list[Tracking]
     nav: NavErrorSummary | None
+    mission: list[MissionRow]
     warnings: list[RunEvent]
 
 
@@ -441,7 +446,7 @@ def review_run(path: Path) -> RunReview:
     steps = sorted((s for r in reviewed for s in r[0]), key=lambda s: s.t_step_s)
     tracks = sorted((m for r in reviewed for m in r[1]), key=lambda m: m.t_start_s)
     return RunReview(steps=steps, tracking=tracks, nav=nav_summary(series),
-                     warnings=warnings_of(got.events))  # fmt: skip
+                     mission=mission_of(got.events), warnings=warnings_of(got.events))  # fmt: skip
 
 
 def _fmt(x: float, spec: str = ".2f") -> str:
@@ -513,13 +518,15 @@ def viewer_command(*paths: Path) -> list[str]:
 
 
 def _print_review(path: Path, r: RunReview) -> None:
-    """The review of one recording on stdout: steps, moving setpoints, navigation, warnings."""
+    """One recording's review on stdout: steps, tracking, navigation, mission, warnings."""
     if r.steps or not r.tracking:
         print(render_table(r.steps) if r.steps else f"{path}: no setpoint changes")
     if r.tracking:
         print(render_tracking(r.tracking))
     if r.nav is not None:
         print(render_nav(r.nav))
+    if r.mission:
+        print(render_mission(r.mission))
     print(render_warnings(r.warnings))
 
 
@@ -546,6 +553,7 @@ def review_json(path: Path, r: RunReview | None, error: str | None = None) -> di
         "steps": [clean(x) for x in r.steps],
         "tracking": [clean(x) for x in r.tracking],
         "navigation": None if r.nav is None else clean(r.nav),
+        "mission": [clean(x) for x in r.mission],
         "warnings": [dataclasses.asdict(x) for x in r.warnings],
     }
 
