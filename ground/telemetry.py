@@ -17,6 +17,8 @@ _MAV_MODE_FLAG_SAFETY_ARMED = 128
 _MAV_SENSOR_ROTATION_PITCH_270 = 25  # a downward rangefinder
 _MAV_AUTOPILOT_INVALID = 8
 _MAV_TYPE_GCS = 6
+#: MISSION_CURRENT.mission_state (MAVLink's MISSION_STATE; 0, UNKNOWN, is "not reported").
+MISSION_STATES = {1: "NO_MISSION", 2: "NOT_STARTED", 3: "ACTIVE", 4: "PAUSED", 5: "COMPLETE"}
 
 
 class SubMode(enum.IntEnum):
@@ -91,6 +93,10 @@ class Telemetry:
     estimate and the truth (m), sent in an environment with sensors.
     ``fence_breached`` / ``fence_breaches`` are FENCE_STATUS (sent while a geofence is on):
     whether a fence is breached now, and how many breaches there have been.
+    ``mission_seq`` / ``mission_state`` are MISSION_CURRENT: the current item and the
+    mission's state (NO_MISSION, NOT_STARTED, ACTIVE, PAUSED, COMPLETE; None from a vehicle
+    that does not report it); ``mission_reached_seq`` the last MISSION_ITEM_REACHED, so a
+    script waits for ``mission_state == "COMPLETE"`` or for an item reached.
     ``true_lat_deg`` / ``true_lon_deg`` / ``true_heading_deg`` are SIMSTATE, the simulator's
     ground truth (remus-sitl and ArduPilot's SITL send it at 10 Hz): where the vehicle really
     is, beside ``lat_deg`` / ``lon_deg`` / ``heading_deg``, where its navigation believes it is.
@@ -126,6 +132,8 @@ class Telemetry:
     target_lat_deg: float | None = None
     target_lon_deg: float | None = None
     mission_seq: int | None = None
+    mission_state: str | None = None
+    mission_reached_seq: int | None = None
     last_statustext: str | None = None
     altitude_m: float | None = None
     nav_error_m: float | None = None
@@ -287,6 +295,11 @@ class TelemetryTracker:
     @staticmethod
     def _on_MISSION_CURRENT(msg: Any, v: dict[str, Any]) -> None:
         v["mission_seq"] = int(msg.seq)
+        v["mission_state"] = MISSION_STATES.get(int(getattr(msg, "mission_state", 0)))
+
+    @staticmethod
+    def _on_MISSION_ITEM_REACHED(msg: Any, v: dict[str, Any]) -> None:
+        v["mission_reached_seq"] = int(msg.seq)
 
     @staticmethod
     def _on_DISTANCE_SENSOR(msg: Any, v: dict[str, Any]) -> None:

@@ -175,7 +175,7 @@ def test_companion_scenario_hands_an_auto_leg_over_and_takes_it_back(tmp_path):
         env={"PYTHONPATH": str(ROOT)},
     )  # fmt: skip
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr
-    assert "companion: all 5 passed" in proc.stdout
+    assert "companion: all 6 passed" in proc.stdout
     seq4 = next(line for line in proc.stdout.splitlines() if "PASS waypoint 4 current" in line)
     t_end = float(seq4.rsplit("t=", 1)[1].rstrip(" s"))
     t_start = float(

@@ -74,3 +74,16 @@ def test_simstate_is_the_truth_beside_the_estimate():
     est = (snap.lat_deg, snap.lon_deg)
     assert abs(est[0] - 33.81) <= 1e-9, f"want the estimate's 33.81 kept got {est}"
     assert abs(est[1] + 118.39) <= 1e-9, f"want the estimate's -118.39 kept got {est}"
+
+
+def test_mission_current_gives_the_state_and_item_reached_the_last_seq():
+    t = TelemetryTracker(target_system=1, target_component=1, max_rpm=MAX_RPM)
+    assert (t.snapshot().mission_state, t.snapshot().mission_reached_seq) == (None, None)
+    t.update(_from_vehicle(mavlink.MAVLink_mission_current_message(2, 7, 3, 1)))
+    assert (t.snapshot().mission_seq, t.snapshot().mission_state) == (2, "ACTIVE")
+    t.update(_from_vehicle(mavlink.MAVLink_mission_item_reached_message(2)))
+    assert t.snapshot().mission_reached_seq == 2
+    t.update(_from_vehicle(mavlink.MAVLink_mission_current_message(7, 7, 5, 1)))
+    assert t.snapshot().mission_state == "COMPLETE"
+    t.update(_from_vehicle(mavlink.MAVLink_mission_current_message(1, 0, 0, 0)))
+    assert t.snapshot().mission_state is None, "want None where a vehicle reports UNKNOWN (0)"
