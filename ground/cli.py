@@ -371,9 +371,10 @@ def _run_spawned(
 
     if args.lockstep:
         raise ValueError("--spawn runs in lock-step already; --lockstep is for a running SITL")
-    if extra and plan.sitl_args:
-        raise ValueError(f"{args.scenario}: scenario.sitl_args cannot apply to a campaign run "
-                         "(the campaign sets the vehicle)")  # fmt: skip
+    # A campaign run's vehicle (``extra``) has the scenario's --home and --environment already
+    # (``ground.campaign.spec``): the campaign sets the vehicle, the scenario's args are not
+    # given again.
+    sitl_args = () if extra else plan.sitl_args
     record = None
     if not args.no_record:
         stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
@@ -386,7 +387,7 @@ def _run_spawned(
         print(text, file=sys.stderr, flush=True)
 
     sim = spawn.spawn_sitl(record=record,
-                           extra_args=[*plan.sitl_args, *extra, *_live_args(args)],  # i20
+                           extra_args=[*sitl_args, *extra, *_live_args(args)],  # i20
                            speedup=args.speedup, lockstep=True, progress=say,
                            module=module)  # fmt: skip
     print(f"SITL pid {sim.process.pid}: {' '.join(sim.command[1:])}", flush=True)

@@ -17,13 +17,13 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from pymavlink import mavutil
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from ground.errors import CommandDenied
 from ground.link import Link, Subscription
 from ground.telemetry import SubMode, mode_number
 
-ML = mavutil.mavlink
+ML = mavlink  # the MAVLink 2 dialect, whatever pymavlink's default (MAVLINK20)
 _REASON_GRACE_S = 0.3  # wall seconds to wait for a STATUSTEXT after a refusal
 _TRIES = 3  # COMMAND_LONG attempts (confirmation 0, 1, 2) within the ACK timeout
 

@@ -16,12 +16,12 @@ import enum
 from dataclasses import dataclass
 from typing import Any
 
-from pymavlink import mavutil
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from ground.commands import Context, request_message
 from ground.errors import CommandDenied
 
-ML = mavutil.mavlink
+ML = mavlink  # the MAVLink 2 dialect, whatever pymavlink's default (MAVLINK20)
 #: Prefix of remus-sitl's AUTOPILOT_VERSION.flight_custom_version ("remus010").
 REMUS_CUSTOM_PREFIX = "remus"
 

@@ -24,6 +24,7 @@ from contextlib import contextmanager
 from typing import Any
 
 from pymavlink import mavutil
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from ground.errors import ConnectError
 from ground.parse import parse_datagram
@@ -71,7 +72,7 @@ def is_vehicle_heartbeat(msg: Any) -> bool:
     """Return True for a HEARTBEAT from an autopilot (not a GCS, gimbal, ...)."""
     return bool(
         msg.get_type() == "HEARTBEAT"
-        and msg.autopilot != mavutil.mavlink.MAV_AUTOPILOT_INVALID
+        and msg.autopilot != mavlink.MAV_AUTOPILOT_INVALID
         and msg.type not in _NON_VEHICLE_TYPES
     )
 
@@ -94,7 +95,10 @@ class Link:
         """
         # ArduSub-compatible vehicles speak MAVLink 2 (pymavlink would switch on the first
         # v2 frame anyway); choosing it up front keeps the mav object stable for signing.
+        # pymavlink's global dialect follows (mavwp's mission files read through it): set
+        # here too for a connection given (``conn``), which ``mavlink_connection`` would set.
         os.environ.setdefault("MAVLINK20", "1")
+        mavutil.set_dialect("ardupilotmega")
         self.url = url
         try:
             self.conn = conn if conn is not None else mavutil.mavlink_connection(
@@ -144,7 +148,7 @@ class Link:
 
         Thread safe (pymavlink's sequence numbers and signing state are not).
         """
-        msg = getattr(mavutil.mavlink, f"MAVLink_{name}_message")(**fields)
+        msg = getattr(mavlink, f"MAVLink_{name}_message")(**fields)
         with self._send_lock:
             self.conn.mav.send(msg)
 
@@ -272,11 +276,11 @@ class Link:
             try:
                 self.send(
                     "heartbeat",
-                    type=mavutil.mavlink.MAV_TYPE_GCS,
-                    autopilot=mavutil.mavlink.MAV_AUTOPILOT_INVALID,
+                    type=mavlink.MAV_TYPE_GCS,
+                    autopilot=mavlink.MAV_AUTOPILOT_INVALID,
                     base_mode=0,
                     custom_mode=0,
-                    system_status=mavutil.mavlink.MAV_STATE_ACTIVE,
+                    system_status=mavlink.MAV_STATE_ACTIVE,
                     mavlink_version=3,
                 )
             except OSError as exc:

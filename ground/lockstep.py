@@ -26,14 +26,14 @@ import time
 from collections import deque
 from typing import Any
 
-from pymavlink import mavutil
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from ground.commands import Context, param_name, request_message
 from ground.errors import CommandDenied, GroundError, LinkLostError, TelemetryLost, WaitTimeout
 from ground.telemetry import Fields, Telemetry, TelemetryTracker
 from ground.waits import LINK_TIMEOUT_S, to_ms
 
-ML = mavutil.mavlink
+ML = mavlink  # the MAVLink 2 dialect, whatever pymavlink's default (MAVLINK20)
 DT_MS = 10  # remus-sitl's physics step (ms of simulated time)
 #: Default chunk of simulated time per SIM_STEP (s): ~60 telemetry messages at the default
 #: rates, far below what a UDP receive buffer holds while this process is descheduled.

@@ -11,13 +11,14 @@ import time
 from pathlib import Path
 from typing import Any
 
-from pymavlink import mavutil, mavwp
+from pymavlink import mavwp
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from ground.commands import Context
 from ground.errors import MissionError
 from ground.plan_file import read_plan, read_plan_lists, write_plan
 
-ML = mavutil.mavlink
+ML = mavlink  # the MAVLink 2 dialect, whatever pymavlink's default (MAVLINK20)
 _RETRIES = 3
 _GLOBAL_FRAMES = {0, 3, 5, 6, 10, 11}  # lat/lon in x/y: degrees * 1e7 on the wire
 _LOCAL_FRAMES = {1, 4, 7, 8, 9, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21}  # metres * 1e4

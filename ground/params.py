@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 import time
 
-from pymavlink import mavutil
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from ground.commands import Context, param_name, read_param, request_message
 from ground.errors import CommandDenied, GroundError
@@ -78,5 +78,5 @@ def sim_time_s(ctx: Context) -> float:
     Raises:
         CommandDenied: the request was refused or not answered.
     """
-    msg = request_message(ctx, mavutil.mavlink.MAVLINK_MSG_ID_SYSTEM_TIME)
+    msg = request_message(ctx, mavlink.MAVLINK_MSG_ID_SYSTEM_TIME)
     return float(msg.time_boot_ms) / 1000.0

@@ -22,11 +22,11 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from pymavlink import mavutil
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from ground.errors import MissionError
 
-ML = mavutil.mavlink
+ML = mavlink  # the MAVLink 2 dialect, whatever pymavlink's default (MAVLINK20)
 #: Complex items whose simple items the file keeps (QGC's TransectStyleComplexItem kinds).
 TRANSECT_KINDS = frozenset({"survey", "CorridorScan"})
 #: What a written plan says it is for: ArduPilot firmware, a submarine.

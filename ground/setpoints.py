@@ -25,14 +25,14 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from pymavlink import mavutil
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from ground.commands import Confirmation, Context, finite, request_message
 from ground.errors import CommandDenied
 from ground.identity import Kind
 from ground.telemetry import Telemetry, quaternion_pitch_deg
 
-ML = mavutil.mavlink
+ML = mavlink  # the MAVLink 2 dialect, whatever pymavlink's default (MAVLINK20)
 _RESEND_S = 0.5  # wall seconds between re-sends while waiting for evidence
 DEPTH_MASK = 0x0DFB  # SET_POSITION_TARGET_GLOBAL_INT: only z used (ArduSub "depth only")
 YAW_RATE_MASK = 0x05FF  # SET_POSITION_TARGET_LOCAL_NED: pos/vel/acc/yaw ignored, yaw_rate used

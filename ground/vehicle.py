@@ -28,7 +28,7 @@ from pathlib import Path
 from types import TracebackType
 from typing import Any
 
-from pymavlink import mavutil
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from ground import commands, mission, params, setpoints
 from ground.commands import ACKED, Confirmation
@@ -41,7 +41,7 @@ from ground.telemetry import Telemetry
 from ground.waits import LiveSamples, wait_for
 
 __all__ = ["REMUS_MAX_RPM", "RPM_MAX_READ_S", "Vehicle"]
-ML = mavutil.mavlink
+ML = mavlink  # the MAVLink 2 dialect, whatever pymavlink's default (MAVLINK20)
 #: Metres per degree of latitude, ArduPilot's flat-earth scaling (LOCATION_SCALING_FACTOR).
 M_PER_DEG = 0.011131884502145034 * 1e7
 _STATE_CONFIRMED = Confirmation(confirmed=True, by="COMMAND_ACK and HEARTBEAT")

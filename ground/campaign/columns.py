@@ -24,6 +24,7 @@ run index (:data:`NONDETERMINISTIC`).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -34,11 +35,14 @@ from ground.campaign.metrics import metric_columns
 from ground.campaign.plan import RunDraw
 from ground.campaign.spec import Campaign
 from ground.runner import Report, Result
+from ground.telemetry import Telemetry
 
 #: Columns that are not a function of the campaign and the run index.
 NONDETERMINISTIC = ("wall_s", "worker")
-#: Telemetry fields whose check values are text.
-TEXT_FIELDS = frozenset({"mode", "last_statustext"})
+#: Telemetry fields whose check values are text (``mode``, ``mission_state``...), from the
+#: ``Telemetry`` dataclass's own annotations.
+TEXT_FIELDS = frozenset(f.name for f in dataclasses.fields(Telemetry)
+                        if f.type in ("str", "str | None", str))  # fmt: skip
 NAV_COLUMNS = ("nav.error_max_m", "nav.error_rms_m", "nav.error_final_m")
 
 

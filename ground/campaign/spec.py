@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 import tomllib
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -277,6 +277,42 @@ def _base(raw: Any, folder: Path, files: list[Path]) -> Base:
                 gains=ap.load_gains(gains), environment=environment, home=home)  # fmt: skip
 
 
+#: The SITL arguments of a scenario (``sitl_args``) a campaign takes, as the [vehicle] key each
+#: gives when the campaign does not set it.
+SCENARIO_VEHICLE_ARGS = {"--home": "home", "--environment": "environment"}
+
+
+def _scenario_vehicle(args: Sequence[str], scenario: Path) -> dict[str, Any]:
+    """The [vehicle] keys a scenario's ``sitl_args`` give: ``--home``, ``--environment``.
+
+    ``--home LAT,LON,ALT,HEADING`` as ``remus-sitl`` takes it; an environment file relative
+    to the scenario's folder (a shipped name as it is). Any other argument is refused: a
+    campaign sets the vehicle in [vehicle] and each run's seed itself (``sensors.seed``).
+    """
+    where = f"{scenario.name}: scenario.sitl_args"
+    out: dict[str, Any] = {}
+    pairs = [a.split("=", 1) if a.startswith("--") and "=" in a else [a] for a in args]
+    flat = [x for p in pairs for x in p]
+    for i in range(0, len(flat), 2):
+        flag, value = flat[i], flat[i + 1] if i + 1 < len(flat) else None
+        key = SCENARIO_VEHICLE_ARGS.get(flag)
+        if key is None or value is None:
+            raise _fail("campaign.scenario", f"{where}: {flag!r} is not for a campaign, which "
+                        "takes only --home and --environment from a scenario (the rest in "
+                        "[vehicle], each run's seed its own: sensors.seed)")  # fmt: skip
+        if key == "home":
+            try:
+                lat, lon, alt, hdg = (float(v) for v in value.split(","))
+            except ValueError:
+                raise _fail("campaign.scenario", f"{where}: --home wants LAT,LON,ALT,HEADING, "
+                            f"got {value!r}") from None  # fmt: skip
+            out["home"] = {"lat_deg": lat, "lon_deg": lon, "alt_m": alt, "heading_deg": hdg}
+        else:
+            local = scenario.parent / value
+            out["environment"] = str(local.resolve()) if local.exists() else value
+    return out
+
+
 def _runs(head: dict[str, Any], dispersions: tuple[Dispersion, ...]) -> int:
     sizes = [len(d.distribution.values) for d in dispersions
              if isinstance(d.distribution, dist.Grid)]  # fmt: skip
@@ -302,12 +338,14 @@ def parse(data: Mapping[str, Any], path: Path) -> Campaign:
     seed = _integer(head.get("seed"), "campaign.seed", low=0, high=2**63 - 1)
     scenario_path = (path.parent / _text(head.get("scenario"), "campaign.scenario")).resolve()
     plan = scenario_file.load(scenario_path)
-    if plan.sitl_args:
-        raise _fail("campaign.scenario", f"{scenario_path.name}: scenario.sitl_args are not "
-                    "used by campaigns (the vehicle is set in [vehicle])")  # fmt: skip
+    vehicle = data.get("vehicle")
+    if plan.sitl_args:  # the scenario's home and water, unless [vehicle] sets its own
+        given = _scenario_vehicle(plan.sitl_args, scenario_path)
+        vehicle = {**given, **vehicle} if isinstance(vehicle, dict) else (
+            given if vehicle is None else vehicle)  # fmt: skip
     files = [path.resolve(), scenario_path]
     files += [Path(v) for s in plan.steps for k, v in s.actions if k == "mission_upload"]
-    base = _base(data.get("vehicle"), path.parent, files)
+    base = _base(vehicle, path.parent, files)
     dispersions = _dispersions(data.get("dispersions", {}), base)
     return Campaign(
         name=name, description=str(head.get("description", "")), path=path, scenario=plan,

@@ -175,3 +175,27 @@ def test_a_replay_flies_the_run_alone_with_a_recording(
             f"{value:.3f} at t={row[f'check.{k}.t_s']:.2f} s" in line
             or not row[f"check.{k}.passed"]
         ), f"check {k}: want the campaign's {value:.3f} in {line!r}"
+
+
+@pytest.mark.slow
+def test_the_survey_campaign_flies_its_mission_in_workers_without_mavlink20_set(
+    tmp_path: Path,
+) -> None:
+    """campaigns/survey-currents.toml: a mission file read in fresh worker processes.
+
+    Workers import pymavlink before any link sets MAVLINK20, and mavwp reads a mission file
+    through pymavlink's global dialect: every run once failed its upload with a TypeError.
+    The scenario's --home is the campaign's vehicle home.
+    """
+    env = {k: v for k, v in _env().items() if k != "MAVLINK20"}
+    out = tmp_path / "out"
+    proc = subprocess.run(
+        [sys.executable, "-m", "ground", "campaign", str(ROOT / "campaigns/survey-currents.toml"),
+         "--out", str(out), "--limit", "2", "--workers", "2", "--no-report"],
+        cwd=tmp_path, capture_output=True, text=True, timeout=RUN_S, env=env,
+    )  # fmt: skip
+    assert proc.returncode == 1, f"want exit 1 (runs left) got {proc.returncode}: {proc.stderr}"
+    rows = _rows(out)
+    assert [r["error"] for r in rows] == ["", ""], [r["traceback"] for r in rows]
+    assert all(r["passed"] for r in rows), rows
+    assert {r["check.4.value"] for r in rows} == {"COMPLETE"}, "want the text value kept"

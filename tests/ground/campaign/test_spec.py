@@ -191,15 +191,41 @@ def test_a_bad_scenario_and_unreadable_files_are_one_line(tmp_path: Path) -> Non
         load_campaign(tmp_path / "absent.toml")
 
 
-def test_a_scenario_with_sitl_args_is_refused(tmp_path: Path) -> None:
+def _with_sitl_args(tmp_path: Path, args: str, vehicle: str = "") -> Path:
     scenario = tmp_path / "s.toml"
     scenario.write_text(
-        SCENARIO.read_text().replace('name = "short"', 'name = "short"\nsitl_args = ["--x"]')
+        SCENARIO.read_text().replace('name = "short"', f'name = "short"\nsitl_args = {args}')
     )
     camp = tmp_path / "c.toml"
-    camp.write_text(f"[campaign]\nname = 't'\nscenario = '{scenario}'\nruns = 1\nseed = 1\n")
-    with pytest.raises(CampaignError, match="sitl_args are not used by campaigns"):
-        load_campaign(camp)
+    camp.write_text(f"[campaign]\nname = 't'\nscenario = '{scenario}'\nruns = 1\nseed = 1\n"
+                    f"{vehicle}")  # fmt: skip
+    return camp
+
+
+def test_a_scenarios_home_and_environment_are_the_campaigns_unless_it_sets_them(
+    tmp_path: Path,
+) -> None:
+    args = '["--home", "41.524,-70.671,0,90", "--environment=coastal_survey"]'
+    base = load_campaign(_with_sitl_args(tmp_path, args)).base
+    assert (base.home.lat_deg, base.home.lon_deg) == (41.524, -70.671)
+    assert base.home.heading == pytest.approx(math.pi / 2)
+    assert base.environment.seafloor is not None, "want the scenario's coastal_survey water"
+    own = "[vehicle]\nhome = { lat_deg = 10.0, lon_deg = 20.0 }\n"
+    base = load_campaign(_with_sitl_args(tmp_path, args, own)).base
+    assert (base.home.lat_deg, base.home.lon_deg) == (10.0, 20.0), "want [vehicle]'s home"
+
+
+@pytest.mark.parametrize(
+    ("args", "why"),
+    [('["--seed", "1"]', "'--seed' is not for a campaign"),
+     ('["--home", "41.5,-70.6"]', "--home wants LAT,LON,ALT,HEADING"),
+     ('["--home"]', "'--home' is not for a campaign")],
+)  # fmt: skip
+def test_other_scenario_sitl_args_are_refused_with_the_reason(
+    tmp_path: Path, args: str, why: str
+) -> None:
+    with pytest.raises(CampaignError, match=why):
+        load_campaign(_with_sitl_args(tmp_path, args))
 
 
 def test_a_profile_current_cannot_take_a_uniform_speed(tmp_path: Path) -> None:
