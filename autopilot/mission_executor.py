@@ -206,20 +206,28 @@ class MissionReference:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class ExecutorStep:
-    """Result of ``step``: the next state, the references and the items reached (in order).
+    """Result of ``step``: the next state, the references and what happened (in order).
 
-    ``home``: where a DO_SET_HOME of this step puts home (NED, m), None without one; ``notes``:
-    what the vehicle says of the items (each item begun, "Mission: 3 WP", as ArduPilot's
-    mission library says it, a delay's length...); ``said``: the notes and the items reached
-    in the order they happened (how a vehicle reports them).
+    ``home``: where a DO_SET_HOME of this step puts home (NED, m), None without one; ``said``:
+    the items reached and what the vehicle says of the items (each item begun, "Mission: 3
+    WP", as ArduPilot's mission library says it, a delay's length...), in the order they
+    happened (how a vehicle reports them); ``reached`` and ``notes`` are each kind alone.
     """
 
     state: ExecutorState
     reference: MissionReference
-    reached: tuple[Reached, ...] = ()
-    home: Point | None = None
-    notes: tuple[str, ...] = ()
     said: tuple[Reached | str, ...] = ()
+    home: Point | None = None
+
+    @property
+    def reached(self) -> tuple[Reached, ...]:
+        """The items reached, in order."""
+        return tuple(r for r in self.said if isinstance(r, Reached))
+
+    @property
+    def notes(self) -> tuple[str, ...]:
+        """What the vehicle says, in order."""
+        return tuple(r for r in self.said if isinstance(r, str))
 
 
 def start(
@@ -283,11 +291,8 @@ def step(
     taken: set[int] = set()  # the jumps taken in this step
 
     def result(state: ExecutorState, reference: MissionReference) -> ExecutorStep:
-        return ExecutorStep(
-            state=replace(state, t_prev_s=t_s), reference=reference,
-            reached=tuple(r for r in said if isinstance(r, Reached)), home=home,
-            notes=tuple(r for r in said if isinstance(r, str)), said=tuple(said),
-        )  # fmt: skip
+        return ExecutorStep(state=replace(state, t_prev_s=t_s), reference=reference,
+                            said=tuple(said), home=home)  # fmt: skip
 
     # Each pass completes at most one item, takes a jump (each once a step) or opens a gate
     # (its items and navigation item then run again): bounded. A walk that has not settled
@@ -315,8 +320,7 @@ def step(
             if isinstance(item, LASTING_ITEMS):  # the others are done at once
                 state = replace(state, announced=state.current)
         out = _item_step(state, item, items=items, nav=nav, t_s=t_s, params=params)
-        said.extend(out.notes)
-        said.extend(out.reached)
+        said.extend(out.said)
         home = out.home if out.home is not None else home
         nxt = out.state
         if nxt.gate is not None and nxt.current != nxt.gate_nav:  # its navigation item is over
@@ -361,7 +365,7 @@ def _item_step(
         ref = MissionReference(heading=state.hold_heading, depth=0.0, speed=state.speed_m_s)
         if nav.depth <= params.surface_depth_m:
             done = replace(state, is_complete=True)
-            return ExecutorStep(state=done, reference=ref, reached=(Reached(seq=state.current),))
+            return ExecutorStep(state=done, reference=ref, said=(Reached(seq=state.current),))
         return ExecutorStep(state=state, reference=ref)
     elif isinstance(item, SetHome):
         new_home = item.location if item.location is not None else nav.position
@@ -371,7 +375,7 @@ def _item_step(
     # every command its mission verifies); ``step`` then runs the next item.
     verified: tuple[Reached, ...] = () if isinstance(item, Home) else (Reached(seq=state.current),)
     nxt = replace(state, current=state.current + 1, hold_heading=nav.heading)
-    return ExecutorStep(state=nxt, reference=_finished(nxt, nav, params), reached=verified,
+    return ExecutorStep(state=nxt, reference=_finished(nxt, nav, params), said=verified,
                         home=new_home)  # fmt: skip
 
 
@@ -472,11 +476,10 @@ def _delay(
         cross_track=circ.radial_error,
     )  # fmt: skip
     if t_s - begun <= item.seconds:
-        return ExecutorStep(state=state, reference=ref, notes=notes)
+        return ExecutorStep(state=state, reference=ref, said=notes)
     nxt = replace(state, current=state.current + 1, leg_start=nav.position, loiter_start_s=None,
                   delay_center=None, hold_heading=nav.heading)  # fmt: skip
-    return ExecutorStep(state=nxt, reference=ref, reached=(Reached(seq=state.current),),
-                        notes=notes)  # fmt: skip
+    return ExecutorStep(state=nxt, reference=ref, said=(*notes, Reached(seq=state.current)))
 
 
 def _guided(state: ExecutorState, item: GuidedEnable, *, nav: NavInput, t_s: float) -> ExecutorStep:
@@ -491,7 +494,7 @@ def _guided(state: ExecutorState, item: GuidedEnable, *, nav: NavInput, t_s: flo
     notes: tuple[str, ...] = ()
     if not item.enable:
         nxt = replace(state, current=seq + 1, leg_start=nav.position, hold_heading=nav.heading)
-        return ExecutorStep(state=nxt, reference=_holding(nxt), reached=(Reached(seq=seq),))
+        return ExecutorStep(state=nxt, reference=_holding(nxt), said=(Reached(seq=seq),))
     begun, start = state.loiter_start_s, state.guided_start
     if begun is None or start is None:
         begun, start = t_s, nav.position
@@ -502,11 +505,11 @@ def _guided(state: ExecutorState, item: GuidedEnable, *, nav: NavInput, t_s: flo
                            speed=state.speed_m_s, is_external=True)  # fmt: skip
     why = guided_limit_reached(state.guided_limits, elapsed_s=t_s - begun, nav=nav, start=start)
     if why is None:
-        return ExecutorStep(state=state, reference=ref, notes=notes)
+        return ExecutorStep(state=state, reference=ref, said=notes)
     nxt = replace(state, current=seq + 1, leg_start=nav.position, loiter_start_s=None,
                   guided_start=None, hold_heading=nav.heading, hold_depth=nav.depth)  # fmt: skip
-    return ExecutorStep(state=nxt, reference=_holding(nxt), reached=(Reached(seq=seq),),
-                        notes=(*notes, f"Guided limit reached: {why}"))  # fmt: skip
+    said: tuple[Reached | str, ...] = (*notes, f"Guided limit reached: {why}", Reached(seq=seq))
+    return ExecutorStep(state=nxt, reference=_holding(nxt), said=said)
 
 
 def guided_limit_reached(
@@ -604,9 +607,7 @@ def _waypoint(
         loiter_start_s=None,
         heading_target=None,
     )
-    return ExecutorStep(
-        state=nxt, reference=ref, reached=(Reached(seq=state.current, miss_m=miss),)
-    )
+    return ExecutorStep(state=nxt, reference=ref, said=(Reached(seq=state.current, miss_m=miss),))
 
 
 def _loiter(
@@ -642,7 +643,7 @@ def _loiter(
         )
         reached = (Reached(seq=state.current),)
     state = _loiter_progress(state, item, nav=nav, t_s=t_s, angle=circ.angle)
-    return ExecutorStep(state=state, reference=ref, reached=reached)
+    return ExecutorStep(state=state, reference=ref, said=reached)
 
 
 def _loiter_progress(
@@ -683,7 +684,7 @@ def _heading(
         return ExecutorStep(state=state, reference=ref)
     nxt = replace(state, current=state.current + 1, leg_start=nav.position, heading_target=None,
                   hold_heading=target)  # fmt: skip
-    return ExecutorStep(state=nxt, reference=ref, reached=(Reached(seq=state.current),))
+    return ExecutorStep(state=nxt, reference=ref, said=(Reached(seq=state.current),))
 
 
 def _finished(state: ExecutorState, nav: NavInput, params: ExecutorParams) -> MissionReference:
