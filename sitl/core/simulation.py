@@ -402,8 +402,7 @@ class Simulation(Engine):
     def set_mission(self, items: Sequence[mx.MissionItem]) -> None:
         """A new mission (SI items, seq 1..n; home is item 0); an empty one clears it."""
         self.mission.replace_items(items)
-        path = mission_path(self.mission.items)  # i20: the planned path in the recording
-        self.recorder.mission(self.t, path.points_ned, path.labels)
+        self._draw_mission()
 
     def edit_mission(self, items: Sequence[mx.MissionItem]) -> None:
         """The mission with items edited in place or appended (a partial write): it flies on.
@@ -412,7 +411,11 @@ class Simulation(Engine):
         edited current item is flown as it is now.
         """
         self.mission.edit_items(items)
-        path = mission_path(self.mission.items)  # i20: the planned path in the recording
+        self._draw_mission()
+
+    def _draw_mission(self) -> None:
+        """The planned path of the mission now, in the recording (i20)."""
+        path = mission_path(self.mission.items)
         self.recorder.mission(self.t, path.points_ned, path.labels)
 
     def set_fence(self, zones: Sequence[Zone]) -> None:

@@ -162,18 +162,29 @@ def _file_items(path: Path) -> list[list[float]]:
              *(float(v) for v in r[4:8])] for r in rows]  # fmt: skip
 
 
+def wp_load(mp: Proc, *, count: int | None = None) -> None:
+    """``wp load`` of the survey, until its MISSION_ACK ACCEPTED (with ``count`` items sent)."""
+    since = mp.mark()
+    mp.send(f"wp load {SURVEY}")
+    if count is not None:
+        mp.expect(rf"Sent all {count} waypoints", timeout=ANSWER_S, since=since)
+    mp.expect(r"Got MISSION_ACK: TYPE_MISSION: ACCEPTED", timeout=ANSWER_S, since=since)
+
+
+def wp_list(mp: Proc, count: int) -> list[list[float]]:
+    """``wp list``: the ``count`` items MAVProxy prints, as ``_file_items`` gives them."""
+    since = mp.mark()
+    mp.send("wp list")
+    mp.expect(rf"Saved {count} waypoints", timeout=ANSWER_S, since=since)
+    return [[float(v) for v in m.groups()] for ln in mp.text(since).splitlines()
+            if (m := WP_LINE.match(ln))]  # fmt: skip
+
+
 @pytest.mark.timeout(TEST_BOUND_S)
 def test_wp_load_then_wp_list_returns_the_mission(mavproxy: Proc) -> None:
     want = _file_items(SURVEY)
-    since = mavproxy.mark()
-    mavproxy.send(f"wp load {SURVEY}")
-    mavproxy.expect(rf"Sent all {len(want)} waypoints", timeout=ANSWER_S, since=since)
-    mavproxy.expect(r"Got MISSION_ACK: TYPE_MISSION: ACCEPTED", timeout=ANSWER_S, since=since)
-    since = mavproxy.mark()
-    mavproxy.send("wp list")
-    mavproxy.expect(rf"Saved {len(want)} waypoints", timeout=ANSWER_S, since=since)
-    got = [[float(v) for v in m.groups()] for ln in mavproxy.text(since).splitlines()
-           if (m := WP_LINE.match(ln))]  # fmt: skip
+    wp_load(mavproxy, count=len(want))
+    got = wp_list(mavproxy, len(want))
     assert len(got) == len(want), f"want {len(want)} items in 'wp list' got {len(got)}"
     assert got[0][0] == 16, f"want item 0 = home got {got[0]}"
     assert got[0][2:4] == pytest.approx(want[0][2:4], abs=COORD_TOL_DEG)
@@ -188,17 +199,11 @@ def test_wp_load_then_wp_list_returns_the_mission(mavproxy: Proc) -> None:
 def test_wp_changealt_edits_the_mission_with_a_partial_write(mavproxy: Proc) -> None:
     """MAVProxy's ``wp changealt``: MISSION_WRITE_PARTIAL_LIST, then the vehicle's requests."""
     want = _file_items(SURVEY)
-    since = mavproxy.mark()
-    mavproxy.send(f"wp load {SURVEY}")
-    mavproxy.expect(r"Got MISSION_ACK: TYPE_MISSION: ACCEPTED", timeout=ANSWER_S, since=since)
+    wp_load(mavproxy)
     since = mavproxy.mark()
     mavproxy.send("wp changealt 3 -12")  # a partial write of items 3..4 (MAVProxy's range)
     mavproxy.expect(r"Got MISSION_ACK: TYPE_MISSION: ACCEPTED", timeout=ANSWER_S, since=since)
-    since = mavproxy.mark()
-    mavproxy.send("wp list")
-    mavproxy.expect(rf"Saved {len(want)} waypoints", timeout=ANSWER_S, since=since)
-    got = [[float(v) for v in m.groups()] for ln in mavproxy.text(since).splitlines()
-           if (m := WP_LINE.match(ln))]  # fmt: skip
+    got = wp_list(mavproxy, len(want))
     assert len(got) == len(want), f"want {len(want)} items (none added) got {len(got)}"
     assert got[3][4] == pytest.approx(-12.0, abs=ALT_TOL_M), f"want item 3 at -12 got {got[3]}"
     for seq in (2, 4, 5):
@@ -207,9 +212,7 @@ def test_wp_changealt_edits_the_mission_with_a_partial_write(mavproxy: Proc) -> 
 
 @pytest.mark.timeout(TEST_BOUND_S)
 def test_mode_auto_after_wp_load(mavproxy: Proc) -> None:
-    since = mavproxy.mark()
-    mavproxy.send(f"wp load {SURVEY}")
-    mavproxy.expect(r"Got MISSION_ACK: TYPE_MISSION: ACCEPTED", timeout=ANSWER_S, since=since)
+    wp_load(mavproxy)
     since = mavproxy.mark()
     mavproxy.send("mode AUTO")
     ack = mavproxy.expect(r"DO_SET_MODE: (\w+)", timeout=ANSWER_S, since=since)
