@@ -19,7 +19,7 @@ current it stands for. ``ExecutorParams(ilos_kappa=0.0)`` gives plain LOS.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -273,6 +273,7 @@ def step(
     nav: NavInput,
     t_s: float,
     params: ExecutorParams,
+    kept: Mapping[int, MissionItem] | None = None,
 ) -> ExecutorStep:
     """Advance the mission by one control step.
 
@@ -282,6 +283,10 @@ def step(
         nav: Current navigation state.
         t_s: Simulation time (s).
         params: Executor tunables.
+        kept: Items flown as they were loaded when the stored mission changed under them
+            (seq -> item: the navigation item being flown, a condition it waits on), as
+            ArduSub's mission library goes on with the commands it has loaded; a seq past
+            ``items`` exists only while it is flown.
 
     Returns:
         The next state, the references and the items reached in this step (in order).
@@ -289,6 +294,10 @@ def step(
     said: list[Reached | str] = []
     home: Point | None = None
     taken: set[int] = set()  # the jumps taken in this step
+    kept = kept or {}
+
+    def item_at(seq: int) -> MissionItem:
+        return kept[seq] if seq in kept else items[seq]
 
     def result(state: ExecutorState, reference: MissionReference) -> ExecutorStep:
         return ExecutorStep(state=replace(state, t_prev_s=t_s), reference=reference,
@@ -299,12 +308,17 @@ def step(
     # then (gates opening again behind jumps) holds and goes on at the next step.
     jumps = sum(isinstance(item, Jump) for item in items)
     conditions = sum(isinstance(item, Condition) for item in items)
-    passes = (len(items) + 1) * (1 + jumps) * (1 + conditions)
+    passes = (len(items) + len(kept) + 1) * (1 + jumps) * (1 + conditions + len(kept))
     for _ in range(passes):
-        if state.is_complete or state.current >= len(items):
+        past = state.current >= len(items) and state.current not in kept
+        later = [seq for seq in kept if seq > state.current]
+        if past and later and not state.is_complete:  # a gate opened past the new mission's
+            state = replace(state, current=min(later))  # end: on with the kept item
+            continue
+        if state.is_complete or past:
             state = replace(state, is_complete=True)
             return result(state, _finished(state, nav, params))
-        item = items[state.current]
+        item = item_at(state.current)
         if isinstance(item, Jump):
             if state.current in taken:  # round a loop with nothing flown: on at the next step
                 return result(state, _holding(state))
@@ -326,7 +340,7 @@ def step(
         if nxt.gate is not None and nxt.current != nxt.gate_nav:  # its navigation item is over
             nxt = replace(nxt, gate=None)
         if nxt.current == state.current and not nxt.is_complete:
-            if nxt.gate is not None and _gate_opens(nxt, items, out.reference, t_s):
+            if nxt.gate is not None and _gate_opens(nxt, item_at(nxt.gate), out.reference, t_s):
                 said.append(Reached(seq=nxt.gate))  # the condition is met (verified)
                 state = replace(nxt, current=nxt.gate + 1, gate=None)  # the waiting items now
                 continue
@@ -442,11 +456,8 @@ def _condition(
     return ExecutorStep(state=nxt, reference=_finished(nxt, nav, params))
 
 
-def _gate_opens(
-    state: ExecutorState, items: Sequence[MissionItem], ref: MissionReference, t_s: float
-) -> bool:
-    """Whether the condition ``state.gate`` is met now (ArduSub's strict comparisons)."""
-    cond = items[state.gate] if state.gate is not None else None
+def _gate_opens(state: ExecutorState, cond: MissionItem, ref: MissionReference, t_s: float) -> bool:
+    """Whether ``cond``, the condition of ``state.gate``, is met now (ArduSub's comparisons)."""
     if not isinstance(cond, Condition):
         return True
     if cond.seconds is not None:

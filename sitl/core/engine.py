@@ -176,7 +176,7 @@ class Engine(Reactions):
         self.setpoint = self.logic.setpoint(self.measurement, self.dt)
         self.auto = AutoRunner(self.mission, self.logic, dt=self.dt, emit=self._emit,
                                set_home=self._mission_home)  # fmt: skip
-        self.auto.cruise_speed_m_s = self.settings.cruise_speed_m_s
+        self.auto.configure(self.settings)
         self.guided = GuidedGoto(self.logic, dt=self.dt, emit=self._emit)
         #: CIRCLE's and POSHOLD's circle (``sitl.vehicle.guided.CircleHold``).
         self.circle = CircleHold(self.logic, dt=self.dt, emit=self._emit)

@@ -395,23 +395,24 @@ class Simulation(Engine):
         if settings.pilot.gains != self.settings.pilot.gains:
             self.pilot.joystick.gain = boot_gain(settings.pilot.gains)  # at once, not at boot
         self.settings = settings
-        self.auto.cruise_speed_m_s = settings.cruise_speed_m_s
+        self.auto.configure(settings)
         self._apply_pilot_rates()
 
     # ----------------------------------------------------------------- missions and home
     def set_mission(self, items: Sequence[mx.MissionItem]) -> None:
-        """A new mission (SI items, seq 1..n; home is item 0); an empty one clears it."""
+        """The stored mission (SI items, seq 1..n; home is item 0); an empty one clears it.
+
+        A whole upload or a partial write. As ArduSub: the current item stays where it is; a
+        running AUTO flies the item it flies on as it was loaded, then the new mission from
+        the next item (``sitl.vehicle.auto``).
+        """
         self.mission.replace_items(items)
         self._draw_mission()
 
-    def edit_mission(self, items: Sequence[mx.MissionItem]) -> None:
-        """The mission with items edited in place or appended (a partial write): it flies on.
-
-        AUTO keeps its current item and goes on with the new items from its next step; an
-        edited current item is flown as it is now.
-        """
-        self.mission.edit_items(items)
-        self._draw_mission()
+    @property
+    def mission_running(self) -> bool:
+        """AUTO runs the mission and it is not finished (ArduSub's MISSION_RUNNING)."""
+        return self.auto.is_active and not self.mission.is_complete
 
     def _draw_mission(self) -> None:
         """The planned path of the mission now, in the recording (i20)."""

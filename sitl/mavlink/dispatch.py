@@ -49,7 +49,6 @@ class Dispatcher:
         #: Sends the core's pending events now (a refusal's reason before the echo).
         self._flush = flush
         self._mission_version = missions.version
-        self._edit_version = missions.edit_version
         self._fence_version = missions.fence_version
         #: Wall time of the message being handled (the mission protocol's retry timers).
         self.wall_now = 0.0
@@ -280,12 +279,9 @@ class Dispatcher:
         """Texts for the operator, and a completed upload handed to the simulation."""
         for severity, text in self.missions.take_texts():
             self.sim.notify(text, severity)
-        if self.missions.version != self._mission_version:
+        if self.missions.version != self._mission_version:  # an upload or a partial write
             self._mission_version = self.missions.version
             self.sim.set_mission(self.missions.items)
-        if self.missions.edit_version != self._edit_version:  # a partial write
-            self._edit_version = self.missions.edit_version
-            self.sim.edit_mission(self.missions.items)
         if self.missions.fence_version != self._fence_version:
             self._fence_version = self.missions.fence_version
             self.sim.set_fence(self.missions.fence)

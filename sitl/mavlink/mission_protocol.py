@@ -4,8 +4,8 @@
 ``poll(now_s)`` runs the retry/timeout timers. Replies carry their target (sysid, compid) = the
 requester's source ids. Texts for the operator (why an upload failed) are kept for the caller
 to send (``take_texts``). The mission the vehicle flies, its current item and whether it runs
-live in the simulation core (``sitl.vehicle.auto.MissionState``): a completed upload of a
-mission bumps ``version``, and the caller hands ``items`` to the core.
+live in the simulation core (``sitl.vehicle.auto.MissionState``): a completed upload or
+partial write of a mission bumps ``version``, and the caller hands ``items`` to the core.
 
 Behaviour (ArduPilot conventions, see docs/missions.md):
 
@@ -25,8 +25,8 @@ Behaviour (ArduPilot conventions, see docs/missions.md):
   MISSION_ACK, as ArduPilot's ``handle_mission_write_partial_list``: each item replaces the
   stored one of its seq, or is appended (seq = the list's length); a range beyond the list
   (end past the length, end before start) is MAV_MISSION_ERROR with "Flight plan update
-  rejected", one while an upload runs MAV_MISSION_DENIED. The mission it edits keeps flying
-  (``edit_version``): the vehicle takes the new items without restarting it.
+  rejected", one while an upload runs MAV_MISSION_DENIED. Either way the stored mission is
+  replaced; a running mission goes on with the item it flies (``sitl.vehicle.auto``).
 * Item 0 of a mission (type 0) is home. An uploaded item 0 is accepted without checks and
   discarded (home is the vehicle's, set with ``set_home``); a download returns home as item 0.
 * MISSION_SET_CURRENT is the vehicle's business (the core's current item), not this module's.
@@ -36,11 +36,16 @@ Behaviour (ArduPilot conventions, see docs/missions.md):
   MISSION_ITEM_INT / MISSION_ITEM, answered statelessly from the stored mission at any time.
 * Mission types 0 (mission), 1 (fence) and 2 (rally) are each stored; fence and rally may be
   empty (count 0). MISSION_CLEAR_ALL with type 255 clears all three.
+* MISSION_CLEAR_ALL of the mission (type 0 or 255) while it runs (``running``: AUTO, not
+  finished) is MAV_MISSION_ERROR, as ArduPilot's ``AP_Mission::clear`` refuses it, with the
+  text "Mission clear refused: mission running (AUTO)"; nothing is
+  cleared. A MISSION_COUNT of 0 still empties it.
 """
 
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
@@ -81,6 +86,7 @@ class MissionProtocol:
         retry_s: Re-request an unanswered item after this long (s).
         max_retries: Unanswered repeats before the upload is cancelled.
         max_items: Largest accepted MISSION_COUNT (MAV_MISSION_NO_SPACE above).
+        running: Whether the vehicle runs the mission now (MISSION_CLEAR_ALL is refused).
     """
 
     def __init__(
@@ -94,6 +100,7 @@ class MissionProtocol:
         retry_s: float = 1.0,
         max_retries: int = 5,
         max_items: int = 700,
+        running: Callable[[], bool] = lambda: False,
     ) -> None:
         self.ids = ids
         self.max_depth_m, self.max_speed_m_s = max_depth_m, max_speed_m_s
@@ -105,8 +112,8 @@ class MissionProtocol:
         self._upload: Upload | None = None
         self._last_done: tuple[Client, int, int] | None = None  # client, type, last seq
         self._texts: list[tuple[Severity, str]] = []
-        self.version = 0  # +1 each time the mission (type 0) is replaced or cleared
-        self.edit_version = 0  # +1 each time a partial write edits the mission (type 0)
+        self._running = running
+        self.version = 0  # +1 each time the mission (type 0) is replaced, edited or cleared
         self._fence: tuple[Zone, ...] = ()
         self.fence_version = 0  # +1 each time the fence (type 1) is replaced or cleared
 
@@ -235,10 +242,7 @@ class MissionProtocol:
         if up.mission_type == 0:
             items = (home_item(self._home), *items[1:])
             self._items = to_mission(items, home=self._home, origin=self._origin)
-            if up.is_partial:
-                self.edit_version += 1
-            else:
-                self.version += 1
+            self.version += 1
             self._texts.append((Severity.INFO, "Flight plan received"))
         elif up.mission_type == 1:
             try:
@@ -277,6 +281,9 @@ class MissionProtocol:
             return [self._ack(client, mtype, mavlink.MAV_MISSION_UNSUPPORTED)]
         if self._upload is not None and self._upload.client != client:
             return [self._ack(client, mtype, mavlink.MAV_MISSION_DENIED)]
+        if mtype in (0, MISSION_TYPE_ALL) and self._running():
+            self._texts.append((Severity.WARNING, "Mission clear refused: mission running (AUTO)"))
+            return [self._ack(client, mtype, mavlink.MAV_MISSION_ERROR)]
         self._upload = None
         for t in MISSION_TYPES if mtype == MISSION_TYPE_ALL else (mtype,):
             self._clear(t)

@@ -153,6 +153,10 @@ def build_params(
               lo=10.0, hi=600.0, unit="cm/s", doc="mission horizontal speed", apply=wp_speed),
         Param(name="WP_SPD", ptype=REAL32, default=sim.settings.cruise_speed_m_s, lo=0.1,
               hi=6.0, unit="m/s", doc="mission horizontal speed (newer name)", apply=wp_spd),
+        Param(name="MIS_RESTART", ptype=INT8, default=int(sim.settings.mission_restart), lo=0,
+              hi=1, doc="entering AUTO: 0 resume the mission at its current item (a new "
+              "mission keeps it where it is still in it), 1 restart from item 1",
+              apply=setting(sim, ("mission_restart",), lambda v: v >= 0.5)),
         Param(name="CIRCLE_RADIUS", ptype=REAL32, default=sim.settings.circle_radius_m * 100.0,
               lo=MIN_LOITER_RADIUS_M * 100.0, hi=200000.0, unit="cm",
               doc="the circle CIRCLE and POSHOLD fly (no tighter than the turning circle); "

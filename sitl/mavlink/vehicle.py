@@ -78,7 +78,8 @@ class MavlinkVehicle:
         self.servo_functions = list(DEFAULT_SERVO_FUNCTIONS)
         limits = sim.logic.limits
         self.missions = MissionProtocol(ids=ids, max_depth_m=limits.depth_max, home=sim.home,
-                                        max_speed_m_s=limits.speed_max)  # fmt: skip
+                                        max_speed_m_s=limits.speed_max,
+                                        running=lambda: sim.mission_running)  # fmt: skip
         self.params = build_params(sim=sim, ids=ids, links=links, pacing=pacing,
                                    servo_functions=self.servo_functions)  # fmt: skip
         self.dispatch = Dispatcher(

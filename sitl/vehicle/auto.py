@@ -14,7 +14,7 @@ Behaviour (ArduSub conventions where they exist):
   from where the vehicle is; the mission speed is kept). A completed mission restarts from
   item 1 on the next entry, as ArduPilot's ``AP_Mission::resume`` does.
 * The executor runs at 10 Hz (every ``EXECUTOR_PERIOD_S`` of simulated time, phase-locked to
-  k = 0) and at once on entry, on a jump and on a new mission, so runs stay deterministic.
+  k = 0) and at once on entry and on a jump, so runs stay deterministic.
 * Each reached item: an ``ItemReached`` event (MISSION_ITEM_REACHED: do-items and conditions
   too, as ArduSub reports every command its mission verifies) and, for a waypoint, the
   notice "Reached command #N" (ArduSub says it for waypoints only); a waypoint passed outside
@@ -23,9 +23,16 @@ Behaviour (ArduSub conventions where they exist):
   ``MissionCurrent`` event whenever the current item or the mission's state changes. What the
   executor says of an item begun ("Delaying 30 s") is a notice too; a DO_SET_HOME moves home
   through ``set_home`` (the core's, which says so).
-* Setting the current item in AUTO jumps there (a new leg from the vehicle). A mission
-  replaced during AUTO restarts at item 1; a cleared mission (or one without navigation items)
-  ends AUTO in SURFACE.
+* Setting the current item in AUTO jumps there (a new leg from the vehicle).
+* A mission changed under a running AUTO (an upload, a partial write) goes on as ArduSub's
+  mission library goes on: the item being flown, and a condition it waits on, as they were
+  loaded; then the new mission from the next item (finished if there is none). A finished
+  mission stays finished until MISSION_START or a new current item. A mission emptied
+  (MISSION_COUNT 0) ends AUTO in SURFACE; entering AUTO without a mission (or one without
+  navigation items) is refused.
+* Entering AUTO resumes the mission at its current item (a new mission keeps the current
+  item where it is still in it), or restarts it from item 1 with MIS_RESTART = 1
+  (``Settings.mission_restart``, ArduSub's ``AP_Mission::start_or_resume``).
 * NAV_GUIDED_ENABLE hands the vehicle to an external controller (``ModeLogic.nav_guided``):
   the mode stays AUTO, the mode logic holds the heading, depth and speed of the hand-over
   and takes GUIDED's setpoints (a companion computer's) until a limit of DO_GUIDED_LIMITS is
@@ -48,6 +55,7 @@ from sitl.vehicle.channels import ModeLogic
 from sitl.vehicle.events import Event, ItemReached, MissionCurrent, Notice, Severity
 from sitl.vehicle.inputs import Outcome
 from sitl.vehicle.modes import Mode
+from sitl.vehicle.settings import Settings
 from sitl.vehicle.ticks import next_tick
 
 #: The executor's period (s): 10 Hz, whatever the physics step.
@@ -61,7 +69,7 @@ class MissionState:
 
     Attributes:
         items: The mission, index = MAVLink seq.
-        version: +1 each time the mission is replaced or cleared.
+        version: +1 each time the mission is replaced, edited or cleared.
         current_seq: The current item.
         current_version: +1 each time a GCS sets the current item.
         is_active: The vehicle runs the mission (AUTO).
@@ -77,15 +85,18 @@ class MissionState:
         self.is_complete = False
 
     def replace_items(self, items: Sequence[mx.MissionItem]) -> None:
-        """A new mission: ``items`` are seq 1..n (home stays item 0); empty clears it."""
+        """The stored mission changed (an upload, a partial write): seq 1..n; empty clears it.
+
+        Home stays item 0. The current item stays where it is, as ArduSub's does (a running
+        AUTO flies it on, ``AutoRunner``); stopped, it becomes 1 if it is not in the new
+        mission (0 when it is empty).
+        """
         self.items = (self.items[0], *items)
         self.version += 1
-        self.current_seq = 1 if items else 0
-
-    def edit_items(self, items: Sequence[mx.MissionItem]) -> None:
-        """Items of seq 1..n edited in place or appended: the same mission, flown on."""
-        self.items = (self.items[0], *items)
-        self.current_seq = min(self.current_seq, len(self.items) - 1)
+        if not items:
+            self.current_seq = 0
+        elif not self.is_active and not 1 <= self.current_seq < len(self.items):
+            self.current_seq = 1
 
     def set_home(self, home: mx.Home) -> None:
         """Home moved: item 0 follows (the mission itself is unchanged)."""
@@ -116,10 +127,22 @@ class AutoRunner:
         self.is_active = False
         #: Mission cruise speed through the water (m/s) from the settings (WP_SPD).
         self.cruise_speed_m_s = mx.ExecutorParams().cruise_speed_m_s
+        #: MIS_RESTART: entering AUTO restarts the mission from item 1 (else it resumes).
+        self.restart_on_entry = False
+        #: The stored mission as the executor last saw it, and the items it flies as they
+        #: were loaded after the mission changed under it (seq -> item; ``_replanned``).
+        self._stored = mission.items
+        self._kept: dict[int, mx.MissionItem] = {}
+        self._mode_changes = logic.changes  # the mode changes seen (``ModeLogic.changes``)
         self._params = mx.ExecutorParams()
         self._pending_speed: float | None = None
         self._version = mission.version
         self._current_version = mission.current_version
+
+    def configure(self, settings: Settings) -> None:
+        """Take the settings AUTO reads (WP_SPD, MIS_RESTART) from the next entry on."""
+        self.cruise_speed_m_s = settings.cruise_speed_m_s
+        self.restart_on_entry = settings.mission_restart
 
     def refusal(self) -> str | None:
         """Why AUTO cannot start now, or None."""
@@ -136,7 +159,8 @@ class AutoRunner:
         if self._logic.mode is not Mode.AUTO:
             return k if self.is_active else QUIET
         if (not self.is_active or mission.version != self._version
-                or mission.current_version != self._current_version):  # fmt: skip
+                or mission.current_version != self._current_version
+                or self._logic.changes != self._mode_changes):  # fmt: skip
             return k
         return next_tick(k, self._divisor)
 
@@ -148,12 +172,19 @@ class AutoRunner:
             return
         mission = self._mission
         due = k % self._divisor == 0
-        if not self.is_active or mission.version != self._version:
+        if self.is_active and self._logic.changes != self._mode_changes:
+            self._stop()  # AUTO left and entered again since the last step
+        if not self.is_active:
             if (why := self.refusal()) is not None:
                 self._abort(why, s, t)
                 return
             self._begin(s, t)
             due = True
+        elif mission.version != self._version:
+            if len(mission.items) <= 1:  # emptied (MISSION_COUNT 0): nothing to fly on to
+                self._abort("no mission loaded", s, t)
+                return
+            self._replanned()
         elif mission.current_version != self._current_version:
             self._jump(s)
             due = True
@@ -170,15 +201,20 @@ class AutoRunner:
 
     # ----------------------------------------------------------------- transitions
     def _begin(self, s: np.ndarray, t: float) -> None:
-        """Enter AUTO (or take a new mission): start or resume the executor."""
+        """Enter AUTO: start or resume the executor."""
         mission, old = self._mission, self.state
         is_same = old is not None and mission.version == self._version
         speed = min(self.cruise_speed_m_s, self._logic.limits.speed_max)
         self._params = mx.ExecutorParams(cruise_speed_m_s=speed)
         seq = mission.current_seq
-        is_done = is_same and old is not None and old.is_complete
-        if is_done and mission.current_version == self._current_version:
-            seq = 1  # a finished mission starts again (AP_Mission::resume)
+        is_done = old is not None and old.is_complete
+        if (
+            self.restart_on_entry
+            or seq >= len(mission.items)
+            or (is_done and mission.current_version == self._current_version)
+        ):
+            seq = 1  # MIS_RESTART, an item no longer there, or a finished mission starts
+            # again (AP_Mission::start_or_resume, resume)
         nav = mx.nav_from_state(s)
         state = mx.start(mission.items, nav=nav, params=self._params, seq=seq)
         if is_same and old is not None and not old.is_complete:
@@ -186,6 +222,8 @@ class AutoRunner:
         if self._pending_speed is not None:
             state, self._pending_speed = replace(state, speed_m_s=self._pending_speed), None
         self._version, self._current_version = mission.version, mission.current_version
+        self._stored, self._kept = mission.items, {}  # resumed from the stored mission
+        self._mode_changes = self._logic.changes
         self.state, self.is_active = state, True
         mission.is_active, mission.is_complete = True, state.is_complete
         self._set_current(state.current, t)
@@ -197,7 +235,29 @@ class AutoRunner:
         nav = mx.nav_from_state(s)
         self.state = mx.set_current(state, mission.current_seq, items=mission.items, nav=nav)
         self._current_version = mission.current_version
+        self._stored, self._kept = mission.items, {}  # the item set is loaded afresh
         mission.is_complete = self.state.is_complete
+
+    def _replanned(self) -> None:
+        """The stored mission changed under the running executor (an upload, a partial write).
+
+        As ArduSub's ``AP_Mission`` (``replace_cmd``: "replacing the current active command
+        will have no effect until the command is restarted"): the navigation item being
+        flown and a condition it waits on go on as they were loaded (``_kept``), the items
+        after them are the new mission's. A finished mission stays finished.
+        """
+        mission, state, old = self._mission, self.state, self._stored
+        self._version, self._stored = mission.version, mission.items
+        if state is None or state.is_complete:
+            self._kept = {}
+            return
+        self._kept = {seq: self._kept.get(seq) or old[seq]
+                      for seq in (state.current, state.gate)
+                      if seq is not None and (seq in self._kept or seq < len(old))}  # fmt: skip
+
+    def _item(self, seq: int) -> mx.MissionItem:
+        """Item ``seq`` as the executor flies it (``_kept``, else the stored mission's)."""
+        return self._kept[seq] if seq in self._kept else self._mission.items[seq]
 
     def _stop(self) -> None:
         self.is_active, self._pending_speed = False, None
@@ -217,14 +277,14 @@ class AutoRunner:
         mission, state = self._mission, self.state
         assert state is not None
         out = mx.step(state, items=mission.items, nav=mx.nav_from_state(s), t_s=t,
-                      params=self._params)  # fmt: skip
+                      params=self._params, kept=self._kept)  # fmt: skip
         home = out.home  # moved when its DO_SET_HOME is done, in the order of the step
         for r in out.said:  # in the order they happened
             if isinstance(r, str):
                 self._emit(Notice(t=t, text=r))
                 continue
             self._emit(ItemReached(t=t, seq=r.seq, miss_m=r.miss_m))
-            item = mission.items[r.seq]
+            item = self._item(r.seq)
             if isinstance(item, mx.SetHome) and home is not None:
                 self._move_home(home)
                 home = None
@@ -238,6 +298,9 @@ class AutoRunner:
         if home is not None:
             self._move_home(home)
         self.state, self.reference = out.state, out.reference
+        if self._kept:  # a kept item is flown until the executor leaves it
+            on = (out.state.current, out.state.gate)
+            self._kept = {seq: item for seq, item in self._kept.items() if seq in on}
         ref, logic = out.reference, self._logic
         if not (ref.is_external and logic.nav_guided):  # an external controller steers
             logic.auto_reference(heading=ref.heading, depth=ref.depth, speed=ref.speed)

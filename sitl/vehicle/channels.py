@@ -78,6 +78,8 @@ class ModeLogic:
         #: AUTO hands the vehicle to an external controller (a mission's NAV_GUIDED_ENABLE,
         #: set by ``sitl.vehicle.auto``): it takes GUIDED's setpoints (``in_guided``).
         self.nav_guided = False
+        #: +1 at each change of mode: a mode left and entered again between two steps shows.
+        self.changes = 0
 
     @property
     def in_guided(self) -> bool:
@@ -111,6 +113,8 @@ class ModeLogic:
             return Outcome(False, f"Mode AUTO refused: {auto_refusal}")
         if mode is Mode.SURFTRAK and surftrak_refusal is not None:
             return Outcome(False, f"Mode SURFTRAK refused: {surftrak_refusal}")
+        if mode is not self.mode:
+            self.changes += 1
         self.mode = mode
         self.nav_guided = False  # a mission hands over again (``sitl.vehicle.auto``)
         self._enter(mode, s)

@@ -33,6 +33,8 @@ class Settings:
             10 m; no less than the vehicle's turning circle).
         circle_clockwise: Their direction seen from above (the sign of CIRCLE_RATE).
         fence: The geofence (FENCE_*, ``sitl.vehicle.fence``).
+        mission_restart: Entering AUTO restarts the mission from item 1 (MIS_RESTART = 1);
+            False: it resumes at its current item (ArduSub's default).
     """
 
     cruise_speed_m_s: float = DEFAULT_CRUISE_SPEED_M_S
@@ -45,3 +47,4 @@ class Settings:
     circle_radius_m: float = 10.0
     circle_clockwise: bool = True
     fence: FenceSettings = field(default_factory=FenceSettings)
+    mission_restart: bool = False

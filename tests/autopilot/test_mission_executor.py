@@ -650,3 +650,34 @@ def test_each_item_is_said_once_as_it_begins_and_a_jump_counts_aloud():
                     "Mission: 4 Jump 1/1", "Mission: 2 WP", "Mission: 3 WP", "Mission: 5 CondYaw",
                     "Mission: 6 LoitTurns", "Mission: 7 Land"], said  # fmt: skip
     assert log[-1][2].state.is_complete, "want the mission flown to its end"
+
+
+def test_kept_items_are_flown_past_a_shorter_mission_then_it_completes():
+    """A mission replaced under the executor: the loaded waypoint and its condition go on."""
+    items = (Home(position=p(0, 0)), Waypoint(position=p(20, 0), depth=5.0),
+             Condition(seconds=10.0), ChangeSpeed(speed_m_s=1.0),
+             Waypoint(position=p(100, 0), depth=5.0))  # fmt: skip
+    veh = Kinematic(NavInput(north=0.0, east=0.0, depth=5.0, heading=0.0))
+    state = start(items, nav=veh.nav, params=PARAMS)
+    t = 0.0
+    while state.current != 4:
+        out = step(state, items=items, nav=veh.nav, t_s=t, params=PARAMS)
+        state, t = out.state, t + DT_S
+        veh.advance(out.reference)
+    assert state.gate == 2, f"want the condition waiting got {state}"
+    shorter = (items[0], Waypoint(position=p(-50, 0), depth=5.0))
+    kept = {4: items[4], 2: items[2]}
+    reached, speeds, targets = [], set(), set()
+    for _ in range(round(120.0 / DT_S)):
+        out = step(state, items=shorter, nav=veh.nav, t_s=t, params=PARAMS, kept=kept)
+        reached += [r.seq for r in out.reached]
+        state, t = out.state, t + DT_S
+        if state.is_complete:
+            break
+        speeds.add(out.reference.speed)
+        targets.add(out.reference.target)
+        veh.advance(out.reference)
+    assert reached == [2, 4], "want the kept condition, then the kept waypoint"
+    assert state.is_complete, f"want the mission complete after the kept waypoint at t={t:.1f}"
+    assert speeds == {1.5}, "want the old do-item (item 3, not in the new mission) not run"
+    assert targets == {p(100, 0)}, f"want the kept waypoint flown got {targets}"

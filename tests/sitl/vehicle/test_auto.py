@@ -174,19 +174,141 @@ def test_set_current_jumps_while_in_auto(h):
     assert h.core.auto.state.current == 3
 
 
-def test_new_mission_restarts_and_a_cleared_one_surfaces(h):
+def reached_at(msgs: list[Any], seq: int) -> Point:
+    """Where the vehicle was (its last GLOBAL_POSITION_INT) when item ``seq`` was reached."""
+    i = next(i for i, m in enumerate(msgs)
+             if m.get_type() == "MISSION_ITEM_REACHED" and m.seq == seq)  # fmt: skip
+    fix = [m for m in msgs[:i] if m.get_type() == "GLOBAL_POSITION_INT"][-1]
+    return ned_of(fix.lat * 1e-7, fix.lon * 1e-7, origin=ORIGIN)
+
+
+def assert_near(at: Point, north: float, east: float, what: str, tol: float = 5.0) -> None:
+    d = math.hypot(at.north - north, at.east - east)
+    assert d <= tol + DIST_TOL_M, (f"want {what} at ({north:g}, {east:g}) (± {tol:g} m) got "
+                                   f"({at.north:.1f}, {at.east:.1f})")  # fmt: skip
+
+
+def param_set(h: Harness, name: str, value: float) -> None:
+    h.feed(mavlink.MAVLink_param_set_message(1, 1, name.encode(), value, 2))
+    (echo,) = h.take("PARAM_VALUE")
+    assert echo.param_value == value, f"want {name} = {value:g} got {echo.param_value}"
+
+
+def test_a_new_mission_in_auto_flies_on_the_item_it_flies_then_its_next_ones(h):
+    """ArduSub's AP_Mission: the loaded command goes on; the next ones are the new mission's."""
     start(h)
     run(h, 25.0)
-    assert h.core.auto.state.current == 2
-    assert upload(h, [wp(-30, 0), LAND]) == mavlink.MAV_MISSION_ACCEPTED
-    run(h, 0.1)
-    assert h.core.auto.state.current == 1
+    assert h.core.auto.state.current == 2, "want it flying to item 2 (30, 30)"
+    new = [wp(-30, 0), wp(-30, -30), wp(60, 60), LAND]
+    assert upload(h, new) == mavlink.MAV_MISSION_ACCEPTED
+    run(h, 0.2)
+    assert h.core.auto.state.current == 2, f"want no restart got {h.core.auto.state}"
     target = h.core.auto.reference.target
-    assert (target.north, target.east) == (pytest.approx(-30.0, abs=0.01), pytest.approx(0.0))
+    assert_near(Point(north=target.north, east=target.east), 30, 30,
+                "item 2 flown as it was loaded, not the new item 2", tol=0.01)  # fmt: skip
+    (cur,) = [h.sim.message_now(42)]
+    assert (cur.seq, cur.total) == (2, 4), f"want the current item kept got {cur}"
+    msgs = run(h, 120.0, keep=("MISSION_ITEM_REACHED", "GLOBAL_POSITION_INT"))
+    seqs = [m.seq for m in msgs if m.get_type() == "MISSION_ITEM_REACHED"]
+    assert seqs[:2] == [2, 3], f"want item 2, then the new item 3 got {seqs}"
+    assert_near(reached_at(msgs, 2), 30, 30, "item 2 reached where it was loaded")
+    assert_near(reached_at(msgs, 3), 60, 60, "the new item 3 reached")
+
+
+def test_a_shorter_mission_finishes_the_item_it_flies_then_completes(h):
+    start(h)
+    run(h, 25.0)
+    assert upload(h, [wp(-30, 0)]) == mavlink.MAV_MISSION_ACCEPTED  # item 2 is past its end
+    msgs = run(h, 90.0, keep=("MISSION_ITEM_REACHED", "GLOBAL_POSITION_INT", "STATUSTEXT"))
+    assert [m.seq for m in msgs if m.get_type() == "MISSION_ITEM_REACHED"] == [2]
+    assert_near(reached_at(msgs, 2), 30, 30, "item 2 reached where it was loaded")
+    assert "Mission complete: holding at the surface" in texts(msgs)
+    cur = h.sim.message_now(42)
+    assert (cur.total, cur.mission_state) == (1, mavlink.MISSION_STATE_COMPLETE), cur
+    assert upload(h, SQUARE) == mavlink.MAV_MISSION_ACCEPTED
+    run(h, 1.0)
+    assert h.core.mission.is_complete, "want a finished mission to stay finished (ArduSub)"
+    assert h.command(300).result == ACCEPTED  # MISSION_START: the new one from item 1
+    run(h, 0.2)
+    assert h.core.auto.state.current == 1
+    assert_near(Point(north=h.core.auto.reference.target.north,
+                      east=h.core.auto.reference.target.east), 30, 0, "the new item 1",
+                tol=0.01)  # fmt: skip
+
+
+def test_clearing_a_running_mission_is_refused_and_emptying_it_surfaces(h):
+    start(h)
+    run(h, 2.0)
+    h.take()
     h.feed(mavlink.MAVLink_mission_clear_all_message(1, 1, 0))
+    (ack,) = h.take("MISSION_ACK")
+    assert ack.type == mavlink.MAV_MISSION_ERROR, f"want MAV_MISSION_ERROR got {ack}"
+    msgs = run(h, 1.0, keep=("STATUSTEXT",))
+    assert "Mission clear refused: mission running (AUTO)" in texts(msgs)
+    assert h.core.mode.value == AUTO
+    assert len(h.core.mission.items) == 4, "want the mission still stored"
+    h.feed(mavlink.MAVLink_mission_count_message(1, 1, 0, 0))  # an empty upload empties it
+    (ack,) = h.take("MISSION_ACK")
+    assert ack.type == mavlink.MAV_MISSION_ACCEPTED
     msgs = run(h, 1.0, keep=("STATUSTEXT",))
     assert h.core.mode.value == SURFACE
     assert "AUTO ended: no mission loaded; SURFACE" in texts(msgs)
+    assert upload(h, SQUARE) == mavlink.MAV_MISSION_ACCEPTED
+    h.feed(mavlink.MAVLink_mission_clear_all_message(1, 1, 0))  # not running: cleared
+    (ack,) = h.take("MISSION_ACK")
+    assert ack.type == mavlink.MAV_MISSION_ACCEPTED
+    assert len(h.core.mission.items) == 1
+
+
+def test_a_new_mission_resumes_at_the_current_item_or_restarts_with_mis_restart(h):
+    start(h)
+    run(h, 25.0)
+    assert h.command(176, 1, GUIDED).result == ACCEPTED
+    assert upload(h, [wp(-30, 0), wp(-30, -30), wp(60, 60), LAND]) == 0
+    assert h.core.mission.current_seq == 2, "want the current item kept (ArduSub resumes)"
+    assert h.command(176, 1, AUTO).result == ACCEPTED
+    run(h, 0.1)
+    target = h.core.auto.reference.target
+    assert h.core.auto.state.current == 2
+    assert_near(Point(north=target.north, east=target.east), -30, -30,
+                "the new mission's item 2 (resumed there)", tol=0.01)  # fmt: skip
+    assert h.command(176, 1, GUIDED).result == ACCEPTED
+    param_set(h, "MIS_RESTART", 1)
+    assert h.command(176, 1, AUTO).result == ACCEPTED
+    run(h, 0.1)
+    assert h.core.auto.state.current == 1, "want MIS_RESTART = 1 to restart at item 1"
+    assert h.command(176, 1, GUIDED).result == ACCEPTED
+    run(h, 0.1)
+    h.feed(mavlink.MAVLink_mission_set_current_message(1, 1, 3))
+    assert h.core.mission.current_seq == 3
+    assert upload(h, [wp(10, 0), LAND]) == 0  # a stopped mission's item past the new end
+    assert h.core.mission.current_seq == 1, "want item 1 when the current one is gone"
+
+
+def test_an_edited_current_item_is_flown_as_loaded_until_it_is_set_again(h):
+    """MAVProxy's ``wp move 1`` on the item flown: AP_Mission flies its loaded copy."""
+    start(h)
+    run(h, 5.0)
+    moved = {"current": 0, "autocontinue": 1, "param1": 0.0, "param2": 0.0, "param3": 0.0,
+             "param4": 0.0, **wp(30, -30)}  # fmt: skip
+    h.take()
+    h.feed(mavlink.MAVLink_mission_write_partial_list_message(1, 1, 1, 1, 0))
+    (req,) = h.take("MISSION_REQUEST_INT")
+    assert req.seq == 1
+    h.feed(mavlink.MAVLink_mission_item_int_message(
+        1, 1, 1, moved["frame"], 16, 0, 1, 0, 0, 0, 0, moved["x"], moved["y"], moved["z"], 0,
+    ))  # fmt: skip
+    (ack,) = h.take("MISSION_ACK")
+    assert ack.type == mavlink.MAV_MISSION_ACCEPTED
+    run(h, 0.2)
+    target = h.core.auto.reference.target
+    assert_near(Point(north=target.north, east=target.east), 30, 0,
+                "item 1 flown as it was loaded", tol=0.01)  # fmt: skip
+    h.feed(mavlink.MAVLink_mission_set_current_message(1, 1, 1))  # set again: loaded afresh
+    run(h, 0.2)
+    target = h.core.auto.reference.target
+    assert_near(Point(north=target.north, east=target.east), 30, -30,
+                "item 1 as it now is", tol=0.01)  # fmt: skip
 
 
 def test_speed_in_auto_sets_the_mission_speed_and_rpm_is_refused(h):
