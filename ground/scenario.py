@@ -287,10 +287,10 @@ def load(path: str | Path) -> Scenario:
     """
     file = Path(path)
     try:
-        data = tomllib.loads(file.read_text())
+        data = tomllib.loads(file.read_text(encoding="utf-8"))
     except OSError as exc:
         raise ScenarioError(f"{file}: {exc.strerror or exc}") from exc
-    except tomllib.TOMLDecodeError as exc:
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise ScenarioError(f"{file}: {exc}") from exc
     try:
         return parse(data, file)

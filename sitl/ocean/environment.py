@@ -113,7 +113,7 @@ def load_environment(path: str | Path | None = None) -> Environment:
         raise EnvironmentFileError(
             f"{p}: cannot read environment file: {exc.strerror or exc}"
         ) from exc
-    except tomllib.TOMLDecodeError as exc:
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise EnvironmentFileError(f"{p}: not valid TOML: {exc}") from exc
     try:
         return _from_document(doc, base=p.parent, source=str(p))

@@ -214,7 +214,7 @@ def read_document(path: str | Path | None = None) -> tuple[Path, Mapping[str, An
             return p, tomllib.load(fh)
     except OSError as exc:
         raise VehicleFileError(f"{p}: cannot read vehicle file: {exc.strerror or exc}") from exc
-    except tomllib.TOMLDecodeError as exc:
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise VehicleFileError(f"{p}: not valid TOML: {exc}") from exc
 
 

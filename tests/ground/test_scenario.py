@@ -141,6 +141,9 @@ def test_toml_syntax_and_missing_file(tmp_path):
         load(write(tmp_path, "[scenario\nname="))
     with pytest.raises(ScenarioError, match=r"nope\.toml: No such file"):
         load(tmp_path / "nope.toml")
+    (tmp_path / "bin.toml").write_bytes(b"\xff\xfe[scenario]")
+    with pytest.raises(ScenarioError, match=r"bin\.toml: .*utf-8"):
+        load(tmp_path / "bin.toml")
 
 
 def _goto_plan(goto: dict) -> dict:

@@ -71,6 +71,9 @@ def test_bad_files_name_the_file_and_the_key_path(tmp_path, text, message):
 def test_a_missing_file_is_a_clear_error(tmp_path):
     with pytest.raises(EnvironmentFileError, match="cannot read environment file"):
         load_environment(tmp_path / "nope.toml")
+    (tmp_path / "bin.toml").write_bytes(b"\xff\xfe[current]")  # not UTF-8: no traceback
+    with pytest.raises(EnvironmentFileError, match=r"bin\.toml: not valid TOML: .*utf-8"):
+        load_environment(tmp_path / "bin.toml")
 
 
 def test_the_shipped_shelf_edge_has_a_grid_and_a_usbl():

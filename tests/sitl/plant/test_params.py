@@ -75,6 +75,9 @@ def test_unreadable_and_malformed_files_give_clear_errors(tmp_path: Path) -> Non
         load_params(tmp_path / "nope.toml")
     with pytest.raises(VehicleFileError, match="not valid TOML"):
         load_params(_write(tmp_path, "[mass\nW = 1"))
+    (tmp_path / "bin.toml").write_bytes(b"\xff\xfe[mass]")  # not UTF-8: no traceback
+    with pytest.raises(VehicleFileError, match=r"bin\.toml: not valid TOML: .*utf-8"):
+        load_params(tmp_path / "bin.toml")
 
 
 def test_scaled_copy_changes_only_what_it_says() -> None:
