@@ -12,7 +12,9 @@ import contextlib
 import logging
 import math
 import os
+import signal
 import sys
+import threading
 import time
 from collections.abc import Sequence
 from datetime import datetime
@@ -421,9 +423,28 @@ def _dispatch(args: argparse.Namespace) -> int:
     return _command(args)
 
 
+def _interrupt(signum: int, frame: Any) -> None:
+    raise KeyboardInterrupt
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``remus-ground``; returns the exit code."""
+    """Entry point of ``remus-ground``; returns the exit code.
+
+    SIGTERM and SIGHUP (``kill``, a CI job's timeout, a closed terminal) end it as Ctrl-C does:
+    a spawned SITL stopped, a campaign's rows saved and its workers ended.
+    """
     args = build_parser().parse_args(argv)
+    held = {}
+    if threading.current_thread() is threading.main_thread():
+        held = {s: signal.signal(s, _interrupt) for s in (signal.SIGTERM, signal.SIGHUP)}
+    try:
+        return _main(args)
+    finally:
+        for s, handler in held.items():
+            signal.signal(s, handler)
+
+
+def _main(args: argparse.Namespace) -> int:
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s")  # fmt: skip
     try:

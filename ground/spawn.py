@@ -61,7 +61,11 @@ class SpawnedSitl:
         return text[-_LOG_TAIL_CHARS:].strip()
 
     def stop(self, timeout_s: float = STOP_TIMEOUT_S) -> int:
-        """Close the link, SIGINT the process, wait (kill after ``timeout_s``); return its code."""
+        """Close the link, SIGINT the process, wait (kill after ``timeout_s``); return its code.
+
+        Its lifeline (standard input) is closed last. Should this process end without calling
+        ``stop`` (killed, a CI job's timeout), the kernel closes it, and the SITL stops.
+        """
         self.vehicle.close()
         if self.process.poll() is None:
             self.process.send_signal(signal.SIGINT)
@@ -72,6 +76,8 @@ class SpawnedSitl:
                              timeout_s)  # fmt: skip
                 self.process.kill()
                 self.process.wait(timeout=timeout_s)
+        if self.process.stdin is not None:
+            self.process.stdin.close()
         return int(self.process.returncode)
 
 
@@ -139,9 +145,11 @@ def spawn_sitl(
     extra = ["--paused", *extra_args] if lockstep else list(extra_args)
     cmd = sitl_command(port, speedup=speedup, record=record, extra_args=extra,
                        signing_key=signing_key, module=module)  # fmt: skip
+    cmd.append("--lifeline")  # its input is our pipe: if we die, even killed, it stops
     fd, log_name = tempfile.mkstemp(prefix="remus-sitl-", suffix=".log")
     try:
-        process = subprocess.Popen(cmd, stdout=fd, stderr=subprocess.STDOUT, env=_child_env())
+        process = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=fd,
+                                   stderr=subprocess.STDOUT, env=_child_env())  # fmt: skip
     except OSError as exc:
         vehicle.close()
         raise SpawnError(f"cannot start {' '.join(cmd)}: {exc}") from exc

@@ -14,15 +14,13 @@ import argparse
 import hashlib
 import logging
 import math
-import signal
 import sys
-import threading
-from typing import Any
 
 from sitl import __version__, aot
 from sitl.geo import DEFAULT_HOME, Home
 from sitl.mavlink.endpoints import EndpointError, EndpointSpec, parse_url
 from sitl.recording import options as recording_options  # i20 (no rerun import)
+from sitl.stopping import stop_flag
 
 log = logging.getLogger("remus-sitl")
 
@@ -182,27 +180,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="compile the kernels ahead of time into the user cache (REMUS_KERNEL_DIR) for a "
         "start without numba, and exit (needs a C compiler; docs/performance.md)",
     )
+    p.add_argument("--lifeline", action="store_true",
+                   help="stop when standard input closes: for a program that starts this SITL "
+                   "with a pipe as its input (the pytest fixture, --spawn); when it ends, even "
+                   "killed, the SITL stops and closes its recording")  # fmt: skip
     p.add_argument("--log-level", default="INFO", choices=["DEBUG", "INFO", "WARNING", "ERROR"])
     p.add_argument("--version", action="version", version=f"remus-sitl {__version__}")
     return p
-
-
-class StopFlag:
-    """Stop flag set by SIGINT/SIGTERM (async-signal safe: a plain attribute write).
-
-    Also the stop of a campaign run's SITL process (``ground.campaign.host``).
-    """
-
-    def __init__(self) -> None:
-        self.flag = threading.Event()
-
-    def is_set(self) -> bool:
-        """Whether a stop was asked for."""
-        return self.flag.is_set()
-
-    def __call__(self, signum: int, frame: Any) -> None:
-        """The signal handler."""
-        self.flag.set()
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -220,9 +204,7 @@ def main(argv: list[str] | None = None) -> int:
     if not 0 <= args.instance <= 100 or not 1 <= args.sysid + args.instance <= 255:
         parser.error("instance 0..100 and sysid + instance within 1..255")
     recording_options.check_arguments(parser, args)  # i20
-    stop = StopFlag()
-    signal.signal(signal.SIGINT, stop)
-    signal.signal(signal.SIGTERM, stop)
+    stop = stop_flag(lifeline=args.lifeline)
     from sitl.app import build
     from sitl.errors import is_startup_error
 

@@ -92,10 +92,11 @@ SEPARATE = {"ground": ("ground/campaign",)}
 CAMPAIGN_ENGINE = {
     "sitl.core", "sitl.ocean", "sitl.plant", "sitl.mavlink", "sitl.dispersions", "autopilot",
 }  # fmt: skip
-#: ground/campaign/host.py is a SITL process: remus-sitl's loop, options, recorder, version.
+#: ground/campaign/host.py is a SITL process: remus-sitl's loop, options, recorder, version,
+#: what stops it.
 CAMPAIGN_HOST = CAMPAIGN_ENGINE | {
     "sitl.__version__", "sitl.loop", "sitl.cli", "sitl.pacing", "sitl.recording", "sitl.errors",
-    "sitl.vehicle.failsafe",
+    "sitl.vehicle.failsafe", "sitl.stopping",
 }  # fmt: skip
 
 

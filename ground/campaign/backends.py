@@ -6,7 +6,8 @@ index), so the rows do not depend on the backend, the worker count or the order.
 * :class:`LocalPool`: ``concurrent.futures.ProcessPoolExecutor`` with ``spawn`` workers
   (default: one per core), at most two runs per worker queued. A worker that dies (killed,
   out of memory) breaks the pool: the runs it held are queued again on a fresh pool, and a
-  run that was in flight through ``MAX_DEATHS`` breaks becomes an error row.
+  run that was in flight through ``MAX_DEATHS`` breaks becomes an error row. A worker whose
+  campaign process is gone (killed outright) ends itself (``exit_with_parent``).
 * :class:`DaskBackend`: a ``distributed.Client`` on a scheduler (``tcp://HOST:8786``) or on
   a local cluster of N worker processes. Dask's scheduler moves the runs of a worker that
   dies to the others; a run whose workers died ``distributed.scheduler.allowed-failures``
@@ -20,6 +21,8 @@ import importlib
 import logging
 import multiprocessing
 import os
+import threading
+import time
 import uuid
 from collections import Counter, deque
 from collections.abc import Iterator, Sequence
@@ -34,6 +37,8 @@ log = logging.getLogger(__name__)
 MAX_DEATHS = 3
 #: Runs queued per worker (keeps every worker busy; a break re-queues little).
 QUEUED_PER_WORKER = 2
+#: How often a pool worker looks whether its campaign process is still there (wall s).
+PARENT_POLL_S = 1.0
 
 
 class Backend(Protocol):
@@ -61,6 +66,22 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+def exit_with_parent(parent: int, poll_s: float = PARENT_POLL_S) -> None:
+    """A pool worker's initializer: end the worker once process ``parent`` is gone.
+
+    A campaign stopped by Ctrl-C or a signal ends its workers itself (``LocalPool.close``);
+    one killed outright (SIGKILL, out of memory) cannot, and its workers would go on with runs
+    nobody saves. Its worker sees its parent change and exits (code 1) within ``poll_s``.
+    """
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(poll_s)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="campaign-parent", daemon=True).start()
+
+
 class LocalPool:
     """Runs on local worker processes (see the module docstring)."""
 
@@ -78,7 +99,9 @@ class LocalPool:
         if self._pool is not None:
             self._pool.shutdown(wait=False, cancel_futures=True)
         ctx = multiprocessing.get_context("spawn")  # no fork of a process with threads
-        self._pool = cf.ProcessPoolExecutor(max_workers=self._workers, mp_context=ctx)
+        self._pool = cf.ProcessPoolExecutor(max_workers=self._workers, mp_context=ctx,
+                                            initializer=exit_with_parent,
+                                            initargs=(os.getpid(),))  # fmt: skip
         return self._pool
 
     def rows(self, bundle: Bundle, runs: Sequence[int], *, sitl: bool) -> Iterator[dict[str, Any]]:

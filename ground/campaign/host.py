@@ -24,7 +24,6 @@ import argparse
 import json
 import logging
 import math
-import signal
 import sys
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
@@ -173,8 +172,8 @@ def _recorder(args: argparse.Namespace, *, run: RunSetup, label: str) -> Recorde
 
 
 def _serve(args: argparse.Namespace) -> int:
-    from sitl.cli import StopFlag
     from sitl.loop import run as run_loop
+    from sitl.stopping import stop_flag
 
     for option in ("vehicle", "gains", "script"):
         if getattr(args, option):
@@ -184,9 +183,7 @@ def _serve(args: argparse.Namespace) -> int:
     endpoints = [UdpEndpoint(spec) for spec in args.out or ()]
     if not endpoints:
         raise ValueError("--out URL is required (where the ground station listens)")
-    stop = StopFlag()
-    signal.signal(signal.SIGINT, stop)
-    signal.signal(signal.SIGTERM, stop)
+    stop = stop_flag(lifeline=args.lifeline)
     recorder = _recorder(args, run=run, label=f"{campaign.path} run {args.run}")
     vehicle = build_vehicle(run, endpoints, paused=args.paused, speedup=args.speedup,
                             recorder=recorder, signing_key=args.signing_key)  # fmt: skip

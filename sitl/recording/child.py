@@ -24,7 +24,8 @@ import threading
 from pathlib import Path
 from typing import Any, BinaryIO
 
-from sitl.recording.process import CLOSING_SIGNALS, HEADER, OFF_EXIT, frame, rows_block
+from sitl.recording.process import HEADER, OFF_EXIT, frame, rows_block
+from sitl.stopping import CLOSING_SIGNALS
 
 
 class _Relay(logging.Handler):

@@ -33,8 +33,8 @@ from typing import Any
 
 import rerun as rr
 
-from sitl.recording.process import CLOSING_SIGNALS
 from sitl.recording.target import LOOPBACK, RERUN_QUIET_LOG, LiveTarget
+from sitl.stopping import CLOSING_SIGNALS
 
 logger = logging.getLogger("sitl.recording")
 

@@ -52,6 +52,7 @@ import numpy as np
 import numpy.typing as npt
 
 from sitl.recording.options import RecorderConfig
+from sitl.stopping import CLOSING_SIGNALS  # which the child ignores: the SITL ends it
 
 logger = logging.getLogger("sitl.recording")
 
@@ -68,9 +69,6 @@ PIPE_BYTES = 1 << 20
 #: Frames the pipe could not take wait in memory up to this (bytes; about 26 000 rows, the
 #: child's start at --speedup max), then the loop waits for the child.
 BACKLOG_BYTES = 8 << 20
-#: The signals that close a SITL (Ctrl-C, ``kill``, a closed terminal), which the child
-#: ignores: the SITL ends the recording.
-CLOSING_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 #: The child's command: ``CLOSING_SIGNALS`` ignored first, before any import (the rest of
 #: its start-up is about 0.1 s), then ``sitl.recording.child``.
 CHILD_BOOT = (

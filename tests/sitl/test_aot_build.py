@@ -144,7 +144,8 @@ def test_sitl_ready_before_its_first_heartbeat_and_flies_without_numba(kernel_di
         from sitl import aot
         ok = aot.activate()
         from sitl.app import build
-        from sitl.cli import StopFlag, build_parser
+        from sitl.cli import build_parser
+        from sitl.stopping import StopFlag
         from sitl.loop import run
         app = build(build_parser().parse_args([
             "--no-record", "--no-params", "--speedup", "max", "--duration", "20", "--script",

@@ -22,24 +22,31 @@ START_WALL_S = 30.0
 ENV = dict(os.environ, PYTHONPATH=str(REPO))
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP, "lifeline"])
 def test_signal_exits_0_within_2s_releases_ports_and_completes_the_recording(sig, tmp_path):
+    """Ctrl-C, kill, a closed terminal, and (--lifeline) its parent's pipe closing."""
     port = free_udp_port()
     rrd = tmp_path / "run.rrd"
+    lifeline = ["--lifeline"] if sig == "lifeline" else []
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as gcs:
         gcs.bind(("127.0.0.1", 0))
         gcs.settimeout(START_WALL_S)
         proc = subprocess.Popen(
             [sys.executable, "-m", "sitl", "--no-params", "--speedup", "20", "--record", str(rrd),
              "--out", f"udpin:127.0.0.1:{port}",
-             "--out", f"udpout:127.0.0.1:{gcs.getsockname()[1]}"],
-            cwd=REPO, env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+             "--out", f"udpout:127.0.0.1:{gcs.getsockname()[1]}", *lifeline],
+            cwd=REPO, env=ENV, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
         )  # fmt: skip
         try:
             gcs.recvfrom(65535)  # up and sending
             time.sleep(1.0)  # ~20 simulated seconds recorded
+            assert proc.poll() is None, "want it running while its input is open"
             t0 = time.monotonic()
-            proc.send_signal(sig)
+            if isinstance(sig, str):
+                proc.stdin.close()  # what the kernel does when the parent dies
+            else:
+                proc.send_signal(sig)
             rc = proc.wait(timeout=10)
             took = time.monotonic() - t0
         finally:

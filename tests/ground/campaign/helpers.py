@@ -32,3 +32,13 @@ def assert_same_rows(got: Sequence[Mapping[str, Any]], want: Sequence[Mapping[st
     for a, b in zip(g, w, strict=True):
         diff = row_differences(a, b)
         assert not diff, f"{what}: run {b['run']} differs: {diff[:5]}"
+
+
+def wait_with_parent_watch(parent: int, poll_s: float) -> None:
+    """A worker process's body: watch ``parent`` (``exit_with_parent``), then wait a minute."""
+    import time
+
+    from ground.campaign.backends import exit_with_parent
+
+    exit_with_parent(parent, poll_s=poll_s)
+    time.sleep(60.0)

@@ -165,3 +165,29 @@ def test_a_dask_cluster_gives_the_local_rows_and_survives_a_killed_worker(
         assert_same_rows(again, reference, "Dask after a worker was killed")
     finally:
         backend.close()
+
+
+#: Wall seconds a worker whose parent is gone may take to end (it looks every 0.05 s here).
+ORPHAN_END_S = 30.0
+
+
+def test_a_worker_ends_itself_once_its_campaign_process_is_gone() -> None:
+    """``exit_with_parent``: the pool's workers do not outlive a campaign killed outright."""
+    from tests.ground.campaign.helpers import wait_with_parent_watch
+
+    ctx = multiprocessing.get_context("spawn")
+    orphan = ctx.Process(target=wait_with_parent_watch, args=(os.getpid() + 4_000_000, 0.05))
+    kept = ctx.Process(target=wait_with_parent_watch, args=(os.getpid(), 0.05))
+    orphan.start()
+    kept.start()
+    try:
+        orphan.join(timeout=ORPHAN_END_S)
+        assert orphan.exitcode == 1, (f"want the worker of a gone parent ended (exit 1) within "
+                                      f"{ORPHAN_END_S:g} s got {orphan.exitcode}")  # fmt: skip
+        time.sleep(0.5)
+        assert kept.is_alive(), "want a worker whose parent is there still running"
+    finally:
+        for p in (orphan, kept):
+            if p.is_alive():
+                p.kill()
+            p.join()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -135,6 +136,73 @@ def test_an_interrupted_campaign_loses_and_repeats_nothing(
     assert done.returncode == 0, done.stderr
     assert _runs_in_parts(out) == list(range(runs)), "want every run exactly once"
     assert_same_rows(_rows(out), reference, "interrupted, then resumed")
+
+
+#: Wall seconds a pool worker may outlive its campaign process (it looks every second).
+WORKER_GONE_S = 30.0
+
+
+def _running_children(pid: int) -> list[int]:
+    """The processes whose parent is ``pid`` and that have not ended (zombies have)."""
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid and fields[0] != "Z":
+            out.append(int(stat.parent.name))
+    return out
+
+
+def _still_running(pids: list[int]) -> list[int]:
+    alive = []
+    for pid in pids:
+        try:
+            state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+        except OSError:
+            continue
+        if state != "Z":
+            alive.append(pid)
+    return alive
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc")
+@pytest.mark.parametrize("how", [signal.SIGTERM, signal.SIGKILL], ids=["kill", "kill-9"])
+def test_a_campaign_killed_alone_leaves_no_worker_running(tmp_path: Path, how: int) -> None:
+    """``kill PID`` (or a CI job's timeout) of the campaign alone, not of its process group."""
+    camp, out = _campaign(tmp_path, INTERRUPTED_RUNS), tmp_path / "out"
+    cmd = [sys.executable, "-m", "ground", "campaign", str(camp), "--out", str(out),
+           "--workers", "2", "--no-report"]  # fmt: skip
+    proc = subprocess.Popen(cmd, cwd=tmp_path, env=_env(), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)  # fmt: skip
+    workers: list[int] = []
+    try:
+        early = ""
+        while not (line := proc.stderr.readline()).startswith("runs ") and line:
+            early += line
+        assert line, f"the campaign ended without a progress line: {early}"
+        workers = _running_children(proc.pid)
+        assert workers, "want the pool's worker processes running"
+        proc.send_signal(how)
+        _, err = proc.communicate(timeout=RUN_S)
+        if how == signal.SIGTERM:
+            assert proc.returncode == 130, f"want exit 130 got {proc.returncode}: {err}"
+            assert "continue with --resume" in err, err
+        deadline = time.monotonic() + WORKER_GONE_S
+        while _still_running(workers) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        left = _still_running(workers)
+        assert not left, (f"want every worker gone within {WORKER_GONE_S:g} s of the campaign's "
+                          f"end got {left} still running")  # fmt: skip
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+        for pid in _still_running(workers):
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, signal.SIGKILL)
+        proc.wait()
 
 
 def test_errors_are_one_line(tmp_path: Path) -> None:
