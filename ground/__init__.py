@@ -16,6 +16,7 @@ from ground.errors import (
     WaitTimeout,
 )
 from ground.telemetry import SubMode, Telemetry
+from ground.texts import VehicleText
 from ground.vehicle import Vehicle
 
 __all__ = [
@@ -35,5 +36,6 @@ __all__ = [
     "Telemetry",
     "TelemetryLost",
     "Vehicle",
+    "VehicleText",
     "WaitTimeout",
 ]

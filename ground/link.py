@@ -29,6 +29,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from ground.errors import ConnectError
 from ground.parse import parse_datagram
 from ground.telemetry import TelemetryTracker
+from ground.texts import TextLog
 
 _log = logging.getLogger(__name__)
 
@@ -112,6 +113,8 @@ class Link:
             raise ConnectError(f"cannot open {url}: {exc}") from exc
         self.cond = threading.Condition()
         self.tracker: TelemetryTracker | None = None
+        #: What the vehicle said, each text stamped with its time (``ground.texts``).
+        self.texts = TextLog()
         self.last_rx_wall = time.monotonic()
         self.lost = 0  # vehicle messages missing from the sequence numbers, ever
         self._last_seq: int | None = None
@@ -258,6 +261,8 @@ class Link:
                 tracker.update(msg)
                 self.last_rx_wall = time.monotonic()
             kind = msg.get_type()
+            if kind == "STATUSTEXT" and tracker is not None:
+                self.texts.add(tracker.time_boot_s, msg)
             for sub in self._subs:
                 if sub.types is None or kind in sub.types:
                     sub.put(msg)

@@ -5,7 +5,8 @@ simulated time) until its ``at_s``, issues its actions (each must be confirmed, 
 as sent but unconfirmed by a vehicle that does not echo setpoints) and then runs its checks in
 order, each on every telemetry sample from where the previous one ended. A failed action or
 check is recorded and the run goes on; a lost link ends it (the remaining checks count as
-failed).
+failed). What the vehicle says (STATUSTEXT) during the run is among the lines, at the time
+it was heard ("says Mission: 3 WP", "says WARNING: Fence breached").
 
 With the vehicle in lock-step (``Vehicle.pause``, what ``remus-ground run --spawn`` does) the
 vehicle stands exactly at ``at_s`` while the actions go out, and no wait runs it past the
@@ -24,6 +25,7 @@ from ground.commands import Confirmation
 from ground.errors import GroundError, LinkLostError, WaitTimeout
 from ground.scenario import Expect, Goto, Scenario, Step
 from ground.telemetry import Telemetry
+from ground.texts import WARNING
 from ground.vehicle import Vehicle
 
 #: With ``progress``, the wait for a step's start goes in pieces of this much simulated time
@@ -107,12 +109,29 @@ class Runner:
         self.progress, self.progress_every_s = progress, progress_every_s
         self.t0 = 0.0
         self.results: list[Result] = []
+        self._heard = 0  # the vehicle's texts read so far (``_vehicle_said``)
 
     def _now(self) -> float:
         return self.vehicle.time_boot_s - self.t0
 
     def _say(self, text: str) -> None:
+        self._vehicle_said()
         print(f"[t={self._now():7.2f} s] {text}", file=self.out, flush=True)
+
+    def _vehicle_said(self) -> None:
+        """The vehicle's texts up to now, at their times ("says"; a warning or worse named).
+
+        In simulated time, so a lock-step run prints the same lines on any machine; a text
+        ahead of the program's position waits for it.
+        """
+        now = self._now()
+        for said in self.vehicle.texts(self._heard):
+            t = said.t_s - self.t0
+            if t > now + 1e-9:
+                break
+            level = f"{said.level}: " if said.severity <= WARNING else ""
+            print(f"[t={t:7.2f} s]   says {level}{said.text}", file=self.out, flush=True)
+            self._heard += 1
 
     def _record(
         self, step: Step, what: str, *, passed: bool, detail: str, at: Telemetry | None = None,
@@ -127,6 +146,7 @@ class Runner:
     def run(self) -> Report:
         """Run every step; return the report (never raises GroundError)."""
         self.t0 = self.vehicle.time_boot_s
+        self._heard = self.vehicle.text_count  # what it said before the scenario is not its
         self._say(f"scenario {self.scenario.name!r}: {len(self.scenario.steps)} steps")
         for index, step in enumerate(self.scenario.steps):
             try:
@@ -137,6 +157,7 @@ class Runner:
                     for expect in rest.expects:
                         self._record(rest, expect.name, passed=False, detail="not run")
                 break
+        self._vehicle_said()
         return Report(scenario=self.scenario.name, results=tuple(self.results))
 
     def _sleep_until(self, step: Step) -> None:

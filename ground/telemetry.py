@@ -215,6 +215,12 @@ class TelemetryTracker:
         """Whether any message carrying ``time_boot_ms`` has arrived."""
         return "time_boot_s" in self._values
 
+    @property
+    def time_boot_s(self) -> float:
+        """The vehicle's time since boot as the latest message carrying it said (s; 0: none)."""
+        t: float = self._values.get("time_boot_s", 0.0)
+        return t
+
     def snapshot(self) -> Telemetry:
         """Return the current state."""
         return Telemetry(**self._values)

@@ -38,6 +38,7 @@ from ground.errors import CommandDenied, ConnectError, GroundError, LinkLostErro
 from ground.identity import Kind
 from ground.lockstep import DEFAULT_CHUNK_S, DT_MS, LockStep, chunk_steps
 from ground.telemetry import Telemetry
+from ground.texts import VehicleText
 from ground.waits import LiveSamples, wait_for
 
 __all__ = ["REMUS_MAX_RPM", "RPM_MAX_READ_S", "Vehicle"]
@@ -85,6 +86,22 @@ class Vehicle(Connection):
     def time_boot_s(self) -> float:
         """The vehicle's simulated time since boot (s), as the latest telemetry says."""
         return self.telemetry.time_boot_s
+
+    def texts(self, start: int = 0) -> list[VehicleText]:
+        """What the vehicle said (STATUSTEXT) since connecting, from text number ``start`` on.
+
+        In the order the texts began, long ones joined from their chunks, each with the
+        vehicle's time it was heard at (``ground.texts``), also those ahead of a lock-step
+        program's position. ``start`` = how many were read before gives only the new ones.
+        """
+        with self._link.cond:
+            return self._link.texts.since(start)
+
+    @property
+    def text_count(self) -> int:
+        """How many texts the vehicle has said so far (the next one's number)."""
+        with self._link.cond:
+            return self._link.texts.count
 
     def wait_until(
         self,

@@ -15,6 +15,7 @@ from ground.commands import ACKED, Confirmation
 from ground.runner import Runner, summary_table
 from ground.scenario import parse
 from ground.spawn import spawn_sitl
+from ground.texts import VehicleText
 from ground.vehicle import M_PER_DEG
 from sitl.recording import SERIES
 from tests.ground.test_cli import ROOT
@@ -152,6 +153,13 @@ class _Clockwork:
     def arm(self, *, force: bool = False) -> Confirmation:
         return ACKED
 
+    def texts(self, start: int = 0) -> list[VehicleText]:
+        return []
+
+    @property
+    def text_count(self) -> int:
+        return 0
+
     def __getattr__(self, name: str) -> Any:  # the other actions: not in this plan
         return lambda *args, **kwargs: pytest.fail(f"unexpected {name}{args}")
 
@@ -233,3 +241,36 @@ def test_junit_xml_has_a_case_per_result_and_the_failures_detail():
     out = cases[0].find("system-out")
     assert out is not None, "want a pass's detail kept"
     assert out.text == "True at t=0.10 s", f"got {out.text!r}"
+
+
+class _Talker(_Clockwork):
+    """A lock-step vehicle that has said things at given times (some before the scenario)."""
+
+    def __init__(self, said: list[VehicleText]) -> None:
+        super().__init__()
+        self.time_boot_s = 5.0
+        self._said = said
+
+    def texts(self, start: int = 0) -> list[VehicleText]:
+        return self._said[start:]
+
+    @property
+    def text_count(self) -> int:
+        return sum(t.t_s <= 5.0 for t in self._said)  # heard by the scenario's start
+
+
+def test_the_vehicles_texts_are_lines_at_their_times_not_ahead_of_the_program(tmp_path):
+    plan = parse({"scenario": {"name": "talk"}, "step": [{"at_s": 0.0, "arm": True},
+                                                          {"at_s": 10.0, "arm": True}]},
+                 tmp_path / "t.toml")  # fmt: skip
+    said = [VehicleText(4.0, 6, "before the scenario"), VehicleText(7.0, 6, "Mission: 1 WP"),
+            VehicleText(8.0, 4, "Fence breached"), VehicleText(99.0, 6, "still ahead")]  # fmt: skip
+    out = io.StringIO()
+    Runner(_Talker(said), plan, out=out).run()  # type: ignore[arg-type]
+    lines = out.getvalue().splitlines()
+    assert "[t=   2.00 s]   says Mission: 1 WP" in lines, lines
+    assert "[t=   3.00 s]   says WARNING: Fence breached" in lines, lines
+    assert lines.index("[t=   3.00 s]   says WARNING: Fence breached") < lines.index(
+        "[t=  10.00 s] step 1 (at_s=10)"
+    ), "want the texts before the step that follows them"
+    assert not any("before the scenario" in ln or "still ahead" in ln for ln in lines), lines

@@ -14,6 +14,7 @@ import subprocess
 import sys
 import time
 from collections.abc import Iterator
+from pathlib import Path
 
 import pytest
 
@@ -165,15 +166,20 @@ def test_coastal_survey_scenario_spawned_end_to_end(tmp_path):
     assert len(suite.findall("testcase")) == int(suite.get("tests", "-1")), "a case per result"
 
 
+def _companion(cwd: Path) -> subprocess.CompletedProcess[str]:
+    """``remus-ground run scenarios/companion.toml --spawn --no-record``."""
+    return subprocess.run(
+        [sys.executable, "-m", "ground", "run", str(ROOT / "scenarios" / "companion.toml"),
+         "--spawn", "--no-record"],
+        capture_output=True, text=True, timeout=RUN_BOUND_S, cwd=cwd,
+        env={"PYTHONPATH": str(ROOT)},
+    )  # fmt: skip
+
+
 @pytest.mark.slow
 def test_companion_scenario_hands_an_auto_leg_over_and_takes_it_back(tmp_path):
     """scenarios/companion.toml: NAV_GUIDED_ENABLE, a goto in AUTO, the 120 s limit, on."""
-    proc = subprocess.run(
-        [sys.executable, "-m", "ground", "run", str(ROOT / "scenarios" / "companion.toml"),
-         "--spawn", "--no-record"],
-        capture_output=True, text=True, timeout=RUN_BOUND_S, cwd=tmp_path,
-        env={"PYTHONPATH": str(ROOT)},
-    )  # fmt: skip
+    proc = _companion(tmp_path)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr
     assert "companion: all 6 passed" in proc.stdout
     seq4 = next(line for line in proc.stdout.splitlines() if "PASS waypoint 4 current" in line)
@@ -185,6 +191,25 @@ def test_companion_scenario_hands_an_auto_leg_over_and_takes_it_back(tmp_path):
     )
     assert t_end - t_start == pytest.approx(120.0, abs=0.15), (
         f"want the hand-over 120 s (± 0.15: telemetry at 10 Hz) got {t_end - t_start:.2f} s"
+    )
+    lines = proc.stdout.splitlines()
+    said = [ln.split("] ", 1)[1].strip() for ln in lines if "   says " in ln]
+    want = ["says Guided enabled: 120 s, 2..30 m deep, 200 m", "says Guided limit reached: 120 s",
+            "says Mission complete: holding at the surface"]  # fmt: skip
+    assert [s for s in said if s in want] == want, f"want the vehicle's texts in order got {said}"
+    enabled = next(ln for ln in lines if "says Guided enabled" in ln)
+    assert enabled.startswith(f"[t={t_start:7.2f} s]"), f"want it at the hand-over: {enabled}"
+    hog = subprocess.Popen([sys.executable, "-c", "while True: pass"])  # a busy neighbour
+    try:
+        again = _companion(tmp_path)
+    finally:
+        hog.kill()
+        hog.wait()
+    run_lines = [ln for ln in lines if not ln.startswith("SITL pid ")]
+    again_lines = [ln for ln in again.stdout.splitlines() if not ln.startswith("SITL pid ")]
+    assert again_lines == run_lines, (
+        f"want the same lines, texts among them, beside a CPU hog:\n{proc.stdout}\n--- got\n"
+        f"{again.stdout}"
     )
 
 

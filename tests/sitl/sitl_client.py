@@ -49,6 +49,8 @@ def stop_process(proc: subprocess.Popen[bytes]) -> None:
         except subprocess.TimeoutExpired:
             proc.kill()
             proc.wait()
+    if proc.stdin is not None:
+        proc.stdin.close()
 
 
 class Vehicle:
@@ -63,9 +65,10 @@ class Vehicle:
         env = dict(os.environ, PYTHONPATH=str(REPO))
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "sitl", "--no-record", *params, "--speedup", speedup,
-             "--out", f"udpout:127.0.0.1:{port}", *extra],
-            cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-        )  # fmt: skip
+             "--out", f"udpout:127.0.0.1:{port}", "--lifeline", *extra],
+            cwd=REPO, env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+        )  # fmt: skip  # --lifeline: a killed test run leaves no SITL running
         self.t = 0.0  # latest simulated time seen (s)
         self.texts: list[str] = []
 
