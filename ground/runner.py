@@ -25,7 +25,7 @@ from ground.commands import Confirmation
 from ground.errors import GroundError, LinkLostError, WaitTimeout
 from ground.scenario import Expect, Goto, Scenario, Step
 from ground.telemetry import Telemetry
-from ground.texts import WARNING
+from ground.texts import WARNING, VehicleText
 from ground.vehicle import Vehicle
 
 #: With ``progress``, the wait for a step's start goes in pieces of this much simulated time
@@ -57,6 +57,8 @@ class Report:
 
     scenario: str
     results: tuple[Result, ...]
+    #: What the vehicle said during the run (times from the vehicle's boot, s).
+    texts: tuple[VehicleText, ...] = ()
 
     @property
     def passed(self) -> bool:
@@ -110,6 +112,7 @@ class Runner:
         self.t0 = 0.0
         self.results: list[Result] = []
         self._heard = 0  # the vehicle's texts read so far (``_vehicle_said``)
+        self._said: list[VehicleText] = []  # and printed, for the report
 
     def _now(self) -> float:
         return self.vehicle.time_boot_s - self.t0
@@ -131,6 +134,7 @@ class Runner:
                 break
             level = f"{said.level}: " if said.severity <= WARNING else ""
             print(f"[t={t:7.2f} s]   says {level}{said.text}", file=self.out, flush=True)
+            self._said.append(said)
             self._heard += 1
 
     def _record(
@@ -158,7 +162,8 @@ class Runner:
                         self._record(rest, expect.name, passed=False, detail="not run")
                 break
         self._vehicle_said()
-        return Report(scenario=self.scenario.name, results=tuple(self.results))
+        texts = tuple(VehicleText(t.t_s - self.t0, t.severity, t.text) for t in self._said)
+        return Report(scenario=self.scenario.name, results=tuple(self.results), texts=texts)
 
     def _sleep_until(self, step: Step) -> None:
         """Let simulated time pass to the step's ``at_s`` (with ``progress``: in pieces)."""
@@ -241,7 +246,8 @@ def junit_xml(report: Report) -> str:
 
     One test suite (the scenario), one test case per action and check, in order: classname
     ``<scenario>.<step>``, name the check; a failed one has a ``failure`` with its detail,
-    a passed one its detail as output. Times are simulated (scenario s, in the detail).
+    a passed one its detail as output. Times are simulated (scenario s, in the detail). What
+    the vehicle said is the suite's output, a line a text.
     """
     counts = {"tests": str(len(report.results)),
               "failures": str(sum(not r.passed for r in report.results))}  # fmt: skip
@@ -254,5 +260,8 @@ def junit_xml(report: Report) -> str:
             ET.SubElement(case, "system-out").text = r.detail
         else:
             ET.SubElement(case, "failure", message=r.detail, type="check failed").text = r.detail
+    if report.texts:
+        ET.SubElement(suite, "system-out").text = "\n".join(
+            f"[t={t.t_s:7.2f} s] {t.level}: {t.text}" for t in report.texts)  # fmt: skip
     ET.indent(suites)
     return ET.tostring(suites, encoding="unicode", xml_declaration=True) + "\n"

@@ -5,6 +5,7 @@ import os
 import re
 import subprocess
 import sys
+import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import Any
 
@@ -12,7 +13,7 @@ import numpy as np
 import pytest
 
 from ground.commands import ACKED, Confirmation
-from ground.runner import Runner, summary_table
+from ground.runner import Runner, junit_xml, summary_table
 from ground.scenario import parse
 from ground.spawn import spawn_sitl
 from ground.texts import VehicleText
@@ -266,7 +267,13 @@ def test_the_vehicles_texts_are_lines_at_their_times_not_ahead_of_the_program(tm
     said = [VehicleText(4.0, 6, "before the scenario"), VehicleText(7.0, 6, "Mission: 1 WP"),
             VehicleText(8.0, 4, "Fence breached"), VehicleText(99.0, 6, "still ahead")]  # fmt: skip
     out = io.StringIO()
-    Runner(_Talker(said), plan, out=out).run()  # type: ignore[arg-type]
+    report = Runner(_Talker(said), plan, out=out).run()  # type: ignore[arg-type]
+    want = (VehicleText(2.0, 6, "Mission: 1 WP"), VehicleText(3.0, 4, "Fence breached"))
+    assert report.texts == want, "want the texts printed, at scenario times"
+    suite_out = ET.fromstring(junit_xml(report)).find("testsuite/system-out")
+    assert suite_out is not None, "want the texts as the JUnit suite's output"
+    assert suite_out.text == ("[t=   2.00 s] INFO: Mission: 1 WP\n"
+                              "[t=   3.00 s] WARNING: Fence breached")  # fmt: skip
     lines = out.getvalue().splitlines()
     assert "[t=   2.00 s]   says Mission: 1 WP" in lines, lines
     assert "[t=   3.00 s]   says WARNING: Fence breached" in lines, lines
