@@ -15,6 +15,7 @@ next step's ``at_s``, so the same file gives the same lines and the same table o
 
 from __future__ import annotations
 
+import contextlib
 import time
 import xml.etree.ElementTree as ET
 from collections.abc import Callable
@@ -121,16 +122,22 @@ class Runner:
         self._vehicle_said()
         print(f"[t={self._now():7.2f} s] {text}", file=self.out, flush=True)
 
-    def _vehicle_said(self) -> None:
-        """The vehicle's texts up to now, at their times ("says"; a warning or worse named).
+    def _vehicle_said(self, *, final: bool = False) -> None:
+        """The vehicle's texts from before now, at their times ("says"; warnings named).
 
-        In simulated time, so a lock-step run prints the same lines on any machine; a text
-        ahead of the program's position waits for it.
+        In lock-step that is the same lines on any machine: a text heard before the program's
+        position came before the chunk the program stands in, and that chunk's end is in (a
+        text of this very instant, a command's answer perhaps, may still be on its way: it
+        waits for the next line). ``final``: the run is over; after a round trip to the
+        vehicle (its answer comes after all it said before) the texts of now as well.
         """
-        now = self._now()
+        if final:
+            with contextlib.suppress(GroundError):
+                self.vehicle.sim_time_s()
+        now = self._now() + (1e-9 if final else -1e-9)
         for said in self.vehicle.texts(self._heard):
             t = said.t_s - self.t0
-            if t > now + 1e-9:
+            if t > now:
                 break
             level = f"{said.level}: " if said.severity <= WARNING else ""
             print(f"[t={t:7.2f} s]   says {level}{said.text}", file=self.out, flush=True)
@@ -161,7 +168,7 @@ class Runner:
                     for expect in rest.expects:
                         self._record(rest, expect.name, passed=False, detail="not run")
                 break
-        self._vehicle_said()
+        self._vehicle_said(final=True)
         texts = tuple(VehicleText(t.t_s - self.t0, t.severity, t.text) for t in self._said)
         return Report(scenario=self.scenario.name, results=tuple(self.results), texts=texts)
 

@@ -157,6 +157,9 @@ class _Clockwork:
     def texts(self, start: int = 0) -> list[VehicleText]:
         return []
 
+    def sim_time_s(self) -> float:
+        return self.time_boot_s
+
     @property
     def text_count(self) -> int:
         return 0
