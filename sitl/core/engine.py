@@ -61,6 +61,7 @@ from sitl.vehicle.battery import BatteryParams
 from sitl.vehicle.channels import ModeLogic
 from sitl.vehicle.energy import Energy
 from sitl.vehicle.events import Event, HomeMoved, Severity
+from sitl.vehicle.failsafe import LeakWatch
 from sitl.vehicle.fence import FenceWatch
 from sitl.vehicle.guided import CircleHold, GuidedGoto
 from sitl.vehicle.inputs import Outcome
@@ -187,6 +188,8 @@ class Engine(Reactions):
         self.motor_testing = None
         #: A velocity setpoint in force: (the time it times out s, its speed m/s).
         self.velocity_hold = None
+        #: A leak detector's reports and the leak failsafe (``sitl.vehicle.failsafe``).
+        self.leak = LeakWatch()
         #: SURFTRAK's wanted altitude and seafloor filter; the pilot moving its depth target.
         self.surftrak = SurfaceTracker(self.dt)
         self._pilot_moved_depth = False

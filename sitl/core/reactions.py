@@ -3,7 +3,7 @@
 ``Reactions`` is the second layer of ``sitl.core.engine.Engine`` (over ``ReadOuts``): the
 events the engine reports (``notify``, ``take_events``), the failsafes in force, and what the
 vehicle does on its own: every ``SLOW_PERIOD_S`` the battery's draw and failsafe, the pilot's
-channels and their failsafe, the motor test's time-out, the geofence (ArduPilot's 10 Hz
+channels and their failsafe, the motor test's time-out, the geofence, a leak (ArduPilot's 10 Hz
 tasks; ArduSub checks its fence at 1 Hz, which 10 Hz only answers sooner); the hull
 reaching the seafloor; a plant fault (reset floating at the surface, disarmed).
 """
@@ -108,6 +108,20 @@ class Reactions(ReadOuts):
         self._motor_test_tick()
         self._velocity_tick()
         self._fence_tick()
+        self._leak_tick()
+
+    def _leak_tick(self) -> None:
+        """A leak a detector reported (``report_leak``): ArduSub's leak failsafe."""
+        leak = self.leak
+        if leak.last_report_s is None:
+            return  # never wet: the common case
+        out = leak.check(t=self.t, action=self.settings.leak_action, armed=self.logic.armed)
+        if out.warn:
+            self.notify("Leak Detected", Severity.CRITICAL)
+        self.set_failsafe("leak", active=out.in_force)
+        if out.surface and self.logic.mode is not Mode.SURFACE:
+            self.logic.set_mode(Mode.SURFACE, self.measurement)
+            self.notify("Leak failsafe: SURFACE", Severity.CRITICAL)
 
     def _fence_tick(self) -> None:
         """The geofence, armed only (as ArduSub): a notice per new breach and per clearing.

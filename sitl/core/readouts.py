@@ -36,6 +36,7 @@ from sitl.vehicle.auto import AutoRunner, MissionState
 from sitl.vehicle.channels import ModeLogic
 from sitl.vehicle.energy import Energy
 from sitl.vehicle.events import Event
+from sitl.vehicle.failsafe import LeakWatch
 from sitl.vehicle.fence import FenceWatch
 from sitl.vehicle.guided import CircleHold, GuidedGoto
 from sitl.vehicle.inputs import PilotAxes
@@ -77,6 +78,7 @@ class ReadOuts:
     velocity_hold: tuple[float, float] | None
     faults: int
     failsafes: set[str]
+    leak: LeakWatch
     _st: np.ndarray
     _ap_state: ap.AutopilotState | None
     _command: ap.ActuatorCommand | None

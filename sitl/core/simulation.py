@@ -300,6 +300,14 @@ class Simulation(Engine):
             self._button(req)
         return self.pilot_changed()
 
+    def report_leak(self) -> None:
+        """A leak detector says it is wet now (FS_LEAK_ENABLE acts at the next 10 Hz check).
+
+        A report holds 3 s; a detector that stays wet reports again, as ArduSub's do (a
+        companion's SYS_STATUS with its water sensor enabled and unhealthy).
+        """
+        self.leak.report(self.t)
+
     def rc_override(self, channels: Sequence[int | None]) -> list[str]:
         """RC_CHANNELS_OVERRIDE: per channel (1 first) a PWM (us), 0 to release, None to leave."""
         self.pilot.override(channels, t=self.t)

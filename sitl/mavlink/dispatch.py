@@ -30,6 +30,9 @@ log = logging.getLogger(__name__)
 #: per chunk of simulated time (150 in a paper run), which would bury the events a reader of
 #: the recording looks for (the recording's timeline shows where time went).
 UNRECORDED_PARAMS = frozenset({"SIM_STEP"})
+#: ArduSub's water-sensor bit of SYS_STATUS's sensor sets (its own name, ``MAV_SENSOR_WATER``;
+#: MAVLink's common set has no such bit).
+SENSOR_WATER = 0x20000000
 
 
 class Dispatcher:
@@ -55,6 +58,7 @@ class Dispatcher:
         self._clients: dict[tuple[int, int], Link] = {}
         self._table: dict[str, Callable[[Link, Any], None]] = {
             "HEARTBEAT": self._heartbeat,
+            "SYS_STATUS": self._sys_status,
             "COMMAND_LONG": self._command,
             "COMMAND_INT": self._command,
             "SET_MODE": self._set_mode,
@@ -125,6 +129,18 @@ class Dispatcher:
         sim.recorder.event(sim.t, f"SET_MODE {msg.custom_mode}: {text}")
         if not out_ok:
             sim.notify(text, Severity.WARNING)
+
+    def _sys_status(self, link: Link, msg: Any) -> None:
+        """Another system's SYS_STATUS: a leak detector in its own enclosure, as ArduSub takes it.
+
+        Its water sensor (``SENSOR_WATER``) enabled and unhealthy is a leak report, from
+        whoever sends it (ArduSub checks no sysid).
+        """
+        water = SENSOR_WATER
+        if msg.onboard_control_sensors_enabled & water and not (
+            msg.onboard_control_sensors_health & water
+        ):  # fmt: skip
+            self.sim.report_leak()
 
     def _setpoint(self, link: Link, msg: Any) -> None:
         if not self.for_us(msg):

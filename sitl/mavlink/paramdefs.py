@@ -26,7 +26,7 @@ from sitl.mavlink.params_pilot import pilot_params
 from sitl.mavlink.pilot_telemetry import DEFAULT_SERVO_FUNCTIONS
 from sitl.ocean import ContactAction
 from sitl.pacing import Pacing
-from sitl.vehicle.failsafe import ACTION_TEXT, GcsAction
+from sitl.vehicle.failsafe import ACTION_TEXT, GcsAction, LeakAction
 
 #: FS_BOTTOM_ENABLE values, numbered as ArduSub's FS_GCS_ENABLE (0 disabled, 1 warn only,
 #: 4 enter surface mode); 2 (disarm) and 3 (depth hold) make no sense on the seabed.
@@ -135,6 +135,11 @@ def build_params(
         Param(name="FS_GCS_SIMTIME", ptype=INT8, default=int(fs.sim_clock), lo=0, hi=1,
               doc="measure the GCS timeout in simulated time instead of wall time",
               apply=gcs_failsafe("sim_clock", lambda v: v >= 0.5)),
+        Param(name="FS_LEAK_ENABLE", ptype=INT8, default=int(sim.settings.leak_action), lo=0,
+              hi=2, doc="a leak a detector reports (a SYS_STATUS with its water sensor, "
+              "0x20000000, unhealthy): 0 ignored, 1 warn (\"Leak Detected\", CRITICAL while "
+              "armed), 2 and SURFACE",
+              apply=setting(sim, ("leak_action",), lambda v: LeakAction(int(v)))),
         Param(name="FS_BOTTOM_ENABLE", ptype=INT8, default=int(sim.settings.on_bottom_contact),
               lo=0, hi=4, doc="hull touches the seafloor: " + ", ".join(
                   f"{int(k)} {v}" for k, v in CONTACT_TEXT.items()) + " (FS_GCS_ENABLE's "

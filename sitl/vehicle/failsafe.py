@@ -9,6 +9,9 @@
   seconds) or remaining capacity, each with its action (BATT_FS_LOW_ACT, BATT_FS_CRT_ACT:
   0 none, 1 warn, 2 disarm, 3 surface) ranked as ArduSub ranks them.
 * Pilot input (FS_PILOT_INPUT / FS_PILOT_TIMEOUT): 0 disabled, 1 warn, 2 disarm.
+* Leak (FS_LEAK_ENABLE): a leak detector's report holds ``LEAK_HOLD_S``; while it does,
+  "Leak Detected" (CRITICAL) every ``LEAK_WARN_EVERY_S``, and, armed, the failsafe is in force
+  and 2 surfaces once (ArduSub's ``failsafe_leak_check``); 0 ignores it, 1 only warns.
 """
 
 from __future__ import annotations
@@ -265,3 +268,63 @@ def pilot_transition(
         silence_s=silence_s, timeout_s=fs.timeout_s, is_active=is_active,
         is_enabled=fs.action is not PilotAction.DISABLED, may_trigger=in_pilot_mode,
     )  # fmt: skip
+
+
+# ----------------------------------------------------------------------------- leak
+class LeakAction(enum.IntEnum):
+    """FS_LEAK_ENABLE (ArduSub's numbers and default): what a detected leak does."""
+
+    DISABLED = 0
+    WARN = 1  # "Leak Detected", the vehicle CRITICAL while armed
+    SURFACE = 2  # and SURFACE mode, once per leak, armed
+
+
+#: A leak report holds this long after the last one (s): AP_LeakDetector's 3 s cool-down.
+LEAK_HOLD_S = 3.0
+#: "Leak Detected" is said at most this often while a leak is reported (s), as ArduSub.
+LEAK_WARN_EVERY_S = 20.0
+
+
+@dataclass(frozen=True, slots=True)
+class LeakVerdict:
+    """One leak check: say "Leak Detected" now, the failsafe in force after it, surface now."""
+
+    warn: bool = False
+    in_force: bool = False
+    surface: bool = False
+
+
+class LeakWatch:
+    """A leak detector's reports and the leak failsafe's state.
+
+    Attributes:
+        last_report_s: When a detector last reported a leak (simulated s), None: never.
+        in_force: The failsafe is in force (a leak while armed).
+    """
+
+    def __init__(self) -> None:
+        self.last_report_s: float | None = None
+        self.in_force = False
+        self._warned_s: float | None = None
+
+    def report(self, t: float) -> None:
+        """A detector says it is wet now (simulated time ``t``)."""
+        self.last_report_s = t
+
+    def is_wet(self, t: float) -> bool:
+        """Whether a leak is reported at ``t`` (the last report less than LEAK_HOLD_S ago)."""
+        last = self.last_report_s
+        return last is not None and t < last + LEAK_HOLD_S
+
+    def check(self, *, t: float, action: LeakAction, armed: bool) -> LeakVerdict:
+        """ArduSub's ``failsafe_leak_check`` at ``t`` (its first warning comes at once)."""
+        if not self.is_wet(t) or action is LeakAction.DISABLED:
+            self.in_force = False
+            return LeakVerdict()
+        warn = self._warned_s is None or t - self._warned_s >= LEAK_WARN_EVERY_S
+        if warn:
+            self._warned_s = t
+        if self.in_force or not armed:
+            return LeakVerdict(warn=warn, in_force=self.in_force)
+        self.in_force = True
+        return LeakVerdict(warn=warn, in_force=True, surface=action is LeakAction.SURFACE)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from sitl.ocean.contact import ContactAction
-from sitl.vehicle.failsafe import BatteryFailsafe, GcsFailsafe
+from sitl.vehicle.failsafe import BatteryFailsafe, GcsFailsafe, LeakAction
 from sitl.vehicle.fence import FenceSettings
 from sitl.vehicle.pilot import PilotSettings
 
@@ -35,6 +35,7 @@ class Settings:
         fence: The geofence (FENCE_*, ``sitl.vehicle.fence``).
         mission_restart: Entering AUTO restarts the mission from item 1 (MIS_RESTART = 1);
             False: it resumes at its current item (ArduSub's default).
+        leak_action: What a leak a detector reports does (FS_LEAK_ENABLE, ArduSub's 1: warn).
     """
 
     cruise_speed_m_s: float = DEFAULT_CRUISE_SPEED_M_S
@@ -48,3 +49,4 @@ class Settings:
     circle_clockwise: bool = True
     fence: FenceSettings = field(default_factory=FenceSettings)
     mission_restart: bool = False
+    leak_action: LeakAction = LeakAction.WARN

@@ -3,10 +3,14 @@
 from __future__ import annotations
 
 from sitl.vehicle.failsafe import (
+    LEAK_HOLD_S,
+    LEAK_WARN_EVERY_S,
     BattAction,
     BatteryFailsafe,
     BatteryWatch,
     BattLevel,
+    LeakAction,
+    LeakWatch,
     PilotAction,
     PilotFailsafe,
     Transition,
@@ -90,3 +94,38 @@ def test_pilot_failsafe_waits_for_a_pilot_and_a_pilot_mode():
     assert (
         pilot_transition(off, silence_s=9.0, is_active=True, in_pilot_mode=True) is Transition.RESET
     )
+
+
+def _leak(action: LeakAction, *, armed: bool, reports: list[float], times: list[float]):
+    watch, out = LeakWatch(), []
+    for t in times:
+        for r in reports:
+            if r <= t and (watch.last_report_s is None or r > watch.last_report_s):
+                watch.report(r)
+        v = watch.check(t=t, action=action, armed=armed)
+        out.append((t, v.warn, v.in_force, v.surface))
+    return out
+
+
+def test_a_leak_warns_every_20_s_and_surfaces_once_armed():
+    """ArduSub's failsafe_leak_check: reports every second from t = 1 s to 30 s."""
+    reports = [float(t) for t in range(1, 31)]
+    out = _leak(LeakAction.SURFACE, armed=True, reports=reports,
+                times=[0.5, 1.0, 1.1, 21.0, 30.0, 32.9, 33.0])  # fmt: skip
+    assert out[0] == (0.5, False, False, False), "want nothing while dry"
+    assert out[1] == (1.0, True, True, True), "want the warning and SURFACE at the first report"
+    assert out[2] == (1.1, False, True, False), "want SURFACE once, no second warning at once"
+    assert out[3][1], f"want the warning again {LEAK_WARN_EVERY_S:g} s later got {out[3]}"
+    assert out[4][2], "want it in force while reports hold"
+    assert out[5][2], "want it in force until the last report's hold ends"
+    assert out[6] == (33.0, False, False, False), f"want it over {LEAK_HOLD_S:g} s after the last"
+
+
+def test_a_leak_disarmed_or_warn_only_or_disabled_does_not_act():
+    times = [1.0, 2.0]
+    disarmed = _leak(LeakAction.SURFACE, armed=False, reports=[1.0], times=times)
+    assert disarmed[0] == (1.0, True, False, False), "disarmed: the warning alone"
+    warn = _leak(LeakAction.WARN, armed=True, reports=[1.0], times=times)
+    assert warn[0] == (1.0, True, True, False), "warn only: in force, no SURFACE"
+    off = _leak(LeakAction.DISABLED, armed=True, reports=[1.0], times=times)
+    assert not any(w or f or s for _, w, f, s in off), f"disabled: nothing, got {off}"
