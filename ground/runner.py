@@ -79,6 +79,8 @@ def _apply(vehicle: Vehicle, key: str, value: Any) -> tuple[str, Confirmation | 
         "yaw_rate_deg_s": (vehicle.set_yaw_rate, "yaw rate {:g} deg/s"),
         "mission_upload": (vehicle.upload_mission, "mission upload {}"),
     }
+    if key == "params":
+        return _set_params(vehicle, value), None
     if key == "arm":
         return ("arm" if value else "disarm"), (vehicle.arm if value else vehicle.disarm)()
     if key == "mission_start":
@@ -88,6 +90,26 @@ def _apply(vehicle: Vehicle, key: str, value: Any) -> tuple[str, Confirmation | 
     setter, text = setters[key]
     done = setter(value)
     return text.format(value), done if isinstance(done, Confirmation) else None
+
+
+def _action_text(key: str, value: Any) -> str:
+    """How an action reads in a result that failed."""
+    if key == "params":
+        return "params " + ", ".join(f"{name} = {v:g}" for name, v in value)
+    return f"{key} = {value}"
+
+
+def _set_params(vehicle: Vehicle, params: tuple[tuple[str, float], ...]) -> str:
+    """Set each parameter (confirmed by its echo); GroundError names every one refused."""
+    refused = []
+    for name, value in params:
+        try:
+            vehicle.set_param(name, value)
+        except GroundError as exc:
+            refused.append(f"{name}: {exc}")
+    if refused:
+        raise GroundError("; ".join(refused))
+    return _action_text("params", params)
 
 
 def fly_to(vehicle: Vehicle, goto: Goto) -> Confirmation:
@@ -201,7 +223,7 @@ class Runner:
             except LinkLostError:
                 raise
             except (GroundError, ValueError, NotImplementedError) as exc:
-                self._record(step, f"{key} = {value}", passed=False, detail=str(exc))
+                self._record(step, _action_text(key, value), passed=False, detail=str(exc))
             else:
                 if done is None or done.confirmed:
                     self._say(f"  ok   {what}")

@@ -11,6 +11,7 @@ Schema (TOML; every time is simulated seconds since the scenario started)::
     name = "dive"                   # optional label for progress and summary
     at_s = 30.0                     # required: when the step's actions are issued
     # actions, all optional, applied in this order:
+    params = { FS_LEAK_ENABLE = 2, SIM_LEAK = 1 }   # parameters set (each confirmed), first
     arm = true                      # true arms, false disarms
     mode = "GUIDED"                 # ArduSub mode name
     rpm = 5000.0                    # direct propeller command (rev/min)
@@ -52,7 +53,7 @@ from ground.mission import load_file
 from ground.telemetry import Telemetry, mode_number
 
 ACTIONS = (
-    "arm", "mode", "rpm", "speed_m_s", "depth_m", "pitch_deg", "heading_deg",
+    "params", "arm", "mode", "rpm", "speed_m_s", "depth_m", "pitch_deg", "heading_deg",
     "yaw_rate_deg_s", "goto", "mission_upload", "mission_start",
 )  # fmt: skip
 _NUMERIC_ACTIONS = {"rpm", "speed_m_s", "depth_m", "pitch_deg", "heading_deg", "yaw_rate_deg_s"}
@@ -203,9 +204,29 @@ def _goto(value: Any, where: str) -> Goto:
     return goto
 
 
+#: The longest parameter name MAVLink carries (PARAM_SET's param_id).
+PARAM_NAME_CHARS = 16
+
+
+def _params(value: Any, where: str) -> tuple[tuple[str, float], ...]:
+    """``params = { NAME = value, ... }``: names as written, finite numbers."""
+    table = _table(value, where)
+    if not table:
+        raise ScenarioError(f"{where}: want at least one NAME = value")
+    out = []
+    for name, v in table.items():
+        if not 0 < len(name) <= PARAM_NAME_CHARS or not name.isascii():
+            raise ScenarioError(f"{where}.{name}: want a parameter name of 1 to "
+                                f"{PARAM_NAME_CHARS} ASCII characters")  # fmt: skip
+        out.append((name, _number(v, f"{where}.{name}")))
+    return tuple(out)
+
+
 def _action(key: str, value: Any, where: str, base: Path) -> Any:
     if key in _NUMERIC_ACTIONS:
         return _number(value, where)
+    if key == "params":
+        return _params(value, where)
     if key == "goto":
         return _goto(value, where)
     if key in ("arm", "mission_start"):

@@ -145,8 +145,11 @@ class Engine(Reactions):
         self.fence = FenceWatch()
         #: The circle fence about home drawn in the recording: (north, east, radius m) or None.
         self._fence_circle = None
-        #: Failsafes in force now ("gcs", "battery", "pilot"); the vehicle reports CRITICAL.
+        #: Failsafes in force now ("gcs", "battery", "pilot", "leak"): the vehicle is CRITICAL.
         self.failsafes = set()
+        #: Water in the hull where the vehicle's own leak detector is (SIM_LEAK; physical:
+        #: through a reboot too).
+        self.hull_leak = False
         self._events = []
         self._notice_t = {}
         #: The pack (None: the vehicle file has no [battery]), discharged at 10 Hz.

@@ -113,7 +113,9 @@ class Reactions(ReadOuts):
     def _leak_tick(self) -> None:
         """A leak a detector reported (``report_leak``): ArduSub's leak failsafe."""
         leak = self.leak
-        if leak.last_report_s is None:
+        if self.hull_leak:
+            leak.report(self.t)
+        elif leak.last_report_s is None:
             return  # never wet: the common case
         out = leak.check(t=self.t, action=self.settings.leak_action, armed=self.logic.armed)
         if out.warn:

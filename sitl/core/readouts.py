@@ -79,6 +79,7 @@ class ReadOuts:
     faults: int
     failsafes: set[str]
     leak: LeakWatch
+    hull_leak: bool
     _st: np.ndarray
     _ap_state: ap.AutopilotState | None
     _command: ap.ActuatorCommand | None

@@ -308,6 +308,14 @@ class Simulation(Engine):
         """
         self.leak.report(self.t)
 
+    def set_hull_leak(self, wet: bool) -> None:
+        """The vehicle's own leak detector wet (a leak injected: SIM_LEAK 1) or dry again.
+
+        Wet, it reports at every 10 Hz check (as ``report_leak``) until dry; the failsafe then
+        clears 3 s after its last report. The water stays in through a reboot.
+        """
+        self.hull_leak = wet
+
     def rc_override(self, channels: Sequence[int | None]) -> list[str]:
         """RC_CHANNELS_OVERRIDE: per channel (1 first) a PWM (us), 0 to release, None to leave."""
         self.pilot.override(channels, t=self.t)

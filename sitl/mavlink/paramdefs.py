@@ -98,6 +98,9 @@ def build_params(
     def step(value: float) -> str | None:
         return pacing.add_steps(int(value))
 
+    def leak(value: float) -> None:
+        sim.set_hull_leak(value >= 0.5)
+
     def cruise(value_m_s: float) -> None:
         sim.set_settings(replace(sim.settings, cruise_speed_m_s=value_m_s))
 
@@ -189,6 +192,9 @@ def build_params(
         Param(name="SIM_STEP", ptype=INT32, default=0.0, lo=0.0, hi=0x7FFFFFFF,
               doc="while paused: run this many more physics steps, then stop again",
               apply=step, persist=False),
+        Param(name="SIM_LEAK", ptype=INT8, default=0.0, lo=0.0, hi=1.0,
+              doc="fault injection: 1 = the vehicle's own leak detector wet (FS_LEAK_ENABLE "
+              "acts) until 0", apply=leak, persist=False),
         Param(name="STAT_BOOTCNT", ptype=INT16, default=1, lo=0, hi=65535,
               doc="boots (starts and reboots) of this instance, kept in the parameter file"),
         Param(name="STAT_BADPKT", ptype=INT32, default=0, lo=0, hi=0x7FFFFFFF,

@@ -284,3 +284,44 @@ def test_the_vehicles_texts_are_lines_at_their_times_not_ahead_of_the_program(tm
         "[t=  10.00 s] step 1 (at_s=10)"
     ), "want the texts before the step that follows them"
     assert not any("before the scenario" in ln or "still ahead" in ln for ln in lines), lines
+
+
+LEAK_PLAN = {
+    "scenario": {"name": "leak"},
+    "step": [
+        {"at_s": 0.0, "params": {"FS_LEAK_ENABLE": 2}, "arm": True, "mode": "GUIDED",
+         "rpm": 1500.0, "depth_m": 3.0},
+        {"at_s": 20.0, "params": {"SIM_LEAK": 1},
+         "expect": [{"field": "mode", "equals": "SURFACE", "within_s": 1.0}]},
+        {"at_s": 25.0, "params": {"NO_SUCH_PARAM": 1}},
+    ],
+}  # fmt: skip
+
+
+def test_a_scenario_sets_params_and_a_leak_injected_surfaces_the_vehicle(tmp_path):
+    """``params`` actions, SIM_LEAK and FS_LEAK_ENABLE 2, on the in-process vehicle."""
+    from ground.campaign import inprocess
+    from ground.campaign.host import build_vehicle
+    from ground.campaign.plan import draw_run, run_setup
+    from ground.campaign.spec import load_campaign
+
+    campaign = load_campaign(ROOT / "tests" / "ground" / "campaign" / "data" / "small.toml")
+    vehicle = build_vehicle(run_setup(campaign, draw_run(campaign, 0)),
+                            [inprocess.MemoryEndpoint()])  # fmt: skip
+    client = inprocess.connect(vehicle, ack_timeout_s=5.0, connect_timeout_s=5.0)
+    out = io.StringIO()
+    try:
+        client.pause()
+        report = Runner(client, parse(LEAK_PLAN, tmp_path / "leak.toml"), out=out).run()
+    finally:
+        client.close()
+        vehicle.close()
+    text = out.getvalue()
+    assert "ok   params FS_LEAK_ENABLE = 2" in text, text
+    assert "ok   params SIM_LEAK = 1" in text, text
+    surfaced = next(r for r in report.results if r.what.startswith("mode"))
+    assert surfaced.passed, f"want SURFACE within 1 s of the leak: {surfaced.detail}"
+    assert "says CRITICAL: Leak Detected" in text, text
+    refused = [r for r in report.results if not r.passed]
+    assert [r.what for r in refused] == ["params NO_SUCH_PARAM = 1"], refused
+    assert "NO_SUCH_PARAM" in refused[0].detail, refused[0].detail

@@ -113,6 +113,16 @@ def test_good_file_and_angle_fields(tmp_path):
             ("arm = true", 'arm = true\nmission_upload = "none.plan"'),
             r"step\[0\]\.mission_upload: .*none\.plan: \[Errno 2\] No such file",
         ),
+        (("arm = true", "arm = true\nparams = 3"), r"step\[0\]\.params: want a table, got int"),
+        (("arm = true", "arm = true\nparams = {}"), r"step\[0\]\.params: want at least one"),
+        (
+            ("arm = true", 'arm = true\nparams = { SIM_LEAK = "on" }'),
+            r"step\[0\]\.params\.SIM_LEAK: want a finite number, got 'on'",
+        ),
+        (
+            ("arm = true", "arm = true\nparams = { A_NAME_LONGER_THAN_16 = 1 }"),
+            r"step\[0\]\.params\.A_NAME_LONGER_THAN_16: want a parameter name of 1 to 16",
+        ),
     ],
 )
 def test_errors_name_the_key_path(tmp_path, edit, message):
@@ -181,3 +191,10 @@ def test_goto_of_home_and_at_lat_lon(tmp_path):
 def test_goto_errors_name_the_key_path(tmp_path, goto, message):
     with pytest.raises(ScenarioError, match=message):
         parse(_goto_plan(goto), tmp_path / "g.toml")
+
+
+def test_params_are_set_first_in_their_order(tmp_path):
+    path = write(tmp_path, GOOD.replace(
+        "arm = true", "arm = true\nparams = { FS_LEAK_ENABLE = 2, SIM_LEAK = 1 }", 1))  # fmt: skip
+    step = load(path).steps[0]
+    assert step.actions[0] == ("params", (("FS_LEAK_ENABLE", 2.0), ("SIM_LEAK", 1.0))), step

@@ -52,3 +52,22 @@ def test_fs_leak_enable_2_surfaces_and_0_ignores_it():
     off.run(0.5)
     assert "Leak Detected" not in _texts(off.take()), "want a disabled failsafe silent"
     assert off.sim.message_now(0).system_status == MAV_STATE_ACTIVE
+
+
+def test_sim_leak_wets_the_own_detector_until_dry_through_a_reboot():
+    from tests.sitl.sim_harness import Harness
+
+    h = Harness()
+    h.feed(mavlink.MAVLink_param_set_message(1, 1, b"SIM_LEAK", 1.0, 2))
+    h.run(0.5)
+    assert "Leak Detected" in _texts(h.take()), "want the injected leak reported"
+    assert h.command(246, 1).result == 0, "want the reboot accepted (disarmed)"
+    h.run(0.5)
+    assert "Leak Detected" in _texts(h.take()), "want the water still in after the reboot"
+    h.feed(mavlink.MAVLink_param_set_message(1, 1, b"SIM_LEAK", 0.0, 2))
+    h.run(3.5)
+    h.take()
+    h.core.arm()
+    h.run(0.5)
+    assert "Leak Detected" not in _texts(h.take()), "want it dry 3 s after SIM_LEAK 0"
+    assert h.sim.message_now(0).system_status == MAV_STATE_ACTIVE
