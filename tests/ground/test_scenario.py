@@ -198,3 +198,10 @@ def test_params_are_set_first_in_their_order(tmp_path):
         "arm = true", "arm = true\nparams = { FS_LEAK_ENABLE = 2, SIM_LEAK = 1 }", 1))  # fmt: skip
     step = load(path).steps[0]
     assert step.actions[0] == ("params", (("FS_LEAK_ENABLE", 2.0), ("SIM_LEAK", 1.0))), step
+
+
+def test_every_shipped_scenario_loads():
+    shipped = sorted((Path(__file__).parents[2] / "scenarios").glob("*.toml"))
+    assert len(shipped) >= 5, f"want the shipped scenarios got {shipped}"
+    for path in shipped:
+        assert load(path).steps, f"want steps in {path.name}"

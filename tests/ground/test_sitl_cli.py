@@ -166,10 +166,10 @@ def test_coastal_survey_scenario_spawned_end_to_end(tmp_path):
     assert len(suite.findall("testcase")) == int(suite.get("tests", "-1")), "a case per result"
 
 
-def _companion(cwd: Path) -> subprocess.CompletedProcess[str]:
-    """``remus-ground run scenarios/companion.toml --spawn --no-record``."""
+def _shipped(name: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+    """``remus-ground run scenarios/NAME.toml --spawn --no-record``."""
     return subprocess.run(
-        [sys.executable, "-m", "ground", "run", str(ROOT / "scenarios" / "companion.toml"),
+        [sys.executable, "-m", "ground", "run", str(ROOT / "scenarios" / f"{name}.toml"),
          "--spawn", "--no-record"],
         capture_output=True, text=True, timeout=RUN_BOUND_S, cwd=cwd,
         env={"PYTHONPATH": str(ROOT)},
@@ -179,7 +179,7 @@ def _companion(cwd: Path) -> subprocess.CompletedProcess[str]:
 @pytest.mark.slow
 def test_companion_scenario_hands_an_auto_leg_over_and_takes_it_back(tmp_path):
     """scenarios/companion.toml: NAV_GUIDED_ENABLE, a goto in AUTO, the 120 s limit, on."""
-    proc = _companion(tmp_path)
+    proc = _shipped("companion", tmp_path)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr
     assert "companion: all 6 passed" in proc.stdout
     seq4 = next(line for line in proc.stdout.splitlines() if "PASS waypoint 4 current" in line)
@@ -201,7 +201,7 @@ def test_companion_scenario_hands_an_auto_leg_over_and_takes_it_back(tmp_path):
     assert enabled.startswith(f"[t={t_start:7.2f} s]"), f"want it at the hand-over: {enabled}"
     hog = subprocess.Popen([sys.executable, "-c", "while True: pass"])  # a busy neighbour
     try:
-        again = _companion(tmp_path)
+        again = _shipped("companion", tmp_path)
     finally:
         hog.kill()
         hog.wait()
@@ -211,6 +211,15 @@ def test_companion_scenario_hands_an_auto_leg_over_and_takes_it_back(tmp_path):
         f"want the same lines, texts among them, beside a CPU hog:\n{proc.stdout}\n--- got\n"
         f"{again.stdout}"
     )
+
+
+@pytest.mark.slow
+def test_the_leak_scenario_surfaces_on_an_injected_leak(tmp_path):
+    """scenarios/leak.toml: FS_LEAK_ENABLE 2, SIM_LEAK 1 at 10 m, SURFACE and up."""
+    proc = _shipped("leak", tmp_path)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr
+    assert "leak: all 3 passed" in proc.stdout
+    assert "[t= 100.00 s]   says CRITICAL: Leak Detected" in proc.stdout, proc.stdout
 
 
 def test_a_junit_path_that_cannot_be_written_is_refused_before_the_run(tmp_path, capsys):
