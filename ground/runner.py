@@ -58,7 +58,7 @@ class Report:
 
     scenario: str
     results: tuple[Result, ...]
-    #: What the vehicle said during the run (times from the vehicle's boot, s).
+    #: What the vehicle said during the run, as printed (times: scenario s).
     texts: tuple[VehicleText, ...] = ()
 
     @property
