@@ -11,6 +11,9 @@ column                          type     meaning
 ``check.K.value``               float64  its field where it was decided (string fields: str)
 ``check.K.t_s``                 float64  when (s since the scenario started)
 ``failed_actions``              string   actions the vehicle refused, "; "-separated
+``vehicle_warnings``            string   what the vehicle said at WARNING or worse, each
+                                         text once at its first time: "t=100.00 s Leak
+                                         Detected; ..." (a failsafe, a fence breach)
 ``step.J.CHANNEL.METRIC``       float64  step J's response (``ground.campaign.metrics``)
 ``nav.error_max_m`` (..rms, ..final)  float64  horizontal navigation error (with sensors)
 ``wall_s``                      float64  wall time of the run (s): not deterministic
@@ -36,6 +39,7 @@ from ground.campaign.plan import RunDraw
 from ground.campaign.spec import Campaign
 from ground.runner import Report, Result
 from ground.telemetry import Telemetry
+from ground.texts import WARNING, VehicleText
 
 #: Columns that are not a function of the campaign and the run index.
 NONDETERMINISTIC = ("wall_s", "worker")
@@ -75,7 +79,7 @@ def schema_of(campaign: Campaign) -> list[tuple[str, str]]:
         value_type = "string" if c.field in TEXT_FIELDS else "float64"
         cols += [(f"{c.key}.passed", "bool"), (f"{c.key}.value", value_type),
                  (f"{c.key}.t_s", "float64")]  # fmt: skip
-    cols.append(("failed_actions", "string"))
+    cols += [("failed_actions", "string"), ("vehicle_warnings", "string")]
     cols += [(name, "float64") for name in metric_columns(campaign.scenario)]
     if campaign.has_sensors:
         cols += [(name, "float64") for name in NAV_COLUMNS]
@@ -113,6 +117,15 @@ def _checks(campaign: Campaign, results: tuple[Result, ...]) -> tuple[dict[str, 
     return out, others
 
 
+def warnings_text(texts: tuple[VehicleText, ...]) -> str:
+    """The ``vehicle_warnings`` of a run: each WARNING-or-worse text once, at its first time."""
+    seen: dict[str, float] = {}
+    for said in texts:
+        if said.severity <= WARNING and said.text not in seen:
+            seen[said.text] = said.t_s
+    return "; ".join(f"t={t:.2f} s {text}" for text, t in seen.items())
+
+
 def row_of(
     campaign: Campaign, run: RunDraw, *, report: Report | None,
     metrics: Mapping[str, float] | None, nav: NavError | None, error: str, trace: str,
@@ -124,6 +137,7 @@ def row_of(
     checks, others = _checks(campaign, report.results if report is not None else ())
     row.update(checks)
     row["failed_actions"] = "; ".join(others)
+    row["vehicle_warnings"] = warnings_text(report.texts if report is not None else ())
     names = metric_columns(campaign.scenario)
     row.update({n: (metrics or {}).get(n, math.nan) for n in names})
     if campaign.has_sensors:

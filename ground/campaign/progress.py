@@ -80,6 +80,8 @@ class Progress:
             failed = [k.split(".")[1] for k, v in row.items() if k.endswith(".passed") and
                       k.startswith("check.") and v is False]  # fmt: skip
             why = f"check {', '.join(failed)} failed" if failed else why
+        said = row.get("vehicle_warnings")
+        why += f"; the vehicle said: {said}" if said else ""
         return f"run {row['run']} FAILED ({why}): {self.replay.format(run=row['run'])}"
 
     def _print(self, text: str) -> None:

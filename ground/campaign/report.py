@@ -202,6 +202,8 @@ def _failures_html(cols: Mapping[str, list[Any]], manifest: Mapping[str, Any],
     for i in failing[:MAX_LISTED]:
         failed = [c["key"][6:] for c in manifest["checks"] if not cols[f"{c['key']}.passed"][i]]
         why = cols["error"][i] or cols["failed_actions"][i] or "checks " + ", ".join(failed)
+        said = cols.get("vehicle_warnings", [""] * (i + 1))[i]  # absent from older results
+        why = html.escape(why + (f"; the vehicle said: {said}" if said else ""))
         cells = [str(cols["run"][i]), *(f"{cols[n][i]:.4g}" for n in names), why,
                  f"<code>{html.escape(replay.format(run=cols['run'][i]))}</code>"]  # fmt: skip
         body.append("<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")

@@ -85,3 +85,15 @@ def test_navigation_errors_are_in_the_row_with_sensors() -> None:
         2.0,
         1.0,
     )
+
+
+def test_the_vehicles_warnings_are_kept_once_each_at_their_first_time() -> None:
+    from ground.texts import VehicleText
+
+    texts = (VehicleText(100.0, 2, "Leak Detected"), VehicleText(100.0, 6, "Mission: 2 WP"),
+             VehicleText(100.0, 2, "Leak failsafe: SURFACE"),
+             VehicleText(120.0, 2, "Leak Detected"))  # fmt: skip
+    row = _row(Report(scenario="short", results=(), texts=texts))
+    assert row["vehicle_warnings"] == ("t=100.00 s Leak Detected; "
+                                       "t=100.00 s Leak failsafe: SURFACE")  # fmt: skip
+    assert _row(_report())["vehicle_warnings"] == ""

@@ -49,3 +49,11 @@ def test_a_terminal_gets_one_redrawn_line() -> None:
 def test_durations_read_well() -> None:
     assert [duration(s) for s in (12, 250, 11100)] == ["12 s", "4 min 10 s", "3 h 05 min"]
     assert duration(float("inf")) == "?"
+
+
+def test_a_failing_run_says_what_the_vehicle_warned_of() -> None:
+    out = io.StringIO()
+    p = Progress(total=2, out=out, replay="r {run}")
+    p.add({**_row(0, passed=False), "vehicle_warnings": "t=100.00 s Leak Detected"})
+    assert ("run 0 FAILED (check 1 failed; the vehicle said: t=100.00 s Leak Detected): r 0"
+            in out.getvalue().splitlines()), out.getvalue()  # fmt: skip

@@ -45,6 +45,7 @@ def test_the_report_is_one_file_with_every_figure(tmp_path: Path) -> None:
     cols = {
         "run": list(range(N)), "passed": passed.tolist(), "error": [""] * N,
         "failed_actions": [""] * N, "check.1.passed": passed.tolist(),
+        "vehicle_warnings": ["t=9.00 s Fence <circle> breached"] * N,
         "check.1.value": over.tolist(),
         "plant.hydro": hydro.tolist(), "plant.mass": [1.0] * N,
         "step.1.depth_m.overshoot": over.tolist(), "step.1.depth_m.settling_s": settle.tolist(),
@@ -62,3 +63,6 @@ def test_the_report_is_one_file_with_every_figure(tmp_path: Path) -> None:
     assert "<script" not in html, "want a plain file"
     failing = int((~passed).sum())
     assert html.count("--replay c.toml") == failing, "want a replay command per failing run"
+    assert "the vehicle said: t=9.00 s Fence &lt;circle&gt; breached" in html, (
+        "want a failing run's vehicle warnings, escaped"
+    )
