@@ -165,9 +165,14 @@ class Run:
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory: pytest.TempPathFactory) -> Run:
-    """Arm, GUIDED, 5000 rpm, 5 m; depth step to 15 m at t >= 40 s; disarm; SIGTERM."""
+    """Arm, GUIDED, 5000 rpm, 5 m at t = 0; depth step to 15 m at t >= 40 s; disarm; SIGTERM.
+
+    The SITL starts paused, so the set-up lands at t = 0 however long its round trips take
+    (at --speedup max each wall millisecond of them was a simulated second, and a loaded
+    machine started the dive late enough not to be steady at 5 m by the step).
+    """
     path = tmp_path_factory.mktemp("e2e") / "run.rrd"
-    c = Client(path)
+    c = Client(path, "--paused")
     try:
         c.start()
         acks = {"arm": c.command(400, 1), "guided": c.command(176, 1, 4)}
@@ -175,6 +180,7 @@ def run(tmp_path_factory: pytest.TempPathFactory) -> Run:
         c.conn.mav.set_position_target_global_int_send(
             0, c.conn.target_system, 1, 6, 0x0DFB, 0, 0, -DEPTH_FROM_M, 0, 0, 0, 0, 0, 0, 0, 0
         )
+        c.conn.mav.param_set_send(c.conn.target_system, 1, b"SIM_PAUSE", 0.0, 2)  # time runs
         c.sim_until(STEP_AFTER_S)
         t_applied = depth_step_with_echo(c, DEPTH_TO_M)
         c.sim_until(t_applied + 1.0)
@@ -255,7 +261,8 @@ def test_events_and_metadata(run: Run) -> None:
     for text in run.texts:
         assert text in texts, f"want STATUSTEXT {text!r} among the events {texts}"
     _, modes = read_column(run.path, "/status/mode", "TextLog:text")
-    want_modes = ["mode MANUAL (disarmed)", "mode MANUAL", "mode GUIDED", "mode GUIDED (disarmed)"]
+    # armed and GUIDED at the same step (set up while paused): one change of the recorded state
+    want_modes = ["mode MANUAL (disarmed)", "mode GUIDED", "mode GUIDED (disarmed)"]
     assert modes == want_modes, f"want {want_modes} got {modes}"
     meta = static_text(run.path, "/run/metadata")
     for want in ("version", "vehicle", "gains", "--record", str(run.path)):
