@@ -14,15 +14,18 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
 #: Bytes of text per STATUSTEXT.
 CHUNK_BYTES = 50
 #: Texts kept (the oldest go first): a day of a chatty vehicle.
 MAX_TEXTS = 10_000
 #: MAV_SEVERITY_WARNING: this and the more severe ones (lower numbers) are named when shown.
-WARNING = 4
-#: MAV_SEVERITY names, 0..7.
-SEVERITY_NAMES = ("EMERGENCY", "ALERT", "CRITICAL", "ERROR", "WARNING", "NOTICE", "INFO",
-                  "DEBUG")  # fmt: skip
+WARNING: int = mavlink.MAV_SEVERITY_WARNING
+#: MAV_SEVERITY names by number, from the dialect ("WARNING" for MAV_SEVERITY_WARNING).
+SEVERITY_NAMES: dict[int, str] = {n: e.name.removeprefix("MAV_SEVERITY_")
+                  for n, e in mavlink.enums["MAV_SEVERITY"].items()
+                  if not e.name.endswith("_ENUM_END")}  # fmt: skip
 
 
 @dataclass(frozen=True, slots=True)
@@ -42,8 +45,7 @@ class VehicleText:
     @property
     def level(self) -> str:
         """The severity's name (WARNING, INFO, ...)."""
-        s = self.severity
-        return SEVERITY_NAMES[s] if 0 <= s < len(SEVERITY_NAMES) else f"SEVERITY {s}"
+        return SEVERITY_NAMES.get(self.severity, f"SEVERITY {self.severity}")
 
 
 class TextLog:
