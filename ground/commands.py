@@ -22,6 +22,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from ground.errors import CommandDenied
 from ground.link import Link, Subscription
 from ground.telemetry import SubMode, mode_number
+from ground.texts import char_field
 
 ML = mavlink  # the MAVLink 2 dialect, whatever pymavlink's default (MAVLINK20)
 _REASON_GRACE_S = 0.3  # wall seconds to wait for a STATUSTEXT after a refusal
@@ -193,9 +194,7 @@ def request_message(ctx: Context, msgid: int) -> Any:
 
 def param_name(msg: Any) -> str:
     """A PARAM_VALUE / PARAM_SET's parameter name (the 16-byte field, NULs stripped)."""
-    pid = msg.param_id
-    pid = pid.decode("ascii", "replace") if isinstance(pid, bytes) else str(pid)
-    return pid.split("\x00", 1)[0]
+    return char_field(msg.param_id)
 
 
 def read_param(ctx: Context, name: str, *, timeout_s: float) -> float | None:

@@ -70,7 +70,7 @@ class TextLog:
 
     def add(self, t_s: float, msg: Any) -> None:
         """One STATUSTEXT heard at vehicle time ``t_s``."""
-        text = _text_of(msg.text)
+        text = char_field(msg.text)
         text_id = int(getattr(msg, "id", 0) or 0)
         for other in [i for i in self._open if i != text_id]:
             self._finish(other)  # a full last chunk: the next text ends it
@@ -103,7 +103,8 @@ class TextLog:
                 self._dropped += 1
 
 
-def _text_of(raw: Any) -> str:
+def char_field(raw: Any) -> str:
+    """A MAVLink char field as text: up to its first NUL, bytes read as UTF-8."""
     if isinstance(raw, bytes):
         raw = raw.decode("utf-8", "replace")
     return str(raw).split("\x00", 1)[0]

@@ -126,6 +126,24 @@ def warnings_text(texts: tuple[VehicleText, ...]) -> str:
     return "; ".join(f"t={t:.2f} s {text}" for text, t in seen.items())
 
 
+def failure_reason(row: Mapping[str, Any]) -> str:
+    """Why a failed run failed, in one line (the progress lines, the report).
+
+    Its error if it could not be flown; else the actions the vehicle refused and the checks
+    that failed; then what the vehicle warned of (``vehicle_warnings``; absent from results
+    written before that column).
+    """
+    why = str(row.get("error") or "")
+    if not why:
+        failed = [k.split(".")[1] for k, v in row.items()
+                  if k.startswith("check.") and k.endswith(".passed") and v is False]  # fmt: skip
+        parts = [str(row.get("failed_actions") or "")]
+        parts.append(f"check {', '.join(failed)} failed" if failed else "")
+        why = "; ".join(p for p in parts if p) or "a check failed"
+    said = row.get("vehicle_warnings")
+    return why + (f"; the vehicle said: {said}" if said else "")
+
+
 def row_of(
     campaign: Campaign, run: RunDraw, *, report: Report | None,
     metrics: Mapping[str, float] | None, nav: NavError | None, error: str, trace: str,

@@ -13,6 +13,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, TextIO
 
+from ground.campaign.columns import failure_reason
+
 REDRAW_S = 0.5
 SHOW_FAILURES = 10
 
@@ -75,13 +77,7 @@ class Progress:
         self.out.flush()
 
     def _failure(self, row: Mapping[str, Any]) -> str:
-        why = row["error"] or row["failed_actions"] or "a check failed"
-        if not row["error"]:
-            failed = [k.split(".")[1] for k, v in row.items() if k.endswith(".passed") and
-                      k.startswith("check.") and v is False]  # fmt: skip
-            why = f"check {', '.join(failed)} failed" if failed else why
-        said = row.get("vehicle_warnings")
-        why += f"; the vehicle said: {said}" if said else ""
+        why = failure_reason(row)
         return f"run {row['run']} FAILED ({why}): {self.replay.format(run=row['run'])}"
 
     def _print(self, text: str) -> None:

@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from ground.campaign.columns import failure_reason
 from ground.campaign.metrics import metric_unit
 from ground.campaign.summary import metric_label, summary_text, wilson
 
@@ -200,10 +201,7 @@ def _failures_html(cols: Mapping[str, list[Any]], manifest: Mapping[str, Any],
     head = "".join(f"<th>{html.escape(h)}</th>" for h in ["run", *names, "failed", "replay"])
     body = []
     for i in failing[:MAX_LISTED]:
-        failed = [c["key"][6:] for c in manifest["checks"] if not cols[f"{c['key']}.passed"][i]]
-        why = cols["error"][i] or cols["failed_actions"][i] or "checks " + ", ".join(failed)
-        said = cols.get("vehicle_warnings", [""] * (i + 1))[i]  # absent from older results
-        why = html.escape(why + (f"; the vehicle said: {said}" if said else ""))
+        why = html.escape(failure_reason({k: col[i] for k, col in cols.items()}))
         cells = [str(cols["run"][i]), *(f"{cols[n][i]:.4g}" for n in names), why,
                  f"<code>{html.escape(replay.format(run=cols['run'][i]))}</code>"]  # fmt: skip
         body.append("<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from ground.campaign.columns import NAV_COLUMNS, checks_of, row_of, schema_of
+from ground.campaign.columns import NAV_COLUMNS, checks_of, failure_reason, row_of, schema_of
 from ground.campaign.host import NavError
 from ground.campaign.plan import draw_run
 from ground.campaign.spec import load_campaign
@@ -97,3 +97,14 @@ def test_the_vehicles_warnings_are_kept_once_each_at_their_first_time() -> None:
     assert row["vehicle_warnings"] == ("t=100.00 s Leak Detected; "
                                        "t=100.00 s Leak failsafe: SURFACE")  # fmt: skip
     assert _row(_report())["vehicle_warnings"] == ""
+
+
+def test_a_failure_reason_names_the_error_else_the_refused_actions_and_failed_checks() -> None:
+    row = {"run": 1, "error": "", "failed_actions": "", "check.1.passed": True,
+           "check.2.passed": False, "check.3.passed": False}  # fmt: skip
+    assert failure_reason(row) == "check 2, 3 failed"
+    refused = {**row, "failed_actions": "dive: rpm = 5000.0: denied"}
+    assert failure_reason(refused) == "dive: rpm = 5000.0: denied; check 2, 3 failed"
+    assert failure_reason({**refused, "error": "no SITL"}) == "no SITL"
+    said = {**row, "vehicle_warnings": "t=9.00 s Leak Detected"}
+    assert failure_reason(said) == "check 2, 3 failed; the vehicle said: t=9.00 s Leak Detected"
