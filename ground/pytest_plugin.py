@@ -5,6 +5,7 @@ Registered as the ``remus_sitl`` pytest11 entry point, so after installing the p
     def test_dive(sitl):
         sitl.arm()
         sitl.set_mode("GUIDED")
+        sitl.set_rpm(1500)  # a torpedo dives under way
         sitl.set_depth(10)
         sitl.wait_until(depth_m=Near(10, tol=0.2), timeout_s=120)
 
