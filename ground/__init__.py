@@ -18,6 +18,7 @@ from ground.errors import (
 from ground.telemetry import SubMode, Telemetry
 from ground.texts import VehicleText
 from ground.vehicle import Vehicle
+from ground.waits import Decision, Wait
 
 __all__ = [
     "Above",
@@ -25,6 +26,7 @@ __all__ = [
     "CommandDenied",
     "Confirmation",
     "ConnectError",
+    "Decision",
     "Equals",
     "GroundError",
     "LinkLostError",
@@ -37,5 +39,6 @@ __all__ = [
     "TelemetryLost",
     "Vehicle",
     "VehicleText",
+    "Wait",
     "WaitTimeout",
 ]

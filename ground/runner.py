@@ -2,8 +2,9 @@
 
 Scenario time 0 is the vehicle's simulated time when the run starts. Each step waits (in
 simulated time) until its ``at_s``, issues its actions (each must be confirmed, or is shown
-as sent but unconfirmed by a vehicle that does not echo setpoints) and then runs its checks in
-order, each on every telemetry sample from where the previous one ended. A failed action or
+as sent but unconfirmed by a vehicle that does not echo setpoints) and then decides its checks
+together, each on every telemetry sample from when the actions went out and by its own
+deadline, however long the others take (``Vehicle.wait_all``). A failed action or
 check is recorded and the run goes on; a lost link ends it (the remaining checks count as
 failed). What the vehicle says (STATUSTEXT) during the run is among the lines, at the time
 it was heard ("says Mission: 3 WP", "says WARNING: Fence breached").
@@ -23,11 +24,12 @@ from dataclasses import dataclass
 from typing import Any, TextIO
 
 from ground.commands import Confirmation
-from ground.errors import GroundError, LinkLostError, WaitTimeout
-from ground.scenario import Expect, Goto, Scenario, Step
+from ground.errors import GroundError, LinkLostError
+from ground.scenario import Goto, Scenario, Step
 from ground.telemetry import Telemetry
 from ground.texts import WARNING, VehicleText
 from ground.vehicle import Vehicle
+from ground.waits import Wait
 
 #: With ``progress``, the wait for a step's start goes in pieces of this much simulated time
 #: (s), so that a long one (a typo in ``at_s``, a mission of hours) can say how far it is.
@@ -140,11 +142,13 @@ class Runner:
     def _now(self) -> float:
         return self.vehicle.time_boot_s - self.t0
 
-    def _say(self, text: str) -> None:
-        self._vehicle_said()
-        print(f"[t={self._now():7.2f} s] {text}", file=self.out, flush=True)
+    def _say(self, text: str, *, at: float | None = None) -> None:
+        """One line at scenario time ``at`` (default: now), after the texts said before it."""
+        at = self._now() if at is None else at
+        self._vehicle_said(before=at)
+        print(f"[t={at:7.2f} s] {text}", file=self.out, flush=True)
 
-    def _vehicle_said(self, *, final: bool = False) -> None:
+    def _vehicle_said(self, *, before: float | None = None, final: bool = False) -> None:
         """The vehicle's texts from before now, at their times ("says"; warnings named).
 
         In lock-step that is the same lines on any machine: a text heard before the program's
@@ -156,7 +160,7 @@ class Runner:
         if final:
             with contextlib.suppress(GroundError):
                 self.vehicle.sim_time_s()
-        now = self._now() + (1e-9 if final else -1e-9)
+        now = (self._now() if before is None else before) + (1e-9 if final else -1e-9)
         for said in self.vehicle.texts(self._heard):
             t = said.t_s - self.t0
             if t > now:
@@ -170,11 +174,18 @@ class Runner:
         self, step: Step, what: str, *, passed: bool, detail: str, at: Telemetry | None = None,
         field: str = "",
     ) -> None:  # fmt: skip
+        result = self._result(step, what, passed=passed, detail=detail, at=at, field=field)
+        self.results.append(result)
+        self._say(_verdict(result))
+
+    def _result(
+        self, step: Step, what: str, *, passed: bool, detail: str, at: Telemetry | None,
+        field: str,
+    ) -> Result:  # fmt: skip
         value = getattr(at, field, None) if at is not None else None
         t_s = at.time_boot_s - self.t0 if at is not None else None
-        self.results.append(Result(step=step.name, what=what, passed=passed, detail=detail,
-                                   value=value, t_s=t_s))  # fmt: skip
-        self._say(f"  {'PASS' if passed else 'FAIL'} {what}" + (f": {detail}" if detail else ""))
+        return Result(step=step.name, what=what, passed=passed, detail=detail, value=value,
+                      t_s=t_s)  # fmt: skip
 
     def run(self) -> Report:
         """Run every step; return the report (never raises GroundError)."""
@@ -229,25 +240,42 @@ class Runner:
                     self._say(f"  ok   {what}")
                 else:
                     self._say(f"  sent {what} (unconfirmed: {done.by})")
-        for expect in step.expects:
-            self._check(step, expect, start)
+        self._checks(step, start)
 
-    def _check(self, step: Step, expect: Expect, start: float) -> None:
-        deadline = start + expect.within_s
-        self._say(f"  wait {expect.name} (by t={deadline:g} s)")
-        try:
-            fields: dict[str, Any] = {expect.field: expect.condition}
-            tel = self.vehicle.wait_until(
-                timeout_s=max(deadline - self._now(), 0.0), hold_s=expect.hold_s, **fields
-            )
-        except WaitTimeout as exc:
-            self._record(step, expect.name, passed=False, detail=str(exc),
-                         at=self.vehicle.telemetry, field=expect.field)  # fmt: skip
-        else:
-            value = getattr(tel, expect.field)
-            shown = f"{value:.3f}" if isinstance(value, float) else str(value)
-            self._record(step, expect.name, passed=True, at=tel, field=expect.field,
-                         detail=f"{shown} at t={tel.time_boot_s - self.t0:.2f} s")  # fmt: skip
+    def _checks(self, step: Step, start: float) -> None:
+        """The step's checks, decided together, each by its own deadline from ``start``.
+
+        Each is decided on every sample from when the actions went out, however long the
+        others take; the results keep the file's order, the lines say each verdict at the
+        time it was decided.
+        """
+        if not step.expects:
+            return
+        waits = []
+        for expect in step.expects:
+            deadline = start + expect.within_s
+            self._say(f"  wait {expect.name} (by t={deadline:g} s)")
+            waits.append(Wait(timeout_s=max(deadline - self._now(), 0.0), hold_s=expect.hold_s,
+                              fields={expect.field: expect.condition}))  # fmt: skip
+        decided = self.vehicle.wait_all(waits)
+        results = []
+        for expect, d in zip(step.expects, decided, strict=True):
+            detail = str(d.error)
+            if d.error is None:
+                value = getattr(d.tel, expect.field)
+                shown = f"{value:.3f}" if isinstance(value, float) else str(value)
+                detail = f"{shown} at t={d.tel.time_boot_s - self.t0:.2f} s"
+            results.append(self._result(step, expect.name, passed=d.error is None,
+                                        detail=detail, at=d.tel, field=expect.field))  # fmt: skip
+        self.results += results  # in the file's order (the table, a campaign's columns)
+        for i in sorted(range(len(decided)), key=lambda i: decided[i].at_s):
+            self._say(_verdict(results[i]), at=decided[i].at_s - self.t0)
+
+
+def _verdict(result: Result) -> str:
+    """A result's progress line."""
+    detail = f": {result.detail}" if result.detail else ""
+    return f"  {'PASS' if result.passed else 'FAIL'} {result.what}{detail}"
 
 
 def summary_table(report: Report) -> str:

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import contextlib
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import TracebackType
 from typing import Any
@@ -32,14 +32,13 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from ground import commands, mission, params, setpoints
 from ground.commands import ACKED, Confirmation
-from ground.conditions import compile_check
 from ground.connection import REMUS_MAX_RPM, RPM_MAX_READ_S, Connection
 from ground.errors import CommandDenied, ConnectError, GroundError, LinkLostError, WaitTimeout
 from ground.identity import Kind
 from ground.lockstep import DEFAULT_CHUNK_S, DT_MS, LockStep, chunk_steps
 from ground.telemetry import Telemetry
 from ground.texts import VehicleText
-from ground.waits import LiveSamples, wait_for
+from ground.waits import Decision, LiveSamples, Wait, wait_all
 
 __all__ = ["REMUS_MAX_RPM", "RPM_MAX_READ_S", "Vehicle"]
 ML = mavlink  # the MAVLink 2 dialect, whatever pymavlink's default (MAVLINK20)
@@ -133,16 +132,41 @@ class Vehicle(Connection):
             WaitTimeout: "want X (± tol) got Y at t=..." when the budget ran out.
             LinkLostError: the vehicle went silent (LINK_TIMEOUT_S wall seconds).
         """
-        check = compile_check(predicate, fields, want=want)
+        wait = Wait(timeout_s=timeout_s, hold_s=hold_s, fields=fields, predicate=predicate,
+                    want=want)  # fmt: skip
+        (decided,) = self.wait_all([wait])
+        if decided.error is not None:
+            raise decided.error
+        return decided.tel
+
+    def wait_all(self, waits: Sequence[Wait]) -> list[Decision]:
+        """Decide several conditions on one reading of the telemetry, all from now.
+
+        Each :class:`ground.waits.Wait` is decided as ``wait_until`` alone would decide it
+        from now, however long the others take: "settled by 30 s" fails at 30 s even when
+        another wait goes on to 120 s. A scenario step's checks are read so. The wait ends
+        when every condition is decided (in lock-step the vehicle then stands there).
+
+        Returns:
+            One :class:`ground.waits.Decision` per wait, in order: ``passed``, the telemetry
+            it was decided on (``tel``), when (``at_s``) and, if it failed, the
+            ``WaitTimeout`` it would have raised (``error``).
+
+        Raises:
+            ValueError: a field name that Telemetry does not have, or nothing to wait for.
+            LinkLostError: the vehicle went silent (LINK_TIMEOUT_S wall seconds).
+        """
+        compiled = [w.compiled() for w in waits]
         if self._lockstep is not None:
-            return wait_for(self._lockstep, check, timeout_s=timeout_s, hold_s=hold_s)
+            return wait_all(self._lockstep, compiled)
         if self._link.tracker is None:
             raise ConnectError("wait_until before the vehicle connected")
         with LiveSamples(self._link) as samples:
             try:
-                return wait_for(samples, check, timeout_s=timeout_s, hold_s=hold_s)
+                return wait_all(samples, compiled)
             except LinkLostError as exc:
-                raise LinkLostError(f"{exc} while waiting for {check.describe_want()}") from None
+                wanted = " and ".join(check.describe_want() for check, _, _ in compiled)
+                raise LinkLostError(f"{exc} while waiting for {wanted}") from None
 
     def sleep(self, duration_s: float) -> Telemetry:
         """Let ``duration_s`` simulated seconds pass."""

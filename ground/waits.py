@@ -14,10 +14,11 @@ from __future__ import annotations
 
 import dataclasses
 from collections import deque
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
 from typing import Any, Protocol
 
-from ground.conditions import Check
+from ground.conditions import Check, compile_check
 from ground.errors import LinkLostError, WaitTimeout
 from ground.link import Link
 from ground.telemetry import Telemetry, TelemetryTracker
@@ -92,6 +93,49 @@ class Hold:
         return self.since_ms is None and t_ms > self.deadline_ms
 
 
+@dataclass(frozen=True, slots=True)
+class Wait:
+    """One condition of several decided together (``Vehicle.wait_all``).
+
+    As ``Vehicle.wait_until``'s arguments: Telemetry field conditions (``fields``, e.g.
+    ``{"depth_m": Near(10, tol=0.2)}``) and/or a ``predicate``, which must start holding
+    within ``timeout_s`` simulated seconds and then hold ``hold_s``.
+    """
+
+    timeout_s: float
+    hold_s: float = 0.0
+    fields: Mapping[str, Any] = field(default_factory=dict)
+    predicate: Callable[[Telemetry], bool] | None = None
+    want: str | None = None
+
+    def compiled(self) -> tuple[Check, float, float]:
+        """What :func:`wait_all` takes (raises ValueError for an unknown field)."""
+        return (
+            compile_check(self.predicate, self.fields, want=self.want),
+            self.timeout_s,
+            self.hold_s,
+        )
+
+
+@dataclass(frozen=True, slots=True)
+class Decision:
+    """How one of several waits read together ended (:func:`wait_all`).
+
+    ``tel`` is the sample it passed on (after a hold: the held values when the hold was
+    complete) or, when it failed, the last sample before it was decided; ``at_s`` is when it
+    was decided (vehicle time, s); ``error`` says why it failed (None: it passed).
+    """
+
+    tel: Telemetry
+    at_s: float
+    error: WaitTimeout | None = None
+
+    @property
+    def passed(self) -> bool:
+        """True when the condition held in time."""
+        return self.error is None
+
+
 def wait_for(samples: Samples, check: Check, *, timeout_s: float, hold_s: float) -> Telemetry:
     """Read samples until ``check`` has held ``hold_s`` (starting within ``timeout_s``).
 
@@ -102,26 +146,67 @@ def wait_for(samples: Samples, check: Check, *, timeout_s: float, hold_s: float)
     Raises:
         WaitTimeout: "want X (± tol) got Y at t=..." when the budget ran out.
     """
+    (decided,) = wait_all(samples, [(check, timeout_s, hold_s)])
+    if decided.error is not None:
+        raise decided.error
+    return decided.tel
+
+
+def wait_all(samples: Samples, waits: Sequence[tuple[Check, float, float]]) -> list[Decision]:
+    """Decide several waits on one reading of the samples, each from the same start.
+
+    Each ``(check, timeout_s, hold_s)`` is decided as :func:`wait_for` alone would decide it
+    from here, on every sample, however long the others take: its condition must start
+    holding within its own ``timeout_s``. Reading stops when all are decided (in lock-step the
+    vehicle then stands at the last decision).
+
+    Returns:
+        One decision per wait, in the order given.
+    """
     tel = samples.current()
     while not samples.has_time and (first := samples.next(_FAR_MS)) is not None:
         tel = first  # nothing timed yet (just connected): time starts at the first sample
     start = ms(tel)
-    hold = Hold(deadline_ms=start + round(timeout_s * 1000), hold_ms=round(hold_s * 1000))
-    samples.wants_mode = check.reads_mode
+    holds = [
+        Hold(deadline_ms=start + round(t * 1000), hold_ms=round(h * 1000)) for _, t, h in waits
+    ]
+    out: list[Decision | None] = [None] * len(waits)
+    samples.wants_mode = any(check.reads_mode for check, _, _ in waits)
+
+    def fail(i: int, at_ms: int) -> Decision:
+        check, budget_s, _ = waits[i]
+        why = _timeout(check, tel, holds[i], at_ms=at_ms, start_ms=start, budget_s=budget_s)
+        return Decision(tel, at_ms / 1000.0, why)
+
+    def feed() -> None:
+        t = ms(tel)
+        for i, (check, _, _) in enumerate(waits):
+            if out[i] is None:
+                hold = holds[i]
+                hold.feed(t, check.predicate(tel))
+                if hold.done(t):
+                    out[i] = Decision(tel, tel.time_boot_s)
+                elif hold.failed(t):
+                    out[i] = fail(i, t)
+
     try:
-        hold.feed(start, check.predicate(tel))
-        while not hold.done(ms(tel)):
-            limit = hold.limit_ms
-            nxt = samples.next(limit)
-            if nxt is None:  # time passed the limit with nothing new: decided at the limit
-                if hold.since_ms is not None:
-                    return dataclasses.replace(tel, time_boot_s=limit / 1000.0)
-                raise _timeout(check, tel, hold, at_ms=limit, start_ms=start, budget_s=timeout_s)
+        feed()
+        while open_ := [i for i, d in enumerate(out) if d is None]:
+            nxt = samples.next(max(holds[i].limit_ms for i in open_))
+            t_next = _FAR_MS if nxt is None else ms(nxt)
+            for i in open_:  # time passes a limit before the next sample: decided there
+                limit = holds[i].limit_ms
+                if limit < t_next:
+                    if holds[i].since_ms is not None:
+                        held = dataclasses.replace(tel, time_boot_s=limit / 1000.0)
+                        out[i] = Decision(held, held.time_boot_s)
+                    else:
+                        out[i] = fail(i, limit)
+            if nxt is None:
+                break
             tel = nxt
-            hold.feed(ms(tel), check.predicate(tel))
-            if hold.failed(ms(tel)):
-                raise _timeout(check, tel, hold, at_ms=ms(tel), start_ms=start, budget_s=timeout_s)
-        return tel
+            feed()
+        return [d for d in out if d is not None]
     finally:
         samples.wants_mode = False
 

@@ -325,3 +325,37 @@ def test_a_scenario_sets_params_and_a_leak_injected_surfaces_the_vehicle(tmp_pat
     refused = [r for r in report.results if not r.passed]
     assert [r.what for r in refused] == ["params NO_SUCH_PARAM = 1"], refused
     assert "NO_SUCH_PARAM" in refused[0].detail, refused[0].detail
+
+
+def _two_checks(quick_first: bool) -> dict[str, Any]:
+    slow = {"field": "depth_m", "near": 4.0, "tol": 0.1, "within_s": 20.0, "hold_s": 1.0,
+            "name": "slow"}  # fmt: skip
+    quick = {"field": "depth_m", "above": 3.9, "within_s": 1.0, "name": "quick"}
+    return {"scenario": {"name": "two"},
+            "step": [{"at_s": 0.0, "arm": True, "mode": "GUIDED", "rpm": 3000.0, "depth_m": 4.0,
+                      "expect": [quick, slow] if quick_first else [slow, quick]}]}  # fmt: skip
+
+
+@pytest.mark.parametrize("quick_first", [False, True])
+def test_a_steps_checks_each_keep_their_deadline_whatever_their_order(fake, tmp_path, quick_first):
+    """A short budget after a long wait fails at its deadline, not on a late sample."""
+    vehicle, _ = fake
+    out = io.StringIO()
+    report = Runner(vehicle, parse(_two_checks(quick_first), tmp_path / "t.toml"), out=out).run()
+    got = {r.what: r for r in report.results}
+    want_order = ["quick", "slow"] if quick_first else ["slow", "quick"]
+    assert [r.what for r in report.results] == want_order, "want the file's order"
+    assert got["slow"].passed, f"want slow to pass got {got['slow'].detail}"
+    assert not got["quick"].passed, f"want quick to fail at its 1 s got {got['quick'].detail}"
+    text = out.getvalue()
+    by = re.search(r"wait quick \(by t=([0-9.]+) s\)", text)
+    failed_at = re.search(r"\[t=\s*([0-9.]+) s\]   FAIL quick", text)
+    assert by is not None, text
+    assert failed_at is not None, text
+    assert float(failed_at[1]) == pytest.approx(float(by[1]), abs=0.01), (
+        f"want quick failed at its deadline t={by[1]} s (± 0.01) got t={failed_at[1]} s"
+    )
+    lines = [s for s in text.splitlines() if "PASS" in s or "FAIL" in s]
+    assert ["FAIL quick" in lines[0], "PASS slow" in lines[1]] == [True, True], (
+        f"want each verdict's line at its time, in time order, got {lines}"
+    )

@@ -3,14 +3,15 @@
 from __future__ import annotations
 
 import itertools
+import random
 from collections import deque
 
 import pytest
 
-from ground.conditions import Near, compile_check
+from ground.conditions import Below, Check, Near, compile_check
 from ground.errors import WaitTimeout
 from ground.telemetry import Telemetry
-from ground.waits import Hold, LiveSamples, ms, wait_for
+from ground.waits import Hold, LiveSamples, ms, wait_all, wait_for
 
 TIME_TOL_S = 1e-9
 
@@ -90,6 +91,49 @@ def test_only_waits_that_read_mode_ask_for_it():
     wait_for(samples, check, timeout_s=1.0, hold_s=0.0)
     assert samples.modes_asked == [True], f"want HEARTBEAT asked got {samples.modes_asked}"
     assert samples.wants_mode is False, "want the request switched off after the wait"
+
+
+def _alone(
+    samples: Script, check: Check, timeout_s: float, hold_s: float
+) -> Telemetry | WaitTimeout:
+    try:
+        return wait_for(samples, check, timeout_s=timeout_s, hold_s=hold_s)
+    except WaitTimeout as exc:
+        return exc
+
+
+def test_waits_read_together_each_decide_as_alone_from_the_same_start():
+    rng = random.Random(5)
+    for trial in range(200):
+        times = sorted({round(rng.uniform(0.0, 4.0), 2) for _ in range(rng.randint(2, 25))})
+        script = [(0.0, 9.0), *((t, rng.choice([9.0, 10.0, 10.05, 11.0])) for t in times if t)]
+        waits = [(compile_check(None, {"depth_m": Near(rng.choice([9.0, 10.0, 11.0]), 0.1)}),
+                  rng.choice([0.0, 0.5, 1.0, 2.5]), rng.choice([0.0, 0.3, 1.0]))
+                 for _ in range(rng.randint(1, 4))]  # fmt: skip
+        together = wait_all(Script(script), waits)
+        for (check, timeout_s, hold_s), got in zip(waits, together, strict=True):
+            alone = _alone(Script(script), check, timeout_s, hold_s)
+            if isinstance(alone, WaitTimeout):
+                assert str(got.error) == str(alone), f"trial {trial}: want {alone} got {got}"
+            else:
+                want = (True, alone, alone.time_boot_s)
+                assert (got.passed, got.tel, got.at_s) == want, (
+                    f"trial {trial}: want {want} got {got}"
+                )
+
+
+def test_a_short_budget_fails_at_its_deadline_while_a_longer_wait_goes_on():
+    # A mission that ends at t=34.5 with the vehicle surfaced: "complete within 120 s"
+    # passes, "at the surface within 30 s" fails at t=30 although it is true at 34.5.
+    samples = Script([(0.0, 5.0), (20.0, 2.0), (30.5, 1.0), (34.5, 0.55), (40.0, 0.5)])
+    complete = compile_check(lambda t: t.depth_m < 0.6, {}, want="mission complete")
+    surface = compile_check(None, {"depth_m": Below(0.6)})
+    done, up = wait_all(samples, [(complete, 120.0, 0.0), (surface, 30.0, 0.0)])
+    assert (done.passed, done.at_s) == (True, 34.5), f"want complete at t=34.50 s got {done}"
+    assert (up.passed, up.at_s) == (False, 30.0), f"want the surface check failed at t=30 got {up}"
+    assert "got 2 at t=30.00 s (budget 30 s from t=0.00 s)" in str(up.error), str(up.error)
+    assert up.tel.time_boot_s == 20.0, f"want its last sample before the deadline got {up.tel}"
+    assert samples.read[-1] == 34.5, f"want reading to stop at the last decision {samples.read}"
 
 
 def test_hold_rule_is_settled_by():
