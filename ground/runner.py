@@ -29,7 +29,7 @@ from ground.scenario import Goto, Scenario, Step
 from ground.telemetry import Telemetry
 from ground.texts import WARNING, VehicleText
 from ground.vehicle import Vehicle
-from ground.waits import Wait
+from ground.waits import Samples, Wait
 
 #: With ``progress``, the wait for a step's start goes in pieces of this much simulated time
 #: (s), so that a long one (a typo in ``at_s``, a mission of hours) can say how far it is.
@@ -228,26 +228,30 @@ class Runner:
             self._sleep_until(step)
         self._say(f"{step.name} (at_s={step.at_s:g})")
         start = self._now()  # checks count from when the actions went out
-        for key, value in step.actions:
-            try:
-                what, done = _apply(self.vehicle, key, value)
-            except LinkLostError:
-                raise
-            except (GroundError, ValueError, NotImplementedError) as exc:
-                self._record(step, _action_text(key, value), passed=False, detail=str(exc))
-            else:
-                if done is None or done.confirmed:
-                    self._say(f"  ok   {what}")
-                else:
-                    self._say(f"  sent {what} (unconfirmed: {done.by})")
-        self._checks(step, start)
+        with self.vehicle.samples() as samples:  # free-running: the samples from now on
+            for key, value in step.actions:
+                self._act(step, key, value)
+            self._checks(step, start, samples)
 
-    def _checks(self, step: Step, start: float) -> None:
+    def _act(self, step: Step, key: str, value: Any) -> None:
+        try:
+            what, done = _apply(self.vehicle, key, value)
+        except LinkLostError:
+            raise
+        except (GroundError, ValueError, NotImplementedError) as exc:
+            self._record(step, _action_text(key, value), passed=False, detail=str(exc))
+        else:
+            if done is None or done.confirmed:
+                self._say(f"  ok   {what}")
+            else:
+                self._say(f"  sent {what} (unconfirmed: {done.by})")
+
+    def _checks(self, step: Step, start: float, samples: Samples) -> None:
         """The step's checks, decided together, each by its own deadline from ``start``.
 
-        Each is decided on every sample from when the actions went out, however long the
-        others take; the results keep the file's order, the lines say each verdict at the
-        time it was decided.
+        Each is decided on every sample from when the actions went out (``samples``, opened
+        then: free-running, the actions take time), however long the others take; the
+        results keep the file's order, the lines say each verdict at the time it was decided.
         """
         if not step.expects:
             return
@@ -255,9 +259,9 @@ class Runner:
         for expect in step.expects:
             deadline = start + expect.within_s
             self._say(f"  wait {expect.name} (by t={deadline:g} s)")
-            waits.append(Wait(timeout_s=max(deadline - self._now(), 0.0), hold_s=expect.hold_s,
+            waits.append(Wait(timeout_s=expect.within_s, hold_s=expect.hold_s,
                               fields={expect.field: expect.condition}))  # fmt: skip
-        decided = self.vehicle.wait_all(waits)
+        decided = self.vehicle.wait_all(waits, samples=samples)
         results = []
         for expect, d in zip(step.expects, decided, strict=True):
             detail = str(d.error)

@@ -32,19 +32,29 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from ground import commands, mission, params, setpoints
 from ground.commands import ACKED, Confirmation
+from ground.conditions import Check
 from ground.connection import REMUS_MAX_RPM, RPM_MAX_READ_S, Connection
 from ground.errors import CommandDenied, ConnectError, GroundError, LinkLostError, WaitTimeout
 from ground.identity import Kind
 from ground.lockstep import DEFAULT_CHUNK_S, DT_MS, LockStep, chunk_steps
 from ground.telemetry import Telemetry
 from ground.texts import VehicleText
-from ground.waits import Decision, LiveSamples, Wait, wait_all
+from ground.waits import Decision, LiveSamples, Samples, Wait, wait_all
 
 __all__ = ["REMUS_MAX_RPM", "RPM_MAX_READ_S", "Vehicle"]
 ML = mavlink  # the MAVLink 2 dialect, whatever pymavlink's default (MAVLINK20)
 #: Metres per degree of latitude, ArduPilot's flat-earth scaling (LOCATION_SCALING_FACTOR).
 M_PER_DEG = 0.011131884502145034 * 1e7
 _STATE_CONFIRMED = Confirmation(confirmed=True, by="COMMAND_ACK and HEARTBEAT")
+
+
+def _decided(samples: Samples, compiled: list[tuple[Check, float, float]]) -> list[Decision]:
+    """``wait_all`` on a source; a lost link says what the wait was for."""
+    try:
+        return wait_all(samples, compiled)
+    except LinkLostError as exc:
+        wanted = " and ".join(check.describe_want() for check, _, _ in compiled)
+        raise LinkLostError(f"{exc} while waiting for {wanted}") from None
 
 
 class Vehicle(Connection):
@@ -139,13 +149,16 @@ class Vehicle(Connection):
             raise decided.error
         return decided.tel
 
-    def wait_all(self, waits: Sequence[Wait]) -> list[Decision]:
-        """Decide several conditions on one reading of the telemetry, all from now.
+    def wait_all(self, waits: Sequence[Wait], *, samples: Samples | None = None) -> list[Decision]:
+        """Decide several conditions on one reading of the telemetry, all from the same start.
 
         Each :class:`ground.waits.Wait` is decided as ``wait_until`` alone would decide it
-        from now, however long the others take: "settled by 30 s" fails at 30 s even when
-        another wait goes on to 120 s. A scenario step's checks are read so. The wait ends
-        when every condition is decided (in lock-step the vehicle then stands there).
+        from that start, however long the others take: "settled by 30 s" fails at 30 s even
+        when another wait goes on to 120 s. The start is now, or where ``samples`` (from
+        :meth:`samples`, opened earlier) began: so conditions can count from before the
+        commands that set them up went out, however long those took. A scenario step's
+        checks are read so. The wait ends when every condition is decided (in lock-step the
+        vehicle then stands there).
 
         Returns:
             One :class:`ground.waits.Decision` per wait, in order: ``passed``, the telemetry
@@ -157,16 +170,25 @@ class Vehicle(Connection):
             LinkLostError: the vehicle went silent (LINK_TIMEOUT_S wall seconds).
         """
         compiled = [w.compiled() for w in waits]
+        if samples is not None:
+            return _decided(samples, compiled)
+        with self.samples() as now:
+            return _decided(now, compiled)
+
+    def samples(self) -> contextlib.AbstractContextManager[Samples]:
+        """Every telemetry sample from now on, in order, for a later :meth:`wait_all`.
+
+        Use as a context manager around the commands and the wait. In lock-step it is the
+        vehicle's own stepped stream (commands take no simulated time there).
+
+        Raises:
+            ConnectError: the vehicle has not connected.
+        """
         if self._lockstep is not None:
-            return wait_all(self._lockstep, compiled)
+            return contextlib.nullcontext(self._lockstep)
         if self._link.tracker is None:
             raise ConnectError("wait_until before the vehicle connected")
-        with LiveSamples(self._link) as samples:
-            try:
-                return wait_all(samples, compiled)
-            except LinkLostError as exc:
-                wanted = " and ".join(check.describe_want() for check, _, _ in compiled)
-                raise LinkLostError(f"{exc} while waiting for {wanted}") from None
+        return LiveSamples(self._link)
 
     def sleep(self, duration_s: float) -> Telemetry:
         """Let ``duration_s`` simulated seconds pass."""

@@ -1,5 +1,6 @@
 from __future__ import annotations
 
+import contextlib
 import io
 import os
 import re
@@ -159,6 +160,9 @@ class _Clockwork:
 
     def sim_time_s(self) -> float:
         return self.time_boot_s
+
+    def samples(self) -> contextlib.AbstractContextManager[None]:
+        return contextlib.nullcontext()
 
     @property
     def text_count(self) -> int:
@@ -340,6 +344,7 @@ def _two_checks(quick_first: bool) -> dict[str, Any]:
 def test_a_steps_checks_each_keep_their_deadline_whatever_their_order(fake, tmp_path, quick_first):
     """A short budget after a long wait fails at its deadline, not on a late sample."""
     vehicle, _ = fake
+    vehicle.sleep(0.5)  # the fake has said its time: scenario time 0 is the vehicle's now
     out = io.StringIO()
     report = Runner(vehicle, parse(_two_checks(quick_first), tmp_path / "t.toml"), out=out).run()
     got = {r.what: r for r in report.results}
@@ -353,7 +358,7 @@ def test_a_steps_checks_each_keep_their_deadline_whatever_their_order(fake, tmp_
     assert by is not None, text
     assert failed_at is not None, text
     assert float(failed_at[1]) == pytest.approx(float(by[1]), abs=0.01), (
-        f"want quick failed at its deadline t={by[1]} s (± 0.01) got t={failed_at[1]} s"
+        f"want quick failed at its deadline t={by[1]} s (± 0.01) got t={failed_at[1]} s:\n{text}"
     )
     lines = [s for s in text.splitlines() if "PASS" in s or "FAIL" in s]
     assert ["FAIL quick" in lines[0], "PASS slow" in lines[1]] == [True, True], (
