@@ -144,9 +144,11 @@ def _first_difference(want: np.ndarray, got: np.ndarray) -> str:
 class _Clockwork:
     """A vehicle whose simulated time moves only when asked (lock-step), and which arms."""
 
-    def __init__(self) -> None:
+    def __init__(self, *, says_time_s: float | None = None) -> None:
         self.time_boot_s = 0.0
         self.sleeps: list[float] = []
+        #: Not said yet (0.0 until a wait reads on): the time the first timed sample gives.
+        self.says_time_s = says_time_s
 
     def sleep_until(self, t_s: float) -> None:
         self.sleeps.append(t_s)
@@ -160,6 +162,10 @@ class _Clockwork:
 
     def sim_time_s(self) -> float:
         return self.time_boot_s
+
+    def wait_until(self, *args: Any, **kwargs: Any) -> None:
+        if self.says_time_s is not None:
+            self.time_boot_s, self.says_time_s = self.says_time_s, None
 
     def samples(self) -> contextlib.AbstractContextManager[None]:
         return contextlib.nullcontext()
@@ -187,6 +193,17 @@ def test_a_long_wait_for_a_step_says_how_far_it_is_on_progress_only(tmp_path):
     ]
     assert out_told.getvalue() == out_quiet.getvalue(), "want the same lines on out either way"
     assert "ok   arm" in out_told.getvalue()
+
+
+def test_scenario_time_starts_at_the_vehicles_time_when_it_has_not_said_it_yet(tmp_path):
+    """A vehicle connected to at 500 s whose HEARTBEAT came first: the steps count from 500."""
+    plan = parse({"scenario": {"name": "late"}, "step": [{"at_s": 10.0, "arm": True}]},
+                 tmp_path / "t.toml")  # fmt: skip
+    vehicle = _Clockwork(says_time_s=500.0)
+    out = io.StringIO()
+    Runner(vehicle, plan, out=out).run()  # type: ignore[arg-type]
+    assert vehicle.sleeps == [510.0], f"want the step at 500 + 10 s got sleeps {vehicle.sleeps}"
+    assert out.getvalue().startswith("[t=   0.00 s] scenario 'late'"), out.getvalue()
 
 
 GOTO_NORTH_M = 40.0
@@ -343,8 +360,7 @@ def _two_checks(quick_first: bool) -> dict[str, Any]:
 @pytest.mark.parametrize("quick_first", [False, True])
 def test_a_steps_checks_each_keep_their_deadline_whatever_their_order(fake, tmp_path, quick_first):
     """A short budget after a long wait fails at its deadline, not on a late sample."""
-    vehicle, _ = fake
-    vehicle.sleep(0.5)  # the fake has said its time: scenario time 0 is the vehicle's now
+    vehicle, _ = fake  # just connected: it has not said its time yet (the runner waits for it)
     out = io.StringIO()
     report = Runner(vehicle, parse(_two_checks(quick_first), tmp_path / "t.toml"), out=out).run()
     got = {r.what: r for r in report.results}
