@@ -269,11 +269,11 @@ class Runner:
         results = []
         for expect, d in zip(step.expects, decided, strict=True):
             detail = str(d.error)
-            if d.error is None:
+            if d.passed:
                 value = getattr(d.tel, expect.field)
                 shown = f"{value:.3f}" if isinstance(value, float) else str(value)
                 detail = f"{shown} at t={d.tel.time_boot_s - self.t0:.2f} s"
-            results.append(self._result(step, expect.name, passed=d.error is None,
+            results.append(self._result(step, expect.name, passed=d.passed,
                                         detail=detail, at=d.tel, field=expect.field))  # fmt: skip
         self.results += results  # in the file's order (the table, a campaign's columns)
         for i in sorted(range(len(decided)), key=lambda i: decided[i].at_s):

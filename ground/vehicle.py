@@ -145,9 +145,7 @@ class Vehicle(Connection):
         wait = Wait(timeout_s=timeout_s, hold_s=hold_s, fields=fields, predicate=predicate,
                     want=want)  # fmt: skip
         (decided,) = self.wait_all([wait])
-        if decided.error is not None:
-            raise decided.error
-        return decided.tel
+        return decided.result()
 
     def wait_all(self, waits: Sequence[Wait], *, samples: Samples | None = None) -> list[Decision]:
         """Decide several conditions on one reading of the telemetry, all from the same start.

@@ -135,6 +135,16 @@ class Decision:
         """True when the condition held in time."""
         return self.error is None
 
+    def result(self) -> Telemetry:
+        """The telemetry it passed on (what ``wait_until`` returns).
+
+        Raises:
+            WaitTimeout: it failed (``error``).
+        """
+        if self.error is not None:
+            raise self.error
+        return self.tel
+
 
 def wait_for(samples: Samples, check: Check, *, timeout_s: float, hold_s: float) -> Telemetry:
     """Read samples until ``check`` has held ``hold_s`` (starting within ``timeout_s``).
@@ -147,9 +157,7 @@ def wait_for(samples: Samples, check: Check, *, timeout_s: float, hold_s: float)
         WaitTimeout: "want X (± tol) got Y at t=..." when the budget ran out.
     """
     (decided,) = wait_all(samples, [(check, timeout_s, hold_s)])
-    if decided.error is not None:
-        raise decided.error
-    return decided.tel
+    return decided.result()
 
 
 def wait_all(samples: Samples, waits: Sequence[tuple[Check, float, float]]) -> list[Decision]:
