@@ -56,7 +56,8 @@ SOURCE_PACKAGES = ("autopilot", "sitl/core", "sitl/plant", "sitl/ocean", "sitl/o
 #: Single files hashed as well: what is exported and how it is built, and the telemetry
 #: framer with what it inlines.
 SOURCE_FILES = ("sitl/aot.py", "sitl/aot_build.py", "sitl/geo.py", "sitl/mavlink/state_frames.py",
-                "sitl/mavlink/state_values.py", "sitl/vehicle/pwm.py")  # fmt: skip
+                "sitl/mavlink/state_values.py", "sitl/mavlink/status_values.py",
+                "sitl/vehicle/modes.py", "sitl/vehicle/pwm.py")  # fmt: skip
 
 #: Builds ``prune`` keeps in the cache root (the newest; one is this checkout's).
 KEEP_BUILDS = 3

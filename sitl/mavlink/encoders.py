@@ -41,6 +41,12 @@ from sitl.mavlink.state_values import (
     system_time_values,
     vfr_hud_values,
 )
+from sitl.mavlink.status_values import (
+    ekf_status_report_values,
+    heartbeat_values,
+    mission_current_values,
+    sys_status_values,
+)
 from sitl.mavlink.targets import (
     attitude_target,
     nav_controller_output,
@@ -48,87 +54,26 @@ from sitl.mavlink.targets import (
     position_target_local_ned,
 )
 from sitl.vehicle import fence
-from sitl.vehicle.modes import Mode
 
-#: SYS_STATUS sensor bits (present = enabled = healthy): gyro, accel, mag, abs pressure, GPS
-#: (position source: simulated navigation), rate/attitude/yaw/depth/xy control, motors,
-#: geofence, AHRS, battery, pre-arm check.
-SENSOR_BITS = (
-    1
-    | 2
-    | 4
-    | 8
-    | 32
-    | 0x400
-    | 0x800
-    | 0x1000
-    | 0x2000
-    | 0x4000
-    | 0x8000
-    | 0x100000
-    | 0x200000
-    | 0x2000000
-    | 0x10000000
-)
-SENSOR_BATTERY = mavlink.MAV_SYS_STATUS_SENSOR_BATTERY
-#: The geofence's bit: present always, enabled while a fence is on, unhealthy while breached.
-SENSOR_GEOFENCE = mavlink.MAV_SYS_STATUS_GEOFENCE
-EKF_FLAGS_OK = 1 | 2 | 4 | 8 | 16 | 32 | 256 | 512
-MAV_STATE_STANDBY: int = mavlink.MAV_STATE_STANDBY
-MAV_STATE_ACTIVE: int = mavlink.MAV_STATE_ACTIVE
-MAV_STATE_CRITICAL: int = mavlink.MAV_STATE_CRITICAL
 MAV_VTOL_STATE_UNDEFINED = 0
 MAV_LANDED_STATE_ON_GROUND, MAV_LANDED_STATE_IN_AIR = 1, 2
-SAFETY_ARMED: int = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
-GUIDED_ENABLED: int = mavlink.MAV_MODE_FLAG_GUIDED_ENABLED
-#: HEARTBEAT base_mode flags, the ArduSub way: CUSTOM_MODE_ENABLED | STABILIZE_ENABLED |
-#: MANUAL_INPUT_ENABLED always, GUIDED_ENABLED in AUTO, GUIDED, CIRCLE and POSHOLD (ArduSub's
-#: ``GCS_MAVLINK_Sub::base_mode``), SAFETY_ARMED when armed.
-BASE_MODE_FLAGS: int = (mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
-                   | mavlink.MAV_MODE_FLAG_STABILIZE_ENABLED
-                   | mavlink.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED)  # fmt: skip
-GUIDED_MODES = frozenset(int(m) for m in (Mode.AUTO, Mode.GUIDED, Mode.CIRCLE, Mode.POSHOLD))
-
-
-def base_mode(mode: int, *, armed: bool) -> int:
-    """HEARTBEAT base_mode (81 disarmed MANUAL, 217 armed GUIDED or POSHOLD, as ArduSub)."""
-    flags = BASE_MODE_FLAGS
-    if mode in GUIDED_MODES:
-        flags |= GUIDED_ENABLED
-    return flags | (SAFETY_ARMED if armed else 0)
-
-
-def system_status(sn: Snapshot) -> int:
-    """HEARTBEAT system_status: CRITICAL in a failsafe, ACTIVE armed, else STANDBY."""
-    if sn.failsafe:
-        return MAV_STATE_CRITICAL
-    return MAV_STATE_ACTIVE if sn.armed else MAV_STATE_STANDBY
 
 
 def heartbeat(sn: Snapshot) -> Values:
-    """HEARTBEAT from a snapshot: a SUBMARINE with an ArduPilot autopilot, as ArduSub."""
-    return (
-        mavlink.MAV_TYPE_SUBMARINE, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA,
-        base_mode(sn.mode, armed=sn.armed), sn.mode, system_status(sn), 3,
-    )  # fmt: skip
+    """HEARTBEAT from a snapshot (``status_values.heartbeat_values``)."""
+    return heartbeat_values(sn.mode, sn.armed, sn.failsafe)
 
 
 def sys_status(sn: Snapshot) -> Values:
     """SYS_STATUS from a snapshot: the battery bit is unhealthy in a battery failsafe."""
-    b, health = SENSOR_BITS, SENSOR_BITS
+    nav_dvl = nav_bad = 0
     if sn.nav is not None:  # in an ocean the sensors' health (sitl.mavlink.nav_telemetry)
-        b = health = SENSOR_BITS | nav_tm.dvl_present(sn.nav)
-        health &= ~nav_tm.unhealthy_sensors(sn.nav)
-    if sn.battery is None:
-        b &= ~SENSOR_BATTERY
-        health &= ~SENSOR_BATTERY
-    elif sn.battery.level or sn.battery.is_empty:
-        health &= ~SENSOR_BATTERY
-    enabled = b if sn.fence is not None and sn.fence.on else b & ~SENSOR_GEOFENCE
-    if sn.fence is not None and sn.fence.breached:
-        health &= ~SENSOR_GEOFENCE
-    volts, current, remaining = sys_status_battery(sn.battery)
-    return (b, enabled, health, 0, volts, current, remaining, 0, 0, 0, 0, 0, 0)
+        nav_dvl, nav_bad = nav_tm.dvl_present(sn.nav), nav_tm.unhealthy_sensors(sn.nav)
+    b, f = sn.battery, sn.fence
+    low = b is not None and (b.level != 0 or b.is_empty)
+    return sys_status_values(sys_status_battery(b), b is not None, low,
+                             0 if f is None else f.on, 0 if f is None else f.breached, nav_dvl,
+                             nav_bad)  # fmt: skip
 
 
 def fence_status(sn: Snapshot) -> Values | None:
@@ -197,7 +142,7 @@ def ekf_status_report(sn: Snapshot) -> Values:
     """EKF_STATUS_REPORT from a snapshot (all good, or the navigation's in an ocean)."""
     if sn.nav is not None:
         return nav_tm.ekf_status_report(sn.nav)
-    return (EKF_FLAGS_OK, 0.0, 0.0, 0.0, 0.0, 0.0)
+    return ekf_status_report_values()
 
 
 def gps_raw_int(sn: Snapshot) -> Values:
@@ -251,15 +196,7 @@ def extended_sys_state(sn: Snapshot) -> Values:
 def mission_current(sn: Snapshot) -> Values:
     """MISSION_CURRENT (``total`` excludes home, as MAVLink asks)."""
     m = sn.mission
-    if m.total == 0:
-        state = mavlink.MISSION_STATE_NO_MISSION
-    elif m.is_complete:
-        state = mavlink.MISSION_STATE_COMPLETE
-    elif m.is_active:
-        state = mavlink.MISSION_STATE_ACTIVE
-    else:
-        state = mavlink.MISSION_STATE_NOT_STARTED
-    return (m.seq, m.total, state, 1 if m.is_active else 2)
+    return mission_current_values(m.seq, m.total, m.is_active, m.is_complete)
 
 
 #: What an encoder gives: one message's wire values (``sitl.mavlink.framing``), None (nothing

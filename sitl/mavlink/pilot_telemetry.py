@@ -23,8 +23,14 @@ from sitl.mavlink.state_values import (
     servo_functions_of,
     servo_output_raw_values,
 )
+from sitl.mavlink.status_values import (
+    NAMED_VALUES,
+    RC_CHANNELS,
+    named_value,
+    named_value_count,
+    rc_channels_values,
+)
 
-RSSI_UNKNOWN = 255
 SERVO_FUNCTIONS = {
     FUNCTION_NONE: "disabled", FUNCTION_ELEVATOR: "stern plane (elevator)",
     FUNCTION_RUDDER: "rudder", FUNCTION_MOTOR1: "propeller (motor 1)",
@@ -43,15 +49,18 @@ def servo_output_raw(sn: Snapshot) -> Values:
 
 def rc_channels(sn: Snapshot) -> Values:
     """RC_CHANNELS: the 18 channels the vehicle reads now (us)."""
-    ch = list(sn.rc[:18]) + [0] * (18 - len(sn.rc))
-    return (sn.time_boot_ms, len(sn.rc), *ch, RSSI_UNKNOWN)
+    return rc_channels_values(sn.time_boot_ms, len(sn.rc), rc_padded(sn.rc))
+
+
+def rc_padded(rc: tuple[int, ...]) -> tuple[int, ...]:
+    """The first ``RC_CHANNELS`` channels, zero-padded to that many."""
+    return tuple(rc[:RC_CHANNELS]) + (0,) * (RC_CHANNELS - len(rc))
 
 
 def named_values(sn: Snapshot) -> list[Values]:
-    """ArduSub's NAMED_VALUE_FLOATs that exist here, and RTF."""
+    """ArduSub's NAMED_VALUE_FLOATs that exist here, and RTF (``status_values``)."""
     t, p = sn.time_boot_ms, sn.pilot
-    values = ((b"RTF", sn.rtf),) + (
-        ((b"PilotGain", p.gain), (b"InputHold", float(p.input_hold)),
-         (b"RollPitch", float(p.roll_pitch))) if p is not None else ()
-    )  # fmt: skip
-    return [(t, name, v) for name, v in values]
+    gain, hold, rp = (p.gain, p.input_hold, p.roll_pitch) if p is not None else (0.0, False,
+                                                                                False)  # fmt: skip
+    return [(t, NAMED_VALUES[i], named_value(i, sn.rtf, gain, hold, rp))
+            for i in range(named_value_count(p is not None))]  # fmt: skip

@@ -11,40 +11,33 @@ BATT_MONITOR = 0.
 
 from __future__ import annotations
 
-from pymavlink.dialects.v20 import ardupilotmega as mavlink
+import math
 
 from sitl.mavlink.framing import Values
 from sitl.mavlink.snapshot import BatteryView
-
-UINT16_MAX, INT16_MAX = 65535, 32767
-#: hJ (the unit of BATTERY_STATUS.energy_consumed) per W*h.
-HJ_PER_WH = 36.0
-_CHARGE_STATE = (mavlink.MAV_BATTERY_CHARGE_STATE_OK, mavlink.MAV_BATTERY_CHARGE_STATE_LOW,
-                 mavlink.MAV_BATTERY_CHARGE_STATE_CRITICAL)  # fmt: skip
+from sitl.mavlink.status_values import (
+    battery_status_values,
+    sys_status_battery_values,
+)
+from sitl.mavlink.status_values import remaining_pct as _remaining_pct
 
 
 def remaining_pct(b: BatteryView) -> int:
     """Remaining charge (%, 0..100)."""
-    return max(0, min(100, round(b.remaining * 100.0)))
+    return _remaining_pct(b.remaining)
 
 
 def sys_status_battery(b: BatteryView | None) -> tuple[int, int, int]:
     """SYS_STATUS voltage_battery (mV), current_battery (cA), battery_remaining (%)."""
     if b is None:
-        return (UINT16_MAX, -1, -1)
-    return (min(round(b.voltage_v * 1000.0), UINT16_MAX - 1), round(b.current_a * 100.0),
-            remaining_pct(b))  # fmt: skip
+        return sys_status_battery_values(False, 0.0, 0.0, 0.0)
+    return sys_status_battery_values(True, b.voltage_v, b.current_a, b.remaining)
 
 
 def battery_status(b: BatteryView | None) -> Values | None:
     """BATTERY_STATUS of the pack, or None without a battery model."""
     if b is None:
         return None
-    volts = [min(round(b.voltage_v * 1000.0), UINT16_MAX - 1)] + [UINT16_MAX] * 9
-    state = mavlink.MAV_BATTERY_CHARGE_STATE_EMERGENCY if b.is_empty else _CHARGE_STATE[b.level]
-    left = 0 if b.time_remaining_s is None else max(1, round(b.time_remaining_s))
-    return (
-        0, mavlink.MAV_BATTERY_FUNCTION_ALL, mavlink.MAV_BATTERY_TYPE_LION, INT16_MAX, volts,
-        round(b.current_a * 100.0), round(b.used_mah), round(b.used_wh * HJ_PER_WH),
-        remaining_pct(b), left, state,
-    )  # fmt: skip
+    left = math.nan if b.time_remaining_s is None else b.time_remaining_s
+    return battery_status_values(b.voltage_v, b.current_a, b.used_mah, b.used_wh, b.remaining,
+                                 left, b.level, b.is_empty)  # fmt: skip

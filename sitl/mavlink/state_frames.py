@@ -1,9 +1,11 @@
-"""The state-derived telemetry framed in compiled code: values, payload, header and CRC.
+"""The default streams framed in compiled code: values, payload, header and CRC.
 
 At ``--speedup max`` most of the SITL's time outside its core went into Python encoding
-telemetry; the fourteen messages computed from the state, the IMU's reading, the actuator
+telemetry. The fourteen messages computed from the state, the IMU's reading, the actuator
 command and the clocks alone (``sitl.mavlink.state_values``; SIMSTATE from the true state)
-are most of the default streams. ``state_frames`` frames any of them in one compiled call,
+and the eleven status messages (``sitl.mavlink.status_values``: HEARTBEAT, SYS_STATUS, the
+mission, the target echoes, RC_CHANNELS, BATTERY_STATUS, the named values; from a status
+vector) are the default streams. ``state_frames`` frames any of them in one compiled call,
 byte for byte what ``sitl.mavlink.framing`` frames from the Python encoders' values
 (unsigned MAVLink 2, trailing zeros of the payload trimmed, X.25 CRC with the message's CRC
 extra; a value outside its integer field saturated, as there).
@@ -22,10 +24,11 @@ from typing import Any
 import numpy as np
 
 from autopilot.jit import jitable, kernel
-from autopilot.state import I_P, I_Q, I_R, I_THETA, I_X, I_Y, I_Z, N_STATE
+from autopilot.state import I_P, I_PSI, I_Q, I_R, I_THETA, I_U, I_X, I_Y, I_Z, N_STATE
 from sitl.core.compiled import FAULT_NONE, pitch_fault
 from sitl.core.imu import earth_field, specific_force
 from sitl.geo import deg_e7, lat_lon_deg
+from sitl.mavlink import status_values as su
 from sitl.mavlink.state_values import (
     ahrs2_values,
     attitude_values,
@@ -55,8 +58,8 @@ TYPE_SIZES = (1, 1, 2, 2, 4, 4, 8, 8, 4, 8)
 TYPE_MIN = (0.0, -128.0, 0.0, -32768.0, 0.0, -2147483648.0, 0.0, -(2.0**63), 0.0, 0.0)
 TYPE_MAX = (255.0, 127.0, 65535.0, 32767.0, 4294967295.0, 2147483647.0, 2.0**63 - 1024.0,
             2.0**63 - 1024.0, 0.0, 0.0)  # fmt: skip
-#: Most fields a framed message may have (SERVO_OUTPUT_RAW's 18).
-MAX_FIELDS = 18
+#: Most fields a framed message may have, arrays flattened (BATTERY_STATUS's 26).
+MAX_FIELDS = 26
 #: Plan row columns: message id, CRC extra, field count, the type codes (wire order), then the
 #: index of each wire field among the message's values.
 P_MSGID, P_CRC_EXTRA, P_N, P_TYPE = 0, 1, 2, 3
@@ -66,15 +69,24 @@ PLAN_WIDTH = P_INDEX + MAX_FIELDS
 S_ATTITUDE, S_AHRS2, S_VFR_HUD, S_GLOBAL_POSITION_INT, S_LOCAL_POSITION_NED = range(5)
 S_SYSTEM_TIME, S_SCALED_PRESSURE, S_RPM, S_SCALED_PRESSURE2, S_RAW_IMU = 5, 6, 7, 8, 9
 S_SCALED_IMU2, S_SERVO_OUTPUT_RAW, S_GPS_RAW_INT, S_SIMSTATE = 10, 11, 12, 13
-N_SLOTS = 14
+#: ... and the status messages (``status_values``), from the status vector.
+S_HEARTBEAT, S_SYS_STATUS, S_MISSION_CURRENT, S_EKF_STATUS_REPORT = 14, 15, 16, 17
+S_NAV_CONTROLLER_OUTPUT, S_POSITION_TARGET_LOCAL_NED = 18, 19
+S_POSITION_TARGET_GLOBAL_INT, S_ATTITUDE_TARGET, S_RC_CHANNELS = 20, 21, 22
+S_BATTERY_STATUS, S_NAMED_VALUE_FLOAT = 23, 24
+N_SLOTS = 25
+#: NAMED_VALUE_FLOAT's names (``status_values.NAMED_VALUES``) as their 10 char codes.
+NAME_CODES = np.array([list(n.ljust(10, b"\0")) for n in su.NAMED_VALUES], dtype=np.int64)
 #: The slots that read the IMU (computed once for both).
 IMU_SLOTS = (1 << S_RAW_IMU) | (1 << S_SCALED_IMU2)
 #: The slots that read the true specific force (computed once for all).
 ACCEL_SLOTS = IMU_SLOTS | (1 << S_SIMSTATE)
 #: MAVLink 2: magic, len, incompat, compat, seq, sysid, compid, msgid (3 bytes); then the CRC.
 HEADER_BYTES, CRC_BYTES = 10, 2
-#: Largest output of one call (bytes): every slot at the largest payload MAVLink 2 allows.
-MAX_OUTPUT_BYTES = N_SLOTS * (HEADER_BYTES + 255 + CRC_BYTES)
+#: The frames one call gives at most: a frame per slot, a named value per name.
+MAX_FRAMES = N_SLOTS - 1 + len(su.NAMED_VALUES)
+#: Largest output of one call (bytes): every frame at the largest payload MAVLink 2 allows.
+MAX_OUTPUT_BYTES = MAX_FRAMES * (HEADER_BYTES + 255 + CRC_BYTES)
 
 
 @jitable
@@ -121,6 +133,85 @@ def _put7(row: Any, v: tuple[Any, ...]) -> None:
     """A message's first seven values into row."""
     _put6(row, v)
     row[6] = v[6]
+
+
+@jitable
+def _put8(row: Any, v: tuple[Any, ...]) -> None:
+    """A message's first eight values into row."""
+    _put7(row, v)
+    row[7] = v[7]
+
+
+@jitable
+def _put14(row: Any, v: tuple[Any, ...]) -> None:
+    """A message's first fourteen values into row."""
+    _put8(row, v)
+    row[8], row[9], row[10], row[11], row[12], row[13] = v[8], v[9], v[10], v[11], v[12], v[13]
+
+
+@jitable
+def _status_values(slot: int, row: Any, x: Any, u: Any, time_boot_ms: int, lat: int,
+                   lon: int, rpm_max: float) -> bool:  # fmt: skip
+    """A status message's values into row, from the status vector u; False: none now.
+
+    The target echoes are not sent in MANUAL; BATTERY_STATUS without a battery model.
+    """
+    mode = int(u[su.U_MODE])
+    if slot == S_HEARTBEAT:
+        _put6(row, su.heartbeat_values(mode, u[su.U_ARMED] != 0.0, u[su.U_FAILSAFE] != 0.0))
+    elif slot == S_SYS_STATUS:
+        has = u[su.U_B] != 0.0
+        battery = su.sys_status_battery_values(has, u[su.U_B_V], u[su.U_B_A], u[su.U_B_CHARGE])
+        low = has and (u[su.U_B_LEVEL] != 0.0 or u[su.U_B_EMPTY] != 0.0)
+        _put_ints(row, su.sys_status_values(battery, has, low, int(u[su.U_F_ON]),
+                                            int(u[su.U_F_BREACHED]), int(u[su.U_NAV_DVL]),
+                                            int(u[su.U_NAV_BAD])))  # fmt: skip
+    elif slot == S_MISSION_CURRENT:
+        _put_ints(row, su.mission_current_values(int(u[su.U_M_SEQ]), int(u[su.U_M_TOTAL]),
+                                                 u[su.U_M_ACTIVE] != 0.0,
+                                                 u[su.U_M_COMPLETE] != 0.0))  # fmt: skip
+    elif slot == S_EKF_STATUS_REPORT:
+        _put6(row, su.ekf_status_report_values())
+    elif slot == S_RC_CHANNELS:
+        ch = np.empty(su.RC_CHANNELS, np.int64)
+        for i in range(su.RC_CHANNELS):
+            ch[i] = int(u[su.U_RC + i])
+        _put_ints(row, su.rc_channels_values(time_boot_ms, int(u[su.U_RC_N]), ch))
+    elif slot == S_BATTERY_STATUS:
+        if u[su.U_B] == 0.0:
+            return False
+        v = su.battery_status_values(u[su.U_B_V], u[su.U_B_A], u[su.U_B_MAH], u[su.U_B_WH],
+                                     u[su.U_B_CHARGE], u[su.U_B_LEFT_S], int(u[su.U_B_LEVEL]),
+                                     u[su.U_B_EMPTY] != 0.0)  # fmt: skip
+        _put4(row, v)
+        volts = v[4]
+        for i in range(10):
+            row[4 + i] = volts[i]
+        row[14], row[15], row[16], row[17], row[18], row[19] = v[5], v[6], v[7], v[8], v[9], v[10]
+    elif mode == su.MODE_MANUAL:  # the target echoes: none in MANUAL
+        return False
+    elif slot == S_NAV_CONTROLLER_OUTPUT:
+        _put8(row, su.nav_controller_output_values(
+            x[I_Z], x[I_U], x[I_PSI], u[su.U_T_DEPTH], u[su.U_T_SPEED], u[su.U_T_HEADING],
+            u[su.U_T_PITCH], u[su.U_AUTO] != 0.0, u[su.U_AUTO_BEARING], u[su.U_AUTO_WP_DIST],
+            u[su.U_AUTO_XTRACK]))  # fmt: skip
+    elif slot == S_POSITION_TARGET_LOCAL_NED:
+        _put14(row, su.position_target_local_ned_values(
+            time_boot_ms, x[I_X], x[I_Y], u[su.U_T_DEPTH], u[su.U_T_HEADING],
+            u[su.U_T_YAW_RATE]))  # fmt: skip
+    elif slot == S_POSITION_TARGET_GLOBAL_INT:
+        _put14(row, su.position_target_global_int_values(
+            time_boot_ms, lat, lon, u[su.U_AUTO_LAT], u[su.U_AUTO_LON], u[su.U_T_DEPTH],
+            u[su.U_T_HEADING], u[su.U_T_YAW_RATE]))  # fmt: skip
+    else:  # S_ATTITUDE_TARGET: q is an array of 4
+        v = su.attitude_target_values(time_boot_ms, u[su.U_T_PITCH_SP], u[su.U_T_PITCH],
+                                      u[su.U_T_HEADING], u[su.U_T_YAW_RATE], u[su.U_T_RPM],
+                                      rpm_max)  # fmt: skip
+        _put2(row, v)
+        q = v[2]
+        row[2], row[3], row[4], row[5] = q[0], q[1], q[2], q[3]
+        row[6], row[7], row[8], row[9] = v[3], v[4], v[5], v[6]
+    return True
 
 
 @jitable
@@ -185,7 +276,7 @@ def _true_accel(s: Any, coeffs: Any, g: float) -> tuple[bool, tuple[float, float
 def state_frames(  # type: ignore[no-untyped-def]
     out, mask, x, s, time_boot_ms, unix_usec, delta_s_cmd, delta_r_cmd, rpm_command,
     home_alt_m, fin_max, rpm_max, rho_g, g, surface_depth_m, lat0_deg, lon0_deg, cur_n, cur_e,
-    servo_functions, coeffs, seq, sysid, compid, plan, count,
+    servo_functions, coeffs, status, seq, sysid, compid, plan, count,
 ):  # fmt: skip
     """Frame the messages of ``mask`` (bit i: plan row i) into out; returns the bytes written.
 
@@ -211,14 +302,17 @@ def state_frames(  # type: ignore[no-untyped-def]
         cur_e: East current (m/s).
         servo_functions: int64 SERVO1..8_FUNCTION (8 entries).
         coeffs: The plant's coefficient vector (``sitl.plant.kernel``), for the IMU.
+        status: The status vector (``status_values.U_*``; read for the status slots only).
         seq: The first frame's sequence number; each next frame's is one more (mod 256).
         sysid: Source system id.
         compid: Source component id.
         plan: int64 rows of ``PLAN_WIDTH`` (module docstring), ``N_SLOTS`` of them.
         count: int64 array; ``count[0]`` is set to the number of frames written.
 
-    A slot the vehicle cannot report now (the IMU with the pitch at the plant's guard) is
-    left out, as the Python encoders leave it out: the next frame takes its sequence number.
+    A slot the vehicle cannot report now (the IMU with the pitch at the plant's guard, the
+    target echoes in MANUAL, the battery without a model) is left out, as the Python encoders
+    leave it out: the next frame takes its sequence number. NAMED_VALUE_FLOAT gives a frame
+    per name (``status_values.named_value_count``).
     """
     f4 = np.empty(1, np.float32)
     f8 = np.empty(1, np.float64)
@@ -238,7 +332,22 @@ def state_frames(  # type: ignore[no-untyped-def]
         if (mask >> slot) & 1 == 0:
             continue
         row[:] = 0.0  # extension fields left out: pymavlink's default, 0
-        if slot == S_ATTITUDE:
+        if slot == S_NAMED_VALUE_FLOAT:
+            u = status
+            for i in range(su.named_value_count(u[su.U_P] != 0.0)):
+                row[0] = time_boot_ms
+                for c in range(10):
+                    row[1 + c] = NAME_CODES[i, c]
+                row[11] = su.named_value(i, u[su.U_RTF], u[su.U_P_GAIN], u[su.U_P_HOLD] != 0.0,
+                                         u[su.U_P_ROLL_PITCH] != 0.0)  # fmt: skip
+                pos = _frame(out, pos, plan, slot, row, seq, sysid, compid, f4, b4, f8, b8)
+                seq = (seq + 1) & 0xFF
+                frames += 1
+            continue
+        if slot >= S_HEARTBEAT:
+            if not _status_values(slot, row, x, status, time_boot_ms, lat, lon, rpm_max):
+                continue
+        elif slot == S_ATTITUDE:
             _put7(row, attitude_values(time_boot_ms, x))
         elif slot == S_AHRS2:
             _put6(row, ahrs2_values(x, home_alt_m, lat, lon))

@@ -1,15 +1,18 @@
-"""The compiled framer of the state-derived messages (``sitl.mavlink.state_frames``), for links.
+"""The compiled framer of the default streams (``sitl.mavlink.state_frames``), for links.
 
-``SLOT_IDS`` are the messages it frames (plan row i = ``mask`` bit i); ``BITS`` maps their ids
-to bits; ``framed_bits`` says which of them a vehicle frames compiled (in an ocean the depth
-sensor and the GPS receiver are the ocean's, read in Python). ``PLAN`` is built once from
-pymavlink's message classes, the one definition of the wire formats. ``StateFramer`` holds
-the output buffer and turns one step's inputs (``inputs``) and a link's mask, sequence number
-and ids into the frames, joined.
+``SLOT_IDS`` are the messages it frames (plan row i = ``mask`` bit i): the state-derived ones
+(``sitl.mavlink.state_values``) and the status ones (``sitl.mavlink.status_values``); ``BITS``
+maps their ids to bits; ``framed_bits`` says which of them a vehicle frames compiled (in an
+ocean the depth sensor, the GPS receiver, the EKF report and the navigation's named values
+are the ocean's, read in Python). ``PLAN`` is built once from pymavlink's message classes,
+the one definition of the wire formats. ``StateFramer`` holds the output buffer and turns one
+step's inputs (``inputs``, with ``status_inputs`` where a status message is due) and a link's
+mask, sequence number and ids into the frames, joined.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -17,8 +20,11 @@ import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from sitl.mavlink import state_frames as sf
+from sitl.mavlink import status_values as su
 from sitl.mavlink.framing import NO_DEFAULT, constructor_defaults, message_class
-from sitl.mavlink.nav_telemetry import estimated_current
+from sitl.mavlink.nav_telemetry import dvl_present, estimated_current, unhealthy_sensors
+from sitl.mavlink.pilot_telemetry import rc_padded
+from sitl.mavlink.snapshot import Snapshot
 from sitl.mavlink.state_values import servo_functions_of
 
 #: The messages the compiled framer gives, in plan-row order (``state_frames.S_*``).
@@ -37,14 +43,32 @@ SLOT_IDS = (
     mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW,
     mavlink.MAVLINK_MSG_ID_GPS_RAW_INT,
     mavlink.MAVLINK_MSG_ID_SIMSTATE,
+    mavlink.MAVLINK_MSG_ID_HEARTBEAT,
+    mavlink.MAVLINK_MSG_ID_SYS_STATUS,
+    mavlink.MAVLINK_MSG_ID_MISSION_CURRENT,
+    mavlink.MAVLINK_MSG_ID_EKF_STATUS_REPORT,
+    mavlink.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT,
+    mavlink.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED,
+    mavlink.MAVLINK_MSG_ID_POSITION_TARGET_GLOBAL_INT,
+    mavlink.MAVLINK_MSG_ID_ATTITUDE_TARGET,
+    mavlink.MAVLINK_MSG_ID_RC_CHANNELS,
+    mavlink.MAVLINK_MSG_ID_BATTERY_STATUS,
+    mavlink.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT,
 )
 #: Message id -> its ``mask`` bit.
 BITS = {m: 1 << i for i, m in enumerate(SLOT_IDS)}
 #: The ``mask`` of every slot.
 ALL = (1 << len(SLOT_IDS)) - 1
-#: Messages whose values an ocean gives (its depth sensor, its GPS receiver): framed in
-#: Python there (``sitl.mavlink.nav_telemetry``).
-OCEAN_IDS = frozenset({mavlink.MAVLINK_MSG_ID_SCALED_PRESSURE2, mavlink.MAVLINK_MSG_ID_GPS_RAW_INT})
+#: The ``mask`` of the status messages: a step framing any of them needs ``status_inputs``.
+STATUS_MASK = ALL & ~((1 << sf.S_HEARTBEAT) - 1)
+#: Messages whose values an ocean gives (its depth sensor, its GPS receiver, its navigation's
+#: report and named values): framed in Python there (``sitl.mavlink.nav_telemetry``).
+OCEAN_IDS = frozenset({mavlink.MAVLINK_MSG_ID_SCALED_PRESSURE2, mavlink.MAVLINK_MSG_ID_GPS_RAW_INT,
+                       mavlink.MAVLINK_MSG_ID_EKF_STATUS_REPORT,
+                       mavlink.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT})  # fmt: skip
+#: The status vector of a step that frames no status message (never read).
+NO_STATUS = np.zeros(su.N_STATUS)
+NO_STATUS.flags.writeable = False
 _TYPE_CODES = {
     "uint8_t": sf.T_U8, "int8_t": sf.T_I8, "uint16_t": sf.T_U16, "int16_t": sf.T_I16,
     "uint32_t": sf.T_U32, "int32_t": sf.T_I32, "uint64_t": sf.T_U64, "int64_t": sf.T_I64,
@@ -55,22 +79,36 @@ _TYPE_CODES = {
 def plan_row(msgid: int) -> np.ndarray:
     """One message's plan row (``state_frames`` docstring) from its pymavlink class.
 
+    Arrays are flattened, element by element, as pymavlink's ``pack`` flattens them; a
+    ``char`` array is its bytes (``uint8_t``, zero-padded).
+
     Raises:
-        ValueError: The message has array or char fields, too many for a row, or an
+        ValueError: The message has more fields than a row holds (arrays flattened), or an
             extension field whose default is not 0 (the kernel leaves those at 0).
     """
     cls = message_class(msgid)
     names = list(cls.fieldnames)
     types = dict(zip(names, cls.fieldtypes, strict=True))
-    if any(cls.array_lengths) or len(names) > sf.MAX_FIELDS or "char" in types.values():
-        raise ValueError(f"{cls.msgname}: only scalar numeric fields can be framed compiled")
-    if any(d is not NO_DEFAULT and d != 0 for d in constructor_defaults(cls)):
-        raise ValueError(f"{cls.msgname}: an extension field's default is not 0")
+    lengths = dict(zip(cls.ordered_fieldnames, cls.array_lengths, strict=True))
+    start: dict[str, int] = {}  # a field's first index among the flattened values
+    n = 0
+    for f in names:
+        start[f] = n
+        n += max(lengths[f], 1)
+    if n > sf.MAX_FIELDS:
+        raise ValueError(f"{cls.msgname}: {n} fields flattened, a row holds {sf.MAX_FIELDS}")
+    for d in constructor_defaults(cls):
+        if d is not NO_DEFAULT and any(v != 0 for v in (d if isinstance(d, tuple | list)
+                                                        else (d,))):  # fmt: skip
+            raise ValueError(f"{cls.msgname}: an extension field's default is not 0")
     row = np.zeros(sf.PLAN_WIDTH, dtype=np.int64)
-    row[sf.P_MSGID], row[sf.P_CRC_EXTRA], row[sf.P_N] = msgid, cls.crc_extra, len(names)
-    for j, f in enumerate(cls.ordered_fieldnames):
-        row[sf.P_TYPE + j] = _TYPE_CODES[types[f]]
-        row[sf.P_INDEX + j] = names.index(f)
+    row[sf.P_MSGID], row[sf.P_CRC_EXTRA], row[sf.P_N] = msgid, cls.crc_extra, n
+    j = 0
+    for f in cls.ordered_fieldnames:
+        code = _TYPE_CODES["uint8_t" if types[f] == "char" else types[f]]
+        for e in range(max(lengths[f], 1)):
+            row[sf.P_TYPE + j], row[sf.P_INDEX + j] = code, start[f] + e
+            j += 1
     return row
 
 
@@ -93,14 +131,18 @@ def servo_outputs(functions: Sequence[int]) -> np.ndarray:
     return np.array(servo_functions_of(functions), dtype=np.int64)
 
 
-def inputs(sim: Any, time_boot_ms: int, unix_usec: int, servo: np.ndarray) -> tuple[Any, ...]:
+def inputs(
+    sim: Any, time_boot_ms: int, unix_usec: int, servo: np.ndarray,
+    status: np.ndarray = NO_STATUS,
+) -> tuple[Any, ...]:  # fmt: skip
     """``state_frames``'s inputs of a simulation now, between ``mask`` and ``seq``.
 
     The state the vehicle knows and, in an ocean, the true state (copies: a block of steps
     may frame them later, ``MavlinkVehicle.step``); the clocks; the actuator command; home's
     altitude; the plant's figures; the GPS's surface depth; the NED origin; the estimated
     current (``nav_telemetry``); SERVO1..8_FUNCTION (``servo_outputs``, not copied: give a
-    new array when they change); the plant's coefficients (the IMU).
+    new array when they change); the plant's coefficients (the IMU); the status vector
+    (``status_inputs``: needed where a status message is in the mask).
     """
     cur_n, cur_e = estimated_current(sim)
     o, p = sim.origin, sim.model.params
@@ -110,7 +152,38 @@ def inputs(sim: Any, time_boot_ms: int, unix_usec: int, servo: np.ndarray) -> tu
     return (x, s, time_boot_ms, unix_usec, ds, dr, n, float(sim.home.alt_m), float(p.fin_max),
             float(p.max_rpm), p.rho * p.g, float(p.g), float(sim.settings.surface_depth_m),
             float(o.lat_deg), float(o.lon_deg), cur_n, cur_e, servo,
-            sim.model.coeffs)  # fmt: skip
+            sim.model.coeffs, status)  # fmt: skip
+
+
+def _opt(v: float | None) -> float:
+    return math.nan if v is None else v
+
+
+def status_inputs(sn: Snapshot) -> np.ndarray:
+    """The status vector (``status_values.U_*``) of a snapshot: what the status messages read."""
+    t, a, m, b, f, p = sn.targets, sn.auto, sn.mission, sn.battery, sn.fence, sn.pilot
+    nan = math.nan
+    u: list[float] = [sn.mode, sn.armed, sn.failsafe, _opt(t.depth), _opt(t.pitch),
+                      _opt(t.pitch_setpoint), _opt(t.heading), _opt(t.yaw_rate), _opt(t.speed),
+                      t.rpm]  # fmt: skip
+    if a is None:
+        u += (0.0, nan, nan, 0.0, 0.0, 0.0)
+    else:
+        lat: float = nan if a.lat_e7 is None or a.lon_e7 is None else a.lat_e7
+        lon: float = nan if a.lat_e7 is None or a.lon_e7 is None else a.lon_e7
+        u += (1.0, lat, lon, a.target_bearing, a.wp_dist, a.cross_track)
+    u += (m.seq, m.total, m.is_active, m.is_complete)
+    if b is None:
+        u += (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, nan, 0.0, 0.0)
+    else:
+        u += (1.0, b.voltage_v, b.current_a, b.used_mah, b.used_wh, b.remaining,
+              _opt(b.time_remaining_s), b.level, b.is_empty)  # fmt: skip
+    u += (0, 0) if f is None else (f.on, f.breached)
+    nav = sn.nav
+    u += (0, 0) if nav is None else (dvl_present(nav), unhealthy_sensors(nav))
+    u += (0.0, 0.0, 0.0, 0.0) if p is None else (1.0, p.gain, p.input_hold, p.roll_pitch)
+    u += (sn.rtf, len(sn.rc), *rc_padded(sn.rc))
+    return np.array(u, dtype=np.float64)
 
 
 class StateFramer:

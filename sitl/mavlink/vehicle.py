@@ -34,7 +34,13 @@ from sitl.mavlink.pilot_telemetry import DEFAULT_SERVO_FUNCTIONS
 from sitl.mavlink.snapshot import Snapshot
 from sitl.mavlink.state_telemetry import ALL as ALL_STATE_MESSAGES
 from sitl.mavlink.state_telemetry import BITS as STATE_BITS
-from sitl.mavlink.state_telemetry import StateFramer, framed_bits, servo_outputs
+from sitl.mavlink.state_telemetry import (
+    STATUS_MASK,
+    StateFramer,
+    framed_bits,
+    servo_outputs,
+    status_inputs,
+)
 from sitl.mavlink.state_telemetry import inputs as state_inputs
 from sitl.mavlink.statustext import StatusTexts
 from sitl.pacing import Pacing
@@ -255,7 +261,7 @@ class MavlinkVehicle:
             return []
         sn = LiveSnapshot(self)  # fields computed as the due encoders read them
         cache: dict[int, Encoded] = {}
-        bits, step_inputs = self._state_bits, None
+        bits, step_inputs, status = self._state_bits, None, False
         pending: list[Pending] = []
         for link, ids in work:
             out: list[tuple[int, Values]] = []
@@ -269,11 +275,13 @@ class MavlinkVehicle:
                     out.append((m, values))
                 elif values is not None:  # several of one message (NAMED_VALUE_FLOAT)
                     out.extend((m, v) for v in values)
-            if mask and step_inputs is None:
+            if mask and (step_inputs is None or (mask & STATUS_MASK and not status)):
+                status = bool(mask & STATUS_MASK)  # the status vector once, where it is read
+                extra = (status_inputs(sn),) if status else ()
                 step_inputs = state_inputs(self.sim, sn.time_boot_ms, sn.unix_usec,
-                                           self._servo_outputs())  # fmt: skip
+                                           self._servo_outputs(), *extra)  # fmt: skip
             pending.append((link, mask, step_inputs, out))
-        if mavlink.MAVLINK_MSG_ID_HEARTBEAT in cache:
+        if any(mavlink.MAVLINK_MSG_ID_HEARTBEAT in ids for _, ids in work):
             self.last_heartbeat_wall = self.wall_now
         return pending
 

@@ -76,6 +76,17 @@ FLIGHTS = textwrap.dedent("""
         h.update(np.float64(r).tobytes()); h.update(new.tobytes())
         h.update(np.float64(kernel.submerged_fraction(float(rng.uniform(-1, 1)), 0.1)).tobytes())
     from sitl.mavlink import state_telemetry as tm
+    from sitl.mavlink import status_values as su
+
+    def _status(rng):  # whole numbers where the kernel takes an int, NaN where absent
+        u = rng.integers(0, 3, su.N_STATUS).astype(float)
+        u[su.U_MODE] = rng.choice([3, 4, 19])
+        opt = rng.uniform(-3, 30, su.U_T_RPM - su.U_T_DEPTH)
+        u[su.U_T_DEPTH:su.U_T_RPM] = np.where(rng.random(opt.size) < 0.3, np.nan, opt)
+        u[su.U_B_V:su.U_B_LEFT_S + 1] = rng.uniform(0, 60, 6)
+        u[su.U_RC:] = rng.integers(900, 2100, su.RC_CHANNELS)
+        return u
+
     framer = tm.StateFramer()
     for i in range(200):
         s = m.initial_state(depth_m=float(rng.uniform(-1, 300)), u_m_s=float(rng.uniform(-2, 3)))
@@ -87,7 +98,7 @@ FLIGHTS = textwrap.dedent("""
                 float(rng.uniform(-1600, 1600)), float(rng.uniform(-50, 50)), 0.3,
                 float(rng.uniform(1000, 2000)), 10055.0, 9.81, 0.5, float(rng.uniform(-80, 80)),
                 float(rng.uniform(-180, 180)), *rng.normal(0, 1, 2),
-                rng.choice(np.array([0, 19, 21, 33, 70]), 8), m.coeffs)
+                rng.choice(np.array([0, 19, 21, 33, 70]), 8), m.coeffs, _status(rng))
         h.update(framer.frames(int(rng.integers(0, tm.ALL + 1)), args, i % 256, 1, 1))
     out["kernels"] = h.hexdigest()
     out["numba"] = "numba" in sys.modules

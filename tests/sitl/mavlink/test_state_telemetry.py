@@ -44,9 +44,21 @@ def test_a_plan_row_is_the_dialects_wire_order_types_and_crc_extra():
     assert types == want, f"want {want} got {types}"
 
 
-def test_messages_with_arrays_are_refused():
-    with pytest.raises(ValueError, match="only scalar numeric fields"):
-        plan_row(mavlink.MAVLINK_MSG_ID_HOME_POSITION)  # q[4]
+def test_arrays_are_flattened_in_wire_order_and_chars_are_bytes():
+    row = plan_row(mavlink.MAVLINK_MSG_ID_ATTITUDE_TARGET)  # q[4] after time_boot_ms on the wire
+    n = row[sf.P_N]
+    assert n == 10, f"want 7 fields with q flattened to 4 (10) got {n}"
+    got = list(row[sf.P_INDEX : sf.P_INDEX + n])
+    want = [0, 2, 3, 4, 5, 6, 7, 8, 9, 1]  # time, q0..q3, rates, thrust, then type_mask
+    assert got == want, f"want the values' indexes {want} got {got}"
+    row = plan_row(mavlink.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT)  # time, value, name[10]
+    types = list(row[sf.P_TYPE : sf.P_TYPE + row[sf.P_N]])
+    assert types == [sf.T_U32, sf.T_F32] + [sf.T_U8] * 10, f"got {types}"
+
+
+def test_messages_longer_than_a_row_are_refused():
+    with pytest.raises(ValueError, match="a row holds"):
+        plan_row(mavlink.MAVLINK_MSG_ID_STATUSTEXT)  # text[50]
 
 
 def test_inputs_add_the_estimated_current_in_an_ocean():

@@ -7,7 +7,7 @@ import math
 import pytest
 
 from autopilot.types import PitchMode, SpeedMode, YawMode
-from sitl.mavlink.encoders import base_mode
+from sitl.mavlink.status_values import base_mode
 from sitl.vehicle import Limits, Mode, ModeLogic
 from sitl.vehicle.inputs import PilotAxes, SetpointInput, TurnRequest
 
@@ -30,14 +30,14 @@ def state(depth=0.0, psi=0.0):
 
 def test_boot_is_manual_disarmed_base_mode_81():
     v = ModeLogic(LIMITS)
-    assert (v.mode, v.armed, base_mode(v.mode, armed=v.armed)) == (Mode.MANUAL, False, 81)
+    assert (v.mode, v.armed, base_mode(v.mode, v.armed)) == (Mode.MANUAL, False, 81)
 
 
 def test_armed_guided_base_mode_217():
     v = ModeLogic(LIMITS)
     v.set_mode(4, state())
     v.arm(True, state())
-    assert base_mode(v.mode, armed=v.armed) == 217
+    assert base_mode(v.mode, v.armed) == 217
 
 
 @pytest.mark.parametrize(
@@ -46,7 +46,7 @@ def test_armed_guided_base_mode_217():
 )  # fmt: skip
 def test_guided_enabled_flag_in_the_modes_ardusub_sets_it(mode, want):
     # ArduSub's GCS_MAVLINK_Sub::base_mode: GUIDED_ENABLED (8) in AUTO, GUIDED, CIRCLE, POSHOLD
-    assert base_mode(mode, armed=True) == want, f"mode {mode}: want {want}"
+    assert base_mode(mode, True) == want, f"mode {mode}: want {want}"
 
 
 def test_channels_compose_depth_then_heading_then_speed():
