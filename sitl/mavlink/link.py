@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
@@ -161,19 +161,23 @@ class Link:
         return not self.signed and self.endpoint is not None and self.peer is not None
 
     def send_state(
-        self, framer: StateFramer, mask: int, step_inputs: tuple[Any, ...], *, more: bool = False
-    ) -> None:
-        """Send the state-derived messages of ``mask``, framed compiled (``StateFramer``).
+        self, framer: StateFramer, steps: Sequence[tuple[int, tuple[Any, ...]]], *,
+        more: bool = False,
+    ) -> None:  # fmt: skip
+        """Send the compiled messages of steps: (mask, inputs) each (``StateFramer.frames_of``).
 
         Only where ``sends_raw_frames``; they take this link's next sequence numbers, as
-        ``send_values`` of the same messages' values would. ``more``: the step's other
+        ``send_values`` of the same messages' values would. ``more``: the last step's other
         messages follow at once (``send_values``), and these wait for them, so that the step
         still leaves in as few datagrams as before.
         """
         ids = self.ids
-        data = framer.frames(mask, step_inputs, self.mav.seq, ids.sysid, ids.compid)
-        self._held.append(data)
-        self._held_bytes += len(data)
+        parts = framer.frames_of(steps, self.mav.seq, ids.sysid, ids.compid)
+        held = self._held
+        for data in parts:
+            if data:
+                held.append(data)
+                self._held_bytes += len(data)
         self.mav.seq = (self.mav.seq + framer.count) & 0xFF
         if not more:
             self._after_held(now=False)

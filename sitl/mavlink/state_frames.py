@@ -272,42 +272,40 @@ def _true_accel(s: Any, coeffs: Any, g: float) -> tuple[bool, tuple[float, float
     return True, specific_force(s, s_dot, g)
 
 
+#: A step's inputs besides the states (``state_frames``'s ``vs`` row): the clocks, the actuator
+#: command, home's altitude, the plant's figures, the GPS's surface depth, the NED origin and
+#: the estimated current.
+V_TIME_BOOT_MS, V_UNIX_USEC, V_DELTA_S, V_DELTA_R, V_RPM_COMMAND, V_HOME_ALT = range(6)
+V_FIN_MAX, V_RPM_MAX, V_RHO_G, V_G, V_SURFACE_DEPTH, V_LAT0, V_LON0, V_CUR_N, V_CUR_E = range(6, 15)
+N_V = 15
+
+
 @kernel
 def state_frames(  # type: ignore[no-untyped-def]
-    out, mask, x, s, time_boot_ms, unix_usec, delta_s_cmd, delta_r_cmd, rpm_command,
-    home_alt_m, fin_max, rpm_max, rho_g, g, surface_depth_m, lat0_deg, lon0_deg, cur_n, cur_e,
-    servo_functions, coeffs, status, seq, sysid, compid, plan, count,
+    out, masks, n, xs, ss, vs, us, servo_functions, coeffs, seq, sysid, compid, plan, count,
+    ends,
 ):  # fmt: skip
-    """Frame the messages of ``mask`` (bit i: plan row i) into out; returns the bytes written.
+    """Frame the messages of ``n`` steps into out, in order; returns the bytes written.
+
+    Step j frames the messages of ``masks[j]`` (bit i: plan row i, in row order) from its
+    row j of the inputs, so a block of steps is framed in one call.
 
     Args:
-        out: uint8 buffer of at least ``MAX_OUTPUT_BYTES``.
-        mask: Which plan rows (``S_*`` bits) to frame, in row order.
-        x: The 15-entry state the vehicle knows (``autopilot.state``).
-        s: The true state (the IMU's specific force; x itself without an ocean).
-        time_boot_ms: Boot time (ms).
-        unix_usec: Simulated Unix time (us).
-        delta_s_cmd: The stern plane command (rad).
-        delta_r_cmd: The rudder command (rad).
-        rpm_command: The propeller command (rpm, signed).
-        home_alt_m: Home's altitude AMSL (m), the surface datum.
-        fin_max: The fins' travel (rad), SERVO_OUTPUT_RAW's full PWM range.
-        rpm_max: The propeller's rated speed (rpm), VFR_HUD's 100 % throttle.
-        rho_g: The water's density times gravity (Pa/m), the depth sensor's.
-        g: Gravity (m/s^2), the plant's.
-        surface_depth_m: The depth above which the GPS has a fix (m).
-        lat0_deg: Latitude of the NED origin (deg).
-        lon0_deg: Longitude of the NED origin (deg).
-        cur_n: North current added to the velocity through the water (m/s).
-        cur_e: East current (m/s).
+        out: uint8 buffer of at least ``n * MAX_OUTPUT_BYTES``.
+        masks: int64, each step's slots (``S_*`` bits).
+        n: Steps (rows) to frame.
+        xs: n x 15: the state the vehicle knows (``autopilot.state``).
+        ss: n x 15: the true state (the IMU's specific force; x itself without an ocean).
+        vs: n x ``N_V``: the other inputs (``V_*``; the clocks in ms and us, whole numbers).
+        us: n x ``status_values.N_STATUS``: the status vectors (read for the status slots).
         servo_functions: int64 SERVO1..8_FUNCTION (8 entries).
         coeffs: The plant's coefficient vector (``sitl.plant.kernel``), for the IMU.
-        status: The status vector (``status_values.U_*``; read for the status slots only).
         seq: The first frame's sequence number; each next frame's is one more (mod 256).
         sysid: Source system id.
         compid: Source component id.
         plan: int64 rows of ``PLAN_WIDTH`` (module docstring), ``N_SLOTS`` of them.
         count: int64 array; ``count[0]`` is set to the number of frames written.
+        ends: int64, at least n; ``ends[j]`` is set to where step j's frames end in out.
 
     A slot the vehicle cannot report now (the IMU with the pitch at the plant's guard, the
     target echoes in MANUAL, the battery without a model) is left out, as the Python encoders
@@ -318,7 +316,30 @@ def state_frames(  # type: ignore[no-untyped-def]
     f8 = np.empty(1, np.float64)
     b4, b8 = f4.view(np.uint8), f8.view(np.uint8)
     row = np.empty(MAX_FIELDS)
-    vn, ve, vd = with_current(ned_velocity(x), cur_n, cur_e)
+    pos, frames = 0, 0
+    for j in range(n):
+        pos, seq, k = _step_frames(out, pos, masks[j], xs[j], ss[j], vs[j], servo_functions,
+                                   coeffs, us[j], seq, sysid, compid, plan, f4, b4, f8, b8,
+                                   row)  # fmt: skip
+        ends[j] = pos
+        frames += k
+    count[0] = frames
+    return pos
+
+
+@jitable
+def _step_frames(
+    out: Any, pos: int, mask: int, x: Any, s: Any, v: Any, servo_functions: Any, coeffs: Any,
+    status: Any, seq: int, sysid: int, compid: int, plan: Any, f4: Any, b4: Any, f8: Any,
+    b8: Any, row: Any,
+) -> tuple[int, int, int]:  # fmt: skip
+    """One step's frames at out[pos:] (``state_frames``): (the end, the next seq, frames)."""
+    time_boot_ms, unix_usec = int(v[V_TIME_BOOT_MS]), int(v[V_UNIX_USEC])
+    delta_s_cmd, delta_r_cmd, rpm_command = v[V_DELTA_S], v[V_DELTA_R], v[V_RPM_COMMAND]
+    home_alt_m, fin_max, rpm_max, rho_g, g = (v[V_HOME_ALT], v[V_FIN_MAX], v[V_RPM_MAX],
+                                              v[V_RHO_G], v[V_G])  # fmt: skip
+    surface_depth_m, lat0_deg, lon0_deg = v[V_SURFACE_DEPTH], v[V_LAT0], v[V_LON0]
+    vn, ve, vd = with_current(ned_velocity(x), v[V_CUR_N], v[V_CUR_E])
     lat_deg, lon_deg = lat_lon_deg(x[I_X], x[I_Y], lat0_deg, lon0_deg)
     lat, lon = deg_e7(lat_deg), deg_e7(lon_deg)
     has_imu, accel = False, (0.0, 0.0, 0.0)
@@ -327,7 +348,7 @@ def state_frames(  # type: ignore[no-untyped-def]
     units: tuple[int, ...] = (0, 0, 0, 0, 0, 0, 0, 0, 0)
     if has_imu and mask & IMU_SLOTS:  # the true specific force; the known rates and field
         units = imu_units(accel, (x[I_P], x[I_Q], x[I_R]), earth_field(x))
-    pos, frames = 0, 0
+    frames = 0
     for slot in range(N_SLOTS):
         if (mask >> slot) & 1 == 0:
             continue
@@ -391,5 +412,4 @@ def state_frames(  # type: ignore[no-untyped-def]
         pos = _frame(out, pos, plan, slot, row, seq, sysid, compid, f4, b4, f8, b8)
         seq = (seq + 1) & 0xFF
         frames += 1
-    count[0] = frames
-    return pos
+    return pos, seq, frames

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from autopilot.state import N_STATE
 from sitl.mavlink import state_frames as sf
 from sitl.mavlink import status_values as su
 from sitl.mavlink.framing import NO_DEFAULT, constructor_defaults, message_class
@@ -186,12 +187,24 @@ def status_inputs(sn: Snapshot) -> np.ndarray:
     return np.array(u, dtype=np.float64)
 
 
-class StateFramer:
-    """Frames the state-derived messages of one step for each link (one buffer, reused)."""
+#: Steps ``StateFramer.frames_of`` frames in one compiled call (more: several calls).
+MAX_ROWS = 64
 
-    def __init__(self) -> None:
-        self._out = np.zeros(sf.MAX_OUTPUT_BYTES, dtype=np.uint8)
+
+class StateFramer:
+    """Frames the compiled messages of steps for each link (buffers reused, one call a batch)."""
+
+    def __init__(self, rows: int = MAX_ROWS) -> None:
+        self._rows = rows
+        self._out = np.zeros(rows * sf.MAX_OUTPUT_BYTES, dtype=np.uint8)
         self._count = np.zeros(1, dtype=np.int64)
+        self._masks = np.zeros(rows, dtype=np.int64)
+        self._x = np.zeros((rows, N_STATE))
+        self._s = np.zeros((rows, N_STATE))
+        self._v = np.zeros((rows, sf.N_V))
+        self._u = np.zeros((rows, su.N_STATUS))
+        self._ends = np.zeros(rows, dtype=np.int64)
+        self.count = 0
 
     def frames(self, mask: int, step_inputs: tuple[Any, ...], seq: int, sysid: int,
                compid: int) -> bytes:  # fmt: skip
@@ -200,11 +213,40 @@ class StateFramer:
         A message the vehicle cannot send now is left out (``state_frames``): ``count`` says
         how many frames, so how many sequence numbers, the call took.
         """
-        n = sf.state_frames(self._out, mask, *step_inputs, seq, sysid, compid, PLAN,
-                            self._count)  # fmt: skip
-        return self._out[:n].tobytes()
+        return b"".join(self.frames_of([(mask, step_inputs)], seq, sysid, compid))
 
-    @property
-    def count(self) -> int:
-        """The number of frames the last ``frames`` call gave."""
-        return int(self._count[0])
+    def frames_of(self, steps: Sequence[tuple[int, tuple[Any, ...]]], seq: int, sysid: int,
+                  compid: int) -> list[bytes]:  # fmt: skip
+        """Each step's frames, in order: (mask, ``inputs``) each; ``count`` frames in all.
+
+        One compiled call for up to ``MAX_ROWS`` steps of one SERVOn_FUNCTION array and one
+        plant (a block of steps: ``MavlinkVehicle``'s telemetry). A step's frames stay one
+        piece (``Link`` fills datagrams with whole pieces, ``framing.batches``).
+        """
+        out: list[bytes] = []
+        total, start = 0, 0
+        while start < len(steps):
+            servo, coeffs = steps[start][1][17], steps[start][1][18]
+            r = 0
+            while r < self._rows and start + r < len(steps):
+                mask, inp = steps[start + r]
+                if inp[17] is not servo or inp[18] is not coeffs:
+                    break  # a call frames one set of outputs and one plant
+                self._masks[r] = mask
+                self._x[r] = inp[0]
+                self._s[r] = inp[1]
+                self._v[r] = inp[2:17]
+                if inp[19] is not NO_STATUS:
+                    self._u[r] = inp[19]
+                r += 1
+            n = sf.state_frames(self._out, self._masks, r, self._x, self._s, self._v, self._u,
+                                servo, coeffs, (seq + total) & 0xFF, sysid, compid, PLAN,
+                                self._count, self._ends)  # fmt: skip
+            data, a = self._out[:n].tobytes(), 0
+            for b in self._ends[:r].tolist():
+                out.append(data[a:b])
+                a = b
+            total += int(self._count[0])
+            start += r
+        self.count = total
+        return out

@@ -286,16 +286,27 @@ class MavlinkVehicle:
         return pending
 
     def _send_telemetry(self, pending: list[Pending]) -> None:
-        """Encoded telemetry (``_encode_telemetry``), in order.
+        """Encoded telemetry (``_encode_telemetry``), in order on each link.
 
-        Per link and step: the compiled frames first, then the others, in one batch.
+        Per link, the compiled frames of consecutive steps in one call; a step's other
+        messages right after its compiled ones, in one batch.
         """
         framer = self._state_framer
-        for link, mask, step_inputs, out in pending:
-            if mask and step_inputs is not None:  # a mask comes with its inputs
-                link.send_state(framer, mask, step_inputs, more=bool(out))
-            if out:
-                link.send_values(out)
+        by_link: dict[Link, list[Pending]] = {}
+        for p in pending:
+            by_link.setdefault(p[0], []).append(p)
+        for link, steps in by_link.items():
+            run: list[tuple[int, tuple[Any, ...]]] = []
+            for _, mask, step_inputs, out in steps:
+                if mask and step_inputs is not None:  # a mask comes with its inputs
+                    run.append((mask, step_inputs))
+                if out:
+                    if run:
+                        link.send_state(framer, run, more=True)
+                        run = []
+                    link.send_values(out)
+            if run:
+                link.send_state(framer, run)
 
     def snapshot(self) -> Snapshot:
         """Telemetry view of the current step (every field computed now)."""

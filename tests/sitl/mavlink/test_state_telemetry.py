@@ -159,7 +159,7 @@ def test_a_frame_left_out_takes_no_sequence_number():
     mask = BITS[mavlink.MAVLINK_MSG_ID_RAW_IMU] | BITS[mavlink.MAVLINK_MSG_ID_SCALED_IMU2]
     mask |= BITS[mavlink.MAVLINK_MSG_ID_ATTITUDE]
     seq = link.mav.seq
-    link.send_state(StateFramer(), mask, step)
+    link.send_state(StateFramer(), [(mask, step)])
     link.send_values([(mavlink.MAVLINK_MSG_ID_HEARTBEAT, ENCODERS[0](LiveSnapshot(h.sim)))])
     got = [(m.get_type(), m.get_seq()) for m in h.take()]
     want = [("ATTITUDE", seq), ("HEARTBEAT", (seq + 1) % 256)]

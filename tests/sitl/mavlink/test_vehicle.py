@@ -184,3 +184,34 @@ def test_blocks_read_the_network_every_max_steps_steps_or_a_block_later():
     for _ in range(20):
         h.sim.step()  # single steps (finite speed-ups): every step reads
     assert len(reads) == 20, f"want 20 reads for 20 single steps got {len(reads)}"
+
+
+def test_held_blocks_send_the_single_steps_messages_in_full_datagrams_of_whole_frames():
+    """At --speedup max a block's compiled frames are framed in one call: still <= 1472 B."""
+    from sitl.mavlink.framing import MAX_BATCH_BYTES
+
+    single, block = Harness(), Harness()
+    block.sim.hold_telemetry(True)
+    sizes: list[int] = []
+    send = block.cap.send
+
+    def counting(data: bytes, addr: object) -> None:
+        sizes.append(len(data))
+        send(data, addr)
+
+    block.cap.send = counting  # type: ignore[method-assign]
+    for sim in (single.core, block.core):
+        sim.arm()
+        sim.set_mode("GUIDED")
+        sim.set_rpm(1500)
+    steps = 1200
+    for _ in range(steps):
+        single.sim.step()
+    while block.core.k < steps:
+        block.sim.step(min(50, steps - block.core.k))
+    block.sim.flush_telemetry()
+    want = [m.get_msgbuf() for m in single.take()]
+    got = [m.get_msgbuf() for m in block.take()]
+    assert got == want, f"want the single steps' {len(want)} messages got {len(got)}, or others"
+    assert max(sizes) <= MAX_BATCH_BYTES, f"want <= {MAX_BATCH_BYTES} B got {max(sizes)} B"
+    assert len(sizes) * 20 < len(got), f"want full datagrams got {len(sizes)} for {len(got)}"
