@@ -151,11 +151,11 @@ def _run_vehicle(
     for m, fn in real.items():
         encoders[m] = (lambda sn: None) if silent or not python else counting(fn)
     framer, raw = v._state_framer, Link.sends_raw_frames
-    real_frames = framer.frames
+    real_frames = framer.frames_of
 
-    def counted_frames(mask: int, *args: Any) -> bytes:
+    def counted_frames(*args: Any) -> list[bytes]:
         nonlocal sent
-        data = real_frames(mask, *args)
+        data = real_frames(*args)
         sent += framer.count
         return data
 
@@ -163,7 +163,7 @@ def _run_vehicle(
         # the compiled state messages off (silent: as well): every link as a signed one
         Link.sends_raw_frames = property(lambda link: False)  # type: ignore[method-assign]
     else:
-        framer.frames = counted_frames  # type: ignore[method-assign]
+        framer.frames_of = counted_frames  # type: ignore[method-assign]
     try:
         k0 = v.sim.k
         t0 = time.perf_counter()
@@ -175,7 +175,7 @@ def _run_vehicle(
     finally:
         encoders.update(real)
         Link.sends_raw_frames = raw  # type: ignore[method-assign]
-        framer.frames = real_frames  # type: ignore[method-assign]
+        framer.frames_of = real_frames  # type: ignore[method-assign]
     return took / (v.sim.k - k0) * 1e6, sent
 
 

@@ -160,30 +160,68 @@ def _opt(v: float | None) -> float:
     return math.nan if v is None else v
 
 
-def status_inputs(sn: Snapshot) -> np.ndarray:
-    """The status vector (``status_values.U_*``) of a snapshot: what the status messages read."""
-    t, a, m, b, f, p = sn.targets, sn.auto, sn.mission, sn.battery, sn.fence, sn.pilot
+def _slots(*ids: int) -> int:
+    mask = 0
+    for m in ids:
+        mask |= BITS[m]
+    return mask
+
+
+_ID = mavlink
+#: The status messages that read each part of the status vector (``status_inputs``).
+TARGET_SLOTS = _slots(_ID.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT,
+                      _ID.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED,
+                      _ID.MAVLINK_MSG_ID_POSITION_TARGET_GLOBAL_INT,
+                      _ID.MAVLINK_MSG_ID_ATTITUDE_TARGET)  # fmt: skip
+BATTERY_SLOTS = _slots(_ID.MAVLINK_MSG_ID_SYS_STATUS, _ID.MAVLINK_MSG_ID_BATTERY_STATUS)
+SENSOR_SLOTS = _slots(_ID.MAVLINK_MSG_ID_SYS_STATUS)
+MISSION_SLOTS = _slots(_ID.MAVLINK_MSG_ID_MISSION_CURRENT)
+NAMED_SLOTS = _slots(_ID.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT)
+RC_SLOTS = _slots(_ID.MAVLINK_MSG_ID_RC_CHANNELS)
+#: The status vector before a snapshot fills it: nothing there (no AUTO target, no battery).
+_EMPTY = [0.0] * su.N_STATUS
+_EMPTY[su.U_AUTO_LAT] = _EMPTY[su.U_AUTO_LON] = _EMPTY[su.U_B_LEFT_S] = math.nan
+
+
+def status_inputs(sn: Snapshot, mask: int = STATUS_MASK) -> np.ndarray:
+    """The status vector (``status_values.U_*``) of a snapshot: what the status messages read.
+
+    Only the parts the messages of ``mask`` read are filled (and read from the snapshot):
+    the mode, arming and failsafe always; the rest 0 where no message of ``mask`` reads it.
+    """
     nan = math.nan
-    u: list[float] = [sn.mode, sn.armed, sn.failsafe, _opt(t.depth), _opt(t.pitch),
-                      _opt(t.pitch_setpoint), _opt(t.heading), _opt(t.yaw_rate), _opt(t.speed),
-                      t.rpm]  # fmt: skip
-    if a is None:
-        u += (0.0, nan, nan, 0.0, 0.0, 0.0)
-    else:
-        lat: float = nan if a.lat_e7 is None or a.lon_e7 is None else a.lat_e7
-        lon: float = nan if a.lat_e7 is None or a.lon_e7 is None else a.lon_e7
-        u += (1.0, lat, lon, a.target_bearing, a.wp_dist, a.cross_track)
-    u += (m.seq, m.total, m.is_active, m.is_complete)
-    if b is None:
-        u += (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, nan, 0.0, 0.0)
-    else:
-        u += (1.0, b.voltage_v, b.current_a, b.used_mah, b.used_wh, b.remaining,
-              _opt(b.time_remaining_s), b.level, b.is_empty)  # fmt: skip
-    u += (0, 0) if f is None else (f.on, f.breached)
-    nav = sn.nav
-    u += (0, 0) if nav is None else (dvl_present(nav), unhealthy_sensors(nav))
-    u += (0.0, 0.0, 0.0, 0.0) if p is None else (1.0, p.gain, p.input_hold, p.roll_pitch)
-    u += (sn.rtf, len(sn.rc), *rc_padded(sn.rc))
+    u = _EMPTY.copy()
+    u[su.U_MODE : su.U_FAILSAFE + 1] = (sn.mode, sn.armed, sn.failsafe)
+    if mask & TARGET_SLOTS:
+        t, a = sn.targets, sn.auto
+        u[su.U_T_DEPTH : su.U_T_RPM + 1] = (_opt(t.depth), _opt(t.pitch), _opt(t.pitch_setpoint),
+                                           _opt(t.heading), _opt(t.yaw_rate), _opt(t.speed),
+                                           t.rpm)  # fmt: skip
+        if a is not None:
+            lat: float = nan if a.lat_e7 is None or a.lon_e7 is None else a.lat_e7
+            lon: float = nan if a.lat_e7 is None or a.lon_e7 is None else a.lon_e7
+            u[su.U_AUTO : su.U_AUTO_XTRACK + 1] = (1.0, lat, lon, a.target_bearing, a.wp_dist,
+                                                   a.cross_track)  # fmt: skip
+    if mask & MISSION_SLOTS:
+        m = sn.mission
+        u[su.U_M_SEQ : su.U_M_COMPLETE + 1] = (m.seq, m.total, m.is_active, m.is_complete)
+    if mask & BATTERY_SLOTS and (b := sn.battery) is not None:
+        u[su.U_B : su.U_B_EMPTY + 1] = (1.0, b.voltage_v, b.current_a, b.used_mah, b.used_wh,
+                                        b.remaining, _opt(b.time_remaining_s), b.level,
+                                        b.is_empty)  # fmt: skip
+    if mask & SENSOR_SLOTS:
+        f, nav = sn.fence, sn.nav
+        if f is not None:
+            u[su.U_F_ON : su.U_F_BREACHED + 1] = (f.on, f.breached)
+        if nav is not None:
+            u[su.U_NAV_DVL : su.U_NAV_BAD + 1] = (dvl_present(nav), unhealthy_sensors(nav))
+    if mask & NAMED_SLOTS:
+        p = sn.pilot
+        if p is not None:
+            u[su.U_P : su.U_P_ROLL_PITCH + 1] = (1.0, p.gain, p.input_hold, p.roll_pitch)
+        u[su.U_RTF] = sn.rtf
+    if mask & RC_SLOTS:
+        u[su.U_RC_N : su.N_STATUS] = (len(sn.rc), *rc_padded(sn.rc))
     return np.array(u, dtype=np.float64)
 
 

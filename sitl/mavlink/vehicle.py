@@ -261,7 +261,7 @@ class MavlinkVehicle:
             return []
         sn = LiveSnapshot(self)  # fields computed as the due encoders read them
         cache: dict[int, Encoded] = {}
-        bits, step_inputs, status = self._state_bits, None, False
+        bits, step_inputs, status = self._state_bits, None, 0
         pending: list[Pending] = []
         for link, ids in work:
             out: list[tuple[int, Values]] = []
@@ -275,9 +275,9 @@ class MavlinkVehicle:
                     out.append((m, values))
                 elif values is not None:  # several of one message (NAMED_VALUE_FLOAT)
                     out.extend((m, v) for v in values)
-            if mask and (step_inputs is None or (mask & STATUS_MASK and not status)):
-                status = bool(mask & STATUS_MASK)  # the status vector once, where it is read
-                extra = (status_inputs(sn),) if status else ()
+            if mask and (step_inputs is None or mask & STATUS_MASK & ~status):
+                status |= mask & STATUS_MASK  # the status vector once, as far as it is read
+                extra = (status_inputs(sn, status),) if status else ()
                 step_inputs = state_inputs(self.sim, sn.time_boot_ms, sn.unix_usec,
                                            self._servo_outputs(), *extra)  # fmt: skip
             pending.append((link, mask, step_inputs, out))

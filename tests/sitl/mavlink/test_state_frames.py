@@ -282,9 +282,12 @@ def test_status_frames_equal_the_python_encoders_on_random_snapshots():
     for case in range(300):
         x, s, args = _case(rng)
         sn = _status_snapshot(rng, x, args)
-        step = (x, s, *args, status_inputs(sn))
-        for msgid in status_ids:
-            got = framer.frames(BITS[msgid], step, 7, 2, 1)
+        full = status_inputs(sn)
+        for msgid in status_ids:  # the whole vector, and the part the message reads
+            got = framer.frames(BITS[msgid], (x, s, *args, full), 7, 2, 1)
+            part = framer.frames(BITS[msgid], (x, s, *args, status_inputs(sn, BITS[msgid])), 7,
+                                 2, 1)  # fmt: skip
+            assert part == got, f"want {got.hex()} got {part.hex()} from the part {msgid} reads"
             values = ENCODERS[msgid](sn)
             items = [] if values is None else values if isinstance(values, list) else [values]
             want = b"".join(frame(msgid, v, (7 + i) % 256, 2, 1) for i, v in enumerate(items))
