@@ -16,8 +16,9 @@ before timing. Rows, interleaved round by round, best of N, wall microseconds pe
   polls, stream scheduling, events (the vehicle's own cost);
 * the MAVLink vehicle with every message from the Python encoders, no recording (the
   telemetry as it was before the compiled framer, ``sitl.mavlink.state_frames``);
-* the MAVLink vehicle as it runs: the state-derived messages framed compiled, the others
-  from the Python encoders, no recording (adds the telemetry);
+* the MAVLink vehicle as it runs: every default-stream message framed compiled, a block's
+  in one call per link (in an ocean a few from the Python encoders), no recording (adds the
+  telemetry);
 * the same with recording on (adds the recorder's per-step row and rerun's threads);
 * the same with each step handed to the recorder in a call of its own
   (``Recorder.record_packed``, as a decimated recording does, and as the engine did before
@@ -274,8 +275,7 @@ def main() -> int:
           f"({best['ceiling']:.1f} us/step) if every message not framed compiled cost "
           "nothing")  # fmt: skip
     print(f"the same without recording: {b / best['bound']:.0%} ({best['bound']:.1f} us/step); "
-          f"no message at all, no recording: {b / best['vehicle']:.0%}: 60 % needs the "
-          "Python-encoded messages and the recorder close to free at once")  # fmt: skip
+          f"no message at all, no recording: {b / best['vehicle']:.0%}")  # fmt: skip
     print(f"recording in a process of its own (--record-process): {b / best['process']:.0%} "
           f"({best['process']:.1f} us/step); that and every message not framed compiled free, "
           f"the best the present design reaches: {b / best['best']:.0%} "

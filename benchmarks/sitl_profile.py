@@ -31,6 +31,7 @@ PARTS = (
     ("recording", r"sitl/recording/|rerun/"),
     ("socket (sendto, poll)", r"endpoints\.py"),
     ("snapshot", r"live_snapshot\.py|snapshot \("),
+    ("compiled framing, its inputs", r"state_telemetry\.py|state_frames\.py|status_values\.py"),
     ("framing (pack)", r"framing\.py|\.pack \(|_pack \("),
     ("encoding", r"encoders\.py|targets\.py|pilot_telemetry\.py|sitl/mavlink/imu\.py|power\.py"),
     ("stream scheduling", r"streams\.py"),
