@@ -31,7 +31,7 @@ from types import ModuleType
 #: every dispatcher of a flying SITL with and without an ocean, and by the warning of any
 #: other kernel called from Python in the test suite's SITL processes: the armed step, the
 #: ocean step, the disarmed plant step, the steady steps, the IMU's derivatives (RAW_IMU), the
-#: framer of the state-derived telemetry, and what the start-up calls once.
+#: framer of the default streams' telemetry, and what the start-up calls once.
 EXPORTS = (
     "sitl.plant.kernel.derivatives_kernel",
     "sitl.core.compiled.measured_vehicle_step",

@@ -13,7 +13,10 @@ propeller speed (the engine state, rpm, signed: negative astern), rpm2 = propell
 EXTENDED_SYS_STATE (245, on request only, e.g. MAVSDK's SET_MESSAGE_INTERVAL at arming):
 vtol_state UNDEFINED; landed_state ON_GROUND while floating at the surface disarmed, IN_AIR
 ("under way") when armed or submerged. Target echoes live in ``sitl.mavlink.targets``. All
-times are simulated.
+times are simulated. On an unsigned link the default streams are framed compiled instead
+(``sitl.mavlink.state_telemetry``), from the same value functions these encoders call
+(``sitl.mavlink.state_values``, ``sitl.mavlink.status_values``); these encoders serve
+signed links, REQUEST_MESSAGE and what no compiled slot frames.
 """
 
 from __future__ import annotations

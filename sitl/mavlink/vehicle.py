@@ -108,7 +108,7 @@ class MavlinkVehicle:
     def warm_up(self) -> None:
         """Load (or compile) every kernel a step and its telemetry run, before the first HEARTBEAT.
 
-        ``Simulation.warm_up``, then the compiled framer of the state-derived telemetry once
+        ``Simulation.warm_up``, then the compiled framer of the default streams once
         (its output dropped; no sequence number is used).
         """
         self.sim.warm_up()
@@ -250,7 +250,7 @@ class MavlinkVehicle:
     def _encode_telemetry(self) -> list[Pending]:
         """What is due at this step on each link, encoded now (``_send_telemetry`` sends it).
 
-        On a link that ``sends_raw_frames``, the state-derived messages (``state_telemetry``)
+        On a link that ``sends_raw_frames``, the compiled messages (``state_telemetry``)
         are taken as the compiled framer's inputs (a copy of the state) and a mask; the others
         as wire values from the Python encoders (every message of a signed link too), each
         message encoded once for all links.
