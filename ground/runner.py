@@ -190,10 +190,8 @@ class Runner:
     def run(self) -> Report:
         """Run every step; return the report (never raises GroundError)."""
         # Scenario time 0 is the vehicle's now: a vehicle just connected to (its HEARTBEAT
-        # came first) may not have said its time yet; read on to the first sample that does.
-        # (In lock-step the time is known: this reads nothing.)
-        self.vehicle.wait_until(lambda _: True, timeout_s=0.0, want="the vehicle's time")
-        self.t0 = self.vehicle.time_boot_s
+        # came first) may not have said its time yet (``Vehicle.now_s`` reads on to it).
+        self.t0 = self.vehicle.now_s()
         self._heard = self.vehicle.text_count  # what it said before the scenario is not its
         self._say(f"scenario {self.scenario.name!r}: {len(self.scenario.steps)} steps")
         for index, step in enumerate(self.scenario.steps):

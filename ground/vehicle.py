@@ -93,8 +93,21 @@ class Vehicle(Connection):
 
     @property
     def time_boot_s(self) -> float:
-        """The vehicle's simulated time since boot (s), as the latest telemetry says."""
+        """The vehicle's simulated time since boot (s), as the latest telemetry says.
+
+        0.0 until the vehicle has said its time: right after connecting to a running vehicle
+        its HEARTBEAT may be all that came. :meth:`now_s` reads on to its first timed message.
+        """
         return self.telemetry.time_boot_s
+
+    def now_s(self) -> float:
+        """The vehicle's time now (s since boot), read on to its first timed message if needed.
+
+        What :meth:`sleep` and a scenario count from. In lock-step the time is known: this
+        reads nothing.
+        """
+        self.wait_until(lambda _: True, timeout_s=0.0, want="the vehicle's time")
+        return self.time_boot_s
 
     def texts(self, start: int = 0) -> list[VehicleText]:
         """What the vehicle said (STATUSTEXT) since connecting, from text number ``start`` on.
@@ -189,8 +202,8 @@ class Vehicle(Connection):
         return LiveSamples(self._link)
 
     def sleep(self, duration_s: float) -> Telemetry:
-        """Let ``duration_s`` simulated seconds pass."""
-        return self.sleep_until(self.time_boot_s + duration_s)
+        """Let ``duration_s`` simulated seconds pass, from the vehicle's time now (``now_s``)."""
+        return self.sleep_until(self.now_s() + duration_s)
 
     def sleep_until(self, t_s: float) -> Telemetry:
         """Let simulated time pass until the vehicle's time is ``t_s`` (s since boot).

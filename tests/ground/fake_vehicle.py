@@ -63,6 +63,9 @@ class FakeVehicle:
         self._upload_type = 0
         self.received: list[Any] = []
         self._upload: list[Any] | None = None
+        #: Timed messages (SYSTEM_TIME, ATTITUDE, ...) held back until this wall time (monotonic
+        #: s): a vehicle whose HEARTBEAT comes first.
+        self.timed_after_wall = 0.0
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True)
 
@@ -90,10 +93,11 @@ class FakeVehicle:
             if self.t >= next_hb or time.monotonic() - wall_hb > 1.0:
                 next_hb, wall_hb = self.t + 1.0, time.monotonic()
                 self._heartbeat()
-            if self.t >= next_fast:
+            timed = time.monotonic() >= self.timed_after_wall
+            if self.t >= next_fast and timed:
                 next_fast = self.t + 0.1
                 self._fast()
-            if self.t >= next_slow:
+            if self.t >= next_slow and timed:
                 next_slow = self.t + 0.5
                 self._slow()
             time.sleep(STEP_WALL_S)

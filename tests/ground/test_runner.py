@@ -167,6 +167,10 @@ class _Clockwork:
         if self.says_time_s is not None:
             self.time_boot_s, self.says_time_s = self.says_time_s, None
 
+    def now_s(self) -> float:  # as ``Vehicle.now_s``: read on to the first timed sample
+        self.wait_until()
+        return self.time_boot_s
+
     def samples(self) -> contextlib.AbstractContextManager[None]:
         return contextlib.nullcontext()
 

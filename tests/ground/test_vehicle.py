@@ -30,6 +30,23 @@ def test_connect_reads_identity_and_sim_time(fake):
     assert tel.time_boot_s >= t0 + 2.0, f"want t >= {t0 + 2:.2f} got {tel.time_boot_s:.2f}"
 
 
+def test_sleep_counts_from_the_vehicles_time_when_it_has_not_said_it_yet():
+    """Connected to a vehicle 500 s into its run whose HEARTBEAT came first: sleep(5) ends at
+    >= 505 s, not at its first timed message (at about 501.5 s: time_boot_s read 0.0)."""
+    vehicle = Vehicle.listen("udpin:127.0.0.1:0", ack_timeout_s=1.5)
+    assert vehicle.local_port
+    fv = FakeVehicle(vehicle.local_port, sim_rate=1.0)
+    fv.t = 500.0
+    fv.timed_after_wall = time.monotonic() + 1.5  # wall: the HEARTBEAT alone for a while
+    with fv:
+        try:
+            vehicle.wait(timeout_s=5)
+            tel = vehicle.sleep(5.0)
+        finally:
+            vehicle.close()
+    assert tel.time_boot_s >= 505.0, f"want t >= 505.00 (500 + 5) got {tel.time_boot_s:.2f}"
+
+
 def test_gcs_heartbeat_is_sent(fake):
     _vehicle, fv = fake
     deadline = time.monotonic() + GCS_BEAT_WAIT_S
