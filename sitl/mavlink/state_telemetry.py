@@ -5,9 +5,10 @@
 maps their ids to bits; ``framed_bits`` says which of them a vehicle frames compiled (in an
 ocean the depth sensor, the GPS receiver, the EKF report and the navigation's named values
 are the ocean's, read in Python). ``PLAN`` is built once from pymavlink's message classes,
-the one definition of the wire formats. ``StateFramer`` holds the output buffer and turns one
-step's inputs (``inputs``, with ``status_inputs`` where a status message is due) and a link's
-mask, sequence number and ids into the frames, joined.
+the one definition of the wire formats. ``StateFramer`` holds the buffers and turns steps'
+inputs (``inputs``, with ``status_inputs`` where a status message is due), each with a link's
+mask, and the link's sequence number and ids into each step's frames, one compiled call for a
+block of steps.
 """
 
 from __future__ import annotations
@@ -136,7 +137,7 @@ def inputs(
     sim: Any, time_boot_ms: int, unix_usec: int, servo: np.ndarray,
     status: np.ndarray = NO_STATUS,
 ) -> tuple[Any, ...]:  # fmt: skip
-    """``state_frames``'s inputs of a simulation now, between ``mask`` and ``seq``.
+    """One step's inputs for the compiled framer, now (``StateFramer`` packs them in rows).
 
     The state the vehicle knows and, in an ocean, the true state (copies: a block of steps
     may frame them later, ``MavlinkVehicle.step``); the clocks; the actuator command; home's
