@@ -73,8 +73,8 @@ def sys_status(sn: Snapshot) -> Values:
     if sn.nav is not None:  # in an ocean the sensors' health (sitl.mavlink.nav_telemetry)
         nav_dvl, nav_bad = nav_tm.dvl_present(sn.nav), nav_tm.unhealthy_sensors(sn.nav)
     b, f = sn.battery, sn.fence
-    low = b is not None and (b.level != 0 or b.is_empty)
-    return sys_status_values(sys_status_battery(b), b is not None, low,
+    level, empty = (0, False) if b is None else (b.level, b.is_empty)
+    return sys_status_values(sys_status_battery(b), b is not None, level, empty,
                              0 if f is None else f.on, 0 if f is None else f.breached, nav_dvl,
                              nav_bad)  # fmt: skip
 

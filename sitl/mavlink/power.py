@@ -11,20 +11,13 @@ BATT_MONITOR = 0.
 
 from __future__ import annotations
 
-import math
-
 from sitl.mavlink.framing import Values
 from sitl.mavlink.snapshot import BatteryView
 from sitl.mavlink.status_values import (
     battery_status_values,
+    nan_if_none,
     sys_status_battery_values,
 )
-from sitl.mavlink.status_values import remaining_pct as _remaining_pct
-
-
-def remaining_pct(b: BatteryView) -> int:
-    """Remaining charge (%, 0..100)."""
-    return _remaining_pct(b.remaining)
 
 
 def sys_status_battery(b: BatteryView | None) -> tuple[int, int, int]:
@@ -38,6 +31,6 @@ def battery_status(b: BatteryView | None) -> Values | None:
     """BATTERY_STATUS of the pack, or None without a battery model."""
     if b is None:
         return None
-    left = math.nan if b.time_remaining_s is None else b.time_remaining_s
     return battery_status_values(b.voltage_v, b.current_a, b.used_mah, b.used_wh, b.remaining,
-                                 left, b.level, b.is_empty)  # fmt: skip
+                                 nan_if_none(b.time_remaining_s), b.level,
+                                 b.is_empty)  # fmt: skip

@@ -162,8 +162,8 @@ def _status_values(slot: int, row: Any, x: Any, u: Any, time_boot_ms: int, lat: 
     elif slot == S_SYS_STATUS:
         has = u[su.U_B] != 0.0
         battery = su.sys_status_battery_values(has, u[su.U_B_V], u[su.U_B_A], u[su.U_B_CHARGE])
-        low = has and (u[su.U_B_LEVEL] != 0.0 or u[su.U_B_EMPTY] != 0.0)
-        _put_ints(row, su.sys_status_values(battery, has, low, int(u[su.U_F_ON]),
+        _put_ints(row, su.sys_status_values(battery, has, int(u[su.U_B_LEVEL]),
+                                            u[su.U_B_EMPTY] != 0.0, int(u[su.U_F_ON]),
                                             int(u[su.U_F_BREACHED]), int(u[su.U_NAV_DVL]),
                                             int(u[su.U_NAV_BAD])))  # fmt: skip
     elif slot == S_MISSION_CURRENT:

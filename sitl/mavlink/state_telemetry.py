@@ -157,10 +157,6 @@ def inputs(
             sim.model.coeffs, status)  # fmt: skip
 
 
-def _opt(v: float | None) -> float:
-    return math.nan if v is None else v
-
-
 def _slots(*ids: int) -> int:
     mask = 0
     for m in ids:
@@ -190,13 +186,13 @@ def status_inputs(sn: Snapshot, mask: int = STATUS_MASK) -> np.ndarray:
     Only the parts the messages of ``mask`` read are filled (and read from the snapshot):
     the mode, arming and failsafe always; the rest 0 where no message of ``mask`` reads it.
     """
-    nan = math.nan
+    nan, opt = math.nan, su.nan_if_none
     u = _EMPTY.copy()
     u[su.U_MODE : su.U_FAILSAFE + 1] = (sn.mode, sn.armed, sn.failsafe)
     if mask & TARGET_SLOTS:
         t, a = sn.targets, sn.auto
-        u[su.U_T_DEPTH : su.U_T_RPM + 1] = (_opt(t.depth), _opt(t.pitch), _opt(t.pitch_setpoint),
-                                           _opt(t.heading), _opt(t.yaw_rate), _opt(t.speed),
+        u[su.U_T_DEPTH : su.U_T_RPM + 1] = (opt(t.depth), opt(t.pitch), opt(t.pitch_setpoint),
+                                           opt(t.heading), opt(t.yaw_rate), opt(t.speed),
                                            t.rpm)  # fmt: skip
         if a is not None:
             lat: float = nan if a.lat_e7 is None or a.lon_e7 is None else a.lat_e7
@@ -208,7 +204,7 @@ def status_inputs(sn: Snapshot, mask: int = STATUS_MASK) -> np.ndarray:
         u[su.U_M_SEQ : su.U_M_COMPLETE + 1] = (m.seq, m.total, m.is_active, m.is_complete)
     if mask & BATTERY_SLOTS and (b := sn.battery) is not None:
         u[su.U_B : su.U_B_EMPTY + 1] = (1.0, b.voltage_v, b.current_a, b.used_mah, b.used_wh,
-                                        b.remaining, _opt(b.time_remaining_s), b.level,
+                                        b.remaining, opt(b.time_remaining_s), b.level,
                                         b.is_empty)  # fmt: skip
     if mask & SENSOR_SLOTS:
         f, nav = sn.fence, sn.nav

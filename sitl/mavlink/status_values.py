@@ -100,6 +100,11 @@ U_RC = 39
 N_STATUS = U_RC + RC_CHANNELS
 
 
+def nan_if_none(v: float | None) -> float:
+    """An optional value as the value functions take it: NaN when absent."""
+    return math.nan if v is None else v
+
+
 @jitable
 def _is_set(v: float) -> bool:
     """A value that is there (not NaN: absent)."""
@@ -148,21 +153,21 @@ def sys_status_battery_values(
 
 @jitable
 def sys_status_values(
-    battery: tuple[int, int, int], battery_present: bool, battery_low: bool, fence_on: int,
-    fence_breached: int, nav_dvl: int, nav_bad: int,
+    battery: tuple[int, int, int], battery_present: bool, battery_level: int,
+    battery_empty: bool, fence_on: int, fence_breached: int, nav_dvl: int, nav_bad: int,
 ) -> tuple[int, ...]:  # fmt: skip
     """SYS_STATUS: the sensors (the navigation's DVL and health), the battery, the fence.
 
-    ``battery`` is ``sys_status_battery_values``; its bit is unhealthy when low or empty
-    (``battery_low``); the geofence's is enabled while a fence is on, unhealthy while one is
-    breached.
+    ``battery`` is ``sys_status_battery_values``; its bit is unhealthy at a failsafe level
+    (low, critical) or empty; the geofence's is enabled while a fence is on, unhealthy while
+    one is breached.
     """
     present = health = SENSOR_BITS | nav_dvl
     health &= ~nav_bad
     if not battery_present:
         present &= ~SENSOR_BATTERY
         health &= ~SENSOR_BATTERY
-    elif battery_low:
+    elif battery_level != 0 or battery_empty:
         health &= ~SENSOR_BATTERY
     enabled = present if fence_on else present & ~SENSOR_GEOFENCE
     if fence_breached:

@@ -21,11 +21,7 @@ from sitl.mavlink.status_values import (
     position_target_global_int_values,
     position_target_local_ned_values,
 )
-
-
-def _nan(v: float | None) -> float:
-    """An optional value as the value functions take it (``status_values``: NaN = absent)."""
-    return math.nan if v is None else v
+from sitl.mavlink.status_values import nan_if_none as opt
 
 
 def position_target_global_int(sn: Snapshot) -> Values | None:
@@ -37,8 +33,8 @@ def position_target_global_int(sn: Snapshot) -> Values | None:
     if a is not None and a.lat_e7 is not None and a.lon_e7 is not None:
         lat, lon = a.lat_e7, a.lon_e7
     return position_target_global_int_values(sn.time_boot_ms, sn.lat_e7, sn.lon_e7, lat, lon,
-                                             _nan(t.depth), _nan(t.heading),
-                                             _nan(t.yaw_rate))  # fmt: skip
+                                             opt(t.depth), opt(t.heading),
+                                             opt(t.yaw_rate))  # fmt: skip
 
 
 def position_target_local_ned(sn: Snapshot) -> Values | None:
@@ -46,8 +42,8 @@ def position_target_local_ned(sn: Snapshot) -> Values | None:
     if sn.mode == MODE_MANUAL:
         return None
     t, s = sn.targets, sn.state
-    return position_target_local_ned_values(sn.time_boot_ms, s[I_X], s[I_Y], _nan(t.depth),
-                                            _nan(t.heading), _nan(t.yaw_rate))  # fmt: skip
+    return position_target_local_ned_values(sn.time_boot_ms, s[I_X], s[I_Y], opt(t.depth),
+                                            opt(t.heading), opt(t.yaw_rate))  # fmt: skip
 
 
 def attitude_target(sn: Snapshot) -> Values | None:
@@ -62,8 +58,8 @@ def attitude_target(sn: Snapshot) -> Values | None:
     if sn.mode == MODE_MANUAL:
         return None
     t = sn.targets
-    return attitude_target_values(sn.time_boot_ms, _nan(t.pitch_setpoint), _nan(t.pitch),
-                                  _nan(t.heading), _nan(t.yaw_rate), t.rpm,
+    return attitude_target_values(sn.time_boot_ms, opt(t.pitch_setpoint), opt(t.pitch),
+                                  opt(t.heading), opt(t.yaw_rate), t.rpm,
                                   sn.rpm_max)  # fmt: skip
 
 
@@ -80,5 +76,5 @@ def nav_controller_output(sn: Snapshot) -> Values | None:
     auto = (True, a.target_bearing, a.wp_dist, a.cross_track) if a is not None else (
         False, 0.0, 0.0, 0.0)  # fmt: skip
     return nav_controller_output_values(float(s[I_Z]), float(s[I_U]), float(s[I_PSI]),
-                                        _nan(t.depth), _nan(t.speed), _nan(t.heading),
-                                        _nan(t.pitch), *auto)  # fmt: skip
+                                        opt(t.depth), opt(t.speed), opt(t.heading),
+                                        opt(t.pitch), *auto)  # fmt: skip
