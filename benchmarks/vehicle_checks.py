@@ -3,10 +3,16 @@
     python benchmarks/vehicle_checks.py
 
 Every 0.1 s of simulated time the core draws the battery and runs its failsafe, expires RC
-overrides and runs the pilot-input failsafe, and times the motor test. Side by side in one
-process, alternating: ``Simulation.step`` with those checks, and with them replaced by no-ops,
-in GUIDED at 1500 rpm holding 5 m (armed: the battery failsafe runs), no pilot. Best of 7
-blocks of 1000 steps each. Target: the checks add at most 5 % to the step.
+overrides and runs the pilot-input failsafe, times the motor test, the velocity setpoint's
+timeout, the fence and the leak detector. Where none of them can act (no pilot heard, no
+fence on, nothing low: the usual flight) the battery's tick runs inside the block of steady
+steps and the others are known to do nothing (``Reactions.ticks_are_quiet``). Side by side
+in one process, alternating, in GUIDED at 1500 rpm holding 5 m (armed: the battery failsafe
+judges the pack), no pilot: ``Simulation.step`` with the checks as it runs them; with no
+battery modelled and the checks' Python replaced by no-ops (the step without them); and with
+every instant's checks run in Python (``ticks_are_quiet`` False: what a flight with a pilot
+or a fence on pays). Best of 7 blocks of 1000 steps each. Target: the checks add at most 5 %
+to the step.
 """
 
 from __future__ import annotations
@@ -15,6 +21,7 @@ import math
 import time
 
 import _harness  # noqa: F401 (puts this checkout first on sys.path)
+from _timing import machine_figure
 
 from sitl.core import Simulation, simulation
 
@@ -41,16 +48,23 @@ def _block_us(sim: Simulation) -> float:
 
 def main() -> int:
     """Print the step with and without the checks, and their ratio."""
-    with_checks, without = _vehicle(), _vehicle()
-    for name in ("_battery_tick", "_pilot_tick", "_motor_test_tick"):
+    with_checks, without, python = _vehicle(), _vehicle(), _vehicle()
+    without.energy.params = None  # no pack: nothing to draw
+    for name in ("_battery_tick", "_pilot_tick", "_motor_test_tick", "_velocity_tick",
+                 "_fence_tick", "_leak_tick"):  # fmt: skip
         setattr(without, name, lambda: None)
-    best_on = best_off = math.inf
+    python.ticks_are_quiet = lambda q: False  # type: ignore[method-assign]
+    best = {"on": math.inf, "off": math.inf, "python": math.inf}
     for _ in range(ROUNDS):
-        best_on = min(best_on, _block_us(with_checks))
-        best_off = min(best_off, _block_us(without))
-    overhead = best_on / best_off - 1.0
-    print(f"core step with the 10 Hz checks {best_on:7.1f} us, without {best_off:7.1f} us")
+        best["on"] = min(best["on"], _block_us(with_checks))
+        best["off"] = min(best["off"], _block_us(without))
+        best["python"] = min(best["python"], _block_us(python))
+    overhead = best["on"] / best["off"] - 1.0
+    print(f"core step with the 10 Hz checks {best['on']:7.2f} us, without {best['off']:7.2f} us")
     print(f"overhead {overhead:+.1%} (target <= {TARGET_OVERHEAD:.0%})")
+    print(f"every instant's checks in Python: {best['python']:7.2f} us "
+          f"({best['python'] / best['off'] - 1.0:+.1%})")  # fmt: skip
+    print(f"machine: {machine_figure()}")
     return 0 if overhead <= TARGET_OVERHEAD else 1
 
 

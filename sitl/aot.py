@@ -53,11 +53,12 @@ MODULE = "remus_kernels"
 KEY_LENGTH = 24
 #: The packages whose sources are hashed into the key (what a kernel can read).
 SOURCE_PACKAGES = ("autopilot", "sitl/core", "sitl/plant", "sitl/ocean", "sitl/ocean/sensors")
-#: Single files hashed as well: what is exported and how it is built, and the telemetry
-#: framer with what it inlines.
+#: Single files hashed as well: what is exported and how it is built, the telemetry framer
+#: with what it inlines, and the battery's tick the steady steps inline.
 SOURCE_FILES = ("sitl/aot.py", "sitl/aot_build.py", "sitl/geo.py", "sitl/mavlink/state_frames.py",
                 "sitl/mavlink/state_values.py", "sitl/mavlink/status_values.py",
-                "sitl/vehicle/modes.py", "sitl/vehicle/pwm.py")  # fmt: skip
+                "sitl/vehicle/battery.py", "sitl/vehicle/energy.py", "sitl/vehicle/modes.py",
+                "sitl/vehicle/pwm.py")  # fmt: skip
 
 #: Builds ``prune`` keeps in the cache root (the newest; one is this checkout's).
 KEEP_BUILDS = 3

@@ -26,20 +26,21 @@ others: ``FAULT_PITCH`` (|theta| at or beyond ``PITCH_LIMIT_RAD``, before or aft
 from __future__ import annotations
 
 import math
-from typing import TypeAlias
+from typing import Any, TypeAlias
 
 import numpy as np
 import numpy.typing as npt
 
 from autopilot.inversion import thrust_probe
-from autopilot.jit import kernel, prange
+from autopilot.jit import jitable, kernel, prange
 from autopilot.law import control_law, wants_thrust
 from autopilot.layout import A_DELTA_R_CMD, A_DELTA_S_CMD, A_N_CMD, N_AP, N_PROBES
-from autopilot.state import I_N, I_THETA, N_RIGID, N_STATE
+from autopilot.state import I_N, I_PSI, I_THETA, I_U, N_RIGID, N_STATE
 from sitl.ocean.kernel import ocean_step
 from sitl.ocean.layout import E_EVENTS, V_CONTACT_ONSET, W_CURRENT
-from sitl.plant.kernel import affine_kernel, rk4_work
+from sitl.plant.kernel import C_KT, affine_kernel, rk4_work
 from sitl.plant.model import PITCH_LIMIT_RAD
+from sitl.vehicle.energy import quiet_tick
 
 Vec: TypeAlias = npt.NDArray[np.float64]
 
@@ -206,8 +207,23 @@ def held_step(s, x, sp, g, st, ci, cp, vc, dt, dt_ctl, work, armed):  # type: ig
     return drift_step(s, cp, vc, dt, work)
 
 
+#: ``steady_steps``'s ``ticks``: the 10 Hz period in steps (0: the block ends before a tick,
+#: which the engine runs in Python), then what the call did: the ticks it ran, and the step
+#: of the last one (-1: none).
+T_EVERY, T_RAN, T_LAST_K = 0, 1, 2
+N_TICKS = 3
+
+
+@jitable
+def surge_through_water(s: Any, vc: Any) -> float:
+    """The surge speed through the water (m/s): u minus the current vc (NED) along the hull."""
+    th, psi = s[I_THETA], s[I_PSI]
+    along = math.cos(th) * (math.cos(psi) * vc[0] + math.sin(psi) * vc[1]) - math.sin(th) * vc[2]
+    return float(s[I_U] - along)
+
+
 @kernel
-def steady_steps(s, x, sp, g, st, ci, cp, vc, dt, every, k0, m, work, rows, n0, armed):  # type: ignore[no-untyped-def]
+def steady_steps(s, x, sp, g, st, ci, cp, vc, dt, every, k0, m, work, rows, n0, armed, ticks, q):  # type: ignore[no-untyped-def]
     """Up to ``m`` steps in place with one setpoint, from step ``k0``; steps run.
 
     The steps ``Engine`` would run one by one while nothing but the plant and the autopilot
@@ -219,9 +235,19 @@ def steady_steps(s, x, sp, g, st, ci, cp, vc, dt, every, k0, m, work, rows, n0, 
     (``measured_vehicle_step_row``). It stops before a step that faults, which leaves ``s``
     and ``st`` as they were before it: the engine runs that step itself and reports it.
 
+    With ``ticks[T_EVERY]`` > 0 the block runs through the 10 Hz instants (the steps k with
+    k % that == 0) whose checks would change nothing but the battery (the engine judged
+    the other checks quiet for the whole block): after such a step and its row, the pack
+    ``q`` draws the period's energy (``sitl.vehicle.energy.quiet_tick``, at the thrust and
+    speed through the water the engine's tick reads). A tick that would do more (the pack
+    empty, a failsafe threshold crossed) ends the block after its step, its tick not run:
+    the engine runs it. ``ticks[T_RAN]`` and ``ticks[T_LAST_K]`` say which ticks ran here.
+
     Returns:
-        The steps run (``m``, or fewer before a fault).
+        The steps run (``m``, or fewer before a fault or after a tick left to the engine).
     """
+    every_tick = ticks[T_EVERY]
+    ticks[T_RAN], ticks[T_LAST_K] = 0, -1
     for j in range(m):
         k = k0 + j
         dt_ctl = dt * every if k % every == 0 else 0.0
@@ -230,6 +256,12 @@ def steady_steps(s, x, sp, g, st, ci, cp, vc, dt, every, k0, m, work, rows, n0, 
             return j
         if n0 >= 0:
             put_row(rows, n0 + j, s, st)
+        if every_tick > 0 and (k + 1) % every_tick == 0:
+            n = s[I_N]
+            if not quiet_tick(q, cp[C_KT] * n * abs(n), surge_through_water(s, vc)):
+                return j + 1
+            ticks[T_RAN] += 1
+            ticks[T_LAST_K] = k + 1
     return m
 
 

@@ -38,6 +38,10 @@ from autopilot.layout import N_SETPOINT, pack_setpoint, pack_state
 from autopilot.state import I_THETA, I_X, I_Y, I_Z, N_STATE
 from sitl.core.compiled import (
     FAULT_NONE,
+    N_TICKS,
+    T_EVERY,
+    T_LAST_K,
+    T_RAN,
     measured_vehicle_step,
     measured_vehicle_step_row,
     new_work,
@@ -59,7 +63,7 @@ from sitl.recording.rows import ROW_WIDTH, StepRows
 from sitl.vehicle.auto import AutoRunner, MissionState
 from sitl.vehicle.battery import BatteryParams
 from sitl.vehicle.channels import ModeLogic
-from sitl.vehicle.energy import Energy
+from sitl.vehicle.energy import Energy, tick_array
 from sitl.vehicle.events import Event, HomeMoved, Severity
 from sitl.vehicle.failsafe import LeakWatch
 from sitl.vehicle.fence import FenceWatch
@@ -131,6 +135,8 @@ class Engine(Reactions):
         self._x_scratch = np.empty(N_STATE)  # what the vehicle measures at a steady step
         self._vc_scratch = np.empty(3)  # the current at a steady step in an ocean
         self._steady_out = np.zeros(2, dtype=np.int64)  # ``steady_ocean_steps``'s ``out``
+        self._ticks = np.zeros(N_TICKS, dtype=np.int64)  # ``steady_steps``'s 10 Hz instants
+        self._tick_q = tick_array()  # their battery (``Energy.pack_tick``)
         self._no_rows = np.zeros((1, ROW_WIDTH))  # steady steps without a recorder
         #: The recorder's block the steps write their rows into (``sitl.recording.rows``),
         #: None: it takes ``record_packed``; ``_rows_of``: the recorder it came from.
@@ -236,14 +242,17 @@ class Engine(Reactions):
         Steady: no motor test, not SURFTRAK, the mode logic's setpoint steady
         (``ModeLogic.is_steady``), and neither the goto nor AUTO's executor nor the
         recording's current arrows due before the last of the steps, which ends at the next
-        10 Hz instant at the latest (the checks run after it, as after a single step); the
-        recording, if any, takes every step into the engine's block (``step_rows``). Then
+        10 Hz instant at the latest (the checks run after it, as after a single step), or, in
+        still water with checks that can change nothing but the battery
+        (``ticks_are_quiet``), at the first instant whose battery tick would do more: the
+        others run inside the call (``steady_steps``' ``ticks``); the recording, if any,
+        takes every step into the engine's block (``step_rows``). Then
         each step is the autopilot and the plant alone (disarmed: the plant alone with no
         command), and in an ocean its step
         (``steady_ocean_steps``, which hands back a step that needs fresh noise or touched the
         seafloor for this method to finish). The call gives the same states, controller
-        states, ocean, events and recorded rows, bit for bit, as ``_step`` one by one (the
-        rows of one call share its wall clock). 0 when the next step is not steady, or only
+        states, ocean, battery, events and recorded rows, bit for bit, as ``_step`` one by
+        one (the rows of one call share its wall clock). 0 when the next step is not steady, or only
         one would be.
         """
         logic = self.logic
@@ -251,9 +260,13 @@ class Engine(Reactions):
                 or not logic.is_steady):  # fmt: skip
             return 0
         k, run = self.k, self.ocean_run
-        slow, arrows = self._slow_divisor, self._current_divisor
-        end = min(k + n, next_tick(k + 1, slow), self.guided.quiet_until(k),
-                  self.circle.quiet_until(k), self.auto.quiet_until(k))  # fmt: skip
+        slow, arrows, ticks = self._slow_divisor, self._current_divisor, self._ticks
+        end = min(k + n, self.guided.quiet_until(k), self.circle.quiet_until(k),
+                  self.auto.quiet_until(k))  # fmt: skip
+        quiet = run is None and self.ticks_are_quiet(self._tick_q)
+        ticks[T_EVERY] = slow if quiet else 0
+        if not quiet:
+            end = min(end, next_tick(k + 1, slow))
         if arrows:
             end = min(end, next_tick(k, arrows))
         recorder, rows, block, n0 = self.recorder, self._rows, self._no_rows, -1
@@ -275,12 +288,16 @@ class Engine(Reactions):
         div, armed = self.config.autopilot_divisor, logic.armed
         if run is None:
             ran: int = steady_steps(s, self._x_scratch, *args, self._still, self.dt, div, k, m,
-                                    self._work, block, n0, int(armed))  # fmt: skip
+                                    self._work, block, n0, int(armed), ticks,
+                                    self._tick_q)  # fmt: skip
         else:
             sea = (run.ocean.ps, run.world, run.noise.z, run.estimate, self._x_scratch,
                    self._vc_scratch, run.k)  # fmt: skip
             ran = steady_ocean_steps(s, *args, self.dt, div, k, m, self._work, block, n0, sea,
                                      out, int(armed))  # fmt: skip
+        last_tick = int(ticks[T_LAST_K]) if quiet else -1
+        if quiet and ticks[T_RAN]:
+            self.energy.take_tick(self._tick_q)
         if not ran:
             return 0
         # the last step's ocean asks for noise or met the seafloor: finished below
@@ -309,7 +326,7 @@ class Engine(Reactions):
                 self._bottom_contact()
             self.k += 1
             self._record()
-        if self.k % slow == 0:
+        if self.k % slow == 0 and last_tick != self.k:  # not run in the block
             self._slow_checks()
         return ran
 
@@ -455,7 +472,8 @@ class Engine(Reactions):
                 self.model.coeffs)  # fmt: skip
         div = self.config.autopilot_divisor
         steady_steps(s, self._x_scratch, *args, self._still, self.dt, div, 0, 1, self._work,
-                     self._no_rows, -1, 1)  # fmt: skip
+                     self._no_rows, -1, 1, np.zeros(N_TICKS, dtype=np.int64),
+                     tick_array())  # fmt: skip
         run = self.ocean_run
         if run is not None:  # on copies of the ocean's state and estimate
             sea = (run.ocean.ps, run.world.copy(), run.noise.z, run.estimate.copy(),

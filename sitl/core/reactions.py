@@ -110,6 +110,34 @@ class Reactions(ReadOuts):
         self._fence_tick()
         self._leak_tick()
 
+    def ticks_are_quiet(self, q: np.ndarray) -> bool:
+        """Whether the 10 Hz checks would change nothing but the battery until a command.
+
+        True when no pilot has been heard (nothing to expire or lose), no velocity setpoint
+        waits to time out, no leak was ever reported, no motor test runs and, armed, no fence
+        is on, breached or drawn; and the battery's tick can run compiled (``q`` is filled:
+        ``Energy.pack_tick``). Then a block of steady steps runs through the instants
+        (``sitl.core.compiled.steady_steps``, with ``sitl.vehicle.energy.quiet_tick`` the
+        battery's tick) and ends at one whose battery tick would do more.
+        """
+        pilot = self.pilot
+        if (self.velocity_hold is not None or self.hull_leak or self.leak.last_report_s is not None
+                or self.motor_testing is not None or pilot.last_input_t is not None
+                or pilot.failsafe_active or self._axes != NEUTRAL
+                or not pilot.rc.is_idle()):  # fmt: skip
+            return False
+        armed = self.logic.armed
+        if armed:
+            fence = self.fence
+            if (
+                fence.breached
+                or self._fence_circle is not None
+                or fence.present(self.settings.fence)
+            ):
+                return False
+        return self.energy.pack_tick(q, fs=self.settings.battery_failsafe, armed=armed,
+                                     dt=self._slow_divisor * self.dt)  # fmt: skip
+
     def _leak_tick(self) -> None:
         """A leak a detector reported (``report_leak``): ArduSub's leak failsafe."""
         leak = self.leak

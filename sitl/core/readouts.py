@@ -24,9 +24,9 @@ from autopilot.layout import (
     pack_state,
     unpack_state,
 )
-from autopilot.state import I_PHI, I_PSI, I_THETA, I_U, I_X, I_Y, I_Z
+from autopilot.state import I_PHI, I_PSI, I_THETA, I_X, I_Y, I_Z
 from autopilot.types import PitchMode, SpeedMode, YawMode
-from sitl.core.compiled import Work
+from sitl.core.compiled import Work, surge_through_water
 from sitl.core.imu import ImuSample, imu_sample, sensed_imu
 from sitl.core.types import Recorder, SimConfig, Targets
 from sitl.geo import Home, ned_of
@@ -246,8 +246,4 @@ class ReadOuts:
 
     def _surge_through_water(self) -> float:
         """The true surge speed through the water (m/s): u minus the current along the hull."""
-        s, vc = self.s, self.current_ned
-        vn, ve, vd = float(vc[0]), float(vc[1]), float(vc[2])
-        th, psi = float(s[I_THETA]), float(s[I_PSI])
-        along = math.cos(th) * (math.cos(psi) * vn + math.sin(psi) * ve) - math.sin(th) * vd
-        return float(s[I_U]) - along
+        return surge_through_water(self.s, self.current_ned)

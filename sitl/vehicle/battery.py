@@ -23,7 +23,6 @@ propeller turning against a vehicle at rest (bollard pull) costs no propulsion p
 
 from __future__ import annotations
 
-import bisect
 import itertools
 import math
 from collections.abc import Mapping, Sequence
@@ -31,6 +30,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from autopilot.jit import jitable
 from sitl.plant import VehicleFileError, read_document, section_table, section_value
 
 SECTION = "battery"
@@ -80,13 +80,25 @@ class BatteryParams:
 
     def ocv(self, soc: float) -> float:
         """Pack open-circuit voltage (V) at a state of charge (0..1, clamped)."""
-        xs, ys = self.soc, self.ocv_v
-        if soc <= 0.0:
-            return ys[0]
-        if soc >= 1.0:
-            return ys[-1]
-        i = bisect.bisect_right(xs, soc) - 1  # xs[0] = 0 <= soc < 1 = xs[-1]
-        return ys[i] + (soc - xs[i]) / (xs[i + 1] - xs[i]) * (ys[i + 1] - ys[i])
+        return ocv_at(soc, self.soc, self.ocv_v)
+
+
+@jitable
+def ocv_at(soc: float, xs: Any, ys: Any) -> float:
+    """The open-circuit curve (points xs rising from 0 to 1, values ys) at soc, clamped.
+
+    Linear between points; the same arithmetic from Python (tuples) and inside compiled
+    code (arrays: the core's 10 Hz tick, ``sitl.vehicle.energy.quiet_tick``).
+    """
+    if soc <= 0.0:
+        return float(ys[0])
+    n = len(xs)
+    if soc >= 1.0:
+        return float(ys[n - 1])
+    i = 0  # the last point at or below soc: xs[0] = 0 <= soc < 1 = xs[-1]
+    while i + 2 < n and xs[i + 1] <= soc:
+        i += 1
+    return float(ys[i] + (soc - xs[i]) / (xs[i + 1] - xs[i]) * (ys[i + 1] - ys[i]))
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -130,11 +142,13 @@ def full(params: BatteryParams, *, soc: float = 1.0) -> BatteryState:
     return BatteryState(used_ah=used, voltage_v=params.ocv(soc))
 
 
+@jitable
 def propulsion_power(thrust_n: float, speed_m_s: float, efficiency: float) -> float:
     """Electrical power the propeller draws (W): |thrust (N) x speed through water (m/s)| / eta."""
     return abs(thrust_n * speed_m_s) / efficiency
 
 
+@jitable
 def terminal_current(ocv_v: float, power_w: float, resistance_ohm: float) -> float:
     """Current (A) at which a pack of open-circuit voltage ocv_v delivers power_w at its terminals.
 
@@ -152,19 +166,34 @@ def discharge(
     state: BatteryState, *, power_w: float, params: BatteryParams, dt: float
 ) -> BatteryState:
     """The pack after delivering ``power_w`` (W) for ``dt`` (s); an empty pack delivers nothing."""
-    capacity = params.capacity_ah
-    soc = 1.0 - state.used_ah / capacity
-    ocv = params.ocv(soc)
-    current = terminal_current(ocv, power_w, params.resistance_ohm) if soc > 0.0 else 0.0
-    volts = ocv - current * params.resistance_ohm
-    alpha = min(1.0, dt / CURRENT_FILTER_S)
-    prev = state.current_filtered_a if state.current_filtered_a > 0.0 else current  # seeded
-    filt = prev + alpha * (current - prev)
-    return BatteryState(
-        used_ah=min(capacity, state.used_ah + current * dt / 3600.0),
-        used_wh=state.used_wh + volts * current * dt / 3600.0,
-        voltage_v=volts, current_a=current, power_w=volts * current, current_filtered_a=filt,
+    used_ah, used_wh, volts, current, power, filt = discharge_values(
+        state.used_ah, state.used_wh, state.current_filtered_a, power_w, dt, params.capacity_ah,
+        params.resistance_ohm, params.soc, params.ocv_v,
     )  # fmt: skip
+    return BatteryState(used_ah=used_ah, used_wh=used_wh, voltage_v=volts, current_a=current,
+                        power_w=power, current_filtered_a=filt)  # fmt: skip
+
+
+@jitable
+def discharge_values(
+    used_ah: float, used_wh: float, filtered_a: float, power_w: float, dt: float,
+    capacity_ah: float, resistance_ohm: float, soc_pts: Any, ocv_pts: Any,
+) -> tuple[float, float, float, float, float, float]:  # fmt: skip
+    """``discharge`` in numbers: (used A*h, used W*h, volts, current A, power W, filtered A).
+
+    From the pack's used charge and energy and its filtered current, the power asked (W)
+    over dt (s), and the pack's capacity, resistance and open-circuit curve (``ocv_at``).
+    """
+    soc = 1.0 - used_ah / capacity_ah
+    ocv = ocv_at(soc, soc_pts, ocv_pts)
+    current = terminal_current(ocv, power_w, resistance_ohm) if soc > 0.0 else 0.0
+    volts = ocv - current * resistance_ohm
+    alpha = min(1.0, dt / CURRENT_FILTER_S)
+    prev = filtered_a if filtered_a > 0.0 else current  # seeded
+    filt = prev + alpha * (current - prev)
+    used_ah_now = min(capacity_ah, used_ah + current * dt / 3600.0)
+    used_wh_now = used_wh + volts * current * dt / 3600.0
+    return used_ah_now, used_wh_now, volts, current, volts * current, filt
 
 
 def endurance_h(params: BatteryParams, power_w: float) -> float:

@@ -19,8 +19,20 @@ less than BATT_ARM_MAH left refuses arming. A vehicle file without ``[battery]``
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Any
 
-from sitl.vehicle.battery import BatteryParams, BatteryState, discharge, full, propulsion_power
+import numpy as np
+
+from autopilot.jit import jitable
+from sitl.vehicle.battery import (
+    BatteryParams,
+    BatteryState,
+    discharge,
+    discharge_values,
+    full,
+    ocv_at,
+    propulsion_power,
+)
 from sitl.vehicle.events import Event, Notice, Severity
 from sitl.vehicle.failsafe import (
     BattAction,
@@ -33,6 +45,57 @@ from sitl.vehicle.failsafe import (
 #: The battery monitor's period (s of simulated time).
 BATTERY_PERIOD_S = 0.1
 
+#: A tick in compiled code (``quiet_tick``; ``Energy.pack_tick`` fills it, ``take_tick``
+#: reads it back): one float64 array. Whether there is a pack, whether the failsafe judges
+#: it (armed), BATT_FS_VOLTSRC; the pack's figures and the period; the thresholds; the pack's
+#: state; the open-circuit curve (``Q_POINTS`` state-of-charge points, then their voltages).
+Q_BATTERY, Q_CHECK, Q_REST = 0, 1, 2
+Q_HOTEL, Q_EFFICIENCY, Q_CAPACITY, Q_RESISTANCE, Q_DT = 3, 4, 5, 6, 7
+Q_LOW_V, Q_CRT_V, Q_LOW_MAH, Q_CRT_MAH = 8, 9, 10, 11
+Q_USED_AH, Q_USED_WH, Q_VOLTS, Q_CURRENT, Q_POWER, Q_FILTERED = 12, 13, 14, 15, 16, 17
+Q_POINTS, Q_CURVE = 18, 19
+#: Most points of an open-circuit curve a tick array holds.
+MAX_POINTS = 64
+N_TICK = Q_CURVE + 2 * MAX_POINTS
+
+
+def tick_array() -> np.ndarray:
+    """An empty tick array (no pack)."""
+    return np.zeros(N_TICK)
+
+
+@jitable
+def quiet_tick(q: Any, thrust_n: float, speed_m_s: float) -> bool:
+    """``Energy.tick`` in compiled code where it would change nothing but the pack; True if so.
+
+    The pack of ``q`` (``Q_*``) draws the period's power (as ``Energy.tick``: the same
+    arithmetic, ``discharge_values``); the new state is kept only when nothing else follows:
+    the pack not empty and, armed, no failsafe threshold crossed (``battery_check``'s
+    common case). False leaves ``q`` as it was: the caller runs ``Energy.tick`` itself.
+    """
+    if q[Q_BATTERY] == 0.0:
+        return True  # no pack: nothing is integrated
+    power = q[Q_HOTEL] + propulsion_power(thrust_n, speed_m_s, q[Q_EFFICIENCY])
+    n = int(q[Q_POINTS])
+    xs, ys = q[Q_CURVE : Q_CURVE + n], q[Q_CURVE + n : Q_CURVE + 2 * n]
+    capacity = q[Q_CAPACITY]
+    used_ah, used_wh, volts, current, power_w, filtered = discharge_values(
+        q[Q_USED_AH], q[Q_USED_WH], q[Q_FILTERED], power, q[Q_DT], capacity, q[Q_RESISTANCE],
+        xs, ys,
+    )  # fmt: skip
+    if used_ah >= capacity:
+        return False  # empty now: its notice and the disarm
+    if q[Q_CHECK] != 0.0:
+        judged = ocv_at(max(0.0, 1.0 - used_ah / capacity), xs, ys) if q[Q_REST] != 0.0 else volts
+        left_mah = (capacity - used_ah) * 1000.0
+        if ((q[Q_CRT_V] > 0.0 and judged < q[Q_CRT_V]) or (q[Q_LOW_V] > 0.0 and judged < q[Q_LOW_V])
+                or (q[Q_CRT_MAH] > 0.0 and left_mah < q[Q_CRT_MAH])
+                or (q[Q_LOW_MAH] > 0.0 and left_mah < q[Q_LOW_MAH])):  # fmt: skip
+            return False  # a threshold crossed: the failsafe's timers or its level
+    q[Q_USED_AH], q[Q_USED_WH], q[Q_VOLTS] = used_ah, used_wh, volts
+    q[Q_CURRENT], q[Q_POWER], q[Q_FILTERED] = current, power_w, filtered
+    return True
+
 
 class Energy:
     """One vehicle's pack (or none), its discharge and its failsafe memory."""
@@ -40,9 +103,33 @@ class Energy:
     def __init__(self, params: BatteryParams | None, *, emit: Callable[[Event], None]) -> None:
         self.params = params
         self._emit = emit
-        self.state = full(params) if params is not None else BatteryState()
+        self._state = full(params) if params is not None else BatteryState()
+        #: The tick array holding the state (``pack_tick``, ``take_tick``), or None.
+        self._in: np.ndarray | None = None
+        #: The tick array holding a state newer than ``_state`` (read on ``state``), or None.
+        self._newer: np.ndarray | None = None
+        #: What the static part of a tick array was last packed for: (array, pack, failsafe,
+        #: armed, period).
+        self._packed: tuple[Any, ...] = ()
         self.watch = BatteryWatch()
         self.is_empty = False
+
+    @property
+    def state(self) -> BatteryState:
+        """The pack now (its last tick's, in Python or in a block of steps)."""
+        q = self._newer
+        if q is not None:
+            self._newer = None
+            self._state = BatteryState(
+                used_ah=float(q[Q_USED_AH]), used_wh=float(q[Q_USED_WH]),
+                voltage_v=float(q[Q_VOLTS]), current_a=float(q[Q_CURRENT]),
+                power_w=float(q[Q_POWER]), current_filtered_a=float(q[Q_FILTERED]),
+            )  # fmt: skip
+        return self._state
+
+    @state.setter
+    def state(self, value: BatteryState) -> None:
+        self._state, self._in, self._newer = value, None, None
 
     @property
     def has_battery(self) -> bool:
@@ -97,6 +184,51 @@ class Energy:
             text = f"Battery 1 is {name} {self.state.voltage_v:.2f}V used {used:.0f} mAh"
             self._emit(Notice(t=t, text=text, severity=Severity.WARNING))
         return verdict.action
+
+    def pack_tick(self, q: np.ndarray, *, fs: BatteryFailsafe, armed: bool, dt: float) -> bool:
+        """Fill a tick array (``quiet_tick``) for ticks of period dt (s); False if it cannot be.
+
+        It cannot while the failsafe remembers anything (a timer running, a level reached)
+        or the pack is empty: those ticks are ``tick``'s, in Python. The array keeps what
+        it was filled with: only what changed since is written (the pack's state, after a
+        block ran its ticks, is already there: ``take_tick``).
+        """
+        p = self.params
+        if p is None:
+            q[Q_BATTERY] = 0.0
+            return True
+        w = self.watch
+        if (self.is_empty or w.level is not BattLevel.NONE or w.low_since_s is not None
+                or w.crt_since_s is not None or len(p.soc) > MAX_POINTS):  # fmt: skip
+            return False
+        packed = self._packed
+        if not (packed and packed[0] is q and packed[1] is p and packed[2] is fs
+                and packed[3] == armed and packed[4] == dt):  # fmt: skip
+            n = len(p.soc)
+            q[Q_BATTERY], q[Q_CHECK], q[Q_REST] = 1.0, float(armed), float(fs.rest_voltage)
+            q[Q_HOTEL], q[Q_EFFICIENCY], q[Q_CAPACITY] = p.hotel_w, p.efficiency, p.capacity_ah
+            q[Q_RESISTANCE], q[Q_DT] = p.resistance_ohm, dt
+            q[Q_LOW_V], q[Q_CRT_V], q[Q_LOW_MAH], q[Q_CRT_MAH] = (fs.low_volt_v, fs.crt_volt_v,
+                                                                fs.low_mah, fs.crt_mah)  # fmt: skip
+            q[Q_POINTS] = n
+            q[Q_CURVE : Q_CURVE + n] = p.soc
+            q[Q_CURVE + n : Q_CURVE + 2 * n] = p.ocv_v
+            self._packed = (q, p, fs, armed, dt)
+        if self._in is not q:
+            st = self.state
+            q[Q_USED_AH], q[Q_USED_WH], q[Q_VOLTS] = st.used_ah, st.used_wh, st.voltage_v
+            q[Q_CURRENT], q[Q_POWER] = st.current_a, st.power_w
+            q[Q_FILTERED] = st.current_filtered_a
+            self._in = q
+        return True
+
+    def take_tick(self, q: np.ndarray) -> None:
+        """The pack's state is now the one a block's ticks left in ``q`` (``pack_tick``).
+
+        Read from it when ``state`` is next read; until then ``q`` holds it.
+        """
+        if self.params is not None:
+            self._in = self._newer = q
 
     def arm_refusal(self, fs: BatteryFailsafe) -> str | None:
         """Why the pack refuses arming now (ArduPilot's pre-arm texts), or None."""

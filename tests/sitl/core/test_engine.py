@@ -111,7 +111,8 @@ def _flight(
 
     def leg(n: int) -> None:
         events = [repr(e) for e in step(sim, n)]
-        trace.append((sim.k, sim.s.tobytes(), sim._st.tobytes(), events, sim.mode, sim.armed))
+        trace.append((sim.k, sim.s.tobytes(), sim._st.tobytes(), events, sim.mode, sim.armed,
+                      sim.energy.state, sim.energy.watch))  # fmt: skip
 
     leg(37)  # disarmed
     sim.arm()
@@ -179,7 +180,10 @@ def test_steady_steps_equal_single_steps(
     got = _flight(STEPPERS[stepper], block_rows, WATERS[water])
     for i, (w, g) in enumerate(zip(want, got, strict=True)):
         assert g[0] == w[0], f"leg {i}: want k={w[0]} got k={g[0]}"
-        assert g[1:] == w[1:], f"leg {i}: the state, controller state or events differ at k={g[0]}"
+        assert g[1:6] == w[1:6], (
+            f"leg {i}: the state, controller state or events differ at k={g[0]}"
+        )
+        assert g[6:] == w[6:], f"leg {i}: want the battery {w[6:]} got {g[6:]} at k={g[0]}"
     if single_rows is not None and block_rows is not None:
         assert block_rows.kept() == single_rows.kept(), "want the same rows, times and changes"
         assert block_rows.sends == single_rows.sends, "want the same events and navigation"
@@ -238,9 +242,13 @@ def test_a_disarmed_vehicle_drifts_in_steady_steps(monkeypatch: pytest.MonkeyPat
 def test_the_10_hz_checks_read_the_state_at_their_instant(
     stepper: str, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """At t = k * dt, k a multiple of 10, after the step to t: the same with blocks of steps."""
+    """At t = k * dt, k a multiple of 10, after the step to t: the same with blocks of steps.
+
+    With a check that may act (``ticks_are_quiet`` False): the quiet ones run in the block.
+    """
     seen: list[tuple[int, bytes]] = []
     real = engine_module.Engine._slow_checks
+    monkeypatch.setattr(engine_module.Engine, "ticks_are_quiet", lambda self, q: False)
 
     def spy(self: Any) -> None:
         seen.append((self.k, self.s.tobytes()))
@@ -262,3 +270,93 @@ def test_the_10_hz_checks_read_the_state_at_their_instant(
     assert ks == list(range(10, 100, 10)), f"want the checks at k = 10, 20, .., 90 got {ks}"
     for k, s in seen:
         assert s == states[k], f"want the checks to read the state at t={k * sim.dt:.2f}"
+
+
+# ---------------------------------------------------------------- quiet 10 Hz instants
+def _flying(**kw: Any) -> Simulation:
+    sim = simulation(**kw)
+    sim.arm()
+    sim.set_mode("GUIDED")
+    sim.set_rpm(1500)
+    sim.set_depth(5.0)
+    return sim
+
+
+def test_quiet_instants_run_inside_the_block_as_the_checks_would(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """No pilot, fence or leak: a block runs through the instants, the battery drawn there."""
+    want = _flying()
+    _one_by_one(want, 3000)
+    checks: list[int] = []
+    real = engine_module.Engine._slow_checks
+
+    def spy(self: Any) -> None:
+        checks.append(self.k)
+        real(self)
+
+    calls = _count_steady(monkeypatch)
+    monkeypatch.setattr(engine_module.Engine, "_slow_checks", spy)
+    got = _flying()
+    got.step(3000)
+    assert got.energy.state == want.energy.state, (
+        f"want the battery {want.energy.state} got {got.energy.state} at t={got.t:.1f}"
+    )
+    assert got.s.tobytes() == want.s.tobytes(), f"want the same state at t={got.t:.1f}"
+    longest = max(ran for _, ran in calls)
+    assert longest > 10, f"want blocks through the 10 Hz instants got at most {longest} steps"
+    assert len(checks) < 10, (
+        f"want the quiet instants run in the blocks got {len(checks)} in Python"
+    )
+    assert want.energy.state.used_ah > 0.0, "want the battery drawn"
+
+
+@pytest.mark.parametrize("case", ["low voltage", "low capacity", "empty", "disarmed empty"])
+def test_a_battery_failsafe_is_met_at_the_same_instant_in_blocks(case: str) -> None:
+    """The instant that crosses a threshold ends the block; the failsafe acts as one by one."""
+    out = []
+    for step in (_one_by_one, STEPPERS["step(n)"]):
+        sim = _flying()
+        sim.step(200)
+        bf = sim.settings.battery_failsafe
+        volts = sim.energy.state.voltage_v
+        if case == "low voltage":  # 0.05 V under the pack now: crossed as it sags
+            fs = replace(bf, low_volt_v=volts - 0.05, crt_volt_v=0.0, low_timer_s=2.0)
+        elif case == "low capacity":
+            fs = replace(bf, low_mah=sim.energy.remaining_mah() - 15.0, crt_volt_v=0.0,
+                         low_volt_v=0.0)  # fmt: skip
+        else:
+            fs = replace(bf, low_volt_v=0.0, crt_volt_v=0.0)
+        sim.set_settings(replace(sim.settings, battery_failsafe=fs))
+        if case.endswith("empty"):
+            sim.set_battery_charge(0.0002)
+        if case == "disarmed empty":
+            sim.disarm()
+        events = step(sim, 6000)
+        out.append((sim.k, sim.s.tobytes(), [repr(e) for e in events], sim.mode, sim.armed,
+                    sim.energy.state, sim.energy.watch))  # fmt: skip
+    texts = [e for e in out[0][2] if "Battery" in e]
+    assert texts, f"want a battery notice in {case} got {out[0][2]}"
+    assert out[1] == out[0], f"want {texts} at the same instants, got {out[1][2]}"
+
+
+@pytest.mark.parametrize("why", ["pilot heard", "fence on", "velocity hold", "leak reported"])
+def test_a_check_that_may_act_ends_blocks_at_the_instants(
+    monkeypatch: pytest.MonkeyPatch, why: str
+) -> None:
+    """A pilot, a fence, a velocity setpoint's timeout or a leak: the checks run in Python."""
+    sim = _flying()
+    sim.step(100)
+    if why == "pilot heard":
+        sim.manual(ManualInput(forward=0.0, vertical=0.0, yaw=0.0))
+    elif why == "fence on":
+        assert sim.enable_fence(True).ok
+    elif why == "velocity hold":
+        sim.velocity_hold = (sim.t + 1000.0, 0.0)
+    else:
+        sim.leak.report(sim.t)
+    sim.step(10)
+    calls = _count_steady(monkeypatch)
+    sim.step(500)
+    longest = max((ran for _, ran in calls), default=0)
+    assert 0 < longest <= 10, f"want blocks to the 10 Hz instants ({why}) got {longest} steps"
