@@ -61,6 +61,8 @@ Pending = tuple[Link, int, tuple[Any, ...] | None, list[tuple[int, Values]]]
 
 #: How often the mission protocol's retry timers run (s of simulated time).
 MISSION_POLL_S = 0.1
+#: Sets of due ids ``MavlinkVehicle._split`` keeps (a client's odd rates could make many).
+MAX_SPLITS = 256
 
 
 class MavlinkVehicle:
@@ -102,6 +104,8 @@ class MavlinkVehicle:
         self._state_framer = StateFramer()
         #: The messages this vehicle frames compiled (id -> ``mask`` bit; ``framed_bits``).
         self._state_bits = framed_bits(sim, STATE_BITS)
+        #: Due ids -> how a link sends them (``_split``).
+        self._splits: dict[tuple[bool, tuple[int, ...]], tuple[int, tuple[int, ...], bool]] = {}
         self._servo_of: list[int] = []  # the SERVOn_FUNCTIONs _servo_array holds
         self._servo_array = servo_outputs(self._servo_of)
 
@@ -226,6 +230,26 @@ class MavlinkVehicle:
             self._send_telemetry(pending)
         return events
 
+    def _split(self, raw: bool, ids: list[int]) -> tuple[int, tuple[int, ...], bool]:
+        """Due ids on a link: (the compiled ``mask``, the other ids in order, HEARTBEAT there).
+
+        Raw: the link ``sends_raw_frames`` (else nothing is compiled). Kept per set of ids.
+        """
+        key = (raw, tuple(ids))
+        got = self._splits.get(key)
+        if got is None:
+            bits, mask, others = self._state_bits, 0, []
+            for m in ids:
+                if raw and m in bits:
+                    mask |= bits[m]
+                else:
+                    others.append(m)
+            if len(self._splits) >= MAX_SPLITS:
+                self._splits.clear()
+            got = self._splits[key] = (mask, tuple(others),
+                                       mavlink.MAVLINK_MSG_ID_HEARTBEAT in ids)  # fmt: skip
+        return got
+
     # ----------------------------------------------------------------- outputs
     def _send_events(self, events: list[Event] | None = None) -> None:
         """What the core reported (``events``, else its outbox), as MAVLink."""
@@ -261,15 +285,14 @@ class MavlinkVehicle:
             return []
         sn = LiveSnapshot(self)  # fields computed as the due encoders read them
         cache: dict[int, Encoded] = {}
-        bits, step_inputs, status = self._state_bits, None, 0
+        step_inputs, status = None, 0
         pending: list[Pending] = []
+        heartbeat = False
         for link, ids in work:
             out: list[tuple[int, Values]] = []
-            mask, raw = 0, link.sends_raw_frames
-            for m in ids:
-                if raw and m in bits:
-                    mask |= bits[m]
-                    continue
+            mask, others, beat = self._split(link.sends_raw_frames, ids)
+            heartbeat |= beat
+            for m in others:
                 values = cache[m] if m in cache else cache.setdefault(m, ENCODERS[m](sn))
                 if type(values) is tuple:
                     out.append((m, values))
@@ -281,7 +304,7 @@ class MavlinkVehicle:
                 step_inputs = state_inputs(self.sim, sn.time_boot_ms, sn.unix_usec,
                                            self._servo_outputs(), *extra)  # fmt: skip
             pending.append((link, mask, step_inputs, out))
-        if any(mavlink.MAVLINK_MSG_ID_HEARTBEAT in ids for _, ids in work):
+        if heartbeat:
             self.last_heartbeat_wall = self.wall_now
         return pending
 

@@ -215,3 +215,49 @@ def test_held_blocks_send_the_single_steps_messages_in_full_datagrams_of_whole_f
     assert got == want, f"want the single steps' {len(want)} messages got {len(got)}, or others"
     assert max(sizes) <= MAX_BATCH_BYTES, f"want <= {MAX_BATCH_BYTES} B got {max(sizes)} B"
     assert len(sizes) * 20 < len(got), f"want full datagrams got {len(sizes)} for {len(got)}"
+
+
+def test_blocks_send_what_single_steps_send_through_events_modes_and_rates():
+    """Blocks of steps at --speedup max send the single steps' messages, byte for byte.
+
+    Through a goto's arrival (an event on a 10 Hz step), a disarm, a motor test (single
+    steps with their own command), ATTITUDE at 50 Hz, SERVO_OUTPUT_RAW at 25 Hz and VFR_HUD
+    off, held and not.
+    """
+    from autopilot.guidance import Point
+    from sitl.core import GotoTarget
+
+    single, block = Harness(), Harness()
+    interval = lambda msgid, us: build_message(  # noqa: E731
+        {"type": "COMMAND_LONG", "command": 511, "param1": msgid, "param2": us}, target=(1, 1)
+    )
+    legs = [
+        (5, lambda h: h.feed(interval(30, 20000))),  # ATTITUDE at 50 Hz
+        (7, lambda h: h.feed(interval(74, -1))),  # VFR_HUD off
+        (8, lambda h: h.feed(interval(36, 40000))),  # SERVO_OUTPUT_RAW at 25 Hz: the command
+        (10, lambda h: (h.core.arm(), h.core.set_mode("GUIDED"), h.core.set_rpm(1500))),
+        (60, lambda h: h.core.goto(GotoTarget(position=Point(north=12.0, east=3.0), depth=1.0))),
+        (2500, lambda h: h.core.disarm()),
+        (2900, lambda h: (h.core.arm(), h.core.motor_test(1, 800.0))),
+        (3100, lambda h: h.sim.hold_telemetry(True)),
+        (3600, lambda h: None),
+    ]
+    for k_end, act in legs:
+        for h in (single, block):
+            while h.core.k < k_end:
+                if h is single:
+                    h.sim.step()
+                else:
+                    h.sim.step(min(50, k_end - h.core.k))
+            act(h)
+    for h in (single, block):
+        h.sim.flush_telemetry()
+    sent = single.take()
+    want = [m.get_msgbuf() for m in sent]
+    got = [m.get_msgbuf() for m in block.take()]
+    texts = [m.text for m in sent if m.get_type() == "STATUSTEXT"]
+    assert any("reached" in t for t in texts), f"want the goto's arrival got {texts}"
+    assert len(got) == len(want), f"want {len(want)} messages got {len(got)}"
+    first = next((i for i, (w, g) in enumerate(zip(want, got, strict=True)) if w != g), None)
+    assert first is None, f"want the single steps' messages: the {first}th differs ({texts})"
+    assert (block.core.state == single.core.state).all(), "want the same trajectory"
