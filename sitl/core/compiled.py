@@ -266,7 +266,7 @@ def steady_steps(s, x, sp, g, st, ci, cp, vc, dt, every, k0, m, work, rows, n0, 
 
 
 @kernel
-def steady_ocean_steps(s, sp, g, st, ci, cp, dt, every, k0, m, work, rows, n0, sea, out, armed):  # type: ignore[no-untyped-def]
+def steady_ocean_steps(s, sp, g, st, ci, cp, dt, every, k0, m, work, rows, n0, sea, out, armed, ticks, q):  # type: ignore[no-untyped-def]  # noqa: E501  # fmt: skip
     """``steady_steps`` in an ocean: each step the vehicle step, then ``ocean_step``.
 
     The arguments are ``steady_steps``'s but for ``sea`` = (ps, world, noise, est, x, vc,
@@ -279,13 +279,17 @@ def steady_ocean_steps(s, sp, g, st, ci, cp, dt, every, k0, m, work, rows, n0, s
     written. A step whose ocean step asks for fresh noise or reports a contact onset ends
     the call with its row unwritten and ``out`` = (its refill mask, 1): the engine finishes
     that step (``Engine._steady``). A fault ends it before the faulting step, as
-    ``steady_steps`` does, with ``out[1]`` = 0.
+    ``steady_steps`` does, with ``out[1]`` = 0. The 10 Hz instants as in ``steady_steps``
+    (``ticks``, ``q``), the speed through the water in the ocean's current after the step
+    (what the engine's tick reads); a step left to the engine has its tick left too.
 
     Returns:
         The steps run, a step left to finish included.
     """
     ps, world, noise, est, x, vc, ko0 = sea
     out[0], out[1] = 0, 0
+    every_tick = ticks[T_EVERY]
+    ticks[T_RAN], ticks[T_LAST_K] = 0, -1
     for j in range(m):
         k = k0 + j
         dt_ctl = dt * every if k % every == 0 else 0.0
@@ -299,6 +303,13 @@ def steady_ocean_steps(s, sp, g, st, ci, cp, dt, every, k0, m, work, rows, n0, s
             return j + 1
         if n0 >= 0:
             put_row(rows, n0 + j, s, st)
+        if every_tick > 0 and (k + 1) % every_tick == 0:
+            n = s[I_N]
+            current = world[W_CURRENT : W_CURRENT + 3]
+            if not quiet_tick(q, cp[C_KT] * n * abs(n), surge_through_water(s, current)):
+                return j + 1
+            ticks[T_RAN] += 1
+            ticks[T_LAST_K] = k + 1
     return m
 
 

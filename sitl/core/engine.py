@@ -263,13 +263,17 @@ class Engine(Reactions):
         slow, arrows, ticks = self._slow_divisor, self._current_divisor, self._ticks
         end = min(k + n, self.guided.quiet_until(k), self.circle.quiet_until(k),
                   self.auto.quiet_until(k))  # fmt: skip
-        quiet = run is None and self.ticks_are_quiet(self._tick_q)
+        recorder = self.recorder
+        # in an ocean a recording takes the navigation at the instants: they end the block
+        quiet = (run is None or type(recorder) is NullRecorder) and self.ticks_are_quiet(
+            self._tick_q
+        )
         ticks[T_EVERY] = slow if quiet else 0
         if not quiet:
             end = min(end, next_tick(k + 1, slow))
         if arrows:
             end = min(end, next_tick(k, arrows))
-        recorder, rows, block, n0 = self.recorder, self._rows, self._no_rows, -1
+        rows, block, n0 = self._rows, self._no_rows, -1
         if type(recorder) is not NullRecorder:
             if rows is None or recorder is not self._rows_of:
                 return 0  # steps handed over one by one, or a recorder not bound yet
@@ -294,8 +298,8 @@ class Engine(Reactions):
             sea = (run.ocean.ps, run.world, run.noise.z, run.estimate, self._x_scratch,
                    self._vc_scratch, run.k)  # fmt: skip
             ran = steady_ocean_steps(s, *args, self.dt, div, k, m, self._work, block, n0, sea,
-                                     out, int(armed))  # fmt: skip
-        last_tick = int(ticks[T_LAST_K]) if quiet else -1
+                                     out, int(armed), ticks, self._tick_q)  # fmt: skip
+        last_tick = int(ticks[T_LAST_K]) if quiet else -1  # the last instant run in the block
         if quiet and ticks[T_RAN]:
             self.energy.take_tick(self._tick_q)
         if not ran:
@@ -479,7 +483,8 @@ class Engine(Reactions):
             sea = (run.ocean.ps, run.world.copy(), run.noise.z, run.estimate.copy(),
                    self._x_scratch, self._vc_scratch, run.k)  # fmt: skip
             steady_ocean_steps(s, *args, self.dt, div, 0, 1, self._work, self._no_rows, -1, sea,
-                               np.zeros(2, dtype=np.int64), 1)  # fmt: skip
+                               np.zeros(2, dtype=np.int64), 1, np.zeros(N_TICKS, dtype=np.int64),
+                               tick_array())  # fmt: skip
 
     def set_home(self, lat_deg: float, lon_deg: float) -> Outcome:
         """Move home (DO_SET_HOME) to lat/lon (deg); the surface altitude and the origin stay."""

@@ -282,11 +282,16 @@ def _flying(**kw: Any) -> Simulation:
     return sim
 
 
+@pytest.mark.parametrize("water", list(WATERS))
 def test_quiet_instants_run_inside_the_block_as_the_checks_would(
-    monkeypatch: pytest.MonkeyPatch,
+    monkeypatch: pytest.MonkeyPatch, water: str
 ) -> None:
-    """No pilot, fence or leak: a block runs through the instants, the battery drawn there."""
-    want = _flying()
+    """No pilot, fence or leak: a block runs through the instants, the battery drawn there.
+
+    In an ocean, in its current (the speed through the water), unrecorded.
+    """
+    env = {"environment": WATERS[water], "seed": 3}
+    want = _flying(**env)
     _one_by_one(want, 3000)
     checks: list[int] = []
     real = engine_module.Engine._slow_checks
@@ -295,9 +300,9 @@ def test_quiet_instants_run_inside_the_block_as_the_checks_would(
         checks.append(self.k)
         real(self)
 
-    calls = _count_steady(monkeypatch)
+    calls = _count_steady(monkeypatch, ocean=WATERS[water] is not None)
     monkeypatch.setattr(engine_module.Engine, "_slow_checks", spy)
-    got = _flying()
+    got = _flying(**env)
     got.step(3000)
     assert got.energy.state == want.energy.state, (
         f"want the battery {want.energy.state} got {got.energy.state} at t={got.t:.1f}"
