@@ -242,18 +242,18 @@ class Engine(Reactions):
         Steady: no motor test, not SURFTRAK, the mode logic's setpoint steady
         (``ModeLogic.is_steady``), and neither the goto nor AUTO's executor nor the
         recording's current arrows due before the last of the steps, which ends at the next
-        10 Hz instant at the latest (the checks run after it, as after a single step), or, in
-        still water with checks that can change nothing but the battery
-        (``ticks_are_quiet``), at the first instant whose battery tick would do more: the
-        others run inside the call (``steady_steps``' ``ticks``); the recording, if any,
-        takes every step into the engine's block (``step_rows``). Then
-        each step is the autopilot and the plant alone (disarmed: the plant alone with no
-        command), and in an ocean its step
+        10 Hz instant at the latest (the checks run after it, as after a single step), or,
+        with checks that can change nothing but the battery (``ticks_are_quiet``; in an
+        ocean only while nothing is recorded: a recording takes the navigation there), at
+        the first instant whose battery tick would do more, the others run inside the call
+        (``steady_steps``' ``ticks``); the recording, if any, takes every step into the
+        engine's block (``step_rows``). Then each step is the autopilot and the plant alone
+        (disarmed: the plant alone with no command), and in an ocean its step
         (``steady_ocean_steps``, which hands back a step that needs fresh noise or touched the
         seafloor for this method to finish). The call gives the same states, controller
         states, ocean, battery, events and recorded rows, bit for bit, as ``_step`` one by
-        one (the rows of one call share its wall clock). 0 when the next step is not steady, or only
-        one would be.
+        one (the rows of one call share its wall clock). 0 when the next step is not steady,
+        or only one would be.
         """
         logic = self.logic
         if (n < 2 or self.motor_testing is not None or logic.mode is Mode.SURFTRAK

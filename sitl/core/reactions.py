@@ -129,11 +129,8 @@ class Reactions(ReadOuts):
         armed = self.logic.armed
         if armed:
             fence = self.fence
-            if (
-                fence.breached
-                or self._fence_circle is not None
-                or fence.present(self.settings.fence)
-            ):
+            if fence.breached or self._fence_circle is not None or fence.present(
+                    self.settings.fence):  # fmt: skip
                 return False
         return self.energy.pack_tick(q, fs=self.settings.battery_failsafe, armed=armed,
                                      dt=self._slow_divisor * self.dt)  # fmt: skip
