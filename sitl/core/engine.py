@@ -243,10 +243,11 @@ class Engine(Reactions):
         (``ModeLogic.is_steady``), and neither the goto nor AUTO's executor nor the
         recording's current arrows due before the last of the steps, which ends at the next
         10 Hz instant at the latest (the checks run after it, as after a single step), or,
-        with checks that can change nothing but the battery (``ticks_are_quiet``; in an
-        ocean only while nothing is recorded: a recording takes the navigation there), at
-        the first instant whose battery tick would do more, the others run inside the call
-        (``steady_steps``' ``ticks``); the recording, if any, takes every step into the
+        with checks that can change nothing but the battery (``ticks_are_quiet``), at the
+        first instant whose battery tick would do more, the others run inside the call
+        (``steady_steps``' ``ticks``; recorded in an ocean, the block still ends at the next
+        instant, whose navigation this method records, its tick run in the call); the
+        recording, if any, takes every step into the
         engine's block (``step_rows``). Then each step is the autopilot and the plant alone
         (disarmed: the plant alone with no command), and in an ocean its step
         (``steady_ocean_steps``, which hands back a step that needs fresh noise or touched the
@@ -264,12 +265,10 @@ class Engine(Reactions):
         end = min(k + n, self.guided.quiet_until(k), self.circle.quiet_until(k),
                   self.auto.quiet_until(k))  # fmt: skip
         recorder = self.recorder
-        # in an ocean a recording takes the navigation at the instants: they end the block
-        quiet = (run is None or type(recorder) is NullRecorder) and self.ticks_are_quiet(
-            self._tick_q
-        )
+        quiet = self.ticks_are_quiet(self._tick_q)
         ticks[T_EVERY] = slow if quiet else 0
-        if not quiet:
+        if not quiet or (run is not None and type(recorder) is not NullRecorder):
+            # in an ocean a recording takes the navigation at each instant, after the block
             end = min(end, next_tick(k + 1, slow))
         if arrows:
             end = min(end, next_tick(k, arrows))
