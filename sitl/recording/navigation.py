@@ -3,14 +3,20 @@
 Entities (vector ``Scalars``, simulated time): ``/navigation/error_m`` = [horizontal error
 |estimate - truth|, the filter's 1-sigma uncertainty] (m); ``/navigation/north_m`` and
 ``/navigation/east_m`` = [truth, estimate] (m, NED). ``remus-ground review`` reports the error
-(max, final) when the file has it. Logged directly, not through the per-step row buffer: at
-10 Hz it costs about 0.1 % of a step.
+(max, final) when the file has it. The rows wait in ``NavigationRows`` until the file's next
+chunk (and its close) and go as three column sends: logged row by row (three ``rr.log``
+calls) they cost about 350 µs a row, 3.5 ms a simulated second, several times the core's
+own steps.
 """
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import rerun as rr
+
+from sitl.recording.columns import ns
 
 #: The entities (review reads ``ERROR_ENTITY``).
 ERROR_ENTITY = "/navigation/error_m"
@@ -18,21 +24,38 @@ NORTH_ENTITY = "/navigation/north_m"
 EAST_ENTITY = "/navigation/east_m"
 
 
-def log_navigation(
-    rec: rr.RecordingStream, t: float, *, truth: tuple[float, float],
-    estimate: tuple[float, float], pos_sd_m: float,
-) -> None:  # fmt: skip
-    """Log the estimate beside the truth at simulated time t (s).
+class NavigationRows:
+    """The navigation's rows since the last send: t (s), truth and estimate north/east, sd (m)."""
 
-    Args:
-        rec: The recording.
-        t: Simulated time (s).
-        truth: True (north, east) (m, NED).
-        estimate: The navigation estimate's (north, east) (m, NED).
-        pos_sd_m: The estimate's horizontal 1-sigma uncertainty (m, radial).
-    """
-    error = float(np.hypot(estimate[0] - truth[0], estimate[1] - truth[1]))
-    rec.set_time("sim_time", duration=np.timedelta64(round(t * 1e9), "ns"))
-    rec.log(ERROR_ENTITY, rr.Scalars([error, pos_sd_m]))
-    rec.log(NORTH_ENTITY, rr.Scalars([truth[0], estimate[0]]))
-    rec.log(EAST_ENTITY, rr.Scalars([truth[1], estimate[1]]))
+    __slots__ = ("_rows",)
+
+    def __init__(self) -> None:
+        self._rows: list[tuple[float, float, float, float, float, float]] = []
+
+    def add(
+        self, t: float, *, truth: tuple[float, float], estimate: tuple[float, float],
+        pos_sd_m: float,
+    ) -> None:  # fmt: skip
+        """Keep the estimate beside the truth at simulated time t (s).
+
+        Args:
+            t: Simulated time (s).
+            truth: True (north, east) (m, NED).
+            estimate: The navigation estimate's (north, east) (m, NED).
+            pos_sd_m: The estimate's horizontal 1-sigma uncertainty (m, radial).
+        """
+        self._rows.append((t, truth[0], truth[1], estimate[0], estimate[1], pos_sd_m))
+
+    def send(self, sink: Any) -> None:
+        """The rows kept so far, as columns to ``sink`` (``send(path, times, columns)``)."""
+        if not self._rows:
+            return
+        a = np.array(self._rows, dtype=np.float64)
+        self._rows = []
+        times = [rr.TimeColumn("sim_time", duration=ns(a[:, 0]))]
+        error = np.hypot(a[:, 3] - a[:, 1], a[:, 4] - a[:, 2])
+        sink.send(
+            ERROR_ENTITY, times, rr.Scalars.columns(scalars=np.column_stack((error, a[:, 5])))
+        )
+        sink.send(NORTH_ENTITY, times, rr.Scalars.columns(scalars=a[:, [1, 3]]))
+        sink.send(EAST_ENTITY, times, rr.Scalars.columns(scalars=a[:, [2, 4]]))

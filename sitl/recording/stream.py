@@ -23,7 +23,7 @@ from sitl.recording.blueprint import blueprint, log_static
 from sitl.recording.columns import ns
 from sitl.recording.files import RecordingError
 from sitl.recording.live import LiveStream
-from sitl.recording.navigation import log_navigation
+from sitl.recording.navigation import NavigationRows
 from sitl.recording.options import APPLICATION_ID, RecorderConfig
 from sitl.recording.outlet import Both, FileSink, LiveSink
 
@@ -35,13 +35,14 @@ _LEVELS = {"WARNING": "WARN", "FATAL": "CRITICAL"}
 class Stream:
     """The open file stream (and live view) with each sink's progress through the buffer."""
 
-    __slots__ = ("both", "file", "file_cur", "live", "live_cur", "outbox")
+    __slots__ = ("both", "file", "file_cur", "live", "live_cur", "nav", "outbox")
 
     def __init__(self, file: FileSink, live: LiveSink | None) -> None:
         self.file, self.live = file, live
         self.both = Both(file, live)
         self.file_cur, self.live_cur = Cursor(), Cursor()
         self.outbox: Outbox | None = None  # the flush being sent
+        self.nav = NavigationRows()  # the navigation's rows until the file's next chunk
 
     @property
     def is_live(self) -> bool:
@@ -71,6 +72,7 @@ class Stream:
         if to_file:
             file_cur = planned(self.file_cur)
             send_rows(Plan(self.file, items), file_cur, buf, pose_hz=pose_hz)
+            self.nav.send(Plan(self.file, items))
 
         def commit() -> None:  # idempotent: a close may run it again (see batch.Plan)
             if live_cur is not None and self.live is not None:
@@ -119,12 +121,13 @@ class Stream:
         self, t: float, *, truth: tuple[float, float], estimate: tuple[float, float],
         pos_sd_m: float,
     ) -> None:  # fmt: skip
-        """The navigation beside the truth (``navigation.log_navigation``; the file only)."""
-        log_navigation(self.file.rec, t, truth=truth, estimate=estimate, pos_sd_m=pos_sd_m)
+        """The navigation beside the truth (the file only, sent with its next chunk)."""
+        self.nav.add(t, truth=truth, estimate=estimate, pos_sd_m=pos_sd_m)
 
     def close(self) -> None:
         """Write every chunk and the footer (the file is complete), then end the live view."""
         try:
+            self.nav.send(self.file)  # what came after the last chunk
             self.file.rec.flush()  # every chunk written before the footer
             self.file.rec.disconnect()
         finally:
