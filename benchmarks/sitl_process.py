@@ -1,6 +1,7 @@
 """The whole SITL process: real-time factor at max speed, CPU at --speedup 1, start-up time.
 
-    python benchmarks/sitl_process.py [--sim-s 300] [--window-s 10]
+    python benchmarks/sitl_process.py [--sim-s 300] [--window-s 10] [--ratio-only]
+                                      [--environment NAME]
 
 A loopback client drains the telemetry (default ArduSub rates), so the vehicle really encodes
 and sends it. "flying" runs a script that arms, enters GUIDED and holds 5 m depth, heading 90
@@ -14,7 +15,8 @@ of the bare core loop's real-time factor (``Simulation.step`` flying the same wa
 Python, no MAVLink, no recording, with the kernels ``remus-sitl`` loads: compiled ahead of time
 when ``--build-kernels`` built them, else numba), the two run alternately; also per CPU second,
 every thread of the SITL counted from its first HEARTBEAT (load on a shared machine then
-counts less).
+counts less). ``--environment`` measures the ratio in an ocean (the SITL and the bare loop
+both in it, seed 0).
 """
 
 from __future__ import annotations
@@ -64,7 +66,7 @@ import math, sys, time
 from sitl import aot
 aot.activate()  # the kernels remus-sitl itself uses: compiled ahead of time if built, or numba
 from sitl.core import simulation
-sim = simulation()
+sim = simulation(environment={environment!r}, seed=0)  # remus-sitl's default seed
 sim.warm_up()
 sim.step(10)
 sim.arm(); sim.set_mode("GUIDED"); sim.set_rpm(1500); sim.set_depth(5.0)
@@ -76,16 +78,22 @@ print(n * sim.dt / (time.perf_counter() - w), n * sim.dt / (time.process_time() 
 """
 
 
-def bare_loop(sim_s: float) -> tuple[float, float]:
-    """(wall RTF, CPU RTF) of the core alone flying as FLY_SCRIPT does, in a fresh Python."""
-    out = subprocess.run([sys.executable, "-c", _BARE.format(sim_s=sim_s)], cwd=REPO,
+def bare_loop(sim_s: float, environment: str | None = None) -> tuple[float, float]:
+    """(wall RTF, CPU RTF) of the core alone flying as FLY_SCRIPT does, in a fresh Python.
+
+    In ``environment`` (an ocean, seed 0 as remus-sitl's default), else still water.
+    """
+    code = _BARE.format(sim_s=sim_s, environment=environment)
+    out = subprocess.run([sys.executable, "-c", code], cwd=REPO,
                          env=dict(os.environ, PYTHONPATH=str(REPO)), capture_output=True,
                          text=True, check=True)  # fmt: skip
     wall, cpu = out.stdout.split()
     return float(wall), float(cpu)
 
 
-def sitl_run(*, sim_s: float, directory: str) -> tuple[float, float, float]:
+def sitl_run(
+    *, sim_s: float, directory: str, environment: str | None = None
+) -> tuple[float, float, float]:
     """(wall RTF as the SITL logs it, CPU RTF, steady wall RTF) flying with recording, at max.
 
     CPU RTF is simulated s per CPU s of the process, every thread counted (the recorder's
@@ -98,6 +106,7 @@ def sitl_run(*, sim_s: float, directory: str) -> tuple[float, float, float]:
     client = Client()
     args = ["--out", client.url, "--speedup", "max", "--duration", str(sim_s),
             "--record", f"{directory}/ratio.rrd", "--script", fly_script(directory)]  # fmt: skip
+    args += ["--environment", environment] if environment else []
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     proc = spawn(*args, stderr=subprocess.PIPE)
 
@@ -122,14 +131,14 @@ def sitl_run(*, sim_s: float, directory: str) -> tuple[float, float, float]:
     return (float(m.group(1)) if m else 0.0), sim_s / max(running, 1e-9), steady
 
 
-def core_ratio(*, sim_s: float, repeats: int) -> tuple[float, ...]:
+def core_ratio(*, sim_s: float, repeats: int, environment: str | None = None) -> tuple[float, ...]:
     """Best (SITL wall RTF, bare wall RTF, SITL CPU RTF, bare CPU RTF, SITL steady wall RTF),
     runs interleaved."""
     best = [0.0] * 5
     with temp_dir() as d:
         for _ in range(repeats):
-            bw, bc = bare_loop(sim_s)
-            sw, sc, ss = sitl_run(sim_s=sim_s, directory=d)
+            bw, bc = bare_loop(sim_s, environment)
+            sw, sc, ss = sitl_run(sim_s=sim_s, directory=d, environment=environment)
             best = [max(a, b) for a, b in zip(best, (sw, bw, sc, bc, ss), strict=True)]
     return tuple(best)
 
@@ -185,11 +194,15 @@ def main() -> int:
     ap.add_argument("--window-s", type=float, default=10.0, help="CPU window at speed-up 1 (s)")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--ratio-only", action="store_true", help="only the issue-17 core ratio")
+    ap.add_argument("--environment", metavar="NAME",
+                    help="the ratio in an ocean (both sides), e.g. coastal_survey")  # fmt: skip
     a = ap.parse_args()
     n = a.repeats
     rows: list[tuple[str, str, str]] = []
     if a.ratio_only:
-        _print(ratio_rows(sim_s=a.sim_s, repeats=n), f"SITL against its core, best of {n}")
+        water = f", in {a.environment}" if a.environment else ""
+        _print(ratio_rows(sim_s=a.sim_s, repeats=n, environment=a.environment),
+               f"SITL against its core{water}, best of {n}")  # fmt: skip
         return 0
     rtf = {}
     for fly, rec in ((False, False), (True, False), (True, True)):
@@ -197,7 +210,7 @@ def main() -> int:
         name = f"max speed, {'flying' if fly else 'idle'}, {'recording' if rec else 'no recording'}"
         target = f">= {TARGET_RTF:.0f}x" if fly and rec else ""
         rows.append((name, f"{rtf[fly, rec]:.0f}x real time", target))
-    rows += ratio_rows(sim_s=a.sim_s, repeats=n)
+    rows += ratio_rows(sim_s=a.sim_s, repeats=n, environment=a.environment)
     rows.append(("  recording cost (flying)", f"{rtf[True, False] / rtf[True, True]:.2f}x", ""))
     rows.append(("  autopilot cost (no rec.)", f"{rtf[False, False] / rtf[True, False]:.2f}x", ""))
     for fly, rec in ((False, False), (True, True)):
@@ -210,9 +223,11 @@ def main() -> int:
     return 0
 
 
-def ratio_rows(*, sim_s: float, repeats: int) -> list[tuple[str, str, str]]:
+def ratio_rows(
+    *, sim_s: float, repeats: int, environment: str | None = None
+) -> list[tuple[str, str, str]]:
     """Issue 17 item 2: the SITL flying + recording against the bare core loop."""
-    sw, bw, sc, bc, ss = core_ratio(sim_s=sim_s, repeats=repeats)
+    sw, bw, sc, bc, ss = core_ratio(sim_s=sim_s, repeats=repeats, environment=environment)
     steady = f"{ss / bw:.0%} ({ss:.0f}x)" if ss else f"(under {STEADY_SKIP + 1} s of wall)"
     return [
         ("bare core loop (Simulation.step), flying", f"{bw:.0f}x real time", ""),
