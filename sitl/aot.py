@@ -57,8 +57,8 @@ SOURCE_PACKAGES = ("autopilot", "sitl/core", "sitl/plant", "sitl/ocean", "sitl/o
 #: with what it inlines, and the battery's tick the steady steps inline.
 SOURCE_FILES = ("sitl/aot.py", "sitl/aot_build.py", "sitl/geo.py", "sitl/mavlink/state_frames.py",
                 "sitl/mavlink/state_values.py", "sitl/mavlink/status_values.py",
-                "sitl/vehicle/battery.py", "sitl/vehicle/energy.py", "sitl/vehicle/modes.py",
-                "sitl/vehicle/pwm.py")  # fmt: skip
+                "sitl/vehicle/battery.py", "sitl/vehicle/energy.py", "sitl/vehicle/failsafe.py",
+                "sitl/vehicle/modes.py", "sitl/vehicle/pwm.py")  # fmt: skip
 
 #: Builds ``prune`` keeps in the cache root (the newest; one is this checkout's).
 KEEP_BUILDS = 3

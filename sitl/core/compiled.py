@@ -38,7 +38,7 @@ from autopilot.layout import A_DELTA_R_CMD, A_DELTA_S_CMD, A_N_CMD, N_AP, N_PROB
 from autopilot.state import I_N, I_PSI, I_THETA, I_U, N_RIGID, N_STATE
 from sitl.ocean.kernel import ocean_step
 from sitl.ocean.layout import E_EVENTS, V_CONTACT_ONSET, W_CURRENT
-from sitl.plant.kernel import C_KT, affine_kernel, rk4_work
+from sitl.plant.kernel import affine_kernel, propeller_thrust, rk4_work
 from sitl.plant.model import PITCH_LIMIT_RAD
 from sitl.vehicle.energy import quiet_tick
 
@@ -222,6 +222,22 @@ def surge_through_water(s: Any, vc: Any) -> float:
     return float(s[I_U] - along)
 
 
+@jitable
+def _instant(ticks: Any, q: Any, s: Any, cp: Any, vc: Any, k: int) -> bool:
+    """After the step to k: its 10 Hz instant's battery tick if it is one (``steady_steps``).
+
+    False where the tick would do more (``quiet_tick``): left to the engine, ``q`` as it was.
+    """
+    every = ticks[T_EVERY]
+    if every <= 0 or k % every != 0:
+        return True
+    if not quiet_tick(q, propeller_thrust(cp, s[I_N]), surge_through_water(s, vc)):
+        return False
+    ticks[T_RAN] += 1
+    ticks[T_LAST_K] = k
+    return True
+
+
 @kernel
 def steady_steps(s, x, sp, g, st, ci, cp, vc, dt, every, k0, m, work, rows, n0, armed, ticks, q):  # type: ignore[no-untyped-def]
     """Up to ``m`` steps in place with one setpoint, from step ``k0``; steps run.
@@ -246,7 +262,6 @@ def steady_steps(s, x, sp, g, st, ci, cp, vc, dt, every, k0, m, work, rows, n0, 
     Returns:
         The steps run (``m``, or fewer before a fault or after a tick left to the engine).
     """
-    every_tick = ticks[T_EVERY]
     ticks[T_RAN], ticks[T_LAST_K] = 0, -1
     for j in range(m):
         k = k0 + j
@@ -256,12 +271,8 @@ def steady_steps(s, x, sp, g, st, ci, cp, vc, dt, every, k0, m, work, rows, n0, 
             return j
         if n0 >= 0:
             put_row(rows, n0 + j, s, st)
-        if every_tick > 0 and (k + 1) % every_tick == 0:
-            n = s[I_N]
-            if not quiet_tick(q, cp[C_KT] * n * abs(n), surge_through_water(s, vc)):
-                return j + 1
-            ticks[T_RAN] += 1
-            ticks[T_LAST_K] = k + 1
+        if not _instant(ticks, q, s, cp, vc, k + 1):
+            return j + 1
     return m
 
 
@@ -288,7 +299,6 @@ def steady_ocean_steps(s, sp, g, st, ci, cp, dt, every, k0, m, work, rows, n0, s
     """
     ps, world, noise, est, x, vc, ko0 = sea
     out[0], out[1] = 0, 0
-    every_tick = ticks[T_EVERY]
     ticks[T_RAN], ticks[T_LAST_K] = 0, -1
     for j in range(m):
         k = k0 + j
@@ -303,13 +313,8 @@ def steady_ocean_steps(s, sp, g, st, ci, cp, dt, every, k0, m, work, rows, n0, s
             return j + 1
         if n0 >= 0:
             put_row(rows, n0 + j, s, st)
-        if every_tick > 0 and (k + 1) % every_tick == 0:
-            n = s[I_N]
-            current = world[W_CURRENT : W_CURRENT + 3]
-            if not quiet_tick(q, cp[C_KT] * n * abs(n), surge_through_water(s, current)):
-                return j + 1
-            ticks[T_RAN] += 1
-            ticks[T_LAST_K] = k + 1
+        if not _instant(ticks, q, s, cp, world[W_CURRENT : W_CURRENT + 3], k + 1):
+            return j + 1
     return m
 
 

@@ -42,7 +42,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from autopilot.jit import kernel
+from autopilot.jit import jitable, kernel
 from autopilot.state import (
     I_DR,
     I_DS,
@@ -227,6 +227,12 @@ def hull_terms(x, c, vc):  # type: ignore[no-untyped-def]
                 has_current)  # fmt: skip
 
 
+@jitable
+def propeller_thrust(c: np.ndarray, n_rpm: float) -> float:
+    """Propeller thrust (N, body x, + ahead) at a propeller speed (rpm): c[C_KT] n |n|."""
+    return float(c[C_KT] * n_rpm * abs(n_rpm))
+
+
 @kernel
 def apply_inputs(x, h, inputs, c, out):  # type: ignore[no-untyped-def]
     """Complete one derivatives evaluation: the input terms, M^-1 tau and the kinematics.
@@ -241,7 +247,7 @@ def apply_inputs(x, h, inputs, c, out):  # type: ignore[no-untyped-def]
     delta_s, delta_r, n_rpm = inputs
     p, q, r = x[I_P], x[I_Q], x[I_R]
     uu, uc, vcb, wc = h.uu, h.uc, h.vcb, h.wc
-    X = h.X + c[C_KT] * n_rpm * abs(n_rpm)  # Eq. 12 replaced by an rpm law (see data file)
+    X = h.X + propeller_thrust(c, n_rpm)  # Eq. 12 replaced by an rpm law (see data file)
     Y = h.Y + c[C_YUUDR] * uu * delta_r
     Z = h.Z + c[C_ZUUDS] * uu * delta_s
     K = h.K + c[C_KQ] * n_rpm * abs(n_rpm)

@@ -248,7 +248,7 @@ class VehicleModel:
 
     def propeller_thrust(self, n_rpm: float) -> float:
         """Propeller thrust (N, body x, + ahead) at a propeller speed (rpm): the kernel's law."""
-        return float(self.coeffs[k.C_KT]) * n_rpm * abs(n_rpm)
+        return k.propeller_thrust(self.coeffs, n_rpm)
 
     def rpm_for_speed(self, u_m_s: float) -> float:
         """Propeller rpm whose thrust balances axial drag at a steady surge speed (m/s)."""

@@ -40,6 +40,7 @@ from sitl.vehicle.failsafe import (
     BatteryWatch,
     BattLevel,
     battery_check,
+    battery_crossings,
 )
 
 #: The battery monitor's period (s of simulated time).
@@ -87,10 +88,11 @@ def quiet_tick(q: Any, thrust_n: float, speed_m_s: float) -> bool:
         return False  # empty now: its notice and the disarm
     if q[Q_CHECK] != 0.0:
         judged = ocv_at(max(0.0, 1.0 - used_ah / capacity), xs, ys) if q[Q_REST] != 0.0 else volts
-        left_mah = (capacity - used_ah) * 1000.0
-        if ((q[Q_CRT_V] > 0.0 and judged < q[Q_CRT_V]) or (q[Q_LOW_V] > 0.0 and judged < q[Q_LOW_V])
-                or (q[Q_CRT_MAH] > 0.0 and left_mah < q[Q_CRT_MAH])
-                or (q[Q_LOW_MAH] > 0.0 and left_mah < q[Q_LOW_MAH])):  # fmt: skip
+        crt_v, low_v, crt_mah, low_mah = battery_crossings(
+            judged, (capacity - used_ah) * 1000.0, q[Q_LOW_V], q[Q_CRT_V], q[Q_LOW_MAH],
+            q[Q_CRT_MAH],
+        )  # fmt: skip
+        if crt_v or low_v or crt_mah or low_mah:
             return False  # a threshold crossed: the failsafe's timers or its level
     q[Q_USED_AH], q[Q_USED_WH], q[Q_VOLTS] = used_ah, used_wh, volts
     q[Q_CURRENT], q[Q_POWER], q[Q_FILTERED] = current, power_w, filtered

@@ -19,6 +19,8 @@ from __future__ import annotations
 import enum
 from dataclasses import dataclass, replace
 
+from autopilot.jit import jitable
+
 
 class GcsAction(enum.IntEnum):
     """What the vehicle does when the ground station's heartbeat is lost (FS_GCS_ENABLE)."""
@@ -183,6 +185,21 @@ class BatteryVerdict:
     action: BattAction = BattAction.NONE
 
 
+@jitable
+def battery_crossings(
+    volts: float, remaining_mah: float, low_volt_v: float, crt_volt_v: float, low_mah: float,
+    crt_mah: float,
+) -> tuple[bool, bool, bool, bool]:  # fmt: skip
+    """Which BATT_* thresholds the pack is past: (critical V, low V, critical mAh, low mAh).
+
+    A threshold of 0 is off. ``battery_check`` and the compiled tick
+    (``sitl.vehicle.energy.quiet_tick``) judge by it.
+    """
+    return (crt_volt_v > 0.0 and volts < crt_volt_v, low_volt_v > 0.0 and volts < low_volt_v,
+            crt_mah > 0.0 and remaining_mah < crt_mah,
+            low_mah > 0.0 and remaining_mah < low_mah)  # fmt: skip
+
+
 def battery_check(
     fs: BatteryFailsafe, watch: BatteryWatch, *, volts: float, remaining_mah: float, t: float
 ) -> BatteryVerdict:
@@ -199,10 +216,9 @@ def battery_check(
         The new memory, the level newly reached and its action: a new level acts only when its
         action ranks at least as high as every action taken before (ArduSub's priorities).
     """
-    crt_low_v = fs.crt_volt_v > 0.0 and volts < fs.crt_volt_v
-    low_low_v = fs.low_volt_v > 0.0 and volts < fs.low_volt_v
-    crt_mah = fs.crt_mah > 0.0 and remaining_mah < fs.crt_mah
-    low_mah = fs.low_mah > 0.0 and remaining_mah < fs.low_mah
+    crt_low_v, low_low_v, crt_mah, low_mah = battery_crossings(
+        volts, remaining_mah, fs.low_volt_v, fs.crt_volt_v, fs.low_mah, fs.crt_mah
+    )
     if not (crt_low_v or low_low_v or crt_mah or low_mah or watch.low_since_s is not None
             or watch.crt_since_s is not None):  # fmt: skip
         return BatteryVerdict(watch=watch)  # the common case: nothing is low, nothing changes
