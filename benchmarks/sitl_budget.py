@@ -12,13 +12,15 @@ telemetry sent to a loopback socket nobody reads (the kernel drops it), rerun im
 before timing. Rows, interleaved round by round, best of N, wall microseconds per step:
 
 * the bare core loop, ``Simulation.step`` (what ``sitl_process.py`` compares against);
-* the MAVLink vehicle with every encoder replaced by one that sends nothing: blocks, socket
-  polls, stream scheduling, events (the vehicle's own cost);
+* the MAVLink vehicle with every message free (the Python encoders and the compiled
+  framer replaced by ones that send nothing), its blocks as run: blocks, socket polls,
+  stream scheduling, events (the vehicle's own cost);
 * the MAVLink vehicle with every message from the Python encoders, no recording (the
   telemetry as it was before the compiled framer, ``sitl.mavlink.state_frames``);
-* the MAVLink vehicle as it runs: every default-stream message framed compiled, a block's
-  in one call per link (in an ocean a few from the Python encoders), no recording (adds the
-  telemetry);
+* the MAVLink vehicle as it runs: every default-stream message framed compiled, in still
+  water from the steps a block kept (``Simulation.step_kept``: one compiled call per link for
+  all the block's telemetry), in an ocean a block's in one call per link and a few from the
+  Python encoders, no recording (adds the telemetry);
 * the same with recording on (adds the recorder's per-step row and rerun's threads);
 * the same with each step handed to the recorder in a call of its own
   (``Recorder.record_packed``, as a decimated recording does, and as the engine did before
@@ -29,9 +31,10 @@ before timing. Rows, interleaved round by round, best of N, wall microseconds pe
 * the recording in a process of its own (``--record-process``), as run and with the same
   ceiling: the best the present design reaches, with rerun's work off the loop's core and
   every Python-encoded message free;
-* the core's own steps timed where the vehicle calls them (``step_until_event`` between
-  its telemetry, no recording): the same work as the bare loop, slower there because the
-  Python around it evicts the core's code and data from the CPU's caches.
+* the core's own steps timed where the vehicle calls them (``step_kept``, and
+  ``step_until_event`` where no block can keep its steps; no recording): the same work as
+  the bare loop, slower there by the calls' own cost and because the Python around them
+  evicts the core's code and data from the CPU's caches.
 
 Then the budget 60 % leaves besides the core, the messages sent per simulated second, and the
 least one message costs in CPython: one precompiled ``struct`` payload from six state
@@ -94,20 +97,23 @@ def _core_in_place(v: MavlinkVehicle, steps: int) -> float:
     telemetry (no recording): what the Python around the core costs the core itself.
     """
     sim, took, ran = v.sim, [0.0], [0]
-    real = sim.step_until_event
 
-    def timed(n: int, **kw: Any) -> Any:
-        k0, t0 = sim.k, time.perf_counter()
-        out = real(n, **kw)
-        took[0] += time.perf_counter() - t0
-        ran[0] += sim.k - k0
-        return out
+    def timed(real: Callable[..., Any]) -> Callable[..., Any]:
+        def run(*args: Any, **kw: Any) -> Any:
+            k0, t0 = sim.k, time.perf_counter()
+            out = real(*args, **kw)
+            took[0] += time.perf_counter() - t0
+            ran[0] += sim.k - k0
+            return out
 
-    sim.step_until_event = timed  # type: ignore[method-assign]
+        return run
+
+    sim.step_until_event = timed(sim.step_until_event)  # type: ignore[method-assign]
+    sim.step_kept = timed(sim.step_kept)  # type: ignore[method-assign]
     try:
         _run_vehicle(v, steps, silent=False)
     finally:
-        del sim.step_until_event
+        del sim.step_until_event, sim.step_kept
     return took[0] / max(ran[0], 1) * 1e6
 
 
@@ -152,19 +158,28 @@ def _run_vehicle(
     for m, fn in real.items():
         encoders[m] = (lambda sn: None) if silent or not python else counting(fn)
     framer, raw = v._state_framer, Link.sends_raw_frames
-    real_frames = framer.frames_of
+    real_frames, real_kept = framer.frames_of, framer.kept
 
-    def counted_frames(*args: Any) -> list[bytes]:
-        nonlocal sent
-        data = real_frames(*args)
-        sent += framer.count
-        return data
+    def counted(fn: Callable[..., list[bytes]]) -> Callable[..., list[bytes]]:
+        def frames(*args: Any, **kw: Any) -> list[bytes]:
+            nonlocal sent
+            data = fn(*args, **kw)
+            sent += framer.count
+            return data
 
-    if silent or not compiled:
-        # the compiled state messages off (silent: as well): every link as a signed one
+        return frames
+
+    def nothing(*args: Any, **kw: Any) -> list[bytes]:
+        framer.count = 0
+        return []
+
+    if not compiled:  # the compiled messages off: every link as a signed one
         Link.sends_raw_frames = property(lambda link: False)  # type: ignore[method-assign]
+    elif silent:  # the blocks as run, every message free
+        framer.frames_of = framer.kept = nothing  # type: ignore[method-assign]
     else:
-        framer.frames_of = counted_frames  # type: ignore[method-assign]
+        framer.frames_of = counted(real_frames)  # type: ignore[method-assign]
+        framer.kept = counted(real_kept)  # type: ignore[method-assign]
     try:
         k0 = v.sim.k
         t0 = time.perf_counter()
@@ -176,7 +191,7 @@ def _run_vehicle(
     finally:
         encoders.update(real)
         Link.sends_raw_frames = raw  # type: ignore[method-assign]
-        framer.frames_of = real_frames  # type: ignore[method-assign]
+        framer.frames_of, framer.kept = real_frames, real_kept  # type: ignore[method-assign]
     return took / (v.sim.k - k0) * 1e6, sent
 
 
@@ -247,7 +262,7 @@ def main() -> int:
     b = best["bare"]
     rows = [
         ("bare core loop (Simulation.step)", b, ""),
-        ("+ MAVLink vehicle, no message encoded", best["vehicle"], best["vehicle"] - b),
+        ("+ MAVLink vehicle, every message free", best["vehicle"], best["vehicle"] - b),
         (
             "+ telemetry, every message from Python",
             best["python"],

@@ -31,7 +31,8 @@ from types import ModuleType
 #: every dispatcher of a flying SITL with and without an ocean, and by the warning of any
 #: other kernel called from Python in the test suite's SITL processes: the armed step, the
 #: ocean step, the disarmed plant step, the steady steps, the IMU's derivatives (RAW_IMU), the
-#: framer of the default streams' telemetry, and what the start-up calls once.
+#: framer of the default streams' telemetry (of a step's inputs, and of a block's kept steps),
+#: and what the start-up calls once.
 EXPORTS = (
     "sitl.plant.kernel.derivatives_kernel",
     "sitl.core.compiled.measured_vehicle_step",
@@ -41,6 +42,7 @@ EXPORTS = (
     "sitl.core.compiled.steady_ocean_steps",
     "sitl.ocean.kernel.ocean_step",
     "sitl.mavlink.state_frames.state_frames",
+    "sitl.mavlink.state_frames.kept_frames",
     "sitl.ocean.navigation.nav_reset",
     "sitl.ocean.sensors.gps.antenna_depth",
     "sitl.plant.kernel.rk4_kernel",

@@ -24,6 +24,8 @@ import warnings
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from sitl import aot
 
 
@@ -45,11 +47,19 @@ def _dispatchers() -> dict[str, Any]:
     sim.set_depth(5.0)
     sim.step(20)
     sim.imu()  # RAW_IMU: the plant's derivatives from Python
+    from sitl.core import KeptSteps
     from sitl.mavlink import state_telemetry as tm  # the telemetry framer, on the same flight
+    from sitl.mavlink import status_values as su
     from sitl.mavlink.pilot_telemetry import DEFAULT_SERVO_FUNCTIONS
 
     servo = tm.servo_outputs(DEFAULT_SERVO_FUNCTIONS)
-    tm.StateFramer().frames(tm.ALL, tm.inputs(sim, 0, 0, servo), 0, 1, 1)
+    inputs = tm.inputs(sim, 0, 0, servo)
+    tm.StateFramer().frames(tm.ALL, inputs, 0, 1, 1)
+    no = np.zeros(0, dtype=np.int64)
+    tm.StateFramer().kept(KeptSteps(), 0, (no, no), np.array(inputs[2:17]),
+                          np.zeros(su.N_STATUS), live_pitch=False, dt=sim.dt, unix0_us=0.0,
+                          servo=servo, coeffs=sim.model.coeffs, seq=0, sysid=1,
+                          compid=1)  # fmt: skip
     found = jit.jit_all()
     missing = [n for n in aot.EXPORTS if n not in found]
     if missing:

@@ -30,6 +30,7 @@ import numpy as np
 
 import autopilot as ap
 from sitl.core.batch import VehicleBatch
+from sitl.core.engine import KeptSteps
 from sitl.core.fleet import Fleet
 from sitl.core.simulation import Simulation
 from sitl.core.types import Recorder, SimConfig, Targets
@@ -123,6 +124,7 @@ __all__ = [
     "Home",
     "HomeMoved",
     "ItemReached",
+    "KeptSteps",
     "ManualInput",
     "MissionCurrent",
     "Mode",

@@ -40,7 +40,7 @@ from sitl.ocean.kernel import ocean_step
 from sitl.ocean.layout import E_EVENTS, V_CONTACT_ONSET, W_CURRENT
 from sitl.plant.kernel import affine_kernel, propeller_thrust, rk4_work
 from sitl.plant.model import PITCH_LIMIT_RAD
-from sitl.vehicle.energy import quiet_tick
+from sitl.vehicle.energy import log_tick, quiet_tick
 
 Vec: TypeAlias = npt.NDArray[np.float64]
 
@@ -233,6 +233,7 @@ def _instant(ticks: Any, q: Any, s: Any, cp: Any, vc: Any, k: int) -> bool:
         return True
     if not quiet_tick(q, propeller_thrust(cp, s[I_N]), surge_through_water(s, vc)):
         return False
+    log_tick(q, ticks[T_RAN], k)
     ticks[T_RAN] += 1
     ticks[T_LAST_K] = k
     return True
@@ -257,7 +258,8 @@ def steady_steps(s, x, sp, g, st, ci, cp, vc, dt, every, k0, m, work, rows, n0, 
     ``q`` draws the period's energy (``sitl.vehicle.energy.quiet_tick``, at the thrust and
     speed through the water the engine's tick reads). A tick that would do more (the pack
     empty, a failsafe threshold crossed) ends the block after its step, its tick not run:
-    the engine runs it. ``ticks[T_RAN]`` and ``ticks[T_LAST_K]`` say which ticks ran here.
+    the engine runs it. ``ticks[T_RAN]`` and ``ticks[T_LAST_K]`` say which ticks ran here,
+    and ``q``'s tick log (``sitl.vehicle.energy.log_tick``) the step and pack of each.
 
     Returns:
         The steps run (``m``, or fewer before a fault or after a tick left to the engine).

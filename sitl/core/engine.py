@@ -84,6 +84,37 @@ CURRENT_DRAW_PERIOD_S = 1.0
 MAX_HOME_MOVE_M = 50_000.0
 
 
+#: Most steps ``Engine.step_kept`` runs in one call (rows a ``KeptSteps`` holds).
+KEPT_ROWS = 64
+
+
+class KeptSteps:
+    """The steps of one steady block, kept for a reader outside the core (``step_kept``).
+
+    Attributes:
+        data: ``KEPT_ROWS`` rows of the recording's layout (``sitl.recording.rows``: the
+            plant state, then the packed controller state) as each step ended; row j is
+            step ``k0 + 1 + j``, for j below ``n``.
+        k0: The step before the first kept one.
+        n: Steps kept.
+        armed: Whether the steps ran armed (the commands are the controller state's), or
+            disarmed (no command).
+        ticks: The 10 Hz ticks the block ran inside its compiled call: the first ``ticks``
+            rows of ``q``'s tick log (``sitl.vehicle.energy.log_tick``) say at which step
+            each ran and what the pack was after it. 0 when the block ran none.
+        q: The tick array those rows are in (the engine's; read it before the next step).
+        checked: Whether the last step's 10 Hz checks ran in Python after the call (so
+            what they changed, the pack or a notice, is not in the rows or the log).
+    """
+
+    __slots__ = ("armed", "checked", "data", "k0", "n", "q", "ticks")
+
+    def __init__(self) -> None:
+        self.data = np.zeros((KEPT_ROWS, ROW_WIDTH))
+        self.k0, self.n, self.ticks, self.armed, self.checked = 0, 0, 0, False, False
+        self.q = np.zeros(0)
+
+
 def _checked_state(s: np.ndarray) -> np.ndarray:
     """A copy of a 15-entry plant state; ValueError naming what is wrong with it."""
     x = np.array(s, dtype=np.float64)
@@ -228,6 +259,24 @@ class Engine(Reactions):
             n -= self._advance(n)
         return self.take_events()
 
+    def step_kept(self, n: int, keep: KeptSteps) -> list[Event] | None:
+        """Up to ``n`` steady steps in one compiled call, each one's row kept in ``keep``.
+
+        The steps ``step_until_event`` would run first, one block of ``_steady`` (at most
+        ``KEPT_ROWS``), with the rows of their states written into ``keep`` (and into the
+        recording as ever), so that a client of the core can read what each step left
+        without ending a block at it (the MAVLink vehicle frames its telemetry from them).
+        Returns the events since the last ``take_events`` (they end the block after their
+        step), or None when no block could run (the next step is not steady, events are
+        waiting, or the vehicle is in an ocean): nothing ran, and ``step_until_event`` is the
+        way on.
+        """
+        if self._events or self.ocean_run is not None:
+            return None
+        if not self._steady(min(n, KEPT_ROWS), keep):
+            return None
+        return self.take_events()
+
     def _advance(self, n: int) -> int:
         """At most ``n`` (> 0) steps: a block of steady steps, else one step; the steps run."""
         ran = self._steady(n)
@@ -236,7 +285,7 @@ class Engine(Reactions):
             ran = 1
         return ran
 
-    def _steady(self, n: int) -> int:
+    def _steady(self, n: int, keep: KeptSteps | None = None) -> int:
         """Up to ``n`` steady steps in one compiled call (``steady_steps``); the steps run.
 
         Steady: no motor test, not SURFTRAK, the mode logic's setpoint steady
@@ -254,7 +303,8 @@ class Engine(Reactions):
         seafloor for this method to finish). The call gives the same states, controller
         states, ocean, battery, events and recorded rows, bit for bit, as ``_step`` one by
         one (the rows of one call share its wall clock). 0 when the next step is not steady,
-        or only one would be.
+        or only one would be. With ``keep`` (``step_kept``), each step's row is also kept
+        there (written there by the call when nothing records).
         """
         logic = self.logic
         if (n < 2 or self.motor_testing is not None or logic.mode is Mode.SURFTRAK
@@ -278,6 +328,8 @@ class Engine(Reactions):
                 return 0  # steps handed over one by one, or a recorder not bound yet
             end = min(end, k + rows.cap - rows.n)
             block, n0 = rows.data, rows.n
+        elif keep is not None:
+            block, n0 = keep.data, 0
         m = end - k
         if m < 2:
             return 0
@@ -303,6 +355,11 @@ class Engine(Reactions):
             self.energy.take_tick(self._tick_q)
         if not ran:
             return 0
+        if keep is not None:
+            if block is not keep.data:  # recorded: the recording's block has the rows
+                keep.data[:ran] = block[n0 : n0 + ran]
+            keep.k0, keep.n, keep.armed = k, ran, armed
+            keep.ticks, keep.q = (int(ticks[T_RAN]) if quiet else 0), self._tick_q
         # the last step's ocean asks for noise or met the seafloor: finished below
         finish = run is not None and bool(out[1])
         done = ran - 1 if finish else ran
@@ -329,7 +386,10 @@ class Engine(Reactions):
                 self._bottom_contact()
             self.k += 1
             self._record()
-        if self.k % slow == 0 and last_tick != self.k:  # not run in the block
+        checked = self.k % slow == 0 and last_tick != self.k  # not run in the block
+        if keep is not None:
+            keep.checked = checked
+        if checked:
             self._slow_checks()
         return ran
 

@@ -172,13 +172,21 @@ class Link:
         still leaves in as few datagrams as before.
         """
         ids = self.ids
-        parts = framer.frames_of(steps, self.mav.seq, ids.sysid, ids.compid)
+        self.send_framed(framer.frames_of(steps, self.mav.seq, ids.sysid, ids.compid),
+                         framer.count, more=more)  # fmt: skip
+
+    def send_framed(self, parts: Sequence[bytes], count: int, *, more: bool = False) -> None:
+        """Send frames made for this link: each step's as one part, ``count`` frames in all.
+
+        They were framed from this link's next sequence number (``mav.seq``) on, which moves
+        past them; ``more`` as in ``send_state``.
+        """
         held = self._held
         for data in parts:
             if data:
                 held.append(data)
                 self._held_bytes += len(data)
-        self.mav.seq = (self.mav.seq + framer.count) & 0xFF
+        self.mav.seq = (self.mav.seq + count) & 0xFF
         if not more:
             self._after_held(now=False)
 

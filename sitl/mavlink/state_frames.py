@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from autopilot.jit import jitable, kernel
+from autopilot.layout import A_DELTA_R_CMD, A_DELTA_S_CMD, A_N_CMD, A_THETA_D
 from autopilot.state import I_P, I_PSI, I_Q, I_R, I_THETA, I_U, I_X, I_Y, I_Z, N_STATE
 from sitl.core.compiled import FAULT_NONE, pitch_fault
 from sitl.core.imu import earth_field, specific_force
@@ -49,6 +50,19 @@ from sitl.mavlink.state_values import (
     with_current,
 )
 from sitl.plant.kernel import full_derivatives
+from sitl.vehicle.battery import soc_of, time_left_s
+from sitl.vehicle.energy import (
+    L_CURRENT,
+    L_FILTERED,
+    L_K,
+    L_USED_AH,
+    L_USED_WH,
+    L_VOLTS,
+    LOG_ROWS,
+    LOG_WIDTH,
+    Q_CAPACITY,
+    Q_LOG,
+)
 
 #: Wire type codes of a plan row, and their sizes (bytes).
 T_U8, T_I8, T_U16, T_I16, T_U32, T_I32, T_U64, T_I64, T_F32, T_F64 = range(10)
@@ -413,3 +427,90 @@ def _step_frames(
         seq = (seq + 1) & 0xFF
         frames += 1
     return pos, seq, frames
+
+
+@jitable
+def _kept_battery(u: Any, q: Any, r: int) -> None:
+    """The status vector's battery figures from row r of the tick log of q (``log_tick``).
+
+    What ``status_inputs`` reads from the pack's state after that tick (``BatteryState``).
+    """
+    used_ah, capacity = q[r + L_USED_AH], q[Q_CAPACITY]
+    u[su.U_B_V], u[su.U_B_A] = q[r + L_VOLTS], q[r + L_CURRENT]
+    u[su.U_B_MAH], u[su.U_B_WH] = used_ah * 1000.0, q[r + L_USED_WH]
+    u[su.U_B_CHARGE] = soc_of(used_ah, capacity)
+    u[su.U_B_LEFT_S] = time_left_s(used_ah, capacity, q[r + L_FILTERED])
+
+
+@kernel
+def kept_frames(  # type: ignore[no-untyped-def]
+    out, rows, n, k0, ivs, cms, v, u, q, n_log, armed, live_pitch, dt, unix0_us,
+    servo_functions, coeffs, seq, sysid, compid, plan, count, ends,
+):  # fmt: skip
+    """Frame the telemetry due at kept steps (``sitl.core.KeptSteps``) into out; bytes written.
+
+    What ``state_frames`` gives, byte for byte, for the same steps' inputs, taken from the
+    kept rows: in a steady block only the state, the controller state, the clocks and the
+    pack change, the rest of each step's inputs is the block's start's.
+
+    Args:
+        out: uint8 buffer of at least ``n * MAX_OUTPUT_BYTES``.
+        rows: The kept rows: row j the state (still water: what the vehicle knows) and the
+            packed controller state after step k = k0 + 1 + j.
+        n: Rows to frame.
+        k0: The step before the first row.
+        ivs: int64, the link's cohorts' intervals (steps; phase-locked to k = 0).
+        cms: int64, each cohort's slots (``S_*`` bits): due at the steps k % ivs[c] == 0.
+        v: The block's start's ``V_*`` row; each step's clocks and (armed) command replace
+            its own there.
+        u: The block's start's status vector; armed, each step's propeller target and
+            (``live_pitch``) pitch reference replace its own, and the pack after each tick.
+        q: The engine's tick array with its tick log (``sitl.vehicle.energy.log_tick``).
+        n_log: Rows of the tick log the block wrote (the ticks it ran).
+        armed: Nonzero: the commands are the controller state's; else none (``v``'s zeros).
+        live_pitch: Nonzero: the pitch target is theta_d of the controller state.
+        dt: Physics step (s), for time_boot_ms = round(k * dt * 1000).
+        unix0_us: The simulated UNIX time at boot (us, a whole number).
+        servo_functions: int64 SERVO1..8_FUNCTION (8 entries).
+        coeffs: The plant's coefficient vector, for the IMU.
+        seq: The first frame's sequence number; each next frame's is one more (mod 256).
+        sysid: Source system id.
+        compid: Source component id.
+        plan: int64 rows of ``PLAN_WIDTH``, ``N_SLOTS`` of them.
+        count: int64 array; ``count[0]`` is set to the number of frames written.
+        ends: int64, at least n; ``ends[j]`` is set to where row j's frames end in out.
+    """
+    f4 = np.empty(1, np.float32)
+    f8 = np.empty(1, np.float64)
+    b4, b8 = f4.view(np.uint8), f8.view(np.uint8)
+    row = np.empty(MAX_FIELDS)
+    vv, uu = v.copy(), u.copy()
+    pos, frames, li = 0, 0, 0
+    for j in range(n):
+        k = k0 + 1 + j
+        while li < n_log and li < LOG_ROWS and q[Q_LOG + li * LOG_WIDTH + L_K] <= k:
+            if uu[su.U_B] != 0.0:
+                _kept_battery(uu, q, Q_LOG + li * LOG_WIDTH)
+            li += 1
+        mask = 0
+        for c in range(ivs.shape[0]):
+            if k % ivs[c] == 0:
+                mask |= cms[c]
+        if mask == 0:
+            ends[j] = pos
+            continue
+        x = rows[j, :N_STATE]
+        st = rows[j, N_STATE:]
+        ms = round(k * dt * 1000.0)
+        vv[V_TIME_BOOT_MS], vv[V_UNIX_USEC] = ms, unix0_us + ms * 1000
+        if armed:
+            vv[V_DELTA_S], vv[V_DELTA_R] = st[A_DELTA_S_CMD], st[A_DELTA_R_CMD]
+            vv[V_RPM_COMMAND] = uu[su.U_T_RPM] = st[A_N_CMD]
+            if live_pitch:
+                uu[su.U_T_PITCH] = st[A_THETA_D]
+        pos, seq, f = _step_frames(out, pos, mask, x, x, vv, servo_functions, coeffs, uu, seq,
+                                   sysid, compid, plan, f4, b4, f8, b8, row)  # fmt: skip
+        ends[j] = pos
+        frames += f
+    count[0] = frames
+    return pos

@@ -285,3 +285,30 @@ class StateFramer:
             start += r
         self.count = total
         return out
+
+    def kept(
+        self, keep: Any, n: int, cohorts: tuple[np.ndarray, np.ndarray], v: np.ndarray,
+        u: np.ndarray, *, live_pitch: bool, dt: float, unix0_us: float, servo: np.ndarray,
+        coeffs: np.ndarray, seq: int, sysid: int, compid: int,
+    ) -> list[bytes]:  # fmt: skip
+        """The frames of the first n steps a block kept (``sitl.core.KeptSteps``), per step.
+
+        ``cohorts``: a link's (intervals, slot masks) (``state_frames.kept_frames``, which
+        says what ``v``, ``u`` and the rest are); a part per step that frames anything, in
+        order, ``count`` frames in all.
+        """
+        if n > self._rows:
+            raise ValueError(f"{n} kept steps, this framer frames {self._rows} at a time")
+        end = sf.kept_frames(self._out, keep.data, n, keep.k0, cohorts[0], cohorts[1], v, u,
+                             keep.q, keep.ticks, int(keep.armed), int(live_pitch), dt,
+                             unix0_us, servo, coeffs, seq, sysid, compid, PLAN, self._count,
+                             self._ends)  # fmt: skip
+        data = self._out[:end].tobytes()
+        parts: list[bytes] = []
+        a = 0
+        for b in self._ends[:n].tolist():
+            if b > a:
+                parts.append(data[a:b])
+                a = b
+        self.count = int(self._count[0])
+        return parts

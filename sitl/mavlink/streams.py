@@ -62,6 +62,8 @@ class StreamTable:
         self._cohorts: list[list[Any]] = []
         self._next_any = 0
         self._now = 0
+        #: Counts the rebuilds: what is worked out from the cohorts may be kept until it moves.
+        self.version = 0
         self._rebuild()
 
     def _base_interval(self, msgid: int) -> int:
@@ -92,6 +94,7 @@ class StreamTable:
             cohorts.setdefault((old.get(m, next_tick(now, i)), i), []).append(m)
         self._cohorts = [[when, i, ids] for (when, i), ids in cohorts.items()]
         self._next_any = min((c[0] for c in self._cohorts), default=1 << 62)
+        self.version += 1
 
     def request_data_stream(self, stream_id: int, rate_hz: float, *, start: bool) -> None:
         """REQUEST_DATA_STREAM: set one group's (or all groups') rate; sticky overrides stay."""
@@ -143,3 +146,41 @@ class StreamTable:
                 c[0] = (step // iv + 1) * iv  # phase-locked to k = 0: same steps every run
         self._next_any = min(c[0] for c in self._cohorts)
         return out
+
+    @property
+    def cohorts(self) -> list[tuple[int, list[int]]]:
+        """The messages due together: (interval in steps, ids) each (``due``)."""
+        return [(c[1], c[2]) for c in self._cohorts]
+
+    def next_step(self, msgid: int) -> int:
+        """The next step a message is due at (a very large number if it is not scheduled)."""
+        for c in self._cohorts:
+            if msgid in c[2]:
+                return int(c[0])
+        return 1 << 62
+
+    def locked_after(self, step: int) -> list[tuple[int, list[int]]] | None:
+        """The cohorts as (interval, ids) if each is due at its interval's multiples.
+
+        From ``step`` on: each is next due at the first multiple of its interval after
+        ``step`` (none overdue, off its phase or waiting out a longer interval's end); else
+        None. Then ``due(j)`` for j > ``step`` gives the ids of the cohorts whose interval
+        divides j, with no call in between (a block of steps may frame them all at its end).
+        """
+        cohorts = self._cohorts
+        for c in cohorts:
+            iv = c[1]
+            if c[0] != (step // iv + 1) * iv:
+                return None
+        return [(c[1], c[2]) for c in cohorts]
+
+    def skip_to(self, step: int) -> None:
+        """What ``due(j)`` for every j before ``step`` leaves, their ids taken elsewhere."""
+        self._now = step - 1
+        if step <= self._next_any:
+            return
+        for c in self._cohorts:
+            if c[0] < step:
+                iv = c[1]
+                c[0] = ((step - 1) // iv + 1) * iv
+        self._next_any = min(c[0] for c in self._cohorts)

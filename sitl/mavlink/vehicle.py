@@ -19,7 +19,7 @@ import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from sitl import __version__
-from sitl.core import Simulation
+from sitl.core import KeptSteps, Simulation
 from sitl.mavlink.addressing import Ids
 from sitl.mavlink.dispatch import Dispatcher
 from sitl.mavlink.encoders import ENCODERS, Encoded
@@ -42,6 +42,7 @@ from sitl.mavlink.state_telemetry import (
     status_inputs,
 )
 from sitl.mavlink.state_telemetry import inputs as state_inputs
+from sitl.mavlink.status_values import U_T_PITCH
 from sitl.mavlink.statustext import StatusTexts
 from sitl.pacing import Pacing
 from sitl.vehicle import (
@@ -63,6 +64,14 @@ Pending = tuple[Link, int, tuple[Any, ...] | None, list[tuple[int, Values]]]
 MISSION_POLL_S = 0.1
 #: Sets of due ids ``MavlinkVehicle._split`` keeps (a client's odd rates could make many).
 MAX_SPLITS = 256
+#: Messages framed in Python that send nothing all through a steady block in still water
+#: when they send nothing at its start: FENCE_STATUS (no fence on: only a parameter turns one
+#: on, between steps) and DISTANCE_SENSOR (a seafloor lock, only in an ocean).
+SILENT_IN_BLOCKS = frozenset({mavlink.MAVLINK_MSG_ID_FENCE_STATUS,
+                              mavlink.MAVLINK_MSG_ID_DISTANCE_SENSOR})  # fmt: skip
+#: How a block of kept steps frames one link's telemetry (``MavlinkVehicle._kept_plan``):
+#: its cohorts' intervals and slot masks, and the Python-framed ids that must send nothing.
+KeptPlan = tuple[np.ndarray, np.ndarray, tuple[int, ...]]
 
 
 class MavlinkVehicle:
@@ -108,6 +117,10 @@ class MavlinkVehicle:
         self._splits: dict[tuple[bool, tuple[int, ...]], tuple[int, tuple[int, ...], bool]] = {}
         self._servo_of: list[int] = []  # the SERVOn_FUNCTIONs _servo_array holds
         self._servo_array = servo_outputs(self._servo_of)
+        #: The steps of a block whose telemetry is framed at its end (``_kept_block``).
+        self._keep = KeptSteps()
+        #: Link -> (its streams' version, whether it sends raw frames, its ``KeptPlan``).
+        self._kept_plans: dict[Link, tuple[int, bool, KeptPlan | None]] = {}
 
     def warm_up(self) -> None:
         """Load (or compile) every kernel a step and its telemetry run, before the first HEARTBEAT.
@@ -118,6 +131,12 @@ class MavlinkVehicle:
         self.sim.warm_up()
         inputs = state_inputs(self.sim, 0, 0, self._servo_outputs())
         self._state_framer.frames(ALL_STATE_MESSAGES, inputs, 0, 0, 0)
+        no = np.zeros(0, dtype=np.int64)
+        self._state_framer.kept(self._keep, 0, (no, no), np.array(inputs[2:17]),
+                                status_inputs(LiveSnapshot(self)), live_pitch=False,
+                                dt=self.sim.dt, unix0_us=0.0, servo=self._servo_outputs(),
+                                coeffs=self.sim.model.coeffs, seq=0, sysid=0,
+                                compid=0)  # fmt: skip
 
     def _servo_outputs(self) -> np.ndarray:
         """SERVO1..8_FUNCTION for the compiled framer (a new array when a parameter changed)."""
@@ -217,6 +236,13 @@ class MavlinkVehicle:
         sim, links = self.sim, self.links.links
         pending: list[Pending] = []
         while True:
+            kept = self._kept_block(end, pending)
+            if kept is not None:  # steps run, their telemetry sent; the last step's is not
+                events = kept
+                if events or sim.k >= end:
+                    break
+                pending += self._encode_telemetry()
+                continue
             now = sim.k
             due = end
             for link in links:
@@ -229,6 +255,100 @@ class MavlinkVehicle:
         if pending:
             self._send_telemetry(pending)
         return events
+
+    def _kept_block(self, end: int, pending: list[Pending]) -> list[Event] | None:
+        """A steady block towards ``end`` whose telemetry is framed from its kept steps.
+
+        Where every link's telemetry can be: in still water, no guidance running (its
+        figures change every step), each connected link sending raw frames, its streams
+        phase-locked and all its messages framed compiled (``_kept_plan``). The core runs
+        one steady block and keeps its steps (``Simulation.step_kept``); the telemetry due
+        at each step is framed from them in one compiled call per link
+        (``StateFramer.kept``), the same bytes and sequence numbers as encoding it at each
+        step (``_encode_telemetry``), after what ``pending`` holds (sent first). The last
+        step's telemetry is left to the caller (encoded at the step, as for any block's last
+        step) where something must go before it: the step's events, its 10 Hz checks run in
+        Python, or a mission transfer's poll.
+
+        Returns:
+            The block's events, or None when no such block ran (nothing ran).
+        """
+        sim = self.sim
+        now = sim.k
+        if end - now < 2 or sim.ocean_run is not None or sim.auto_reference() is not None:
+            return None
+        plans: list[tuple[Link, KeptPlan]] = []
+        silent: set[int] = set()
+        for link in self.links.links:
+            if link.endpoint is None or link.peer is None:
+                continue  # nothing goes out on it: its streams only move on
+            plan = self._kept_plan(link)
+            if plan is None or link.streams.locked_after(now) is None:
+                return None
+            plans.append((link, plan))
+            silent.update(plan[2])
+        sn = LiveSnapshot(self)
+        status = status_inputs(sn)
+        if any(ENCODERS[m](sn) is not None for m in silent):
+            return None
+        servo = self._servo_outputs()
+        inputs = state_inputs(sim, sn.time_boot_ms, sn.unix_usec, servo, status)
+        keep = self._keep
+        events = sim.step_kept(end - now, keep)
+        if events is None:
+            return None
+        last = sim.k
+        # The last step's telemetry too, unless what follows it must go first: its events,
+        # its checks run in Python (the pack may have moved on), a mission transfer's poll.
+        whole = not events and not keep.checked and not self.missions.is_busy
+        n = last - now if whole else last - now - 1
+        if n > 0 and plans:
+            if pending:
+                self._send_telemetry(pending)
+                pending.clear()
+            v, u, framer, ids = np.array(inputs[2:17]), inputs[19], self._state_framer, self.ids
+            live_pitch = keep.armed and not math.isnan(u[U_T_PITCH])
+            unix0 = float(round(self.boot_unix_s * 1e6))
+            for link, plan in plans:
+                parts = framer.kept(keep, n, (plan[0], plan[1]), v, u, live_pitch=live_pitch,
+                                    dt=sim.dt, unix0_us=unix0, servo=servo,
+                                    coeffs=sim.model.coeffs, seq=link.mav.seq,
+                                    sysid=ids.sysid, compid=ids.compid)  # fmt: skip
+                link.send_framed(parts, framer.count)
+        beat, framed = mavlink.MAVLINK_MSG_ID_HEARTBEAT, now + 1 + n  # the first not framed
+        if any(link.streams.next_step(beat) < framed for link in self.links.links):
+            self.last_heartbeat_wall = self.wall_now
+        for link in self.links.links:
+            link.streams.skip_to(framed)
+        return events
+
+    def _kept_plan(self, link: Link) -> KeptPlan | None:
+        """How kept steps frame a link's telemetry (``KeptPlan``), kept per streams version.
+
+        None where they cannot: a link that does not send raw frames (signing), or a message
+        on it neither framed compiled nor ``SILENT_IN_BLOCKS``.
+        """
+        streams, raw = link.streams, link.sends_raw_frames
+        got = self._kept_plans.get(link)
+        if got is not None and got[0] == streams.version and got[1] == raw:
+            return got[2]
+        plan: KeptPlan | None = None
+        if raw:
+            bits, ivs, cms, python = self._state_bits, [], [], set()
+            for iv, ids in streams.cohorts:
+                mask = 0
+                for m in ids:
+                    if m in bits:
+                        mask |= bits[m]
+                    else:
+                        python.add(m)
+                ivs.append(iv)
+                cms.append(mask)
+            if python <= SILENT_IN_BLOCKS:
+                plan = (np.array(ivs, dtype=np.int64), np.array(cms, dtype=np.int64),
+                        tuple(sorted(python)))  # fmt: skip
+        self._kept_plans[link] = (streams.version, raw, plan)
+        return plan
 
     def _split(self, raw: bool, ids: list[int]) -> tuple[int, tuple[int, ...], bool]:
         """Due ids on a link: (the compiled ``mask``, the other ids in order, HEARTBEAT there).

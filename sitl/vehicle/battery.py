@@ -123,7 +123,7 @@ class BatteryState:
 
     def soc(self, params: BatteryParams) -> float:
         """State of charge (0..1)."""
-        return max(0.0, 1.0 - self.used_ah / params.capacity_ah)
+        return soc_of(self.used_ah, params.capacity_ah)
 
     def remaining_ah(self, params: BatteryParams) -> float:
         """Charge left (A*h)."""
@@ -131,9 +131,22 @@ class BatteryState:
 
     def time_remaining_s(self, params: BatteryParams) -> float | None:
         """Time to empty at the filtered current (s), or None while no current flows."""
-        if self.current_filtered_a <= 1e-6:
-            return None
-        return self.remaining_ah(params) / self.current_filtered_a * 3600.0
+        left = time_left_s(self.used_ah, params.capacity_ah, self.current_filtered_a)
+        return None if math.isnan(left) else left
+
+
+@jitable
+def soc_of(used_ah: float, capacity_ah: float) -> float:
+    """State of charge (0..1) of a pack of that capacity with that charge drawn (A*h)."""
+    return max(0.0, 1.0 - used_ah / capacity_ah)
+
+
+@jitable
+def time_left_s(used_ah: float, capacity_ah: float, filtered_a: float) -> float:
+    """Time to empty at the filtered current (s); NaN while no current flows."""
+    if filtered_a <= 1e-6:
+        return math.nan
+    return max(0.0, capacity_ah - used_ah) / filtered_a * 3600.0
 
 
 def full(params: BatteryParams, *, soc: float = 1.0) -> BatteryState:

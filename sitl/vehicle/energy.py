@@ -32,6 +32,7 @@ from sitl.vehicle.battery import (
     full,
     ocv_at,
     propulsion_power,
+    soc_of,
 )
 from sitl.vehicle.events import Event, Notice, Severity
 from sitl.vehicle.failsafe import (
@@ -57,7 +58,13 @@ Q_USED_AH, Q_USED_WH, Q_VOLTS, Q_CURRENT, Q_POWER, Q_FILTERED = 12, 13, 14, 15, 
 Q_POINTS, Q_CURVE = 18, 19
 #: Most points of an open-circuit curve a tick array holds.
 MAX_POINTS = 64
-N_TICK = Q_CURVE + 2 * MAX_POINTS
+#: After the curve, the log of the ticks a block of steps ran (``log_tick``), ``LOG_ROWS``
+#: rows of ``LOG_WIDTH``: the tick's step, then the pack's state it left (``L_*``).
+Q_LOG = Q_CURVE + 2 * MAX_POINTS
+L_K, L_USED_AH, L_USED_WH, L_VOLTS, L_CURRENT, L_FILTERED = range(6)
+LOG_WIDTH = 6
+LOG_ROWS = 64
+N_TICK = Q_LOG + LOG_ROWS * LOG_WIDTH
 
 
 def tick_array() -> np.ndarray:
@@ -87,7 +94,7 @@ def quiet_tick(q: Any, thrust_n: float, speed_m_s: float) -> bool:
     if used_ah >= capacity:
         return False  # empty now: its notice and the disarm
     if q[Q_CHECK] != 0.0:
-        judged = ocv_at(max(0.0, 1.0 - used_ah / capacity), xs, ys) if q[Q_REST] != 0.0 else volts
+        judged = ocv_at(soc_of(used_ah, capacity), xs, ys) if q[Q_REST] != 0.0 else volts
         crt_v, low_v, crt_mah, low_mah = battery_crossings(
             judged, (capacity - used_ah) * 1000.0, q[Q_LOW_V], q[Q_CRT_V], q[Q_LOW_MAH],
             q[Q_CRT_MAH],
@@ -97,6 +104,19 @@ def quiet_tick(q: Any, thrust_n: float, speed_m_s: float) -> bool:
     q[Q_USED_AH], q[Q_USED_WH], q[Q_VOLTS] = used_ah, used_wh, volts
     q[Q_CURRENT], q[Q_POWER], q[Q_FILTERED] = current, power_w, filtered
     return True
+
+
+@jitable
+def log_tick(q: Any, i: int, k: int) -> None:
+    """Row i of ``q``'s tick log: the step k of a tick just run, and the pack's state now.
+
+    Rows from ``LOG_ROWS`` on are not kept (a reader of the log checks the count).
+    """
+    if i >= LOG_ROWS:
+        return
+    r = Q_LOG + i * LOG_WIDTH
+    q[r + L_K], q[r + L_USED_AH], q[r + L_USED_WH] = k, q[Q_USED_AH], q[Q_USED_WH]
+    q[r + L_VOLTS], q[r + L_CURRENT], q[r + L_FILTERED] = q[Q_VOLTS], q[Q_CURRENT], q[Q_FILTERED]
 
 
 class Energy:

@@ -86,6 +86,11 @@ def test_paused_vehicle_answers_but_time_stands_still() -> None:
 def test_sim_step_is_refused_while_running() -> None:
     with vehicle(speedup="max") as v:
         v.heartbeat()
+        # At --speedup max the streams (rates in simulated time) send far more than pymavlink
+        # parses: the client's socket buffer would overflow and could drop the echo. Off
+        # (HEARTBEAT only), the SITL still runs as fast, and the echo is read at once.
+        v.mav.request_data_stream_send(v.conn.target_system, 1, 0, 0, 0)
+        v.drain()
         reply = set_param(v, "SIM_STEP", 100)
         assert reply.param_value == 0.0, f"want the old value echoed got {reply.param_value}"
         assert v.statustext_containing("SIM_STEP needs SIM_PAUSE") is not None

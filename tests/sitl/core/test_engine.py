@@ -365,3 +365,75 @@ def test_a_check_that_may_act_ends_blocks_at_the_instants(
     sim.step(500)
     longest = max((ran for _, ran in calls), default=0)
     assert 0 < longest <= 10, f"want blocks to the 10 Hz instants ({why}) got {longest} steps"
+
+
+@pytest.mark.parametrize("recorded", [False, True])
+def test_kept_steps_are_the_single_steps_states_and_ticks(recorded: bool) -> None:
+    """``step_kept``: each kept row is that step's state and controller state, one by one;
+    the tick log gives each tick's step and the pack it left, as ``Energy.tick`` leaves it.
+
+    Armed through the 10 Hz instants (the pack drawn), then disarmed (no command); with and
+    without a recording (its block copied into the kept rows).
+    """
+    from autopilot.layout import pack_state
+    from autopilot.state import N_STATE
+    from sitl.core import KeptSteps
+    from sitl.vehicle.energy import L_K, L_USED_AH, L_USED_WH, L_VOLTS, LOG_WIDTH, Q_LOG
+
+    rows = _Rows(37) if recorded else None  # drained every 37 rows: blocks end there too
+    want, got = _flying(), _flying(recorder=rows)
+    keep = KeptSteps()
+    kept_blocks = logged = 0
+    for leg_end, act in ((1500, None), (1600, "disarm"), (1900, None)):
+        for sim in (want, got):
+            if act == "disarm":
+                sim.disarm()
+        while got.k < leg_end:
+            k0 = got.k
+            events = got.step_kept(leg_end - k0, keep)
+            if events is None:
+                got.step()
+                want.step()
+                continue
+            kept_blocks += 1
+            logged += keep.ticks
+            assert (keep.k0, keep.n) == (k0, got.k - k0), (
+                f"want rows of steps {k0 + 1}..{got.k} got k0={keep.k0} n={keep.n}"
+            )
+            ticks = {int(keep.q[Q_LOG + i * LOG_WIDTH + L_K]): i for i in range(keep.ticks)}
+            for j in range(keep.n):
+                want.step()
+                row = keep.data[j]
+                assert row[:N_STATE].tobytes() == want.s.tobytes(), (
+                    f"want the state of step {want.k} in row {j} at t={want.t:.2f}"
+                )
+                if want.armed:
+                    st = pack_state(want._ap_state) if want._ap_state is not None else want._st
+                    assert row[N_STATE:].tobytes() == np.asarray(st).tobytes(), (
+                        f"want the controller state of step {want.k} at t={want.t:.2f}"
+                    )
+                if want.k in ticks:
+                    r = Q_LOG + ticks.pop(want.k) * LOG_WIDTH
+                    b = want.energy.state
+                    pack = (keep.q[r + L_USED_AH], keep.q[r + L_USED_WH], keep.q[r + L_VOLTS])
+                    assert pack == (b.used_ah, b.used_wh, b.voltage_v), (
+                        f"want the pack {b} after the tick at t={want.t:.2f} got {pack}"
+                    )
+            assert not ticks, f"want every logged tick at a kept step got {sorted(ticks)} left"
+            assert keep.armed == want.armed
+    assert kept_blocks > 20, f"want most steps in kept blocks got {kept_blocks} blocks"
+    assert logged > 100, f"want the ticks run in the blocks logged got {logged}"
+    assert got.s.tobytes() == want.s.tobytes(), "want the same state at the end"
+    assert got.energy.state == want.energy.state, "want the same pack at the end"
+    assert want.energy.state.used_ah > 0.0, "want the battery drawn"
+
+
+def test_no_steps_are_kept_in_an_ocean_or_while_events_wait() -> None:
+    from sitl.core import KeptSteps
+
+    keep = KeptSteps()
+    ocean = _flying(environment="coastal_survey", seed=1)
+    assert (ocean.step_kept(50, keep), ocean.k) == (None, 0), "want nothing run in an ocean"
+    still = _flying()
+    still.notify("waiting")
+    assert (still.step_kept(50, keep), still.k) == (None, 0), "want nothing run: events wait"

@@ -4,11 +4,15 @@ from __future__ import annotations
 
 import itertools
 import math
+from typing import Any
 
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from sitl.mavlink.encoders import ENCODERS
+from sitl.mavlink.link import Link
 from sitl.mavlink.script import build_message
+from sitl.mavlink.streams import StreamTable
 from tests.sitl.sim_harness import Harness
 
 
@@ -217,6 +221,36 @@ def test_held_blocks_send_the_single_steps_messages_in_full_datagrams_of_whole_f
     assert len(sizes) * 20 < len(got), f"want full datagrams got {len(sizes)} for {len(got)}"
 
 
+def _fly_single_and_blocks(
+    single: Harness, block: Harness, legs: list[tuple[int, Any]]
+) -> tuple[list[Any], list[bytes]]:
+    """Each leg run to its step one step at a time and in blocks of 50, then its act on
+    both; what each sent: (the single steps' messages, the blocks' frames)."""
+    for k_end, act in legs:
+        for h in (single, block):
+            while h.core.k < k_end:
+                if h is single:
+                    h.sim.step()
+                else:
+                    h.sim.step(min(50, k_end - h.core.k))
+            act(h)
+    for h in (single, block):
+        h.sim.flush_telemetry()
+    return single.take(), [m.get_msgbuf() for m in block.take()]
+
+
+def _first_difference(sent: list[Any], got: list[bytes]) -> str | None:
+    """None where the frames are the messages' bytes, else the first difference."""
+    want = [m.get_msgbuf() for m in sent]
+    if len(got) != len(want):
+        return f"want {len(want)} messages got {len(got)}"
+    first = next((i for i, (w, g) in enumerate(zip(want, got, strict=True)) if w != g), None)
+    if first is None:
+        return None
+    return (f"the {first}th differs: want {sent[first]} got "
+            f"{mavlink.MAVLink(None).parse_buffer(got[first])[0]}")  # fmt: skip
+
+
 def test_blocks_send_what_single_steps_send_through_events_modes_and_rates():
     """Blocks of steps at --speedup max send the single steps' messages, byte for byte.
 
@@ -242,22 +276,77 @@ def test_blocks_send_what_single_steps_send_through_events_modes_and_rates():
         (3100, lambda h: h.sim.hold_telemetry(True)),
         (3600, lambda h: None),
     ]
-    for k_end, act in legs:
-        for h in (single, block):
-            while h.core.k < k_end:
-                if h is single:
-                    h.sim.step()
-                else:
-                    h.sim.step(min(50, k_end - h.core.k))
-            act(h)
-    for h in (single, block):
-        h.sim.flush_telemetry()
-    sent = single.take()
-    want = [m.get_msgbuf() for m in sent]
-    got = [m.get_msgbuf() for m in block.take()]
+    sent, got = _fly_single_and_blocks(single, block, legs)
     texts = [m.text for m in sent if m.get_type() == "STATUSTEXT"]
     assert any("reached" in t for t in texts), f"want the goto's arrival got {texts}"
-    assert len(got) == len(want), f"want {len(want)} messages got {len(got)}"
-    first = next((i for i, (w, g) in enumerate(zip(want, got, strict=True)) if w != g), None)
-    assert first is None, f"want the single steps' messages: the {first}th differs ({texts})"
+    differs = _first_difference(sent, got)
+    assert differs is None, f"want the single steps' messages: {differs} ({texts})"
     assert (block.core.state == single.core.state).all(), "want the same trajectory"
+
+
+def test_kept_blocks_send_what_single_steps_send_through_ticks_rates_and_modes():
+    """Blocks whose telemetry is framed from their kept steps send the single steps' bytes.
+
+    Drifting disarmed, then holding depth and heading armed with the pack drawn at every
+    10 Hz tick (SYS_STATUS, BATTERY_STATUS), the loop's RTF changing (NAMED_VALUE_FLOAT),
+    groups' rates changed (blocks framed step by step until each is due at its multiples),
+    a message's own rate, MANUAL (no pitch target), a disarm; held and not, with a second
+    link that has no peer yet (its streams move on, nothing is sent on it).
+    """
+    single, block = Harness(), Harness()
+    for h in (single, block):
+        h.sim.links.links.append(
+            Link(
+                h.cap,
+                None,
+                ids=h.sim.ids,  # type: ignore[arg-type]
+                streams=StreamTable(0.01, available=set(ENCODERS)),
+            )
+        )
+    kept = [0, 0]
+    real = block.core.step_kept
+
+    def counted(n: int, keep: Any) -> Any:
+        k = block.core.k
+        out = real(n, keep)
+        if out is not None:
+            kept[0] += 1
+            kept[1] += block.core.k - k
+        return out
+
+    block.core.step_kept = counted  # type: ignore[method-assign]
+    rate = lambda stream, hz: mavlink.MAVLink_request_data_stream_message(  # noqa: E731
+        1, 1, stream, hz, 1
+    )
+    interval = lambda msgid, us: build_message(  # noqa: E731
+        {"type": "COMMAND_LONG", "command": 511, "param1": msgid, "param2": us}, target=(1, 1)
+    )
+    legs = [
+        (300, lambda h: h.sim.hold_telemetry(True)),
+        (
+            310,
+            lambda h: (
+                h.core.arm(),
+                h.core.set_mode("GUIDED"),
+                h.core.set_rpm(1500),
+                h.core.set_depth(3.0),
+                h.core.set_heading(math.radians(60)),
+            ),
+        ),
+        (1207, lambda h: setattr(h.sim, "rtf", 123.4)),
+        (1507, lambda h: h.feed(rate(10, 4))),  # EXTRA1 at 4 Hz: ATTITUDE due off phase
+        (1607, lambda h: h.feed(rate(2, 10))),  # EXTENDED_STATUS 2 -> 10 Hz: 1650 next
+        (1703, lambda h: h.feed(interval(147, 142857))),  # BATTERY_STATUS at 7 Hz
+        (2400, lambda h: h.core.set_mode("MANUAL")),
+        (2700, lambda h: h.sim.hold_telemetry(False)),
+        (2900, lambda h: h.core.disarm()),
+        (3300, lambda h: None),
+    ]
+    sent, got = _fly_single_and_blocks(single, block, legs)
+    assert kept[1] > 2500, f"want most steps in kept blocks got {kept[1]} in {kept[0]}"
+    packs = {(m.voltages[0], m.energy_consumed, m.current_consumed, m.battery_remaining)
+             for m in sent if m.get_type() == "BATTERY_STATUS"}  # fmt: skip
+    assert len(packs) > 20, f"want the pack drawn as the telemetry goes got {sorted(packs)}"
+    differs = _first_difference(sent, got)
+    assert differs is None, f"want the single steps' messages: {differs}"
+    assert block.core.s.tobytes() == single.core.s.tobytes(), "want the same trajectory"
