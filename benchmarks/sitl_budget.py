@@ -63,11 +63,11 @@ from sitl.cli import build_parser
 from sitl.core import Simulation, simulation
 from sitl.mavlink import vehicle as vehicle_module
 from sitl.mavlink.link import Link
-from sitl.mavlink.vehicle import MavlinkVehicle
+from sitl.mavlink.vehicle import MAX_BLOCK_STEPS, MavlinkVehicle
 from sitl.recording import stream  # noqa: F401 (rerun imported before timing)
 
 TARGET_CORE_RATIO = 0.60
-BLOCK = 50  # the run loop's MAX_BLOCK_STEPS
+BLOCK = MAX_BLOCK_STEPS  # the run loop's
 
 
 def _fly(sim: Simulation) -> None:

@@ -28,7 +28,7 @@ import time
 from dataclasses import dataclass
 from typing import Protocol
 
-from sitl.mavlink.vehicle import MavlinkVehicle
+from sitl.mavlink.vehicle import MAX_BLOCK_STEPS, MavlinkVehicle
 
 log = logging.getLogger(__name__)
 
@@ -45,11 +45,6 @@ PAUSE_WAIT_S = 0.02
 COMPILE_NOTE_S = 1.0
 #: Behind schedule by more than this (s): re-anchor rather than run a catch-up burst.
 MAX_LAG_S = 0.25
-#: At --speedup max, steps run as one block at most (``MavlinkVehicle.step``: events, a
-#: scripted message or a lock-step budget end blocks sooner; the telemetry due inside one is
-#: sent at its end), and the network is read at the first block boundary this many steps or
-#: more after the last read.
-MAX_BLOCK_STEPS = 50
 #: At --speedup max, telemetry leaves in full datagrams, and what is left at least this
 #: often (wall s): a client sees it at most this late (``MavlinkVehicle.hold_telemetry``).
 TELEMETRY_FLUSH_S = 0.005

@@ -28,7 +28,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from ground.parse import parse_datagram
 from ground.vehicle import Vehicle
 from sitl.mavlink.endpoints import Address, EndpointSpec, UdpEndpoint
-from sitl.mavlink.vehicle import MavlinkVehicle
+from sitl.mavlink.vehicle import MAX_BLOCK_STEPS, MavlinkVehicle
 
 #: The client's address as the vehicle's link sees it (nothing is bound there).
 CLIENT: Address = ("127.0.0.1", 14550)
@@ -40,7 +40,7 @@ HEARTBEAT_FLOOR_S = 1.0
 CONNECT_HEARTBEAT_S = 0.01
 #: Steps the vehicle may run as one block (remus-sitl's at ``--speedup max``): each block
 #: still ends at every probe instant, lock-step budget and event (``CampaignVehicle.step``).
-BLOCK_STEPS = 50
+BLOCK_STEPS = MAX_BLOCK_STEPS
 
 
 class MemoryEndpoint(UdpEndpoint):

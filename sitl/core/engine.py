@@ -85,7 +85,7 @@ MAX_HOME_MOVE_M = 50_000.0
 
 
 #: Most steps ``Engine.step_kept`` runs in one call (rows a ``KeptSteps`` holds).
-KEPT_ROWS = 64
+KEPT_ROWS = 128
 
 
 class KeptSteps:

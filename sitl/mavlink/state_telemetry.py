@@ -223,7 +223,7 @@ def status_inputs(sn: Snapshot, mask: int = STATUS_MASK) -> np.ndarray:
 
 
 #: Steps ``StateFramer.frames_of`` frames in one compiled call (more: several calls).
-MAX_ROWS = 64
+MAX_ROWS = 128
 
 
 class StateFramer:

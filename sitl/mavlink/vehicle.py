@@ -62,6 +62,14 @@ Pending = tuple[Link, int, tuple[Any, ...] | None, list[tuple[int, Values]]]
 
 #: How often the mission protocol's retry timers run (s of simulated time).
 MISSION_POLL_S = 0.1
+#: At --speedup max, the most steps ``sitl.loop`` runs as one block (``step``: events, a
+#: scripted message or a lock-step budget end blocks sooner; the telemetry due inside one is
+#: sent at its end); the network is read at the first block boundary this many steps or more
+#: after the last read, so a command waits for one to two blocks (1-2 s of simulated time at
+#: the default 100 Hz, about a millisecond of wall time; lock-step for exact instants). Each
+#: block costs the vehicle a few tens of microseconds besides its steps: the longer the
+#: block, the closer the SITL runs to its core.
+MAX_BLOCK_STEPS = 100
 #: Sets of due ids ``MavlinkVehicle._split`` keeps (a client's odd rates could make many).
 MAX_SPLITS = 256
 #: Messages framed in Python that send nothing all through a steady block in still water

@@ -383,7 +383,7 @@ def test_kept_steps_are_the_single_steps_states_and_ticks(recorded: bool) -> Non
     rows = _Rows(37) if recorded else None  # drained every 37 rows: blocks end there too
     want, got = _flying(), _flying(recorder=rows)
     keep = KeptSteps()
-    kept_blocks = logged = 0
+    kept_steps = logged = 0
     for leg_end, act in ((1500, None), (1600, "disarm"), (1900, None)):
         for sim in (want, got):
             if act == "disarm":
@@ -395,7 +395,7 @@ def test_kept_steps_are_the_single_steps_states_and_ticks(recorded: bool) -> Non
                 got.step()
                 want.step()
                 continue
-            kept_blocks += 1
+            kept_steps += keep.n
             logged += keep.ticks
             assert (keep.k0, keep.n) == (k0, got.k - k0), (
                 f"want rows of steps {k0 + 1}..{got.k} got k0={keep.k0} n={keep.n}"
@@ -421,7 +421,7 @@ def test_kept_steps_are_the_single_steps_states_and_ticks(recorded: bool) -> Non
                     )
             assert not ticks, f"want every logged tick at a kept step got {sorted(ticks)} left"
             assert keep.armed == want.armed
-    assert kept_blocks > 20, f"want most steps in kept blocks got {kept_blocks} blocks"
+    assert kept_steps > 1700, f"want most steps in kept blocks got {kept_steps} of 1900"
     assert logged > 100, f"want the ticks run in the blocks logged got {logged}"
     assert got.s.tobytes() == want.s.tobytes(), "want the same state at the end"
     assert got.energy.state == want.energy.state, "want the same pack at the end"
