@@ -467,7 +467,7 @@ def kept_frames(  # type: ignore[no-untyped-def]
             (``live_pitch``) pitch reference replace its own, and the pack after each tick.
         q: The engine's tick array with its tick log (``sitl.vehicle.energy.log_tick``).
         n_log: Rows of the tick log the block wrote (the ticks it ran).
-        armed: Nonzero: the commands are the controller state's; else none (``v``'s zeros).
+        armed: Nonzero: the commands are the controller state's; else none (zeros).
         live_pitch: Nonzero: the pitch target is theta_d of the controller state.
         dt: Physics step (s), for time_boot_ms = round(k * dt * 1000).
         unix0_us: The simulated UNIX time at boot (us, a whole number).
@@ -508,6 +508,8 @@ def kept_frames(  # type: ignore[no-untyped-def]
             vv[V_RPM_COMMAND] = uu[su.U_T_RPM] = st[A_N_CMD]
             if live_pitch:
                 uu[su.U_T_PITCH] = st[A_THETA_D]
+        else:  # a disarmed steady step drives no command (the engine's ZERO_CMD)
+            vv[V_DELTA_S] = vv[V_DELTA_R] = vv[V_RPM_COMMAND] = uu[su.U_T_RPM] = 0.0
         pos, seq, f = _step_frames(out, pos, mask, x, x, vv, servo_functions, coeffs, uu, seq,
                                    sysid, compid, plan, f4, b4, f8, b8, row)  # fmt: skip
         ends[j] = pos

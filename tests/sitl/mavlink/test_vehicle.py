@@ -13,7 +13,7 @@ from sitl.mavlink.encoders import ENCODERS
 from sitl.mavlink.link import Link
 from sitl.mavlink.script import build_message
 from sitl.mavlink.streams import StreamTable
-from tests.sitl.sim_harness import Harness
+from tests.sitl.sim_harness import Harness, _Capture
 
 
 def test_plant_fault_gives_safe_state_and_keeps_answering():
@@ -290,19 +290,20 @@ def test_kept_blocks_send_what_single_steps_send_through_ticks_rates_and_modes()
     Drifting disarmed, then holding depth and heading armed with the pack drawn at every
     10 Hz tick (SYS_STATUS, BATTERY_STATUS), the loop's RTF changing (NAMED_VALUE_FLOAT),
     groups' rates changed (blocks framed step by step until each is due at its multiples),
-    a message's own rate, MANUAL (no pitch target), a disarm; held and not, with a second
-    link that has no peer yet (its streams move on, nothing is sent on it).
+    a message's own rate, a disarm under way, MANUAL (no pitch target), a disarm; held and
+    not, with a second link that has no peer yet (its streams move on, nothing is sent on it).
     """
     single, block = Harness(), Harness()
+    second = {}
     for h in (single, block):
-        h.sim.links.links.append(
-            Link(
-                h.cap,
-                None,
-                ids=h.sim.ids,  # type: ignore[arg-type]
-                streams=StreamTable(0.01, available=set(ENCODERS)),
-            )
-        )
+        streams = StreamTable(0.01, available=set(ENCODERS))
+        h.sim.links.links.append(Link(h.cap, None, ids=h.sim.ids, streams=streams))  # type: ignore[arg-type]
+        # a second client on rates of its own: EXTRA1 at 25 Hz, RAW_SENSORS off
+        second[id(h)] = cap = _Capture()
+        streams = StreamTable(0.01, available=set(ENCODERS))
+        streams.request_data_stream(10, 25.0, start=True)
+        streams.request_data_stream(1, 0.0, start=True)
+        h.sim.links.links.append(Link(cap, ("127.0.0.1", 2), ids=h.sim.ids, streams=streams))  # type: ignore[arg-type]
     kept = [0, 0]
     real = block.core.step_kept
 
@@ -337,7 +338,8 @@ def test_kept_blocks_send_what_single_steps_send_through_ticks_rates_and_modes()
         (1507, lambda h: h.feed(rate(10, 4))),  # EXTRA1 at 4 Hz: ATTITUDE due off phase
         (1607, lambda h: h.feed(rate(2, 10))),  # EXTENDED_STATUS 2 -> 10 Hz: 1650 next
         (1703, lambda h: h.feed(interval(147, 142857))),  # BATTERY_STATUS at 7 Hz
-        (2400, lambda h: h.core.set_mode("MANUAL")),
+        (2300, lambda h: h.core.disarm()),  # under way: the next block drives no command
+        (2500, lambda h: (h.core.arm(), h.core.set_mode("MANUAL"))),
         (2700, lambda h: h.sim.hold_telemetry(False)),
         (2900, lambda h: h.core.disarm()),
         (3300, lambda h: None),
@@ -349,4 +351,8 @@ def test_kept_blocks_send_what_single_steps_send_through_ticks_rates_and_modes()
     assert len(packs) > 20, f"want the pack drawn as the telemetry goes got {sorted(packs)}"
     differs = _first_difference(sent, got)
     assert differs is None, f"want the single steps' messages: {differs}"
+    other = second[id(single)].received
+    differs = _first_difference(other, [m.get_msgbuf() for m in second[id(block)].received])
+    assert differs is None, f"want the single steps' messages on the second link: {differs}"
+    assert len(other) > len(sent) // 2, f"want the second link's own rates got {len(other)}"
     assert block.core.s.tobytes() == single.core.s.tobytes(), "want the same trajectory"
