@@ -70,7 +70,8 @@ MISSION_POLL_S = 0.1
 #: block costs the vehicle a few tens of microseconds besides its steps: the longer the
 #: block, the closer the SITL runs to its core.
 MAX_BLOCK_STEPS = 100
-#: Sets of due ids ``MavlinkVehicle._split`` keeps (a client's odd rates could make many).
+#: Sets of due ids ``MavlinkVehicle._split`` keeps (a client's odd rates could make many),
+#: and links ``_kept_plan`` keeps plans for.
 MAX_SPLITS = 256
 #: Messages framed in Python that send nothing all through a steady block in still water
 #: when they send nothing at its start: FENCE_STATUS (no fence on: only a parameter turns one
@@ -355,6 +356,8 @@ class MavlinkVehicle:
             if python <= SILENT_IN_BLOCKS:
                 plan = (np.array(ivs, dtype=np.int64), np.array(cms, dtype=np.int64),
                         tuple(sorted(python)))  # fmt: skip
+        if len(self._kept_plans) >= MAX_SPLITS:  # links come and go with their clients
+            self._kept_plans.clear()
         self._kept_plans[link] = (streams.version, raw, plan)
         return plan
 

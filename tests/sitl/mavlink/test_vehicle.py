@@ -356,3 +356,24 @@ def test_kept_blocks_send_what_single_steps_send_through_ticks_rates_and_modes()
     assert differs is None, f"want the single steps' messages on the second link: {differs}"
     assert len(other) > len(sent) // 2, f"want the second link's own rates got {len(other)}"
     assert block.core.s.tobytes() == single.core.s.tobytes(), "want the same trajectory"
+
+
+def test_kept_plans_follow_the_streams_and_stay_bounded():
+    """A link's plan is worked out again when its rates change; clients coming and going
+    leave at most ``MAX_SPLITS`` plans kept."""
+    from sitl.mavlink.vehicle import MAX_SPLITS
+
+    h = Harness()
+    v = h.sim
+    first = v._kept_plan(h.link)
+    assert first is not None, "want the default streams framed from kept steps"
+    assert 2 not in first[0].tolist(), f"want no 2-step interval by default got {first[0]}"
+    h.link.streams.set_interval(30, 20000)  # ATTITUDE at 50 Hz: every 2nd step
+    again = v._kept_plan(h.link)
+    assert again is not None, "want the new rates framed from kept steps too"
+    assert 2 in again[0].tolist(), f"want the new rate got {again[0]}"
+    for i in range(3 * MAX_SPLITS):
+        link = Link(h.cap, ("127.0.0.1", 1000 + i), ids=v.ids,  # type: ignore[arg-type]
+                    streams=StreamTable(0.01, available=set(ENCODERS)))  # fmt: skip
+        assert v._kept_plan(link) is not None
+        assert len(v._kept_plans) <= MAX_SPLITS, f"want at most {MAX_SPLITS} plans kept"
