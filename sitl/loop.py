@@ -25,9 +25,11 @@ import logging
 import math
 import select
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
 
+from sitl.mavlink.endpoints import local_queues
 from sitl.mavlink.vehicle import MAX_BLOCK_STEPS, MavlinkVehicle
 
 log = logging.getLogger(__name__)
@@ -48,6 +50,18 @@ MAX_LAG_S = 0.25
 #: At --speedup max, telemetry leaves in full datagrams, and what is left at least this
 #: often (wall s): a client sees it at most this late (``MavlinkVehicle.hold_telemetry``).
 TELEMETRY_FLUSH_S = 0.005
+#: At --speedup max, how often (wall s) the receive queues of the clients on this host are
+#: looked at (``endpoints.local_queues``, about 40 us): the SITL sends telemetry faster than
+#: a Python client reads it, and the kernel would drop what does not fit its buffer.
+CLIENT_CHECK_S = 0.003
+#: A local client whose queue holds more than this share of its receive buffer is waited
+#: for, until it is down to ``CLIENT_RESUME``, at most ``CLIENT_WAIT_S`` at a time: a client
+#: that stopped reading slows the SITL to a few times real time, it does not stop it.
+CLIENT_BEHIND = 0.25
+CLIENT_RESUME = 0.125
+CLIENT_WAIT_S = 0.2
+#: The wait's poll (wall s), the network answered between polls.
+CLIENT_POLL_S = 0.0005
 
 
 class StopFlag(Protocol):
@@ -87,6 +101,7 @@ def run(sim: MavlinkVehicle, *, stop: StopFlag, duration_steps: int | None = Non
     pacing = sim.pacing
     anchor, anchor_k, speed = start, sim.k, pacing.speedup
     rtf_wall, rtf_k, log_wall, fs_wall, flush_wall = start, sim.k, start, start, start
+    client_wall = start
     held = False
     while not stop.is_set() and (duration_steps is None or sim.k < duration_steps):
         if not pacing.runnable:  # paused (lock-step): time resumes from here, unhurried
@@ -106,6 +121,9 @@ def run(sim: MavlinkVehicle, *, stop: StopFlag, duration_steps: int | None = Non
             if now - flush_wall >= TELEMETRY_FLUSH_S:
                 sim.flush_telemetry()
                 flush_wall = now
+            if now - client_wall >= CLIENT_CHECK_S:
+                client_wall = now
+                _wait_for_clients(sim, stop, clock)
         else:
             if held:
                 sim.hold_telemetry(held := False)
@@ -130,6 +148,38 @@ def run(sim: MavlinkVehicle, *, stop: StopFlag, duration_steps: int | None = Non
                 anchor, anchor_k = clock(), sim.k
     sim.hold_telemetry(False)
     return RunResult(sim.k - start_k, clock() - start)
+
+
+def _wait_for_clients(sim: MavlinkVehicle, stop: StopFlag, clock: Callable[[], float]) -> None:
+    """At --speedup max, wait for the clients on this host that are behind (Linux).
+
+    A client whose receive queue holds more than ``CLIENT_BEHIND`` of its buffer is waited
+    for, the network answered meanwhile, until every queue is down to ``CLIENT_RESUME`` or
+    ``CLIENT_WAIT_S`` has passed: ``--speedup max`` runs as fast as its slowest local client
+    reads, and the telemetry it sends arrives whole. What is simulated does not change, only
+    when; remote clients cannot be asked, and are not.
+    """
+    peers = sim.links.loopback_peers()
+    if not peers:
+        return
+    ports = frozenset(port for _, port in peers)
+    ipv6 = any(":" in host for host, _ in peers)
+    if not _behind(local_queues(ports, ipv6=ipv6), CLIENT_BEHIND):
+        return
+    sim.flush_telemetry()  # what is held goes too: the client reads it as it catches up
+    end = clock() + CLIENT_WAIT_S
+    while not stop.is_set() and clock() < end:
+        time.sleep(CLIENT_POLL_S)
+        sim.wall_now = clock()
+        sim.service()
+        sim.flush_telemetry()  # a reply to what came in leaves now
+        if not _behind(local_queues(ports, ipv6=ipv6), CLIENT_RESUME):
+            return
+
+
+def _behind(queues: dict[int, tuple[int, int]], share: float) -> bool:
+    """Whether any queue holds more than ``share`` of its buffer."""
+    return any(queued > share * capacity for queued, capacity in queues.values())
 
 
 def _warm_up(sim: MavlinkVehicle) -> None:

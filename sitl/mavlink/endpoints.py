@@ -14,6 +14,7 @@ import errno
 import ipaddress
 import select
 import socket
+import struct
 from dataclasses import dataclass
 
 #: Default client ports: ground stations (QGC, MAVProxy) and API clients (MAVSDK).
@@ -24,6 +25,76 @@ MAX_DATAGRAM = 65535
 MAX_READS_PER_POLL = 256
 
 Address = tuple[str, int]
+#: Linux's socket-diagnostics netlink (``sock_diag``): a dump of this host's UDP sockets
+#: with each one's receive-queue memory, buffer size and drops (``SK_MEMINFO_*``).
+_NETLINK_SOCK_DIAG, _SOCK_DIAG_BY_FAMILY, _INET_DIAG_SKMEMINFO = 4, 20, 7
+_NLM_F_REQUEST_DUMP, _NLMSG_ERROR, _NLMSG_DONE = 0x301, 2, 3
+_NLMSG = struct.Struct("=IHHII")  # length, type, flags, sequence, port id
+_DIAG_REQ = struct.Struct("=BBBBI48x")  # family, protocol, extensions, pad, states, any id
+_DIAG_MSG_BYTES = 72  # inet_diag_msg: header, socket id, timers, queues, uid, inode
+_ATTR = struct.Struct("=HH")
+_MEMINFO = struct.Struct("=II")  # SK_MEMINFO_RMEM_ALLOC, SK_MEMINFO_RCVBUF
+
+
+def is_loopback(addr: Address) -> bool:
+    """Whether a peer is on this host's loopback interface."""
+    try:
+        return ipaddress.ip_address(addr[0]).is_loopback
+    except ValueError:
+        return False
+
+
+def local_queues(ports: frozenset[int], *, ipv6: bool = False) -> dict[int, tuple[int, int]]:
+    """(bytes queued unread, receive buffer bytes) of this host's UDP socket on each port.
+
+    For peers on the loopback interface (their sockets are this host's), from Linux's
+    socket diagnostics (one netlink dump of the UDP sockets, about 40 us): the kernel's
+    count of the receive queue's memory and the buffer it may grow to (where several
+    sockets share a port, the fullest). Ports with no socket are left out; empty where the
+    system cannot be asked (not Linux).
+    """
+    out: dict[int, tuple[int, int]] = {}
+    try:
+        nl = socket.socket(socket.AF_NETLINK, socket.SOCK_DGRAM, _NETLINK_SOCK_DIAG)
+    except (AttributeError, OSError):
+        return out
+    with nl:
+        families = (socket.AF_INET, socket.AF_INET6) if ipv6 else (socket.AF_INET,)
+        for seq, family in enumerate(families, start=1):
+            req = _DIAG_REQ.pack(family, socket.IPPROTO_UDP, 1 << (_INET_DIAG_SKMEMINFO - 1), 0,
+                                 0xFFFFFFFF)  # fmt: skip
+            try:
+                nl.send(_NLMSG.pack(_NLMSG.size + len(req), _SOCK_DIAG_BY_FAMILY,
+                                    _NLM_F_REQUEST_DUMP, seq, 0) + req)  # fmt: skip
+                _read_dump(nl, ports, out)
+            except OSError:
+                return out
+    return out
+
+
+def _read_dump(nl: socket.socket, ports: frozenset[int], out: dict[int, tuple[int, int]]) -> None:
+    """The sockets of one sock_diag dump on ``ports`` into ``out`` (``local_queues``)."""
+    while True:
+        data = nl.recv(1 << 16)
+        off = 0
+        while off + _NLMSG.size <= len(data):
+            length, kind = _NLMSG.unpack_from(data, off)[:2]
+            if kind in (_NLMSG_DONE, _NLMSG_ERROR) or length < _NLMSG.size:
+                return
+            body, end = off + _NLMSG.size, off + length
+            port = int.from_bytes(data[body + 4 : body + 6], "big")
+            if port in ports:
+                attr = body + _DIAG_MSG_BYTES
+                while attr + _ATTR.size <= end:
+                    size, kind = _ATTR.unpack_from(data, attr)
+                    if size < _ATTR.size:
+                        break
+                    if kind == _INET_DIAG_SKMEMINFO and size >= _ATTR.size + _MEMINFO.size:
+                        queued, capacity = _MEMINFO.unpack_from(data, attr + _ATTR.size)
+                        if queued >= out.get(port, (-1, 0))[0]:
+                            out[port] = (queued, capacity)
+                    attr += (size + 3) & ~3
+            off += (length + 3) & ~3
 
 
 class EndpointError(ValueError):

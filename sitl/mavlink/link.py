@@ -24,7 +24,7 @@ from typing import Any
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from sitl.mavlink.addressing import Ids
-from sitl.mavlink.endpoints import Address, UdpEndpoint
+from sitl.mavlink.endpoints import Address, UdpEndpoint, is_loopback
 from sitl.mavlink.framing import (
     MAX_BATCH_BYTES,
     WIRE_FRAMERS,
@@ -328,6 +328,11 @@ class LinkSet:
         """Send one message on every link."""
         for link in self.links:
             link.send(msg)
+
+    def loopback_peers(self) -> frozenset[Address]:
+        """The peers on this host's loopback interface (their receive queues are local)."""
+        return frozenset(link.peer for link in self.links
+                         if link.peer is not None and is_loopback(link.peer))  # fmt: skip
 
     def hold(self, on: bool) -> None:
         """Telemetry waits for a full datagram (or ``flush``) on every link, new ones too.
